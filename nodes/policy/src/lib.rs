@@ -1,0 +1,2 @@
+//! Policy: observation encoders shared with the trainer, the ONNX model contract and
+//! tract inference; the `policy_node` turns observations into thruster setpoints.

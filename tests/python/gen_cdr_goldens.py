@@ -1,0 +1,161 @@
+#!/usr/bin/env python3
+"""Writes msgs/tests/golden/cdr_goldens.json: for each standard type we mirror, a
+deterministically filled message (as JSON), its CDR bytes from
+rclpy.serialization.serialize_message, and its full ros2msg schema text assembled the
+way rosbag2 does from the Jazzy .msg files installed in the venv.
+
+Run with the test venv (launch_scripts/setup_venv.sh):  $VENV/bin/python this_file
+"""
+import importlib
+import json
+import os
+import re
+import sys
+
+from rclpy.serialization import serialize_message
+from rosidl_parser import definition as d
+
+TYPES = [
+    "builtin_interfaces/msg/Time", "builtin_interfaces/msg/Duration",
+    "std_msgs/msg/Header", "std_msgs/msg/Float32", "std_msgs/msg/Float64MultiArray",
+    "std_msgs/msg/MultiArrayLayout", "std_msgs/msg/MultiArrayDimension",
+    "std_msgs/msg/UInt32", "std_msgs/msg/String",
+    "geometry_msgs/msg/Vector3", "geometry_msgs/msg/Quaternion", "geometry_msgs/msg/Point",
+    "geometry_msgs/msg/Pose", "geometry_msgs/msg/PoseWithCovariance",
+    "geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped",
+    "geometry_msgs/msg/TwistWithCovariance", "geometry_msgs/msg/Wrench",
+    "geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/Transform",
+    "geometry_msgs/msg/TransformStamped", "nav_msgs/msg/Odometry",
+    "sensor_msgs/msg/Imu", "sensor_msgs/msg/LaserScan", "sensor_msgs/msg/Range",
+    "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo",
+    "sensor_msgs/msg/RegionOfInterest", "rosgraph_msgs/msg/Clock",
+    "std_srvs/srv/Trigger_Request", "std_srvs/srv/Trigger_Response",
+]
+# Not in the Jazzy wheels: its definition is one line, a sequence of TransformStamped.
+TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+
+FLOATS = {"float", "double", "long double"}
+
+
+def message_class(name):
+    pkg, ns, ty = name.split("/")
+    if ns == "srv":
+        service, half = ty.split("_")
+        return getattr(getattr(importlib.import_module(f"{pkg}.srv"), service), half)
+    return getattr(importlib.import_module(f"{pkg}.msg"), ty)
+
+
+class Filler:
+    """Gives every field a distinct value, exactly representable as float32."""
+
+    def __init__(self):
+        self.k = 0
+
+    def scalar(self, typ):
+        self.k += 1
+        if isinstance(typ, d.AbstractString):
+            return f"s{self.k}"
+        if isinstance(typ, d.NamespacedType):
+            return self.fill(message_class("/".join(typ.namespaces + [typ.name]))())
+        t = typ.typename
+        if t in FLOATS:
+            return self.k * 0.25 - 3.0
+        if t == "boolean":
+            return self.k % 2 == 1
+        if t in ("int8", "int16", "int32", "int64"):
+            return -self.k * 3
+        return self.k % 250  # unsigned, octet, char
+
+    def value(self, typ):
+        if isinstance(typ, d.Array):
+            return [self.scalar(typ.value_type) for _ in range(typ.size)]
+        if isinstance(typ, d.AbstractSequence):
+            return [self.scalar(typ.value_type) for _ in range(3)]
+        return self.scalar(typ)
+
+    def fill(self, msg):
+        for field, typ in zip(msg.get_fields_and_field_types(), msg.SLOT_TYPES):
+            v = self.value(typ)
+            if isinstance(typ, d.AbstractSequence) and getattr(typ.value_type, "typename", "") == "octet":
+                v = bytes(v)
+            setattr(msg, field, v)
+        return msg
+
+
+def to_json(msg):
+    if not hasattr(msg, "get_fields_and_field_types"):
+        return msg
+    out = {}
+    for field in msg.get_fields_and_field_types():
+        v = getattr(msg, field)
+        if isinstance(v, (bytes, str)):
+            out[field] = v if isinstance(v, str) else list(v)
+        elif hasattr(v, "__len__") and not isinstance(v, str):
+            out[field] = [to_json(x) if hasattr(x, "get_fields_and_field_types")
+                          else x.item() if hasattr(x, "item") else x for x in v]
+        else:
+            out[field] = to_json(v)
+    return out
+
+
+# rosbag2_cpp LocalMessageDefinitionSource, over the venv's share/ directory.
+FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
+PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16",
+              "uint16", "int32", "uint32", "int64", "uint64", "string"}
+
+
+def msg_text(share, name):
+    parts = name.split("/")
+    pkg, ns, ty = (parts[0], "msg", parts[1]) if len(parts) == 2 else parts
+    if name == TF_MESSAGE or name == "tf2_msgs/TFMessage":
+        return "geometry_msgs/TransformStamped[] transforms\n"
+    if ns == "srv":
+        service, half = ty.split("_")
+        text = open(os.path.join(share, pkg, "srv", service + ".srv")).read()
+        request, response = text.split("---\n", 1)
+        return request if half == "Request" else response
+    return open(os.path.join(share, pkg, ns, ty + ".msg")).read()
+
+
+def full_text(share, root):
+    seen = set()
+
+    def rec(name):
+        text = msg_text(share, name)
+        pkg = name.split("/")[0]
+        deps = set()
+        for m in FIELD_TYPE.finditer(text):
+            t = m.group(1)
+            if t in PRIMITIVES:
+                continue
+            deps.add(t if "/" in t else f"{pkg}/{t}")
+        out = text
+        for dep in sorted(deps):
+            if dep not in seen:
+                seen.add(dep)
+                out += "\n" + "=" * 80 + "\nMSG: " + dep + "\n" + rec(dep)
+        return out
+
+    return rec(root)
+
+
+def main():
+    share = os.path.join(sys.prefix, "share")
+    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    goldens = {}
+    for name in TYPES:
+        msg = Filler().fill(message_class(name)())
+        goldens[name] = {"value": to_json(msg), "cdr": serialize_message(msg).hex(),
+                         "schema": full_text(share, name)}
+    # TFMessage: its CDR is the sequence of TransformStamped, so rclpy has no class
+    # for it here; only its schema is checked against the same assembly.
+    goldens[TF_MESSAGE] = {"schema": full_text(share, TF_MESSAGE)}
+    out = os.path.join(repo, "msgs", "tests", "golden", "cdr_goldens.json")
+    with open(out, "w") as f:
+        json.dump(goldens, f, indent=1, sort_keys=True)
+        f.write("\n")
+    print(f"wrote {len(goldens)} goldens to {out}")
+
+
+if __name__ == "__main__":
+    main()
