@@ -1,0 +1,246 @@
+//! Test node for middleware interop: publishes the deterministic payloads of
+//! `auv_tests::payloads`, checks what rclpy publishes to it, answers or sends pings.
+//!
+//! Usage: interop_probe MODE [--ros-args ...], MODE one of publish, subscribe, pong,
+//! ping, serve. Prints one JSON summary line on stdout.
+
+use anyhow::{Context, Result, bail};
+use auv_msgs::RosMessage;
+use auv_msgs::std_msgs::{Float64MultiArray, UInt32};
+use auv_runtime::{NodeConfig, ParamSpec, Publisher, RosNode, qos};
+use auv_tests::payloads;
+use std::time::{Duration, Instant};
+
+const USAGE: &str =
+    "usage: interop_probe publish|subscribe|pong|ping|serve [--ros-args -p count:=N -p rate_hz:=R]";
+
+fn main() -> Result<()> {
+    let mut node = RosNode::from_env(NodeConfig {
+        name: "interop_probe",
+        namespace: "/",
+        params: vec![
+            ParamSpec::integer("count", 50, "messages (or pings) to send or expect")
+                .range(1.0, 1e6),
+            ParamSpec::double("rate_hz", 10.0, "publish rate [Hz]").range(0.1, 1000.0),
+            ParamSpec::double("wait_s", 20.0, "how long to wait for peers [s]").range(0.0, 600.0),
+        ],
+    })?;
+    let mode = node.user_args().first().cloned().unwrap_or_default();
+    let summary = match mode.as_str() {
+        "publish" => publish(&mut node)?,
+        "subscribe" => subscribe(&mut node)?,
+        "pong" => pong(&mut node)?,
+        "ping" => ping(&mut node)?,
+        "serve" => serve(&mut node)?,
+        "--help" | "-h" => {
+            println!("{USAGE}");
+            return Ok(());
+        }
+        other => bail!("unknown mode {other:?}\n{USAGE}"),
+    };
+    println!("{summary}");
+    node.shutdown(Duration::from_millis(500));
+    Ok(())
+}
+
+/// Waits until every publisher has a subscriber, or the wait runs out.
+fn wait_for_subscribers(node: &RosNode, counts: &[&dyn Fn() -> usize]) -> Result<()> {
+    let deadline = Instant::now() + Duration::from_secs_f64(node.param_f64("wait_s")?);
+    while counts.iter().any(|c| c() == 0) {
+        if Instant::now() > deadline || node.stop().is_requested() {
+            bail!("no subscriber appeared for some topics within wait_s");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // Matching is per direction; give the other side's reader a moment too.
+    std::thread::sleep(Duration::from_millis(500));
+    Ok(())
+}
+
+fn publish(node: &mut RosNode) -> Result<serde_json::Value> {
+    let scan = node.publisher("sonar/scan", qos::reliable(10))?;
+    let small = node.publisher("camera/image_small", qos::sensor_data())?;
+    let large = node.publisher("camera/image_large", qos::sensor_data())?;
+    let odom = node.publisher("ground_truth/odometry", qos::reliable(10))?;
+    let twist = node.publisher("dvl/twist", qos::reliable(10))?;
+    let imu = node.publisher("imu/data", qos::reliable(10))?;
+    let setpoints = node.publisher("thrusters/setpoints", qos::reliable(10))?;
+    let clock = node.publisher("/clock", qos::reliable(10))?;
+    {
+        let n: &RosNode = node;
+        wait_for_subscribers(
+            n,
+            &[
+                &|| scan.subscription_count(n),
+                &|| small.subscription_count(n),
+                &|| large.subscription_count(n),
+                &|| odom.subscription_count(n),
+                &|| twist.subscription_count(n),
+                &|| imu.subscription_count(n),
+                &|| setpoints.subscription_count(n),
+                &|| clock.subscription_count(n),
+            ],
+        )?;
+    }
+    let count = node.param_i64("count")? as u32;
+    let period = Duration::from_secs_f64(1.0 / node.param_f64("rate_hz")?);
+    let start = Instant::now();
+    for k in 0..count {
+        if node.stop().is_requested() {
+            break;
+        }
+        scan.publish(payloads::laser_scan(k))?;
+        small.publish(payloads::image(k, 320, 240))?;
+        large.publish(payloads::image(k, 640, 480))?;
+        odom.publish(payloads::odometry(k))?;
+        twist.publish(payloads::twist_stamped(k))?;
+        imu.publish(payloads::imu(k))?;
+        setpoints.publish(payloads::setpoints(k))?;
+        clock.publish(payloads::clock(k))?;
+        let next = start + period * (k + 1);
+        std::thread::sleep(next.saturating_duration_since(Instant::now()));
+    }
+    Ok(serde_json::json!({ "sent": count }))
+}
+
+/// Counts messages equal to their payload, and lists those that are not.
+struct Check<M: RosMessage + PartialEq> {
+    expected: fn(u32) -> M,
+    stamp: fn(&M) -> i32,
+    ok: u32,
+    bad: Vec<String>,
+}
+
+impl<M: RosMessage + PartialEq> Check<M> {
+    fn take(&mut self, m: M) {
+        let k = (self.stamp)(&m);
+        if k >= 0 && m == (self.expected)(k as u32) {
+            self.ok += 1;
+        } else {
+            self.bad.push(format!("{m:?}"));
+        }
+    }
+}
+
+fn subscribe(node: &mut RosNode) -> Result<serde_json::Value> {
+    let setpoints =
+        node.subscriber::<Float64MultiArray>("thrusters/setpoints", qos::reliable(10))?;
+    let twist = node.subscriber("dvl/twist", qos::reliable(10))?;
+    let ready = node.publisher::<UInt32>("probe/ready", qos::latched())?;
+    ready.publish(UInt32 { data: 1 })?;
+    let count = node.param_i64("count")? as u32;
+    let mut sp = Check {
+        expected: payloads::setpoints,
+        stamp: |m| m.data.first().map_or(-1, |d| *d as i32),
+        ok: 0,
+        bad: vec![],
+    };
+    let mut tw = Check {
+        expected: payloads::twist_stamped,
+        stamp: |m| m.header.stamp.sec,
+        ok: 0,
+        bad: vec![],
+    };
+    let deadline = Instant::now() + Duration::from_secs_f64(node.param_f64("wait_s")?);
+    while (sp.ok + sp.bad.len() as u32) < count || (tw.ok + tw.bad.len() as u32) < count {
+        if Instant::now() > deadline || node.stop().is_requested() {
+            break;
+        }
+        let mut idle = true;
+        while let Some(m) = setpoints.try_recv()? {
+            sp.take(m);
+            idle = false;
+        }
+        while let Some(m) = twist.try_recv()? {
+            tw.take(m);
+            idle = false;
+        }
+        if idle {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+    Ok(serde_json::json!({
+        "setpoints_ok": sp.ok, "twist_ok": tw.ok, "bad": ([sp.bad, tw.bad].concat()),
+    }))
+}
+
+fn pong(node: &mut RosNode) -> Result<serde_json::Value> {
+    let ping = node.subscriber::<Float64MultiArray>("ping", qos::reliable(10))?;
+    let pong: Publisher<Float64MultiArray> = node.publisher("pong", qos::reliable(10))?;
+    let mut answered = 0u64;
+    let result = node.run_until_stopped(async {
+        loop {
+            let m = ping.recv().await?;
+            pong.publish(m)?;
+            answered += 1;
+        }
+        #[allow(unreachable_code)]
+        Ok::<(), anyhow::Error>(())
+    });
+    if let Some(Err(e)) = result {
+        return Err(e);
+    }
+    Ok(serde_json::json!({ "answered": answered }))
+}
+
+fn ping(node: &mut RosNode) -> Result<serde_json::Value> {
+    let ping: Publisher<Float64MultiArray> = node.publisher("ping", qos::reliable(10))?;
+    let pong = node.subscriber::<Float64MultiArray>("pong", qos::reliable(10))?;
+    {
+        let n: &RosNode = node;
+        wait_for_subscribers(n, &[&|| ping.subscription_count(n)])?;
+    }
+    let count = node.param_i64("count")? as u32;
+    let mut rtts_us = Vec::new();
+    let mut lost = 0;
+    node.run_until_stopped(async {
+        // Warm-up round trips (first ones pay for discovery of the reverse path).
+        for seq in 0..count + 10 {
+            let sent = Instant::now();
+            ping.publish(Float64MultiArray::vector("seq", vec![seq as f64]))?;
+            loop {
+                match pong.recv_timeout(Duration::from_secs(1)).await? {
+                    Some(m) if m.data.first() == Some(&(seq as f64)) => {
+                        if seq >= 10 {
+                            rtts_us.push(sent.elapsed().as_secs_f64() * 1e6);
+                        }
+                        break;
+                    }
+                    Some(_) => continue,
+                    None => {
+                        lost += 1;
+                        break;
+                    }
+                }
+            }
+        }
+        Ok::<(), anyhow::Error>(())
+    })
+    .context("interrupted")??;
+    rtts_us.sort_by(f64::total_cmp);
+    let pct = |p: f64| {
+        rtts_us
+            .get(((rtts_us.len() as f64 - 1.0) * p).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    Ok(
+        serde_json::json!({ "n": rtts_us.len(), "lost": lost, "median_us": pct(0.5), "p99_us": pct(0.99) }),
+    )
+}
+
+fn serve(node: &mut RosNode) -> Result<serde_json::Value> {
+    let beat: Publisher<UInt32> = node.publisher("heartbeat", qos::reliable(10))?;
+    let mut k = 0;
+    node.run_until_stopped(async {
+        loop {
+            beat.publish(UInt32 { data: k })?;
+            log::info!("heartbeat {k}, count = {}", node.param_i64("count")?);
+            k += 1;
+            smol::Timer::after(Duration::from_millis(500)).await;
+        }
+        #[allow(unreachable_code)]
+        Ok::<(), anyhow::Error>(())
+    });
+    Ok(serde_json::json!({ "beats": k, "count": node.param_i64("count")? }))
+}

@@ -1,0 +1,142 @@
+//! Running graphs of processes in tests: the network rule (only inside a private
+//! network namespace with loopback alone), one DDS domain per test, the test venv's
+//! Python, and children that are killed when the test ends, however it ends.
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::atomic::{AtomicU16, Ordering};
+use std::time::{Duration, Instant};
+
+/// Fails unless this process is in a network namespace whose only interface is
+/// loopback, as `launch_scripts/test.sh` sets up; DDS must never reach a real network.
+pub fn require_private_netns() {
+    let interfaces: Vec<String> = std::fs::read_dir("/sys/class/net")
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    assert!(
+        interfaces == ["lo"],
+        "DDS tests must run in a private network namespace with only loopback (found interfaces {interfaces:?}); \
+         run them through launch_scripts/test.sh"
+    );
+}
+
+/// The Python of the test venv (`$AUV_VENV`, created by launch_scripts/setup_venv.sh).
+pub fn venv_python() -> PathBuf {
+    let venv = std::env::var("AUV_VENV").unwrap_or_else(|_| {
+        panic!("AUV_VENV is not set: run the tests through launch_scripts/test.sh, which creates the venv with rclpy")
+    });
+    let python = PathBuf::from(venv).join("bin/python");
+    assert!(
+        python.exists(),
+        "{} is missing: rerun launch_scripts/setup_venv.sh",
+        python.display()
+    );
+    python
+}
+
+/// The repository root (for scripts under tests/python).
+pub fn repo_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map(PathBuf::from)
+        .unwrap_or_default()
+}
+
+/// A DDS domain id no other test of this process uses (tests run in parallel).
+pub fn fresh_domain() -> u16 {
+    static NEXT: AtomicU16 = AtomicU16::new(0);
+    let base = 100 + (std::process::id() % 40) as u16 * 3;
+    (base + NEXT.fetch_add(1, Ordering::SeqCst)) % 230
+}
+
+/// A command with the environment of a test graph: domain, loopback-only discovery,
+/// and the Fast DDS profile that gives rclpy receive buffers big enough for images.
+pub fn ros_command(program: impl Into<PathBuf>, domain: u16) -> Command {
+    let mut cmd = Command::new(program.into());
+    cmd.env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env(
+            "FASTRTPS_DEFAULT_PROFILES_FILE",
+            repo_root().join("launch_scripts/fastdds_profile.xml"),
+        )
+        .env("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+        .stdin(Stdio::null());
+    cmd
+}
+
+/// A child process killed on drop.
+pub struct Guard {
+    pub child: Option<Child>,
+    name: String,
+}
+
+impl Guard {
+    pub fn spawn(name: &str, cmd: &mut Command) -> Guard {
+        let child = cmd
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {name}: {e}"));
+        Guard {
+            child: Some(child),
+            name: name.to_owned(),
+        }
+    }
+
+    /// Waits up to `timeout` for exit; kills it past that. Panics naming the process
+    /// and showing its output when it timed out.
+    pub fn wait(mut self, timeout: Duration) -> Output {
+        let mut child = self.child.take().expect("child present until waited");
+        let start = Instant::now();
+        loop {
+            if let Ok(Some(_)) = child.try_wait() {
+                return child.wait_with_output().expect("collect output");
+            }
+            if start.elapsed() > timeout {
+                let _ = child.kill();
+                let out = child.wait_with_output().expect("collect output");
+                panic!(
+                    "{} did not finish within {timeout:?}\nstdout:\n{}\nstderr:\n{}",
+                    self.name,
+                    String::from_utf8_lossy(&out.stdout),
+                    String::from_utf8_lossy(&out.stderr)
+                );
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    /// Sends SIGINT (the way Ctrl-C stops a node) and waits for the exit.
+    pub fn interrupt(self, timeout: Duration) -> Output {
+        if let Some(child) = &self.child {
+            let _ = Command::new("kill")
+                .arg("-INT")
+                .arg(child.id().to_string())
+                .status();
+        }
+        self.wait(timeout)
+    }
+}
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        if let Some(child) = &mut self.child {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+/// Output as text, with the process's name, for assertion messages.
+pub fn describe(name: &str, out: &Output) -> String {
+    format!(
+        "{name} exited with {}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
