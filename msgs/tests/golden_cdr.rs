@@ -41,7 +41,7 @@ fn check<M: RosMessage + PartialEq>(goldens: &Value) {
     // rmw_fastrtps pads fixed-size types to a multiple of 4 bytes; we do not.
     let pad = theirs.len() - ours.len();
     assert!(
-        pad < 4 && (pad == 0 || theirs.len() % 4 == 0),
+        pad < 4 && (pad == 0 || theirs.len().is_multiple_of(4)),
         "CDR length of {}",
         M::TYPE_NAME
     );

@@ -4,7 +4,12 @@ deterministically filled message (as JSON), its CDR bytes from
 rclpy.serialization.serialize_message, and its full ros2msg schema text assembled the
 way rosbag2 does from the Jazzy .msg files installed in the venv.
 
-Run with the test venv (launch_scripts/setup_venv.sh):  $VENV/bin/python this_file
+Run with the test venv (launch_scripts/setup_venv.sh):
+  $AUV_VENV/bin/python this_file            regenerate the goldens
+  $AUV_VENV/bin/python this_file --check    fail if the committed goldens no longer
+                                            match the installed wheels (test.sh runs it)
+Fast CDR leaves alignment padding uninitialised, so two runs give different bytes
+there; --check compares values, schemas, lengths and rclpy's decoding of our bytes.
 """
 import importlib
 import json
@@ -12,7 +17,7 @@ import os
 import re
 import sys
 
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rosidl_parser import definition as d
 
 TYPES = [
@@ -139,9 +144,8 @@ def full_text(share, root):
     return rec(root)
 
 
-def main():
+def generate():
     share = os.path.join(sys.prefix, "share")
-    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     goldens = {}
     for name in TYPES:
         msg = Filler().fill(message_class(name)())
@@ -150,11 +154,44 @@ def main():
     # TFMessage: its CDR is the sequence of TransformStamped, so rclpy has no class
     # for it here; only its schema is checked against the same assembly.
     goldens[TF_MESSAGE] = {"schema": full_text(share, TF_MESSAGE)}
-    out = os.path.join(repo, "msgs", "tests", "golden", "cdr_goldens.json")
-    with open(out, "w") as f:
-        json.dump(goldens, f, indent=1, sort_keys=True)
+    return goldens
+
+
+def check(path, fresh):
+    committed = json.load(open(path))
+    problems = []
+    if sorted(committed) != sorted(fresh):
+        problems.append(f"types differ: {sorted(set(committed) ^ set(fresh))}")
+    for name, new in fresh.items():
+        old = committed.get(name, {})
+        for key in ("schema", "value"):
+            if old.get(key) != new.get(key):
+                problems.append(f"{name}: {key} differs")
+        if "cdr" in new:
+            old_cdr = bytes.fromhex(old.get("cdr", ""))
+            if len(old_cdr) != len(bytes.fromhex(new["cdr"])):
+                problems.append(f"{name}: CDR length differs")
+            elif to_json(deserialize_message(old_cdr, message_class(name))) != new["value"]:
+                problems.append(f"{name}: committed CDR no longer decodes to the value")
+    return problems
+
+
+def main():
+    repo = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    path = os.path.join(repo, "msgs", "tests", "golden", "cdr_goldens.json")
+    fresh = generate()
+    if sys.argv[1:] == ["--check"]:
+        problems = check(path, fresh)
+        for p in problems:
+            print(f"golden mismatch: {p}", file=sys.stderr)
+        if problems:
+            sys.exit(f"{path} is stale; regenerate with: python {sys.argv[0]}")
+        print(f"{len(fresh)} goldens match the installed wheels")
+        return
+    with open(path, "w") as f:
+        json.dump(fresh, f, indent=1, sort_keys=True)
         f.write("\n")
-    print(f"wrote {len(goldens)} goldens to {out}")
+    print(f"wrote {len(fresh)} goldens to {path}")
 
 
 if __name__ == "__main__":

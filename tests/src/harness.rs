@@ -10,13 +10,14 @@ use std::time::{Duration, Instant};
 /// Fails unless this process is in a network namespace whose only interface is
 /// loopback, as `launch_scripts/test.sh` sets up; DDS must never reach a real network.
 pub fn require_private_netns() {
-    let interfaces: Vec<String> = std::fs::read_dir("/sys/class/net")
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
+    // /proc/self/net is per network namespace (/sys/class/net is per mount namespace).
+    let dev = std::fs::read_to_string("/proc/self/net/dev").unwrap_or_default();
+    let interfaces: Vec<&str> = dev
+        .lines()
+        .skip(2)
+        .filter_map(|l| l.split(':').next())
+        .map(str::trim)
+        .collect();
     assert!(
         interfaces == ["lo"],
         "DDS tests must run in a private network namespace with only loopback (found interfaces {interfaces:?}); \
@@ -68,23 +69,57 @@ pub fn ros_command(program: impl Into<PathBuf>, domain: u16) -> Command {
     cmd
 }
 
-/// A child process killed on drop.
+/// A child process killed on drop. Its stdout and stderr go to files, not pipes, so
+/// a chatty child can never block on a full pipe while the test waits for it.
 pub struct Guard {
     pub child: Option<Child>,
     name: String,
+    stdout: PathBuf,
+    stderr: PathBuf,
+}
+
+fn log_path(name: &str, stream: &str) -> PathBuf {
+    static NEXT: AtomicU16 = AtomicU16::new(0);
+    let slug: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    let n = NEXT.fetch_add(1, Ordering::SeqCst);
+    std::env::temp_dir().join(format!(
+        "auv_test_{}_{n}_{slug}.{stream}",
+        std::process::id()
+    ))
 }
 
 impl Guard {
     pub fn spawn(name: &str, cmd: &mut Command) -> Guard {
+        let (stdout, stderr) = (log_path(name, "out"), log_path(name, "err"));
+        let file = |p: &PathBuf| {
+            std::fs::File::create(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+        };
         let child = cmd
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
+            .stdout(file(&stdout))
+            .stderr(file(&stderr))
             .spawn()
             .unwrap_or_else(|e| panic!("cannot start {name}: {e}"));
         Guard {
             child: Some(child),
             name: name.to_owned(),
+            stdout,
+            stderr,
         }
+    }
+
+    fn collect(&self, status: std::process::ExitStatus) -> Output {
+        let read = |p: &PathBuf| std::fs::read(p).unwrap_or_default();
+        let out = Output {
+            status,
+            stdout: read(&self.stdout),
+            stderr: read(&self.stderr),
+        };
+        let _ = std::fs::remove_file(&self.stdout);
+        let _ = std::fs::remove_file(&self.stderr);
+        out
     }
 
     /// Waits up to `timeout` for exit; kills it past that. Panics naming the process
@@ -93,18 +128,14 @@ impl Guard {
         let mut child = self.child.take().expect("child present until waited");
         let start = Instant::now();
         loop {
-            if let Ok(Some(_)) = child.try_wait() {
-                return child.wait_with_output().expect("collect output");
+            if let Ok(Some(status)) = child.try_wait() {
+                return self.collect(status);
             }
             if start.elapsed() > timeout {
                 let _ = child.kill();
-                let out = child.wait_with_output().expect("collect output");
-                panic!(
-                    "{} did not finish within {timeout:?}\nstdout:\n{}\nstderr:\n{}",
-                    self.name,
-                    String::from_utf8_lossy(&out.stdout),
-                    String::from_utf8_lossy(&out.stderr)
-                );
+                let out = child.wait().map(|status| self.collect(status));
+                let text = out.map(|o| describe(&self.name, &o)).unwrap_or_default();
+                panic!("{} did not finish within {timeout:?}\n{text}", self.name);
             }
             std::thread::sleep(Duration::from_millis(20));
         }
@@ -128,6 +159,8 @@ impl Drop for Guard {
             let _ = child.kill();
             let _ = child.wait();
         }
+        let _ = std::fs::remove_file(&self.stdout);
+        let _ = std::fs::remove_file(&self.stderr);
     }
 }
 

@@ -9,7 +9,8 @@ use std::io::Write;
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Crates whose logs are middleware internals: stderr at warn and above only.
+/// Crates whose logs are middleware internals: stderr at error and above only (their
+/// warnings, e.g. one per UDP fragment of every image, show with `--log-level debug`).
 const MIDDLEWARE: [&str; 6] = [
     "rustdds",
     "ros2_client",
@@ -49,7 +50,8 @@ impl log::Log for Logger {
     fn enabled(&self, meta: &log::Metadata) -> bool {
         let limit = match is_middleware(meta.target()) {
             true if QUIET_MIDDLEWARE.load(Ordering::Relaxed) => log::LevelFilter::Off,
-            true => log::LevelFilter::Warn,
+            true if self.level >= log::LevelFilter::Debug => log::LevelFilter::Warn,
+            true => log::LevelFilter::Error,
             false => self.level,
         };
         meta.level() <= limit

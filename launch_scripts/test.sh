@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Runs every test of the project on a fresh machine: installs what is missing (the
+# Python test venv, iproute2), checks formatting and lints, builds, checks the CDR
+# goldens against the installed rclpy, then runs all tests inside a private
+# loopback-only network namespace (see DESIGN.md's network rule).
+set -euo pipefail
+repo=$(cd "$(dirname "$0")/.." && pwd)
+cd "$repo"
+export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/auv/target}
+start=$(date +%s)
+step() { echo "== test.sh [$(( $(date +%s) - start ))s] $*" >&2; }
+
+if ! command -v ip >/dev/null || ! command -v unshare >/dev/null; then
+    step "installing iproute2 and util-linux"
+    apt-get update -qq && apt-get install -y -qq iproute2 util-linux >/dev/null
+fi
+step "python venv"
+source launch_scripts/setup_venv.sh
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+step "cargo clippy"
+cargo clippy --workspace --all-targets --quiet -- -D warnings
+step "cargo build (tests)"
+cargo test --workspace --no-run --quiet
+
+step "CDR goldens against rclpy"
+"$AUV_VENV/bin/python" tests/python/gen_cdr_goldens.py --check
+
+step "cargo test (private network namespace)"
+launch_scripts/netns.sh cargo test --workspace --offline "$@"
+step "all tests passed"
