@@ -7,6 +7,7 @@ venv). Each mode prints one JSON line on stdout.
   send N     publish thruster setpoints and DVL twists for the Rust probe to check
   graph      list the Rust node and its topics, get and set its parameters
   ping N     round trips through the Rust probe's pong mode
+  clock N    publish /clock (rosgraph_msgs/Clock) from 0 to N s in 0.1 s steps
 """
 import json
 import sys
@@ -244,6 +245,18 @@ def ping(node, count):
     return {"n": len(rtts), "lost": lost, "median_us": pct(0.5), "p99_us": pct(0.99)}
 
 
+def clock(node, seconds):
+    pub = node.create_publisher(Clock, "/clock", RELIABLE)
+    wait_for(node, lambda: pub.get_subscription_count() > 0, 20)
+    for step in range(int(seconds * 10) + 1):
+        m = Clock()
+        m.clock.sec, m.clock.nanosec = step // 10, (step % 10) * 100_000_000
+        pub.publish(m)
+        rclpy.spin_once(node, timeout_sec=0.01)
+    wait_for(node, lambda: False, 0.5)
+    return {"last_s": seconds}
+
+
 def main():
     mode = sys.argv[1]
     arg = sys.argv[2] if len(sys.argv) > 2 else None
@@ -256,6 +269,8 @@ def main():
             out = send(node, int(arg), rate=10.0)
         elif mode == "graph":
             out = graph(node, arg)
+        elif mode == "clock":
+            out = clock(node, int(arg))
         elif mode == "ping":
             out = ping(node, int(arg))
         else:

@@ -173,3 +173,29 @@ fn ping_pong_latency_rust_rust_and_rust_rclpy() {
         assert_eq!(r["n"], 200, "{r}");
     }
 }
+
+#[test]
+fn sim_time_follows_rosgraph_clock_from_rclpy() {
+    require_private_netns();
+    let domain = fresh_domain();
+    let follower = Guard::spawn(
+        "interop_probe follow_clock",
+        &mut probe(
+            domain,
+            "follow_clock",
+            &["-p", "use_sim_time:=true", "-p", "count:=3"],
+        ),
+    );
+    let clock = Guard::spawn("rclpy clock", &mut python(domain, &["clock", "5"]));
+    let followed = json(
+        "interop_probe follow_clock",
+        &follower.wait(Duration::from_secs(60)),
+    );
+    json("rclpy clock", &clock.wait(Duration::from_secs(60)));
+    assert_eq!(followed["sim"], true);
+    let now = followed["now_ns"].as_i64().unwrap();
+    assert!(
+        (3_000_000_000..=5_000_000_000).contains(&now),
+        "sim time {now} ns"
+    );
+}

@@ -32,6 +32,7 @@ fn main() -> Result<()> {
         "pong" => pong(&mut node)?,
         "ping" => ping(&mut node)?,
         "serve" => serve(&mut node)?,
+        "follow_clock" => follow_clock(&node)?,
         "--help" | "-h" => {
             println!("{USAGE}");
             return Ok(());
@@ -243,4 +244,14 @@ fn serve(node: &mut RosNode) -> Result<serde_json::Value> {
         Ok::<(), anyhow::Error>(())
     });
     Ok(serde_json::json!({ "beats": k, "count": node.param_i64("count")? }))
+}
+
+/// Waits for sim time to reach `count` seconds (run with `-p use_sim_time:=true`).
+fn follow_clock(node: &RosNode) -> Result<serde_json::Value> {
+    let target_ns = node.param_i64("count")? * 1_000_000_000;
+    let clock = node.clock().clone();
+    node.run_until_stopped(clock.sleep_until(target_ns))
+        .context("interrupted")?;
+    log::info!("sim time reached {:?}", clock.now());
+    Ok(serde_json::json!({ "sim": clock.is_sim(), "now_ns": clock.now_nanos() }))
 }
