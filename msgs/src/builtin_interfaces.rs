@@ -34,36 +34,30 @@ fn split_nanos(nanos: i64) -> (i32, u32) {
     (sec as i32, nanos.rem_euclid(NANOS_PER_SEC) as u32)
 }
 
-impl Time {
-    /// From nanoseconds since the epoch (or since sim start).
-    pub fn from_nanos(nanos: i64) -> Time {
-        let (sec, nanosec) = split_nanos(nanos);
-        Time { sec, nanosec }
-    }
+/// Conversions shared by [`Time`] and [`Duration`], which have the same layout.
+macro_rules! nanos_conversions {
+    ($ty:ident) => {
+        impl $ty {
+            /// From signed nanoseconds (since the epoch or sim start, for a time).
+            pub fn from_nanos(nanos: i64) -> $ty {
+                let (sec, nanosec) = split_nanos(nanos);
+                $ty { sec, nanosec }
+            }
 
-    /// Nanoseconds since the epoch (or since sim start).
-    pub fn to_nanos(self) -> i64 {
-        self.sec as i64 * NANOS_PER_SEC + self.nanosec as i64
-    }
+            /// Signed nanoseconds.
+            pub fn to_nanos(self) -> i64 {
+                self.sec as i64 * NANOS_PER_SEC + self.nanosec as i64
+            }
 
-    /// Seconds as a float, for logs and plots. [s]
-    pub fn as_secs_f64(self) -> f64 {
-        self.sec as f64 + self.nanosec as f64 * 1e-9
-    }
+            /// Seconds as a float, for logs and plots. [s]
+            pub fn as_secs_f64(self) -> f64 {
+                self.sec as f64 + self.nanosec as f64 * 1e-9
+            }
+        }
+    };
 }
-
-impl Duration {
-    /// From signed nanoseconds.
-    pub fn from_nanos(nanos: i64) -> Duration {
-        let (sec, nanosec) = split_nanos(nanos);
-        Duration { sec, nanosec }
-    }
-
-    /// Signed nanoseconds.
-    pub fn to_nanos(self) -> i64 {
-        self.sec as i64 * NANOS_PER_SEC + self.nanosec as i64
-    }
-}
+nanos_conversions!(Time);
+nanos_conversions!(Duration);
 
 #[cfg(test)]
 mod tests {
