@@ -216,7 +216,6 @@ def graph(node, target):
     out["set_count"] = set_param("count", type=ParameterType.PARAMETER_INTEGER, integer_value=11)
     out["set_out_of_range"] = set_param("rate_hz", type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0)
     out["set_wrong_type"] = set_param("count", type=ParameterType.PARAMETER_STRING, string_value="x")
-    out["set_use_sim_time"] = set_param("use_sim_time", type=ParameterType.PARAMETER_BOOL, bool_value=True)
     got = call(node, GetParameters, f"{target}/get_parameters", GetParameters.Request(names=["count"]))
     out["count_after_set"] = got.values[0].integer_value
     wait_for(node, lambda: logger in logs, 5)

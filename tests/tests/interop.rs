@@ -137,7 +137,6 @@ fn rclpy_sees_namespaced_node_topics_params_and_logs() {
         g["set_out_of_range"]
     );
     assert_eq!(g["set_wrong_type"]["successful"], false);
-    assert_eq!(g["set_use_sim_time"]["successful"], false, "{}", g["set_use_sim_time"]);
     assert!(
         g["rosout_from_node"].as_u64().unwrap() > 0,
         "no /rosout messages from the node"

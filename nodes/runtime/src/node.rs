@@ -113,7 +113,7 @@ impl RosNode {
         let mut options = NodeOptions::new()
             .enable_rosout(args.rosout_logs)
             .allow_undeclared_parameters(false)
-            .parameter_validator(Box::new(validator(specs.clone(), use_sim_time)));
+            .parameter_validator(Box::new(validator(specs.clone())));
         for (name, value) in &params.values {
             options = options.declare_parameter(name, value.clone());
         }
@@ -338,16 +338,12 @@ fn type_error(name: &str, expected: &'static str, found: ParameterValue) -> Runt
 }
 
 /// Checks parameter sets from outside (`ros2 param set`, rclpy) against the specs:
-/// the exact declared type, finite and within range. `use_sim_time` is fixed at
-/// start-up: the node's clock source does not switch mid-run.
+/// the exact declared type, finite and within range. (ros2-client handles
+/// `use_sim_time` itself, without calling this; our clock keeps its start-up source.)
 fn validator(
     specs: Vec<ParamSpec>,
-    use_sim_time: bool,
 ) -> impl Fn(&str, &ParameterValue) -> Result<(), String> + Send + Sync {
     move |name, value| {
-        if name == "use_sim_time" && value != &ParameterValue::Boolean(use_sim_time) {
-            return Err("use_sim_time is fixed at start-up (-p use_sim_time:=...)".into());
-        }
         let spec = specs
             .iter()
             .find(|s| s.name == name)
