@@ -43,8 +43,8 @@ impl NodeClock {
         !self.inner.sim || self.inner.received.load(Ordering::SeqCst)
     }
 
-    /// Records a /clock sample. Time never runs backwards except on a reset to an
-    /// earlier time, which a simulator restart or a looping bag legitimately does.
+    /// Records a /clock sample as the current time. An earlier time is taken as is:
+    /// a simulator restart or a looping bag legitimately sends one.
     pub fn set_sim_time(&self, t: Time) {
         self.inner.sim_nanos.store(t.to_nanos(), Ordering::SeqCst);
         self.inner.received.store(true, Ordering::SeqCst);
@@ -61,9 +61,7 @@ impl NodeClock {
         if self.inner.sim {
             self.inner.sim_nanos.load(Ordering::SeqCst)
         } else {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.as_nanos() as i64)
+            wall_nanos()
         }
     }
 
@@ -85,6 +83,13 @@ impl NodeClock {
             listener.await;
         }
     }
+}
+
+/// Wall-clock nanoseconds since the Unix epoch (0 if the system clock is before it).
+pub fn wall_nanos() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as i64)
 }
 
 #[cfg(test)]

@@ -1,7 +1,8 @@
 //! Logging through the `log` facade, to stderr in rclpy's format and to /rosout
 //! (rcl_interfaces/Log), so `ros2 topic echo /rosout` and rqt see our nodes' logs.
 
-use crate::clock::NodeClock;
+use crate::clock::{NodeClock, wall_nanos};
+use auv_msgs::builtin_interfaces::Time;
 use ros2_client::ros2::LogLevel;
 use ros2_client::rosout::{NodeLoggingHandle, RosoutRaw};
 use std::cell::Cell;
@@ -62,7 +63,7 @@ impl log::Log for Logger {
             return;
         }
         let rosout = self.rosout.get();
-        let stamp = rosout.map_or_else(|| NodeClock::new(false).now(), |r| r.clock.now());
+        let stamp = rosout.map_or_else(|| Time::from_nanos(wall_nanos()), |r| r.clock.now());
         let name = rosout.map_or("", |r| r.logger_name.as_str());
         if self.stderr {
             let level = record.level().to_string();

@@ -244,11 +244,10 @@ impl RosNode {
 
     /// Current value of a declared parameter (it may have been set at run time).
     pub fn param(&self, name: &str) -> Result<ParameterValue, RuntimeError> {
-        if !self.specs.iter().any(|s| s.name == name) {
-            return Err(crate::ParamError::Undeclared(name.to_owned()).into());
-        }
-        self.node
-            .get_parameter(name)
+        let declared = self.specs.iter().any(|s| s.name == name);
+        declared
+            .then(|| self.node.get_parameter(name))
+            .flatten()
             .ok_or_else(|| crate::ParamError::Undeclared(name.to_owned()).into())
     }
 
