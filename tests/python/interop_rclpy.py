@@ -8,6 +8,10 @@ venv). Each mode prints one JSON line on stdout.
   graph      list the Rust node and its topics, get and set its parameters
   ping N     round trips through the Rust probe's pong mode
   clock N    publish /clock (rosgraph_msgs/Clock) from 0 to N s in 0.1 s steps
+  trigger N SERVICE
+             call std_srvs/Trigger SERVICE N times with one client, time each call
+  trigger_server N
+             serve ~/trigger (std_srvs/Trigger) for N calls, answering "call k"
 """
 import json
 import sys
@@ -257,6 +261,47 @@ def clock(node, seconds):
     return {"last_s": seconds}
 
 
+def trigger(node, count, name):
+    from std_srvs.srv import Trigger
+    cli = node.create_client(Trigger, name)
+    t0 = time.perf_counter()
+    if not cli.wait_for_service(timeout_sec=20.0):
+        return {"error": f"service {name} not available"}
+    matched_s = time.perf_counter() - t0
+    types = dict(node.get_service_names_and_types()).get(name)
+    rtts, replies, lost = [], [], 0
+    for _ in range(count):
+        t0 = time.perf_counter()
+        fut = cli.call_async(Trigger.Request())
+        rclpy.spin_until_future_complete(node, fut, timeout_sec=5.0)
+        if not fut.done():
+            cli.remove_pending_request(fut)
+            lost += 1
+            continue
+        rtts.append((time.perf_counter() - t0) * 1e6)
+        r = fut.result()
+        replies.append([r.success, r.message])
+    first = rtts[0] if rtts else None
+    rtts.sort()
+    pct = lambda p: rtts[round((len(rtts) - 1) * p)] if rtts else None
+    return {"calls": count, "lost": lost, "replies": replies, "matched_s": matched_s, "types": types,
+            "first_us": first, "median_us": pct(0.5), "p99_us": pct(0.99), "max_us": pct(1.0)}
+
+
+def trigger_server(node, count):
+    from std_srvs.srv import Trigger
+    served = [0]
+
+    def answer(_request, response):
+        served[0] += 1
+        response.success, response.message = True, f"call {served[0]}"
+        return response
+    srv = node.create_service(Trigger, "~/trigger", answer)
+    wait_for(node, lambda: served[0] >= count, 60)
+    wait_for(node, lambda: False, 0.5)  # the last response is still being sent
+    return {"service": srv.service_name, "served": served[0]}
+
+
 def main():
     mode = sys.argv[1]
     arg = sys.argv[2] if len(sys.argv) > 2 else None
@@ -273,6 +318,10 @@ def main():
             out = clock(node, int(arg))
         elif mode == "ping":
             out = ping(node, int(arg))
+        elif mode == "trigger":
+            out = trigger(node, int(arg), sys.argv[3])
+        elif mode == "trigger_server":
+            out = trigger_server(node, int(arg))
         else:
             raise SystemExit(f"unknown mode {mode}")
         print(json.dumps(out))

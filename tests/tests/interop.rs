@@ -199,3 +199,177 @@ fn sim_time_follows_rosgraph_clock_from_rclpy() {
         "sim time {now} ns"
     );
 }
+
+/// The replies a Trigger client got, as `[success, message]` pairs, must be
+/// `call 1..=count` in order, all successful.
+fn assert_trigger_replies(replies: &Value, count: usize) {
+    let expected: Vec<Value> = (1..=count)
+        .map(|k| serde_json::json!([true, format!("call {k}")]))
+        .collect();
+    assert_eq!(replies, &Value::Array(expected), "wrong replies");
+}
+
+#[test]
+fn rclpy_calls_rust_trigger_server() {
+    require_private_netns();
+    let domain = fresh_domain();
+    let count = 50;
+    let server = Guard::spawn(
+        "interop_probe trigger_server",
+        &mut probe(
+            domain,
+            "trigger_server",
+            &["-p", &format!("count:={count}"), "-p", "wait_s:=60.0"],
+        ),
+    );
+    let client = Guard::spawn(
+        "rclpy trigger",
+        &mut python(
+            domain,
+            &["trigger", &count.to_string(), "/interop_probe/trigger"],
+        ),
+    );
+    let called = json("rclpy trigger", &client.wait(Duration::from_secs(90)));
+    let served = json(
+        "interop_probe trigger_server",
+        &server.wait(Duration::from_secs(30)),
+    );
+    let mut timings = called.clone();
+    timings.as_object_mut().unwrap().remove("replies");
+    eprintln!("rclpy -> Rust Trigger server: client {timings}; server {served}");
+    assert_eq!(called["lost"], 0, "{called}");
+    assert_trigger_replies(&called["replies"], count);
+    assert_eq!(served["served"], count);
+    assert_eq!(served["service"], "/interop_probe/trigger");
+    assert_eq!(
+        called["types"],
+        serde_json::json!(["std_srvs/srv/Trigger"]),
+        "type rclpy lists for the service"
+    );
+}
+
+/// Rust client against a Rust server that polls once per millisecond (the
+/// simulator's pattern), then against an rclpy server.
+#[test]
+fn rust_client_calls_polling_rust_server_and_rclpy_server() {
+    require_private_netns();
+    let count = 50;
+    let client_args = |target: &str| {
+        vec![
+            "-r".to_owned(),
+            "__node:=trigger_client".to_owned(),
+            "-r".to_owned(),
+            format!("trigger:={target}"),
+            "-p".to_owned(),
+            format!("count:={count}"),
+            "-p".to_owned(),
+            "wait_s:=30.0".to_owned(),
+        ]
+    };
+    let run_client = |domain: u16, target: &str| {
+        let args = client_args(target);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let client = Guard::spawn(
+            "interop_probe trigger_client",
+            &mut probe(domain, "trigger_client", &args),
+        );
+        json(
+            "interop_probe trigger_client",
+            &client.wait(Duration::from_secs(60)),
+        )
+    };
+
+    let domain = fresh_domain();
+    let server = Guard::spawn(
+        "interop_probe trigger_server poll",
+        &mut probe(
+            domain,
+            "trigger_server",
+            &[
+                "-p",
+                &format!("count:={count}"),
+                "-p",
+                "poll:=true",
+                "-p",
+                "wait_s:=60.0",
+            ],
+        ),
+    );
+    let rust = run_client(domain, "/interop_probe/trigger");
+    let served = json(
+        "interop_probe trigger_server poll",
+        &server.wait(Duration::from_secs(30)),
+    );
+    eprintln!("Rust -> Rust (polling) Trigger: client {rust}; server {served}");
+    assert_eq!(rust["bad"], serde_json::json!([]), "{rust}");
+    assert_eq!(rust["calls"], count);
+    assert_eq!(rust["service"], "/interop_probe/trigger");
+    assert_eq!(served["served"], count);
+    assert_eq!(served["poll"], true);
+
+    let domain = fresh_domain();
+    let py_server = Guard::spawn(
+        "rclpy trigger_server",
+        &mut python(domain, &["trigger_server", &count.to_string()]),
+    );
+    let py = run_client(domain, "/interop_rclpy/trigger");
+    let py_served = json(
+        "rclpy trigger_server",
+        &py_server.wait(Duration::from_secs(30)),
+    );
+    eprintln!("Rust -> rclpy Trigger: client {py}; server {py_served}");
+    assert_eq!(py["bad"], serde_json::json!([]), "{py}");
+    assert_eq!(py["calls"], count);
+    assert_eq!(py_served["served"], count);
+}
+
+/// Without a server, waiting and calling fail with errors naming the service, in
+/// about the time allowed, rather than hanging.
+#[test]
+fn service_calls_without_server_fail_in_time_naming_the_service() {
+    require_private_netns();
+    let cases = [
+        (
+            "wait_s:=1.0",
+            "service /nobody/trigger: no server matched within 1s",
+        ),
+        (
+            "wait_s:=0.0",
+            "service /nobody/trigger: no response within 500ms",
+        ),
+    ];
+    for (wait, needle) in cases {
+        let domain = fresh_domain();
+        let started = std::time::Instant::now();
+        let client = Guard::spawn(
+            "interop_probe trigger_client",
+            &mut probe(
+                domain,
+                "trigger_client",
+                &[
+                    "-r",
+                    "trigger:=/nobody/trigger",
+                    "-p",
+                    wait,
+                    "-p",
+                    "call_timeout_s:=0.5",
+                ],
+            ),
+        );
+        let out = client.wait(Duration::from_secs(20));
+        let elapsed = started.elapsed();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success(),
+            "{}",
+            describe("trigger_client", &out)
+        );
+        assert!(
+            stderr.contains(needle),
+            "expected {needle:?}\n{}",
+            describe("trigger_client", &out)
+        );
+        eprintln!("{wait}: failed after {elapsed:?} with {needle:?}");
+        assert!(elapsed < Duration::from_secs(10), "took {elapsed:?}");
+    }
+}

@@ -1,7 +1,8 @@
 //! What every node process of the AUV stack needs, in one place: ROS 2 argument and
 //! parameter conventions, domain and loopback-only discovery from the environment,
-//! QoS presets, sim time from /clock, logging to stderr and /rosout, and clean
-//! shutdown on SIGINT/SIGTERM. Node binaries are thin shells over a library plus this.
+//! QoS presets, sim time from /clock, logging to stderr and /rosout, service servers
+//! and clients, and clean shutdown on SIGINT/SIGTERM. Node binaries are thin shells
+//! over a library plus this.
 
 pub mod args;
 pub mod clock;
@@ -11,6 +12,7 @@ pub mod names;
 mod node;
 pub mod params;
 pub mod qos;
+mod service;
 pub mod shutdown;
 
 pub use args::{ArgsError, RosArgs};
@@ -20,9 +22,10 @@ pub use names::NameError;
 pub use node::{NodeConfig, Publisher, RosNode, Subscriber};
 pub use params::{ParamError, ParamSpec};
 pub use ros2_client::{ParameterValue, QosProfile};
+pub use service::{RequestId, RosService, ServiceClient, ServiceServer};
 pub use shutdown::Shutdown;
 
-/// Why a node could not start or a topic operation failed.
+/// Why a node could not start or a topic or service operation failed.
 #[derive(Debug, thiserror::Error)]
 pub enum RuntimeError {
     #[error("command line: {0}")]
@@ -44,6 +47,22 @@ pub enum RuntimeError {
         topic: String,
         type_name: &'static str,
         reason: String,
+    },
+    #[error("service {service}: {action}: {reason}")]
+    Service {
+        service: String,
+        action: &'static str,
+        reason: String,
+    },
+    #[error("service {service}: no server matched within {waited:?}")]
+    ServiceUnavailable {
+        service: String,
+        waited: std::time::Duration,
+    },
+    #[error("service {service}: no response within {timeout:?}")]
+    ServiceTimeout {
+        service: String,
+        timeout: std::time::Duration,
     },
 }
 

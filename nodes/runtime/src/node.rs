@@ -203,6 +203,15 @@ impl RosNode {
         Ok(node.create_topic(&ros_name, type_name, qos)?)
     }
 
+    /// The ros2-client node, for the service module (servers, clients, matching).
+    pub(crate) fn ros_node(&self) -> &ros2_client::Node {
+        &self.node
+    }
+
+    pub(crate) fn ros_node_mut(&mut self) -> &mut ros2_client::Node {
+        &mut self.node
+    }
+
     /// The absolute name `name` resolves to in this node, after remapping.
     pub fn resolve_topic(&self, name: &str) -> Result<String, RuntimeError> {
         Ok(resolve(

@@ -2,17 +2,20 @@
 //! `auv_tests::payloads`, checks what rclpy publishes to it, answers or sends pings.
 //!
 //! Usage: interop_probe MODE [--ros-args ...], MODE one of publish, subscribe, pong,
-//! ping, serve. Prints one JSON summary line on stdout.
+//! ping, serve, follow_clock, trigger_server, trigger_client. Prints one JSON summary
+//! line on stdout.
 
 use anyhow::{Context, Result, bail};
 use auv_msgs::RosMessage;
 use auv_msgs::std_msgs::{Float64MultiArray, UInt32};
+use auv_msgs::std_srvs::{Trigger, TriggerRequest, TriggerResponse};
 use auv_runtime::{NodeConfig, ParamSpec, Publisher, RosNode, qos};
 use auv_tests::payloads;
 use std::time::{Duration, Instant};
 
-const USAGE: &str =
-    "usage: interop_probe publish|subscribe|pong|ping|serve [--ros-args -p count:=N -p rate_hz:=R]";
+const USAGE: &str = "usage: interop_probe \
+publish|subscribe|pong|ping|serve|follow_clock|trigger_server|trigger_client \
+[--ros-args -p count:=N -p rate_hz:=R -p wait_s:=S -p poll:=B -p call_timeout_s:=T]";
 
 fn main() -> Result<()> {
     let mut node = RosNode::from_env(NodeConfig {
@@ -23,6 +26,13 @@ fn main() -> Result<()> {
                 .range(1.0, 1e6),
             ParamSpec::double("rate_hz", 10.0, "publish rate [Hz]").range(0.1, 1000.0),
             ParamSpec::double("wait_s", 20.0, "how long to wait for peers [s]").range(0.0, 600.0),
+            ParamSpec::bool(
+                "poll",
+                false,
+                "trigger_server: poll between 1 ms sleeps instead of awaiting",
+            ),
+            ParamSpec::double("call_timeout_s", 2.0, "trigger_client: limit per call [s]")
+                .range(0.001, 600.0),
         ],
     })?;
     let mode = node.user_args().first().cloned().unwrap_or_default();
@@ -33,6 +43,8 @@ fn main() -> Result<()> {
         "ping" => ping(&mut node)?,
         "serve" => serve(&mut node)?,
         "follow_clock" => follow_clock(&node)?,
+        "trigger_server" => trigger_server(&mut node)?,
+        "trigger_client" => trigger_client(&mut node)?,
         "--help" | "-h" => {
             println!("{USAGE}");
             return Ok(());
@@ -219,15 +231,18 @@ fn ping(node: &mut RosNode) -> Result<serde_json::Value> {
     })
     .context("interrupted")??;
     rtts_us.sort_by(f64::total_cmp);
-    let pct = |p: f64| {
-        rtts_us
-            .get(((rtts_us.len() as f64 - 1.0) * p).round() as usize)
-            .copied()
-            .unwrap_or(f64::NAN)
-    };
+    let pct = |p| percentile(&rtts_us, p);
     Ok(
         serde_json::json!({ "n": rtts_us.len(), "lost": lost, "median_us": pct(0.5), "p99_us": pct(0.99) }),
     )
+}
+
+/// The `p` quantile (0..=1) of sorted values, NaN when there are none.
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    sorted
+        .get(((sorted.len() as f64 - 1.0) * p).round() as usize)
+        .copied()
+        .unwrap_or(f64::NAN)
 }
 
 fn serve(node: &mut RosNode) -> Result<serde_json::Value> {
@@ -254,4 +269,94 @@ fn follow_clock(node: &RosNode) -> Result<serde_json::Value> {
         .context("interrupted")?;
     log::info!("sim time reached {:?}", clock.now());
     Ok(serde_json::json!({ "sim": clock.is_sim(), "now_ns": clock.now_nanos() }))
+}
+
+/// Serves `~/trigger` (std_srvs/Trigger) for `count` calls, answering the k-th with
+/// success and "call k". `-p poll:=true` polls between 1 ms sleeps, as a fixed-rate
+/// control loop would; otherwise it awaits each request. Gives up after `wait_s`.
+fn trigger_server(node: &mut RosNode) -> Result<serde_json::Value> {
+    let server = node.service_server::<Trigger>("~/trigger")?;
+    let count = node.param_i64("count")? as u32;
+    let poll = node.param_bool("poll")?;
+    let deadline = Instant::now() + Duration::from_secs_f64(node.param_f64("wait_s")?);
+    let mut served = 0u32;
+    let mut answer = |_: TriggerRequest| {
+        served += 1;
+        TriggerResponse {
+            success: true,
+            message: format!("call {served}"),
+        }
+    };
+    let mut polls = 0u64;
+    if poll {
+        let mut done = 0;
+        while done < count && Instant::now() < deadline && !node.stop().is_requested() {
+            polls += 1;
+            match server.serve_pending(&mut answer)? {
+                0 => std::thread::sleep(Duration::from_millis(1)),
+                n => done += n as u32,
+            }
+        }
+    } else {
+        node.run_until_stopped(async {
+            for _ in 0..count {
+                let serve = async { Some(server.serve_one(&mut answer).await) };
+                let give_up = async {
+                    smol::Timer::at(deadline).await;
+                    None
+                };
+                match smol::future::or(serve, give_up).await {
+                    Some(result) => result?,
+                    None => break,
+                }
+            }
+            Ok::<(), anyhow::Error>(())
+        })
+        .transpose()?;
+    }
+    // The last response is only queued: dropping the server with this function's
+    // scope, before main's linger, would drop it unsent (a client timeout).
+    std::thread::sleep(Duration::from_millis(500));
+    Ok(serde_json::json!({
+        "service": server.service(), "served": served, "poll": poll, "polls": polls,
+    }))
+}
+
+/// Calls service `trigger` (remap it to the server's name) `count` times, one at a
+/// time, checking the k-th answer is "call k". Waits up to `wait_s` for the server
+/// first (`wait_s:=0` calls at once, to show a call timing out).
+fn trigger_client(node: &mut RosNode) -> Result<serde_json::Value> {
+    let mut client = node.service_client::<Trigger>("trigger")?;
+    let wait = Duration::from_secs_f64(node.param_f64("wait_s")?);
+    let timeout = Duration::from_secs_f64(node.param_f64("call_timeout_s")?);
+    let count = node.param_i64("count")? as u32;
+    let (mut rtts_us, mut bad) = (Vec::new(), Vec::new());
+    let n: &RosNode = node;
+    let waited = Instant::now();
+    n.run_until_stopped(async {
+        if !wait.is_zero() {
+            client.wait_for_service(n, wait).await?;
+        }
+        log::info!("{} matched after {:?}", client.service(), waited.elapsed());
+        for k in 1..=count {
+            let sent = Instant::now();
+            let response = client
+                .call(TriggerRequest::default(), timeout)
+                .await
+                .with_context(|| format!("call {k} of {count}"))?;
+            rtts_us.push(sent.elapsed().as_secs_f64() * 1e6);
+            if !(response.success && response.message == format!("call {k}")) {
+                bad.push(format!("call {k}: {response:?}"));
+            }
+        }
+        Ok::<(), anyhow::Error>(())
+    })
+    .context("interrupted")??;
+    let first_us = rtts_us.first().copied().unwrap_or(f64::NAN);
+    rtts_us.sort_by(f64::total_cmp);
+    let pct = |p| percentile(&rtts_us, p);
+    Ok(serde_json::json!({
+        "service": client.service(), "calls": rtts_us.len(), "bad": bad,
+        "first_us": first_us, "median_us": pct(0.5), "p99_us": pct(0.99), "max_us": pct(1.0),
+    }))
 }
