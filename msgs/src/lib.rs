@@ -15,6 +15,7 @@ pub mod nav_msgs;
 pub mod rosgraph_msgs;
 pub mod schema;
 pub mod sensor_msgs;
+pub mod setpoints;
 pub mod std_msgs;
 pub mod std_srvs;
 pub mod tf2_msgs;

@@ -1,0 +1,167 @@
+//! The simulator's state as the ROS messages girona_sim publishes (REP-103: world ENU,
+//! body FLU), and commands from ROS messages. Plain data: no DDS here.
+
+use crate::episode::{Event, EventKind};
+use crate::frames;
+use crate::simulator::Simulator;
+use auv_msgs::auv::EpisodeEvent;
+use auv_msgs::builtin_interfaces::Time;
+use auv_msgs::geometry_msgs::{
+    Point, Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist, TwistStamped,
+    TwistWithCovariance, Vector3, WrenchStamped,
+};
+use auv_msgs::nav_msgs::Odometry;
+use auv_msgs::rosgraph_msgs::Clock;
+use auv_msgs::sensor_msgs::Imu;
+use auv_msgs::std_msgs::Header;
+use auv_msgs::tf2_msgs::TFMessage;
+use nalgebra as na;
+
+/// Frame ids of one vehicle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frames {
+    /// The world frame, ENU.
+    pub world: String,
+    /// The body frame, FLU.
+    pub base_link: String,
+}
+
+impl Frames {
+    /// `world` and `<robot>/base_link`.
+    pub fn for_robot(robot: &str) -> Frames {
+        Frames {
+            world: "world".into(),
+            base_link: format!("{robot}/base_link"),
+        }
+    }
+}
+
+pub fn stamp(time_ns: u64) -> Time {
+    Time::from_nanos(time_ns as i64)
+}
+
+fn vector(v: &na::Vector3<f64>) -> Vector3 {
+    Vector3 {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+fn quaternion(q: &na::UnitQuaternion<f64>) -> Quaternion {
+    Quaternion {
+        x: q.i,
+        y: q.j,
+        z: q.k,
+        w: q.w,
+    }
+}
+
+fn twist(sim: &Simulator) -> Twist {
+    let t = sim.twist_flu();
+    Twist {
+        linear: vector(&t.fixed_rows::<3>(0).into_owned()),
+        angular: vector(&t.fixed_rows::<3>(3).into_owned()),
+    }
+}
+
+fn header(sim: &Simulator, frame: &str) -> Header {
+    Header::new(stamp(sim.time_ns()), frame)
+}
+
+/// Ground truth: pose of base_link in world, twist in base_link (REP-105).
+pub fn odometry(sim: &Simulator, frames: &Frames) -> Odometry {
+    let p = sim.position_enu();
+    Odometry {
+        header: header(sim, &frames.world),
+        child_frame_id: frames.base_link.clone(),
+        pose: PoseWithCovariance {
+            pose: Pose {
+                position: Point {
+                    x: p.x,
+                    y: p.y,
+                    z: p.z,
+                },
+                orientation: quaternion(&sim.attitude_enu()),
+            },
+            covariance: [0.0; 36],
+        },
+        twist: TwistWithCovariance {
+            twist: twist(sim),
+            covariance: [0.0; 36],
+        },
+    }
+}
+
+/// Body velocities (u, v, w, p, q, r) in base_link, as a DVL plus gyro report them.
+pub fn dvl(sim: &Simulator, frames: &Frames) -> TwistStamped {
+    TwistStamped {
+        header: header(sim, &frames.base_link),
+        twist: twist(sim),
+    }
+}
+
+/// Orientation (base_link in world), angular velocity and specific force.
+pub fn imu(sim: &Simulator, frames: &Frames) -> Imu {
+    let t = sim.twist_flu();
+    Imu {
+        header: header(sim, &frames.base_link),
+        orientation: quaternion(&sim.attitude_enu()),
+        orientation_covariance: [0.0; 9],
+        angular_velocity: vector(&t.fixed_rows::<3>(3).into_owned()),
+        angular_velocity_covariance: [0.0; 9],
+        linear_acceleration: vector(&sim.specific_force_flu()),
+        linear_acceleration_covariance: [0.0; 9],
+    }
+}
+
+/// world -> base_link.
+pub fn tf(sim: &Simulator, frames: &Frames) -> TFMessage {
+    let p = sim.position_enu();
+    TFMessage {
+        transforms: vec![TransformStamped {
+            header: header(sim, &frames.world),
+            child_frame_id: frames.base_link.clone(),
+            transform: Transform {
+                translation: vector(&p),
+                rotation: quaternion(&sim.attitude_enu()),
+            },
+        }],
+    }
+}
+
+pub fn clock(sim: &Simulator) -> Clock {
+    Clock {
+        clock: stamp(sim.time_ns()),
+    }
+}
+
+pub fn event(e: &Event, frames: &Frames) -> EpisodeEvent {
+    EpisodeEvent {
+        header: Header::new(stamp(e.time_ns), &frames.world),
+        kind: match e.kind {
+            EventKind::Reset => EpisodeEvent::RESET,
+            EventKind::WaypointReached => EpisodeEvent::WAYPOINT_REACHED,
+            EventKind::Collision => EpisodeEvent::COLLISION,
+            EventKind::Timeout => EpisodeEvent::TIMEOUT,
+            EventKind::Done => EpisodeEvent::DONE,
+        },
+        waypoint_index: e.waypoint_index,
+        episode_id: e.episode_id,
+    }
+}
+
+/// A base_link (FLU) wrench as the dynamics' body FRD wrench.
+pub fn wrench_frd(msg: &WrenchStamped) -> na::Vector6<f64> {
+    let f = frames::swap_flu_frd(&na::Vector3::new(
+        msg.wrench.force.x,
+        msg.wrench.force.y,
+        msg.wrench.force.z,
+    ));
+    let m = frames::swap_flu_frd(&na::Vector3::new(
+        msg.wrench.torque.x,
+        msg.wrench.torque.y,
+        msg.wrench.torque.z,
+    ));
+    na::Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
+}

@@ -1,0 +1,174 @@
+//! The world of one episode: an obstacle field with waypoints, or a seabed with a
+//! pipeline. Built from the scenario's [`WorldSpec`] and the episode seed (a generated
+//! maze is new every episode).
+
+use crate::SimError;
+use crate::geometry::{Obstacle, ObstacleIndex};
+use crate::maze;
+use crate::scenario::{PipeSpec, WorldSpec};
+use nalgebra::Vector2;
+
+/// An obstacle field with waypoints to visit in order.
+#[derive(Debug, Clone)]
+pub struct ObstacleField {
+    pub index: ObstacleIndex,
+    /// Waypoints (x, y) in world ENU, m.
+    pub waypoints_m: Vec<[f64; 2]>,
+    pub arrival_radius_m: f64,
+}
+
+/// A pipeline lying on a flat seabed.
+#[derive(Debug, Clone)]
+pub struct PipelineField {
+    pub seabed_depth_m: f64,
+    pub pipe: PipeSpec,
+}
+
+/// Where a point is relative to a pipeline's centre line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PipeRelation {
+    /// Distance along the pipe from its first point to the closest point, m.
+    pub along_m: f64,
+    /// Horizontal distance to the centre line, m.
+    pub distance_m: f64,
+    /// Distance beyond the last point along the last segment (0 before it), m.
+    pub past_end_m: f64,
+}
+
+impl PipelineField {
+    /// Total centre-line length, m.
+    pub fn length_m(&self) -> f64 {
+        self.pipe
+            .points_m
+            .windows(2)
+            .map(|w| (Vector2::from(w[1]) - Vector2::from(w[0])).norm())
+            .sum()
+    }
+
+    /// The point (x, y) relative to the centre line.
+    pub fn relate(&self, p: [f64; 2]) -> PipeRelation {
+        let p = Vector2::from(p);
+        let mut best = (f64::INFINITY, 0.0);
+        let mut start_along = 0.0;
+        let mut past_end_m = 0.0;
+        let n = self.pipe.points_m.len();
+        for (k, w) in self.pipe.points_m.windows(2).enumerate() {
+            let (a, b) = (Vector2::from(w[0]), Vector2::from(w[1]));
+            let ab = b - a;
+            let len = ab.norm();
+            let t = (p - a).dot(&ab) / (len * len);
+            let closest = a + ab * t.clamp(0.0, 1.0);
+            let d = (p - closest).norm();
+            if d < best.0 {
+                best = (d, start_along + len * t.clamp(0.0, 1.0));
+            }
+            if k + 2 == n {
+                past_end_m = ((t - 1.0) * len).max(0.0);
+            }
+            start_along += len;
+        }
+        PipeRelation {
+            along_m: best.1,
+            distance_m: best.0,
+            past_end_m,
+        }
+    }
+}
+
+/// The world of one episode.
+#[derive(Debug, Clone)]
+pub enum World {
+    Obstacles(ObstacleField),
+    Pipeline(PipelineField),
+}
+
+/// A world plus the start pose a generated maze chose.
+pub struct Layout {
+    pub world: World,
+    /// (x, y) m and ENU yaw rad, when the world chose them.
+    pub start: Option<([f64; 2], f64)>,
+}
+
+impl World {
+    /// The world for an episode seeded with `seed`.
+    pub fn build(spec: &WorldSpec, seed: u64) -> Result<Layout, SimError> {
+        let field = |obstacles: Vec<Obstacle>, waypoints_m, arrival_radius_m| {
+            Ok::<_, SimError>(World::Obstacles(ObstacleField {
+                index: ObstacleIndex::new(obstacles)
+                    .map_err(|e| SimError::Scenario(format!("world obstacles: {e}")))?,
+                waypoints_m,
+                arrival_radius_m,
+            }))
+        };
+        Ok(match spec {
+            WorldSpec::Maze {
+                obstacles,
+                waypoints_m,
+                arrival_radius_m,
+            } => Layout {
+                world: field(obstacles.clone(), waypoints_m.clone(), *arrival_radius_m)?,
+                start: None,
+            },
+            WorldSpec::GeneratedMaze {
+                generator,
+                arrival_radius_m,
+            } => {
+                let m = maze::generate(generator, seed).map_err(|e| {
+                    SimError::Scenario(format!("maze generator (seed {seed}): {e}"))
+                })?;
+                Layout {
+                    world: field(m.obstacles, m.waypoints, *arrival_radius_m)?,
+                    start: Some((m.start_m, m.start_heading_rad)),
+                }
+            }
+            WorldSpec::Pipeline {
+                seabed_depth_m,
+                pipe,
+            } => Layout {
+                world: World::Pipeline(PipelineField {
+                    seabed_depth_m: *seabed_depth_m,
+                    pipe: pipe.clone(),
+                }),
+                start: None,
+            },
+        })
+    }
+
+    /// The waypoints of an obstacle field (none for a pipeline).
+    pub fn waypoints(&self) -> &[[f64; 2]] {
+        match self {
+            World::Obstacles(f) => &f.waypoints_m,
+            World::Pipeline(_) => &[],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pipe(points: Vec<[f64; 2]>) -> PipelineField {
+        PipelineField {
+            seabed_depth_m: 10.0,
+            pipe: PipeSpec {
+                points_m: points,
+                diameter_m: 0.5,
+                color_rgb: [0.8, 0.6, 0.1],
+                burial_fraction: 0.0,
+            },
+        }
+    }
+
+    #[test]
+    fn relation_to_a_bent_pipe() {
+        let f = pipe(vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]]);
+        assert_eq!(f.length_m(), 20.0);
+        let r = f.relate([4.0, 1.5]);
+        assert_eq!((r.along_m, r.distance_m, r.past_end_m), (4.0, 1.5, 0.0));
+        let r = f.relate([11.0, 5.0]);
+        assert_eq!((r.along_m, r.distance_m), (15.0, 1.0));
+        let r = f.relate([10.0, 12.0]);
+        assert_eq!((r.along_m, r.distance_m), (20.0, 2.0));
+        assert!((r.past_end_m - 2.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,70 @@
+# Girona 500 AUV (University of Girona), as UWSim models it. Default vehicle.
+#
+# Sources:
+# - Rigid body, added mass, damping, buoyancy, thruster gain/lag/coefficient:
+#   UWSim, underwater_vehicle_dynamics/config/dynamics_g500.yaml
+#   (github.com/uji-ros-pkg/underwater_simulation), the simulator the paper's authors
+#   (Wu et al., IROS 2019) trained in.
+# - Thruster placement: UWSim's allocation matrix uses lever arms of 0.4 m for the
+#   surge pair (yaw) and 0.35 m for the heave pair (pitch), and no cross couplings;
+#   the positions below reproduce exactly that matrix. (Stonefish's positions are in
+#   girona500_stonefish.yaml.)
+# - Hull footprint: 1.5 m long, 1.0 m wide (Ribas et al., "Girona 500 AUV: from
+#   survey to intervention", IEEE/ASME Trans. Mechatronics 17(1), 2012).
+#
+# Body frame: Fossen's FRD (x forward, y starboard, z down), origin at the body
+# origin; SI units. The thruster order is the order of thrusters/setpoints.
+name: girona500
+mass_kg: 98.0
+center_of_gravity_m: [0.0, 0.0, 0.05]   # 5 cm below the centre of buoyancy: self-righting
+center_of_buoyancy_m: [0.0, 0.0, 0.0]
+# About the body origin, as UWSim uses it.
+inertia_kg_m2:
+  - [8.0, 0.0, 0.0]
+  - [0.0, 8.0, 0.0]
+  - [0.0, 0.0, 8.0]
+added_mass: [49.0, 49.0, 49.0, 0.0, 0.0, 0.0]
+linear_damping: [0.0, 0.0, 0.0, 130.0, 130.0, 130.0]
+quadratic_damping: [148.0, 148.0, 148.0, 180.0, 180.0, 180.0]
+# UWSim: a sphere of radius 0.286 m in fresh water, 97.99 kg displaced: neutral to
+# 0.01 % (0.1 N net weight).
+buoyancy:
+  sphere_radius_m: 0.286
+  water_density_kg_m3: 1000.0
+gravity_m_s2: 9.81
+hull:
+  length_m: 1.5
+  width_m: 1.0
+# Setpoint in [-1, 1] x 1500 -> propeller speed n (lag 0.2 s) -> thrust
+# 6.835e-5 |n| n: 153.8 N at full setpoint.
+thrusters:
+  - name: surge_port
+    position_m: [0.0, -0.4, 0.0]
+    direction: [1.0, 0.0, 0.0]
+    setpoint_gain: 1500.0
+    time_constant_s: 0.2
+    thrust_coefficient: 6.835e-5
+  - name: surge_starboard
+    position_m: [0.0, 0.4, 0.0]
+    direction: [1.0, 0.0, 0.0]
+    setpoint_gain: 1500.0
+    time_constant_s: 0.2
+    thrust_coefficient: 6.835e-5
+  - name: heave_bow
+    position_m: [0.35, 0.0, 0.0]
+    direction: [0.0, 0.0, 1.0]      # positive setpoint pushes down (dive)
+    setpoint_gain: 1500.0
+    time_constant_s: 0.2
+    thrust_coefficient: 6.835e-5
+  - name: heave_stern
+    position_m: [-0.35, 0.0, 0.0]
+    direction: [0.0, 0.0, 1.0]
+    setpoint_gain: 1500.0
+    time_constant_s: 0.2
+    thrust_coefficient: 6.835e-5
+  - name: sway
+    position_m: [0.0, 0.0, 0.0]
+    direction: [0.0, 1.0, 0.0]      # positive setpoint pushes to starboard
+    setpoint_gain: 1500.0
+    time_constant_s: 0.2
+    thrust_coefficient: 6.835e-5

@@ -1,0 +1,62 @@
+# Girona 500 AUV with the thruster placement of Stonefish's girona500 scenario.
+#
+# Sources:
+# - Thruster positions: Stonefish (github.com/patrykcieslak/stonefish_ros2),
+#   girona500 scenario: surge pair (-0.33, +/-0.26, -0.02), heave bow (0.53, 0, -0.31),
+#   heave stern (-0.58, 0, -0.31), sway (-0.06, 0.03, -0.02) m, body FRD. These give
+#   other lever arms than UWSim's: yaw 0.26 m (not 0.4), pitch 0.53/0.58 m (not 0.35),
+#   and small couplings (the sway thruster rolls and yaws the vehicle a little).
+# - Everything else is kept from UWSim (girona500.yaml), so the two files differ only
+#   in where the thrusters are. Stonefish derives mass and hydrodynamics from its hull
+#   geometry instead; those figures are not reproduced here.
+#
+# Body frame: FRD, origin at the body origin; SI units.
+name: girona500_stonefish
+mass_kg: 98.0
+center_of_gravity_m: [0.0, 0.0, 0.05]
+center_of_buoyancy_m: [0.0, 0.0, 0.0]
+inertia_kg_m2:
+  - [8.0, 0.0, 0.0]
+  - [0.0, 8.0, 0.0]
+  - [0.0, 0.0, 8.0]
+added_mass: [49.0, 49.0, 49.0, 0.0, 0.0, 0.0]
+linear_damping: [0.0, 0.0, 0.0, 130.0, 130.0, 130.0]
+quadratic_damping: [148.0, 148.0, 148.0, 180.0, 180.0, 180.0]
+buoyancy:
+  sphere_radius_m: 0.286
+  water_density_kg_m3: 1000.0
+gravity_m_s2: 9.81
+hull:
+  length_m: 1.5
+  width_m: 1.0
+thrusters:
+  - name: surge_port
+    position_m: [-0.33, -0.26, -0.02]
+    direction: [1.0, 0.0, 0.0]
+    setpoint_gain: 1500.0
+    time_constant_s: 0.2
+    thrust_coefficient: 6.835e-5
+  - name: surge_starboard
+    position_m: [-0.33, 0.26, -0.02]
+    direction: [1.0, 0.0, 0.0]
+    setpoint_gain: 1500.0
+    time_constant_s: 0.2
+    thrust_coefficient: 6.835e-5
+  - name: heave_bow
+    position_m: [0.53, 0.0, -0.31]
+    direction: [0.0, 0.0, 1.0]
+    setpoint_gain: 1500.0
+    time_constant_s: 0.2
+    thrust_coefficient: 6.835e-5
+  - name: heave_stern
+    position_m: [-0.58, 0.0, -0.31]
+    direction: [0.0, 0.0, 1.0]
+    setpoint_gain: 1500.0
+    time_constant_s: 0.2
+    thrust_coefficient: 6.835e-5
+  - name: sway
+    position_m: [-0.06, 0.03, -0.02]
+    direction: [0.0, 1.0, 0.0]
+    setpoint_gain: 1500.0
+    time_constant_s: 0.2
+    thrust_coefficient: 6.835e-5
