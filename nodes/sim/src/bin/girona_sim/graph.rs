@@ -181,6 +181,9 @@ struct SimNode {
     last: Option<Received>,
     stale: bool,
     episodes_ended: u64,
+    /// A new episode starts at the next control step (after an episode ended with
+    /// auto_reset, or on ~/reset), so every stamp has exactly one state.
+    reset_pending: bool,
 }
 
 pub fn run() -> Result<()> {
@@ -241,6 +244,7 @@ pub fn run() -> Result<()> {
         last: None,
         stale: true,
         episodes_ended: 0,
+        reset_pending: false,
     };
     state.outputs.state(&state.sim, &state.frames)?;
     state.outputs.event(&reset_event, &state.frames)?;
@@ -281,11 +285,13 @@ impl SimNode {
                     self.latest_command(node)?
                 }
             };
+            if self.reset_pending {
+                self.start_next_episode(node)?;
+                continue;
+            }
             let events = match &command {
                 Some(c) => self.sim.step(c.command())?,
-                None => self
-                    .sim
-                    .step(Command::Setpoints(&vec![0.0; self.sim.thrusters().len()]))?,
+                None => self.sim.step(Command::Setpoints(&self.zero()))?,
             };
             self.outputs.state(&self.sim, &self.frames)?;
             for e in &events {
@@ -298,37 +304,43 @@ impl SimNode {
                     log::info!("{max} episode(s) ended: stopping");
                     return Ok(());
                 }
-                if node.param_bool("auto_reset")? {
-                    self.new_episode(node)?;
-                }
+                self.reset_pending = node.param_bool("auto_reset")?;
             }
         }
     }
 
-    fn new_episode(&mut self, node: &RosNode) -> Result<Event> {
-        let seed = node.param_i64("seed")? as u64 + u64::from(self.sim.episode().id) + 1;
+    fn zero(&self) -> Vec<f64> {
+        vec![0.0; self.sim.thrusters().len()]
+    }
+
+    /// The seed of the next episode: `seed` + its index.
+    fn next_seed(&self, node: &RosNode) -> Result<u64> {
+        Ok(node.param_i64("seed")? as u64 + u64::from(self.sim.episode().id) + 1)
+    }
+
+    /// Spends one control period on the reset: time advances, then the new episode's
+    /// state is published with its RESET event.
+    fn start_next_episode(&mut self, node: &RosNode) -> Result<()> {
+        let seed = self.next_seed(node)?;
+        self.sim.step(Command::Setpoints(&self.zero()))?;
         let event = self.sim.reset(seed)?;
+        self.reset_pending = false;
         self.last = None;
         self.outputs.state(&self.sim, &self.frames)?;
         self.outputs.event(&event, &self.frames)?;
-        Ok(event)
+        Ok(())
     }
 
     fn serve_resets(&mut self, node: &RosNode) -> Result<()> {
         while let Some((id, _)) = self.reset.try_next_request()? {
-            let response = match self.new_episode(node) {
-                Ok(e) => TriggerResponse {
-                    success: true,
-                    message: format!(
-                        "episode {} (seed {})",
-                        e.episode_id,
-                        self.sim.episode().seed
-                    ),
-                },
-                Err(e) => TriggerResponse {
-                    success: false,
-                    message: format!("{e:#}"),
-                },
+            self.reset_pending = true;
+            let response = TriggerResponse {
+                success: true,
+                message: format!(
+                    "episode {} (seed {}) starts at the next control step",
+                    self.sim.episode().id + 1,
+                    self.next_seed(node)?
+                ),
             };
             self.reset.respond(id, response)?;
         }
@@ -419,9 +431,6 @@ impl SimNode {
                     );
                     self.outputs.state(&self.sim, &self.frames)?;
                     self.serve_resets(node)?;
-                    if self.sim.time_ns() != now {
-                        return Ok(None);
-                    }
                     waited = Instant::now();
                 }
             }
