@@ -114,6 +114,11 @@ pub struct ScenarioSpec {
     pub depth_hold: Option<DepthHoldSpec>,
     pub episode: EpisodeSpec,
     pub world: WorldSpec,
+    /// How the world looks to a camera (water attenuation, haze, light, marine snow,
+    /// seabed texture, and their per-episode randomisation), typed and validated by
+    /// auv_sensors.
+    #[serde(default)]
+    pub appearance: serde_yaml_ng::Mapping,
 }
 
 fn default_physics_step() -> f64 {

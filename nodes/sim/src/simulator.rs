@@ -10,7 +10,7 @@ use crate::frames;
 use crate::geometry::Footprint;
 use crate::scenario::Scenario;
 use crate::thrusters::ThrusterBank;
-use crate::world::World;
+use crate::world::{EpisodeSeeds, World};
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -58,7 +58,7 @@ impl Simulator {
             .filter(|(_, t)| t.direction[2].abs() > 0.9)
             .map(|(i, t)| (i, t.direction[2]))
             .collect();
-        let layout = World::build(&scenario.spec.world, seed)?;
+        let layout = World::for_episode(&scenario.spec.world, seed)?;
         let n = thrusters.len();
         let mut sim = Simulator {
             current: OceanCurrent::new(&scenario.spec.current, seed),
@@ -87,10 +87,9 @@ impl Simulator {
     /// Starts a new episode seeded with `seed` (new maze if generated, start jitter,
     /// current walk) at the current sim time; returns its RESET event.
     pub fn reset(&mut self, seed: u64) -> Result<Event, SimError> {
-        let mut rng = Pcg64Mcg::seed_from_u64(seed);
-        let world_seed: u64 = rng.random();
-        let current_seed: u64 = rng.random();
-        let layout = World::build(&self.scenario.spec.world, world_seed)?;
+        let seeds = EpisodeSeeds::new(seed);
+        let mut rng = Pcg64Mcg::seed_from_u64(seeds.rest);
+        let layout = World::for_episode(&self.scenario.spec.world, seed)?;
         let start = &self.scenario.spec.start;
         let (xy, heading) = match (start.position_m, start.heading_rad, layout.start) {
             (Some(p), Some(h), _) => (p, h),
@@ -116,7 +115,7 @@ impl Simulator {
             frames::swap_heading(yaw),
         );
         self.world = layout.world;
-        self.current = OceanCurrent::new(&self.scenario.spec.current, current_seed);
+        self.current = OceanCurrent::new(&self.scenario.spec.current, seeds.current);
         self.thrusters.reset();
         self.applied.fill(0.0);
         self.wrench = Vector6::zeros();

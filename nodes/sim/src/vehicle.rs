@@ -83,6 +83,10 @@ pub struct VehicleSpec {
     pub hull: HullSpec,
     /// In the order of the thrusters/setpoints array.
     pub thrusters: Vec<ThrusterSpec>,
+    /// Sensor mounts and intrinsics (`sonar`, `camera`), typed and validated by
+    /// auv_sensors; kept here so a vehicle is one file.
+    #[serde(default)]
+    pub sensors: serde_yaml_ng::Mapping,
 }
 
 /// A validated vehicle in the form the dynamics use.
@@ -107,6 +111,7 @@ pub struct Vehicle {
     pub gravity_m_s2: f64,
     pub hull: HullSpec,
     pub thrusters: Vec<ThrusterSpec>,
+    pub sensors: serde_yaml_ng::Mapping,
 }
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
@@ -230,6 +235,7 @@ impl Vehicle {
             gravity_m_s2: spec.gravity_m_s2,
             hull: spec.hull,
             thrusters,
+            sensors: spec.sensors,
         })
     }
 }

@@ -75,6 +75,27 @@ impl PipelineField {
     }
 }
 
+/// The seeds an episode seed expands to, one stream per random part.
+#[derive(Debug, Clone, Copy)]
+pub struct EpisodeSeeds {
+    pub world: u64,
+    pub current: u64,
+    /// Start-pose jitter, sensor noise and appearance draw from here onwards.
+    pub rest: u64,
+}
+
+impl EpisodeSeeds {
+    pub fn new(episode_seed: u64) -> EpisodeSeeds {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(episode_seed);
+        EpisodeSeeds {
+            world: rng.random(),
+            current: rng.random(),
+            rest: rng.random(),
+        }
+    }
+}
+
 /// The world of one episode.
 #[derive(Debug, Clone)]
 pub enum World {
@@ -90,8 +111,14 @@ pub struct Layout {
 }
 
 impl World {
-    /// The world for an episode seeded with `seed`.
-    pub fn build(spec: &WorldSpec, seed: u64) -> Result<Layout, SimError> {
+    /// The world of the episode seeded `episode_seed`, exactly as
+    /// [`crate::Simulator::reset`] builds it (sensor nodes rebuild it on RESET).
+    pub fn for_episode(spec: &WorldSpec, episode_seed: u64) -> Result<Layout, SimError> {
+        World::build(spec, EpisodeSeeds::new(episode_seed).world)
+    }
+
+    /// The world for a world seed.
+    fn build(spec: &WorldSpec, seed: u64) -> Result<Layout, SimError> {
         let field = |obstacles: Vec<Obstacle>, waypoints_m, arrival_radius_m| {
             Ok::<_, SimError>(World::Obstacles(ObstacleField {
                 index: ObstacleIndex::new(obstacles)
