@@ -6,6 +6,11 @@
       SECONDS of wall time while subscribing to girona_sim's standard-type outputs,
       then call ~/reset (std_srvs/Trigger). Prints one JSON line. (episode/events is
       auv_msgs and /tf tf2_msgs, which these wheels do not include.)
+
+  sensors SECONDS [NAMESPACE]
+      subscribe to ground truth, sonar/scan, camera/image_raw and camera/camera_info
+      for SECONDS; check shapes, ranges and frames, and that every sensor message
+      carries the stamp of a ground-truth pose. Prints one JSON line.
 """
 import json
 import math
@@ -17,7 +22,7 @@ from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import Imu
+from sensor_msgs.msg import CameraInfo, Image, Imu, LaserScan
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 
@@ -83,6 +88,62 @@ def drive(node, seconds, setpoints, ns):
     return out
 
 
+def stamp_ns(header):
+    return header.stamp.sec * 1_000_000_000 + header.stamp.nanosec
+
+
+def sensors(node, seconds, ns):
+    odom_stamps = set()
+    stats = {"scan": {"n": 0, "bad": [], "stamps_ok": 0, "min_range": None},
+             "image": {"n": 0, "bad": [], "stamps_ok": 0, "mean": None},
+             "info": {"n": 0, "bad": []}}
+    pending = []
+
+    def odom_cb(m):
+        odom_stamps.add(stamp_ns(m.header))
+
+    def scan_cb(m):
+        st = stats["scan"]
+        st["n"] += 1
+        if len(m.ranges) != 5 or m.header.frame_id != ns.strip("/") + "/sonar" or \
+                any(not (m.range_min <= r <= m.range_max) for r in m.ranges):
+            st["bad"].append([list(m.ranges), m.header.frame_id, m.range_min, m.range_max])
+        low = min(m.ranges) if m.ranges else None
+        if low is not None and (st["min_range"] is None or low < st["min_range"]):
+            st["min_range"] = low
+        pending.append(("scan", stamp_ns(m.header)))
+
+    def image_cb(m):
+        st = stats["image"]
+        st["n"] += 1
+        if m.encoding != "rgb8" or m.step != 3 * m.width or len(m.data) != m.step * m.height \
+                or m.header.frame_id != ns.strip("/") + "/camera_optical":
+            st["bad"].append([m.width, m.height, m.encoding, m.step, len(m.data), m.header.frame_id])
+        st["size"] = [m.width, m.height]
+        st["mean"] = sum(m.data[::97]) / max(1, len(m.data[::97]))
+        pending.append(("image", stamp_ns(m.header)))
+
+    def info_cb(m):
+        st = stats["info"]
+        st["n"] += 1
+        if m.k[0] <= 0 or m.k[8] != 1.0 or m.width == 0:
+            st["bad"].append(list(m.k))
+        st["k"] = list(m.k)
+
+    node.create_subscription(Odometry, f"{ns}/ground_truth/odometry", odom_cb, RELIABLE)
+    node.create_subscription(LaserScan, f"{ns}/sonar/scan", scan_cb, RELIABLE)
+    node.create_subscription(Image, f"{ns}/camera/image_raw", image_cb, RELIABLE)
+    node.create_subscription(CameraInfo, f"{ns}/camera/camera_info", info_cb, RELIABLE)
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.01)
+    for kind, stamp in pending:
+        if stamp in odom_stamps:
+            stats[kind]["stamps_ok"] += 1
+    stats["odometry"] = len(odom_stamps)
+    return stats
+
+
 def main():
     mode = sys.argv[1]
     rclpy.init()
@@ -92,6 +153,9 @@ def main():
             setpoints = [float(v) for v in sys.argv[3].split(",")]
             ns = sys.argv[4] if len(sys.argv) > 4 else "/girona500"
             out = drive(node, float(sys.argv[2]), setpoints, ns)
+        elif mode == "sensors":
+            ns = sys.argv[3] if len(sys.argv) > 3 else "/girona500"
+            out = sensors(node, float(sys.argv[2]), ns)
         else:
             raise SystemExit(f"unknown mode {mode}")
         print(json.dumps(out), flush=True)

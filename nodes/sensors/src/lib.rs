@@ -1,2 +1,5 @@
-//! Sensor models: the 5-beam sonar ray caster and the underwater camera renderer;
-//! the `sonar_publisher` and `camera_publisher` nodes wire them to topics.
+//! Sensor models: the 5-beam sonar ray caster and the underwater camera renderer, pure
+//! and deterministic given a seed; the `sonar_publisher` and `camera_publisher` nodes
+//! wire them to topics around [`follow`].
+
+pub mod follow;

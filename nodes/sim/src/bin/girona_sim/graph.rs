@@ -246,8 +246,8 @@ pub fn run() -> Result<()> {
         episodes_ended: 0,
         reset_pending: false,
     };
-    state.outputs.state(&state.sim, &state.frames)?;
     state.outputs.event(&reset_event, &state.frames)?;
+    state.outputs.state(&state.sim, &state.frames)?;
     let result = node.run_until_stopped(state.run(&node));
     node.shutdown(Duration::from_millis(300));
     match result {
@@ -326,8 +326,9 @@ impl SimNode {
         let event = self.sim.reset(seed)?;
         self.reset_pending = false;
         self.last = None;
-        self.outputs.state(&self.sim, &self.frames)?;
+        // RESET before the new episode's first state: sensor nodes switch worlds on it.
         self.outputs.event(&event, &self.frames)?;
+        self.outputs.state(&self.sim, &self.frames)?;
         Ok(())
     }
 

@@ -1,0 +1,128 @@
+//! What both sensor nodes do around their sensor model: follow the simulator's
+//! episodes (a generated maze is new every episode), read the vehicle pose from
+//! ground truth, and publish at their own rate on the stamps of the poses they used.
+
+use auv_msgs::auv::EpisodeEvent;
+use auv_msgs::nav_msgs::Odometry;
+use auv_sim::SimError;
+use auv_sim::scenario::Scenario;
+use auv_sim::world::World;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+/// The world of the current episode, rebuilt on each RESET exactly as girona_sim
+/// builds it: episode k of a simulator started with `seed` is seeded `seed + k`.
+pub struct EpisodeTracker {
+    scenario: Scenario,
+    seed: u64,
+    episode_id: u32,
+    world: World,
+}
+
+impl EpisodeTracker {
+    pub fn new(scenario: Scenario, seed: u64) -> Result<EpisodeTracker, SimError> {
+        let world = World::for_episode(&scenario.spec.world, seed)?.world;
+        Ok(EpisodeTracker {
+            scenario,
+            seed,
+            episode_id: 0,
+            world,
+        })
+    }
+
+    /// Switches worlds when an episode other than the current one starts; returns
+    /// whether it did.
+    pub fn on_event(&mut self, event: &EpisodeEvent) -> Result<bool, SimError> {
+        if event.kind != EpisodeEvent::RESET || event.episode_id == self.episode_id {
+            return Ok(false);
+        }
+        let seed = self.episode_seed(event.episode_id);
+        self.world = World::for_episode(&self.scenario.spec.world, seed)?.world;
+        self.episode_id = event.episode_id;
+        Ok(true)
+    }
+
+    pub fn episode_seed(&self, episode_id: u32) -> u64 {
+        self.seed.wrapping_add(u64::from(episode_id))
+    }
+
+    pub fn episode_id(&self) -> u32 {
+        self.episode_id
+    }
+
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+}
+
+/// Position (world ENU, m) and attitude (base_link FLU -> world ENU) from ground
+/// truth; `None` for a non-finite or zero quaternion.
+pub fn pose(odom: &Odometry) -> Option<(Vector3<f64>, UnitQuaternion<f64>)> {
+    let p = &odom.pose.pose.position;
+    let q = &odom.pose.pose.orientation;
+    let position = Vector3::new(p.x, p.y, p.z);
+    let raw = Quaternion::new(q.w, q.x, q.y, q.z);
+    let ok = position.iter().chain(raw.coords.iter()).all(|v| v.is_finite()) && raw.norm() > 1e-6;
+    ok.then(|| (position, UnitQuaternion::from_quaternion(raw)))
+}
+
+/// Lets through one stamp per period: stamps at `period` spacing pass, and a stamp
+/// that goes backwards (a new simulator run) restarts the gate.
+#[derive(Debug, Clone)]
+pub struct RateGate {
+    period_ns: u64,
+    last_ns: Option<u64>,
+}
+
+impl RateGate {
+    pub fn new(rate_hz: f64) -> RateGate {
+        RateGate {
+            period_ns: (1e9 / rate_hz).round() as u64,
+            last_ns: None,
+        }
+    }
+
+    pub fn due(&mut self, stamp_ns: u64) -> bool {
+        let due = match self.last_ns {
+            None => true,
+            // 1 ms of slack: stamps from a 10 Hz simulator pass a 10 Hz gate every time.
+            Some(last) => stamp_ns < last || stamp_ns + 1_000_000 >= last + self.period_ns,
+        };
+        if due {
+            self.last_ns = Some(stamp_ns);
+        }
+        due
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gate_passes_one_stamp_per_period() {
+        let mut gate = RateGate::new(5.0);
+        let passed: Vec<u64> = (0..20u64)
+            .map(|k| k * 100_000_000)
+            .filter(|&t| gate.due(t))
+            .collect();
+        assert_eq!(passed, (0..10u64).map(|k| k * 200_000_000).collect::<Vec<_>>());
+        let mut same = RateGate::new(10.0);
+        assert!((0..10u64).all(|k| same.due(k * 100_000_000)));
+        assert!(same.due(0), "a restarted simulator restarts the gate");
+    }
+
+    #[test]
+    fn bad_quaternions_are_refused() {
+        let mut odom = Odometry::default();
+        odom.pose.pose.orientation.w = 0.0;
+        assert!(pose(&odom).is_none(), "all-zero quaternion");
+        odom.pose.pose.orientation.w = 1.0;
+        assert!(pose(&odom).is_some());
+        odom.pose.pose.position.x = f64::NAN;
+        assert!(pose(&odom).is_none());
+    }
+}
