@@ -193,10 +193,6 @@ pub fn run() -> Result<()> {
         params: params(),
     })?;
     if let Some(arg) = node.user_args().first() {
-        if arg == "--help" || arg == "-h" {
-            print_help();
-            return Ok(());
-        }
         bail!(
             "unexpected argument {arg:?}: girona_sim takes ROS parameters (-p name:=value) or --headless; see --help"
         );
@@ -439,7 +435,7 @@ impl SimNode {
     }
 }
 
-fn print_help() {
+pub fn print_help() {
     println!(
         "girona_sim: Girona 500 simulator node.\n\n\
          usage: girona_sim [--ros-args -p name:=value ...]\n\

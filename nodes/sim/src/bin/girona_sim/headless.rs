@@ -24,6 +24,7 @@ fn cli() -> clap::Command {
                 .long("duration")
                 .value_name("S")
                 .help("sim time to run, seconds")
+                .allow_negative_numbers(true)
                 .value_parser(value_parser!(f64))
                 .required(true),
         )

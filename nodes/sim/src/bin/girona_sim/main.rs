@@ -10,6 +10,11 @@ fn main() -> anyhow::Result<()> {
     if before_ros_args.clone().any(|a| a == "--headless") {
         return headless::run(&args);
     }
+    // Before any DDS participant exists: help never touches the network.
+    if before_ros_args.clone().any(|a| a == "--help" || a == "-h") {
+        graph::print_help();
+        return Ok(());
+    }
     graph::run()
 }
 
