@@ -31,6 +31,16 @@ pub enum Ending {
     Done,
 }
 
+impl Ending {
+    pub fn kind(self) -> EventKind {
+        match self {
+            Ending::Collision => EventKind::Collision,
+            Ending::Timeout => EventKind::Timeout,
+            Ending::Done => EventKind::Done,
+        }
+    }
+}
+
 /// The episode in progress.
 #[derive(Debug, Clone)]
 pub struct Episode {

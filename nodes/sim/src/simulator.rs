@@ -225,12 +225,21 @@ impl Simulator {
             return events;
         }
         let now = self.time_ns;
+        let timeout_ns = (self.scenario.spec.episode.timeout_s * 1e9).round() as u64;
+        let ending = self
+            .world_ending(&mut events)
+            .or((now - self.episode.start_ns >= timeout_ns).then_some(Ending::Timeout));
+        if let Some(ending) = ending {
+            self.episode.ended = Some(ending);
+            events.push(self.episode.event(ending.kind(), now));
+        }
+        events
+    }
+
+    /// Collision, waypoints and the end of the pipe; WAYPOINT_REACHED goes to `events`.
+    fn world_ending(&mut self, events: &mut Vec<Event>) -> Option<Ending> {
         let p = frames::swap_enu_ned(&self.state.position_ned_m);
         let xy = [p.x, p.y];
-        let end = |episode: &mut Episode, ending, kind, events: &mut Vec<Event>| {
-            episode.ended = Some(ending);
-            events.push(episode.event(kind, now));
-        };
         match &self.world {
             World::Obstacles(field) => {
                 let hull = &self.scenario.vehicle.hull;
@@ -241,62 +250,30 @@ impl Simulator {
                     hull.width_m / 2.0,
                 );
                 if field.index.footprint_hits(&footprint).is_some() {
-                    end(
-                        &mut self.episode,
-                        Ending::Collision,
-                        EventKind::Collision,
-                        &mut events,
-                    );
-                    return events;
+                    return Some(Ending::Collision);
                 }
                 let target = field.waypoints_m[self.episode.target];
                 let dist = ((xy[0] - target[0]).powi(2) + (xy[1] - target[1]).powi(2)).sqrt();
-                if dist <= field.arrival_radius_m {
-                    events.push(self.episode.event(EventKind::WaypointReached, now));
-                    self.episode.target += 1;
-                    if self.episode.target == field.waypoints_m.len() {
-                        self.episode.target -= 1;
-                        end(
-                            &mut self.episode,
-                            Ending::Done,
-                            EventKind::Done,
-                            &mut events,
-                        );
-                        return events;
-                    }
+                if dist > field.arrival_radius_m {
+                    return None;
                 }
+                events.push(self.episode.event(EventKind::WaypointReached, self.time_ns));
+                if self.episode.target + 1 == field.waypoints_m.len() {
+                    return Some(Ending::Done);
+                }
+                self.episode.target += 1;
+                None
             }
             World::Pipeline(field) => {
                 if self.state.position_ned_m.z >= field.seabed_depth_m {
-                    end(
-                        &mut self.episode,
-                        Ending::Collision,
-                        EventKind::Collision,
-                        &mut events,
-                    );
-                    return events;
-                }
-                if field.relate(xy).past_end_m > 0.0 {
-                    end(
-                        &mut self.episode,
-                        Ending::Done,
-                        EventKind::Done,
-                        &mut events,
-                    );
-                    return events;
+                    Some(Ending::Collision)
+                } else if field.relate(xy).past_end_m > 0.0 {
+                    Some(Ending::Done)
+                } else {
+                    None
                 }
             }
         }
-        let timeout_ns = (self.scenario.spec.episode.timeout_s * 1e9).round() as u64;
-        if now - self.episode.start_ns >= timeout_ns {
-            end(
-                &mut self.episode,
-                Ending::Timeout,
-                EventKind::Timeout,
-                &mut events,
-            );
-        }
-        events
     }
 
     pub fn thruster_names(&self) -> Vec<&str> {

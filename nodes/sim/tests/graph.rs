@@ -6,7 +6,9 @@ use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::nav_msgs::Odometry;
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::Float64MultiArray;
-use auv_runtime::{DiscoveryRange, NodeConfig, RosArgs, RosEnv, RosNode, Shutdown, qos};
+use auv_runtime::{
+    DiscoveryRange, NodeConfig, Publisher, RosArgs, RosEnv, RosNode, Shutdown, Subscriber, qos,
+};
 use auv_sim::ros::{Frames, odometry};
 use auv_sim::{Command, Scenario, Simulator};
 use auv_tests::harness::*;
@@ -28,8 +30,8 @@ fn girona_sim(domain: u16, params: &[&str]) -> std::process::Command {
     cmd
 }
 
-/// A driver node in this test process, on `domain`.
-fn driver(domain: u16) -> RosNode {
+/// A driver node in this test process, on `domain`: ground truth in, setpoints out.
+fn driver(domain: u16) -> (RosNode, Subscriber<Odometry>, Publisher<Float64MultiArray>) {
     let config = NodeConfig {
         name: "test_driver",
         namespace: "/girona500",
@@ -39,13 +41,15 @@ fn driver(domain: u16) -> RosNode {
         domain_id: domain,
         range: DiscoveryRange::Localhost,
     };
-    RosNode::start(
-        config,
-        RosArgs::parse(Vec::new()).unwrap(),
-        env,
-        Shutdown::default(),
-    )
-    .unwrap()
+    let args = RosArgs::parse(Vec::new()).unwrap();
+    let mut node = RosNode::start(config, args, env, Shutdown::default()).unwrap();
+    let odom = node
+        .subscriber::<Odometry>("ground_truth/odometry", qos::reliable(10))
+        .unwrap();
+    let out = node
+        .publisher::<Float64MultiArray>("thrusters/setpoints", qos::reliable(10))
+        .unwrap();
+    (node, odom, out)
 }
 
 /// The setpoints of step k of the lockstep run: a turning, accelerating manoeuvre.
@@ -78,13 +82,7 @@ fn lockstep_over_dds_gives_the_library_trajectory() {
             ],
         ),
     );
-    let mut node = driver(domain);
-    let odom = node
-        .subscriber::<Odometry>("ground_truth/odometry", qos::reliable(10))
-        .unwrap();
-    let out = node
-        .publisher::<Float64MultiArray>("thrusters/setpoints", qos::reliable(10))
-        .unwrap();
+    let (node, odom, out) = driver(domain);
     let mut received: Vec<Odometry> = Vec::new();
     let started = Instant::now();
     node.run_until_stopped(async {
@@ -202,7 +200,7 @@ fn rclpy_teleop_drives_girona_sim_and_sees_its_topics() {
 /// Surge speed from odometry over `wall` while `publish` runs every 50 ms.
 fn speeds(
     node: &RosNode,
-    odom: &auv_runtime::Subscriber<Odometry>,
+    odom: &Subscriber<Odometry>,
     wall: Duration,
     mut publish: impl FnMut(),
 ) -> Vec<f64> {
@@ -236,13 +234,7 @@ fn stale_or_bad_setpoints_fail_safe() {
             ],
         ),
     );
-    let mut node = driver(domain);
-    let odom = node
-        .subscriber::<Odometry>("ground_truth/odometry", qos::reliable(10))
-        .unwrap();
-    let out = node
-        .publisher::<Float64MultiArray>("thrusters/setpoints", qos::reliable(10))
-        .unwrap();
+    let (node, odom, out) = driver(domain);
     let send = |values: &[f64]| {
         out.publish(Float64MultiArray::vector("thrusters", values.to_vec()))
             .unwrap();
