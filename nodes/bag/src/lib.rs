@@ -1,2 +1,25 @@
-//! Bags: rosbag2-compatible MCAP writer and reader; the `bag_record`, `bag_play` and
-//! `bag_info` binaries are thin shells over it.
+//! Bags: rosbag2-compatible MCAP writer and reader (rosbag2_storage_mcap's Jazzy
+//! layout), so `ros2 bag`, rosbags, Foxglove and the Python `mcap` readers open what
+//! we record and we replay what they wrote. The `bag_record`, `bag_play` and
+//! `bag_info` binaries are thin shells over it; the library knows nothing of DDS.
+
+pub mod check;
+mod error;
+pub mod metadata;
+pub mod qos;
+pub mod reader;
+pub mod reindex;
+pub mod ros;
+pub mod sample;
+mod scan;
+pub mod type_hash;
+pub mod types;
+pub mod writer;
+
+pub use check::{BadMessage, CheckReport, check_bag};
+pub use error::{BagError, Problem};
+pub use metadata::BagMetadata;
+pub use qos::QosProfile;
+pub use reader::{BagMessage, BagReader, ReadReport, TopicSummary};
+pub use scan::ChannelInfo;
+pub use writer::{BagWriter, Compression, TopicId, TopicSpec, WriterOptions};
