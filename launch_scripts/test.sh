@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test of the project on a fresh machine: installs what is missing (the
 # Python test venv, iproute2), checks formatting and lints, builds, checks the CDR
-# goldens against the installed rclpy, then runs all tests inside a private
+# goldens and type hashes against the installed rclpy, then runs all tests inside a private
 # loopback-only network namespace (see DESIGN.md's network rule).
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
@@ -26,6 +26,9 @@ cargo test --workspace --no-run --quiet
 
 step "CDR goldens against rclpy"
 "$AUV_VENV/bin/python" tests/python/gen_cdr_goldens.py --check
+
+step "RIHS01 type hashes against the venv's rosidl generator"
+"$AUV_VENV/bin/python" tests/python/gen_type_hashes.py --check
 
 step "cargo test (private network namespace)"
 launch_scripts/netns.sh cargo test --workspace --offline "$@"
