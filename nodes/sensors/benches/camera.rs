@@ -1,1 +1,72 @@
-fn main() {}
+//! Camera frames per second on one core, every effect on (attenuation, backscatter,
+//! cast, down-welling light and lamp, textured seabed, marine snow, blur, noise), at
+//! the policy's 84x84, the default 320x240 and 640x480. Target: 1,000 frames/s at
+//! 320x240.
+
+use auv_sensors::camera::{Appearance, CameraConfig, Renderer};
+use auv_sim::scenario::PipeSpec;
+use auv_sim::world::PipelineField;
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use nalgebra::{UnitQuaternion, Vector3};
+use std::hint::black_box;
+
+fn field() -> PipelineField {
+    PipelineField {
+        seabed_depth_m: 8.0,
+        pipe: PipeSpec {
+            points_m: vec![[0.0, 0.0], [30.0, 0.0], [55.0, 43.3]],
+            diameter_m: 0.6,
+            color_rgb: [0.85, 0.55, 0.1],
+            burial_fraction: 0.25,
+        },
+    }
+}
+
+fn render(c: &mut Criterion) {
+    let mut appearance = Appearance::default();
+    appearance.light.lamp_intensity = 1.0;
+    appearance.marine_snow.density_per_m3 = 10.0;
+    let field = field();
+    let position = Vector3::new(5.0, 0.8, -5.0);
+    let attitude = UnitQuaternion::from_euler_angles(0.02, -0.03, 0.2);
+    let mut group = c.benchmark_group("camera_render");
+    group.throughput(Throughput::Elements(1));
+    for (width, height) in [(84, 84), (320, 240), (640, 480)] {
+        let config = CameraConfig {
+            width,
+            height,
+            ..CameraConfig::default()
+        };
+        let Ok(mut renderer) = Renderer::new(&config, &appearance) else {
+            eprintln!("invalid benchmark configuration {width}x{height}");
+            continue;
+        };
+        let mut image = Vec::new();
+        let mut seed = 0u64;
+        group.bench_function(format!("{width}x{height}"), |b| {
+            b.iter(|| {
+                seed += 1;
+                black_box(renderer.render(&field, position, attitude, seed, &mut image));
+            })
+        });
+    }
+    group.finish();
+}
+
+fn set_appearance(c: &mut Criterion) {
+    let config = CameraConfig::default();
+    let base = Appearance::default();
+    let Ok(mut renderer) = Renderer::new(&config, &base) else {
+        return;
+    };
+    let mut seed = 0u64;
+    c.bench_function("camera_set_appearance (per episode)", |b| {
+        b.iter(|| {
+            seed += 1;
+            black_box(renderer.set_appearance(&base.for_episode(seed)).is_ok())
+        })
+    });
+}
+
+criterion_group!(benches, render, set_appearance);
+criterion_main!(benches);

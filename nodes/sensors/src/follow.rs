@@ -65,7 +65,11 @@ pub fn pose(odom: &Odometry) -> Option<(Vector3<f64>, UnitQuaternion<f64>)> {
     let q = &odom.pose.pose.orientation;
     let position = Vector3::new(p.x, p.y, p.z);
     let raw = Quaternion::new(q.w, q.x, q.y, q.z);
-    let ok = position.iter().chain(raw.coords.iter()).all(|v| v.is_finite()) && raw.norm() > 1e-6;
+    let ok = position
+        .iter()
+        .chain(raw.coords.iter())
+        .all(|v| v.is_finite())
+        && raw.norm() > 1e-6;
     ok.then(|| (position, UnitQuaternion::from_quaternion(raw)))
 }
 
@@ -109,7 +113,10 @@ mod tests {
             .map(|k| k * 100_000_000)
             .filter(|&t| gate.due(t))
             .collect();
-        assert_eq!(passed, (0..10u64).map(|k| k * 200_000_000).collect::<Vec<_>>());
+        assert_eq!(
+            passed,
+            (0..10u64).map(|k| k * 200_000_000).collect::<Vec<_>>()
+        );
         let mut same = RateGate::new(10.0);
         assert!((0..10u64).all(|k| same.due(k * 100_000_000)));
         assert!(same.due(0), "a restarted simulator restarts the gate");

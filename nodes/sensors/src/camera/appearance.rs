@@ -1,0 +1,437 @@
+//! How the world looks to the camera: the scenario's `appearance` mapping. Every key
+//! is optional; the defaults are moderately clear coastal water at 8 m in daylight.
+//! Each effect has a parameter that switches it off, and [`Appearance::clean`] has
+//! them all off (flat light, no water, no texture, no snow) for tests.
+
+use super::CameraError;
+use super::randomize::Randomize;
+use auv_sim::scenario::PipeSpec;
+use serde::{Deserialize, Serialize};
+
+/// The water column between the camera and what it sees.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WaterLook {
+    /// Beam attenuation coefficient c per channel (R, G, B), 1/m: radiance from a
+    /// surface d metres away is scaled by exp(-c d). Red is absorbed fastest
+    /// (default [0.40, 0.12, 0.09]; zeros switch attenuation off).
+    pub attenuation_per_m: [f64; 3],
+}
+
+impl Default for WaterLook {
+    fn default() -> WaterLook {
+        WaterLook {
+            attenuation_per_m: [0.40, 0.12, 0.09],
+        }
+    }
+}
+
+/// Backscatter (veiling light): light scattered into the line of sight by the water
+/// itself, which a pixel approaches as the path lengthens, and what a ray that
+/// meets nothing (above the horizon, or beyond visibility) shows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BackscatterLook {
+    /// Colour of the veiling light at infinite distance, linear RGB [0, 1]
+    /// (default [0.06, 0.24, 0.30], blue-green).
+    pub color_rgb: [f64; 3],
+    /// Multiplier of `color_rgb` (default 1; 0 switches backscatter off and the open
+    /// water is black).
+    pub strength: f64,
+}
+
+impl Default for BackscatterLook {
+    fn default() -> BackscatterLook {
+        BackscatterLook {
+            color_rgb: [0.06, 0.24, 0.30],
+            strength: 1.0,
+        }
+    }
+}
+
+/// Illumination of the seabed and the pipe, linear irradiance units where 1 lights
+/// a white Lambertian surface to full scale.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LightLook {
+    /// Direction-free light, per channel (default [0.12, 0.14, 0.15]).
+    pub ambient_rgb: [f64; 3],
+    /// Down-welling sunlight just below the surface, per channel (default [1, 1, 1];
+    /// zeros switch it off). It falls from straight above.
+    pub surface_irradiance_rgb: [f64; 3],
+    /// Diffuse attenuation K_d of the down-welling light with depth, per channel, 1/m:
+    /// at depth D it is `surface_irradiance_rgb * exp(-K_d D)`
+    /// (default [0.25, 0.07, 0.05]).
+    pub downwelling_attenuation_per_m: [f64; 3],
+    /// Vehicle lamp beside the camera, irradiance at 1 m on its axis (default 0: off).
+    /// It falls off with 1/d^2 and the water's attenuation on the way out.
+    pub lamp_intensity: f64,
+    /// Lamp beam: Gaussian fall-off with this standard deviation off the optical axis,
+    /// degrees (default 30).
+    pub lamp_beam_deg: f64,
+    /// How much of the sky the pipe hides from the seabed beside it (ambient
+    /// occlusion: a soft contact shadow out to 4 radii), 0 to 1 (default 1; 0
+    /// switches it off).
+    pub pipe_occlusion: f64,
+}
+
+impl Default for LightLook {
+    fn default() -> LightLook {
+        LightLook {
+            ambient_rgb: [0.12, 0.14, 0.15],
+            surface_irradiance_rgb: [1.0, 1.0, 1.0],
+            downwelling_attenuation_per_m: [0.25, 0.07, 0.05],
+            lamp_intensity: 0.0,
+            lamp_beam_deg: 30.0,
+            pipe_occlusion: 1.0,
+        }
+    }
+}
+
+/// The seabed: a base colour modulated by procedural sediment (fractal value noise).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SeabedLook {
+    /// Mean albedo, linear RGB [0, 1] (default [0.55, 0.50, 0.40], sand).
+    pub color_rgb: [f64; 3],
+    /// Size of the largest sediment features, m (default 0.5); the texture repeats
+    /// every 32 of them.
+    pub texture_scale_m: f64,
+    /// Albedo varies within +/- this fraction of the mean (default 0.35; 0 switches
+    /// the texture off).
+    pub texture_contrast: f64,
+    /// Noise octaves, each half the size of the previous (default 4, 1 to 4).
+    pub texture_octaves: u32,
+}
+
+impl Default for SeabedLook {
+    fn default() -> SeabedLook {
+        SeabedLook {
+            color_rgb: [0.55, 0.50, 0.40],
+            texture_scale_m: 0.5,
+            texture_contrast: 0.35,
+            texture_octaves: 4,
+        }
+    }
+}
+
+/// Marine snow: organic particles suspended near the camera, lit by the ambient
+/// light and the lamp. They are fixed in the world (seeded by [`Appearance::seed`]),
+/// so they show parallax as the vehicle moves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MarineSnowLook {
+    /// Mean particles per cubic metre (default 3; 0 switches snow off).
+    pub density_per_m3: f64,
+    /// Mean particle radius, m (default 0.004; each varies 0.5x to 1.5x).
+    pub size_m: f64,
+    /// Particle albedo (default 0.8).
+    pub brightness: f64,
+    /// Particles are drawn up to this distance from the camera, m (default 3).
+    pub max_range_m: f64,
+}
+
+impl Default for MarineSnowLook {
+    fn default() -> MarineSnowLook {
+        MarineSnowLook {
+            density_per_m3: 3.0,
+            size_m: 0.004,
+            brightness: 0.8,
+            max_range_m: 3.0,
+        }
+    }
+}
+
+/// How the scenario's pipe is drawn, relative to its `PipeSpec` (which stays the
+/// truth for rewards): the per-episode randomisation writes here.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PipeLook {
+    /// Drawn diameter over the scenario's diameter (default 1).
+    pub diameter_scale: f64,
+    /// Per-channel gain on the scenario's pipe colour, result clamped to [0, 1]
+    /// (default [1, 1, 1]).
+    pub color_gain_rgb: [f64; 3],
+}
+
+impl Default for PipeLook {
+    fn default() -> PipeLook {
+        PipeLook {
+            diameter_scale: 1.0,
+            color_gain_rgb: [1.0; 3],
+        }
+    }
+}
+
+/// The whole look of a scenario (`appearance` in the scenario file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Appearance {
+    /// Seeds the sediment texture and the marine snow (default 0);
+    /// [`Appearance::for_episode`] replaces it.
+    pub seed: u64,
+    pub water: WaterLook,
+    pub backscatter: BackscatterLook,
+    /// Per-channel gain on the final image (camera white balance under water's
+    /// blue-green light) (default [0.90, 1.0, 0.96]; ones switch it off).
+    pub color_cast_rgb: [f64; 3],
+    pub light: LightLook,
+    pub seabed: SeabedLook,
+    pub marine_snow: MarineSnowLook,
+    pub pipe: PipeLook,
+    /// Ranges of the per-episode domain randomisation (default: none).
+    pub randomize: Randomize,
+}
+
+impl Default for Appearance {
+    fn default() -> Appearance {
+        Appearance {
+            seed: 0,
+            water: WaterLook::default(),
+            backscatter: BackscatterLook::default(),
+            color_cast_rgb: [0.90, 1.0, 0.96],
+            light: LightLook::default(),
+            seabed: SeabedLook::default(),
+            marine_snow: MarineSnowLook::default(),
+            pipe: PipeLook::default(),
+            randomize: Randomize::default(),
+        }
+    }
+}
+
+fn field(name: &str) -> String {
+    format!("appearance.{name}")
+}
+
+fn check(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), CameraError> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(CameraError::invalid(
+            field(name),
+            format!("must be in [{lo}, {hi}], got {v}"),
+        ))
+    }
+}
+
+fn check3(name: &str, v: &[f64; 3], lo: f64, hi: f64) -> Result<(), CameraError> {
+    if v.iter().all(|x| x.is_finite() && (lo..=hi).contains(x)) {
+        Ok(())
+    } else {
+        Err(CameraError::invalid(
+            field(name),
+            format!("each must be in [{lo}, {hi}], got {v:?}"),
+        ))
+    }
+}
+
+impl Appearance {
+    /// Parses and validates a scenario's `appearance` value; null gives the defaults.
+    pub fn from_yaml(value: &serde_yaml_ng::Value) -> Result<Appearance, CameraError> {
+        let appearance = if value.is_null() {
+            Appearance::default()
+        } else {
+            serde_yaml_ng::from_value(value.clone()).map_err(|source| CameraError::Parse {
+                section: "appearance",
+                source,
+            })?
+        };
+        appearance.validate()?;
+        Ok(appearance)
+    }
+
+    /// [`Appearance::from_yaml`] of the mapping `ScenarioSpec::appearance`.
+    pub fn from_mapping(mapping: &serde_yaml_ng::Mapping) -> Result<Appearance, CameraError> {
+        Appearance::from_yaml(&serde_yaml_ng::Value::Mapping(mapping.clone()))
+    }
+
+    /// Everything that is not geometry switched off: uniform white light with no
+    /// direction, no water, no texture, no snow, no cast. A pixel then shows exactly
+    /// the albedo of what its centre ray meets (black for open water).
+    pub fn clean() -> Appearance {
+        Appearance {
+            seed: 0,
+            water: WaterLook {
+                attenuation_per_m: [0.0; 3],
+            },
+            backscatter: BackscatterLook {
+                strength: 0.0,
+                ..BackscatterLook::default()
+            },
+            color_cast_rgb: [1.0; 3],
+            light: LightLook {
+                ambient_rgb: [1.0; 3],
+                surface_irradiance_rgb: [0.0; 3],
+                lamp_intensity: 0.0,
+                pipe_occlusion: 0.0,
+                ..LightLook::default()
+            },
+            seabed: SeabedLook {
+                texture_contrast: 0.0,
+                ..SeabedLook::default()
+            },
+            marine_snow: MarineSnowLook {
+                density_per_m3: 0.0,
+                ..MarineSnowLook::default()
+            },
+            pipe: PipeLook::default(),
+            randomize: Randomize::default(),
+        }
+    }
+
+    /// Checks every value against its range; the error names the key.
+    pub fn validate(&self) -> Result<(), CameraError> {
+        check3(
+            "water.attenuation_per_m",
+            &self.water.attenuation_per_m,
+            0.0,
+            10.0,
+        )?;
+        check3(
+            "backscatter.color_rgb",
+            &self.backscatter.color_rgb,
+            0.0,
+            1.0,
+        )?;
+        check("backscatter.strength", self.backscatter.strength, 0.0, 10.0)?;
+        check3("color_cast_rgb", &self.color_cast_rgb, 0.0, 10.0)?;
+        let l = &self.light;
+        check3("light.ambient_rgb", &l.ambient_rgb, 0.0, 100.0)?;
+        check3(
+            "light.surface_irradiance_rgb",
+            &l.surface_irradiance_rgb,
+            0.0,
+            100.0,
+        )?;
+        check3(
+            "light.downwelling_attenuation_per_m",
+            &l.downwelling_attenuation_per_m,
+            0.0,
+            10.0,
+        )?;
+        check("light.lamp_intensity", l.lamp_intensity, 0.0, 1000.0)?;
+        check("light.lamp_beam_deg", l.lamp_beam_deg, 1.0, 180.0)?;
+        check("light.pipe_occlusion", l.pipe_occlusion, 0.0, 1.0)?;
+        let s = &self.seabed;
+        check3("seabed.color_rgb", &s.color_rgb, 0.0, 1.0)?;
+        check("seabed.texture_scale_m", s.texture_scale_m, 0.01, 100.0)?;
+        check("seabed.texture_contrast", s.texture_contrast, 0.0, 1.0)?;
+        if !(1..=4).contains(&s.texture_octaves) {
+            return Err(CameraError::invalid(
+                field("seabed.texture_octaves"),
+                format!("must be in [1, 4], got {}", s.texture_octaves),
+            ));
+        }
+        let m = &self.marine_snow;
+        check("marine_snow.density_per_m3", m.density_per_m3, 0.0, 1000.0)?;
+        check("marine_snow.size_m", m.size_m, 1e-4, 0.1)?;
+        check("marine_snow.brightness", m.brightness, 0.0, 10.0)?;
+        check("marine_snow.max_range_m", m.max_range_m, 0.1, 20.0)?;
+        check("pipe.diameter_scale", self.pipe.diameter_scale, 1e-3, 10.0)?;
+        check3("pipe.color_gain_rgb", &self.pipe.color_gain_rgb, 0.0, 10.0)?;
+        self.randomize.validate()
+    }
+
+    /// The pipe as drawn: the scenario's pipe with this look's diameter and colour.
+    pub fn pipe_spec(&self, pipe: &PipeSpec) -> PipeSpec {
+        PipeSpec {
+            points_m: pipe.points_m.clone(),
+            diameter_m: pipe.diameter_m * self.pipe.diameter_scale,
+            color_rgb: self.pipe_color_rgb(pipe),
+            burial_fraction: pipe.burial_fraction,
+        }
+    }
+
+    /// The drawn pipe colour, linear RGB [0, 1].
+    pub fn pipe_color_rgb(&self, pipe: &PipeSpec) -> [f64; 3] {
+        std::array::from_fn(|c| (pipe.color_rgb[c] * self.pipe.color_gain_rgb[c]).clamp(0.0, 1.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Appearance, CameraError> {
+        let value: serde_yaml_ng::Value = serde_yaml_ng::from_str(text).expect("yaml");
+        Appearance::from_yaml(&value)
+    }
+
+    #[test]
+    fn defaults_partial_sections_and_clean_are_valid() {
+        assert_eq!(parse("{}").expect("empty"), Appearance::default());
+        let a =
+            parse("water: {attenuation_per_m: [0.9, 0.5, 0.5]}\nmarine_snow: {density_per_m3: 0}")
+                .expect("partial");
+        assert_eq!(a.water.attenuation_per_m, [0.9, 0.5, 0.5]);
+        assert_eq!(a.marine_snow.density_per_m3, 0.0);
+        assert_eq!(a.marine_snow.size_m, MarineSnowLook::default().size_m);
+        assert_eq!(a.light, LightLook::default());
+        Appearance::clean().validate().expect("clean");
+        let m = serde_yaml_ng::Mapping::new();
+        assert_eq!(
+            Appearance::from_mapping(&m).expect("mapping"),
+            Appearance::default()
+        );
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let field_of = |text: &str| match parse(text) {
+            Err(CameraError::Invalid { field, .. }) => field,
+            other => panic!("expected Invalid for {text}, got {other:?}"),
+        };
+        assert_eq!(
+            field_of("water: {attenuation_per_m: [0.4, -0.1, 0.1]}"),
+            "appearance.water.attenuation_per_m"
+        );
+        assert_eq!(
+            field_of("seabed: {color_rgb: [1.5, 0, 0]}"),
+            "appearance.seabed.color_rgb"
+        );
+        assert_eq!(
+            field_of("seabed: {texture_octaves: 9}"),
+            "appearance.seabed.texture_octaves"
+        );
+        assert_eq!(
+            field_of("marine_snow: {max_range_m: 0}"),
+            "appearance.marine_snow.max_range_m"
+        );
+        assert_eq!(
+            field_of("pipe: {diameter_scale: 0}"),
+            "appearance.pipe.diameter_scale"
+        );
+        let e = parse("water: {turbidity: 3}").expect_err("unknown");
+        assert!(
+            matches!(
+                e,
+                CameraError::Parse {
+                    section: "appearance",
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("turbidity"), "{e}");
+    }
+
+    #[test]
+    fn drawn_pipe_follows_the_look() {
+        let pipe = PipeSpec {
+            points_m: vec![[0.0, 0.0], [1.0, 0.0]],
+            diameter_m: 0.5,
+            color_rgb: [0.8, 0.5, 0.1],
+            burial_fraction: 0.25,
+        };
+        let mut a = Appearance::default();
+        a.pipe.diameter_scale = 1.2;
+        a.pipe.color_gain_rgb = [1.5, 1.0, 0.5];
+        let drawn = a.pipe_spec(&pipe);
+        assert!((drawn.diameter_m - 0.6).abs() < 1e-12);
+        assert_eq!(drawn.color_rgb, [1.0, 0.5, 0.05]);
+        assert_eq!(
+            (drawn.points_m, drawn.burial_fraction),
+            (pipe.points_m, 0.25)
+        );
+    }
+}
