@@ -60,3 +60,29 @@ thrusters:
     setpoint_gain: 1500.0
     time_constant_s: 0.2
     thrust_coefficient: 6.835e-5
+# Sensors (typed and validated by auv_sensors; mounts in body FRD like the rest).
+sensors:
+  # Paper Fig. 3b: range beams on the front and both anterolateral sides.
+  sonar:
+    position_m: [0.75, 0.0, 0.0]     # at the nose: ranges are measured from the bow
+    yaw_deg: 0.0
+    beam_angles_deg: [-60.0, -30.0, 0.0, 30.0, 60.0]
+    min_range_m: 0.1
+    max_range_m: 10.0
+    beam_width_deg: 3.0
+    rays_per_beam: 3
+    range_noise_std_m: 0.02
+    dropout_probability: 0.0
+    rate_hz: 10.0
+  # Paper Fig. 4b: a down-forward camera looking at the seabed ahead of the bow.
+  camera:
+    width: 320
+    height: 240
+    encoding: rgb8
+    horizontal_fov_deg: 70.0
+    position_m: [0.6, 0.0, 0.3]      # under the bow
+    pitch_down_deg: 45.0
+    rate_hz: 10.0
+    noise_std_dn: 2.0
+    blur_sigma_px: 0.7
+    gamma: 2.2

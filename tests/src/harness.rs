@@ -173,3 +173,22 @@ pub fn describe(name: &str, out: &Output) -> String {
         String::from_utf8_lossy(&out.stderr)
     )
 }
+
+/// A binary of another workspace crate, from the target dir beside the running test
+/// executable (target/<profile>/). `cargo test --workspace` builds every crate's
+/// binaries first; a single-crate run needs `cargo build -p CRATE --bin NAME`.
+pub fn workspace_binary(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().unwrap_or_default();
+    let dir = exe
+        .parent()
+        .and_then(std::path::Path::parent)
+        .map(PathBuf::from)
+        .unwrap_or_default();
+    let path = dir.join(name);
+    assert!(
+        path.exists(),
+        "{} missing: build it first (cargo test --workspace builds every binary)",
+        path.display()
+    );
+    path
+}

@@ -2,7 +2,7 @@
 //! launch_scripts/netns.sh): girona_sim recorded, the bag checked, replayed into a
 //! fresh graph where a subscriber gets the same messages in order with the original
 //! relative timing; and a recorder killed with SIGKILL leaves a recoverable bag.
-//! girona_sim comes from `cargo build -p auv_sim --bin girona_sim` (same target dir).
+//! girona_sim comes from the same target dir (`auv_tests::harness::workspace_binary`).
 
 mod common;
 
@@ -12,7 +12,7 @@ use auv_runtime::{DiscoveryRange, NodeConfig, RosArgs, RosEnv, RosNode, Shutdown
 use auv_tests::harness::*;
 use common::*;
 use std::ops::ControlFlow;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 const RECORD: &str = env!("CARGO_BIN_EXE_bag_record");
@@ -20,21 +20,8 @@ const PLAY: &str = env!("CARGO_BIN_EXE_bag_play");
 const INFO: &str = env!("CARGO_BIN_EXE_bag_info");
 const ODOM: &str = "/girona500/ground_truth/odometry";
 
-/// girona_sim from the target dir beside this test executable (target/<profile>/).
-fn girona_sim_binary() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(Path::parent).unwrap();
-    let sim = dir.join("girona_sim");
-    assert!(
-        sim.exists(),
-        "{} missing: run `cargo build -p auv_sim --bin girona_sim` first",
-        sim.display()
-    );
-    sim
-}
-
 fn start_sim(domain: u16) -> Guard {
-    let mut cmd = ros_command(girona_sim_binary(), domain);
+    let mut cmd = ros_command(workspace_binary("girona_sim"), domain);
     cmd.arg("--ros-args").args(["-p", "mode:=realtime"]).args([
         "-p",
         &format!(

@@ -21,6 +21,11 @@ pub const MIN_VISIBLE_PX: f64 = 3.0;
 /// its axis line at the drawn axis height; `visible` is false (and rho, theta are 0)
 /// when no segment's axis projects into the image for at least [`MIN_VISIBLE_PX`]
 /// within the visibility range of the water.
+///
+/// Under perspective the middle of a thick pipe's two edges in the image (what an
+/// edge-based extraction finds) lies slightly off its axis line: for a 0.6 m pipe
+/// about 1 px when the camera is 2.7 m up and 1 m to the side, 6 px (1.6 deg) at
+/// 1.2 m up; 0 straight above it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroundTruth {
     pub visible: bool,

@@ -125,7 +125,13 @@ impl Renderer {
     }
 
     fn build_beam(&mut self) {
-        let s = self.appearance.light.lamp_beam_deg.min(89.0).to_radians().tan() as f32;
+        let s = self
+            .appearance
+            .light
+            .lamp_beam_deg
+            .min(89.0)
+            .to_radians()
+            .tan() as f32;
         let g = |t: f32| (-(t * t) / (2.0 * s * s)).exp();
         let w = self.tan_x.len();
         self.lamp_profile = self
@@ -405,7 +411,12 @@ impl Renderer {
         let seabed: [f32; 3] = std::array::from_fn(|c| f.seabed_rgb[c] * f.seabed_light[c]);
         let texture = &self.texture;
         let veil = water.veil;
-        let per_pixel = s.dist.iter().zip(&s.water_index).zip(&s.texel_index).zip(&s.light);
+        let per_pixel = s
+            .dist
+            .iter()
+            .zip(&s.water_index)
+            .zip(&s.texel_index)
+            .zip(&s.light);
         let shaded = self.shaded.chunks_exact_mut(3).zip(per_pixel).zip(&s.lamp);
         for (i, ((px, (((&d, &wi), &ti), &kept)), &lamp)) in shaded.enumerate() {
             if d >= far {

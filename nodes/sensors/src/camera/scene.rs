@@ -142,7 +142,11 @@ fn sky_blocked(delta: f32, a: f32, r: f32) -> f32 {
         return 0.0;
     }
     let lo = sd * ca - cd * sa;
-    let hi = if cd * ca - sd * sa < 0.0 { 1.0 } else { sd * ca + cd * sa };
+    let hi = if cd * ca - sd * sa < 0.0 {
+        1.0
+    } else {
+        sd * ca + cd * sa
+    };
     (0.5 * (hi - lo)).clamp(0.0, 1.0)
 }
 
@@ -286,7 +290,10 @@ fn band(
                 if corner & 2 == 0 { -radius } else { radius },
                 if corner & 4 == 0 { -radius } else { radius },
             );
-            match k.project(&(end + off)).filter(|_| end.z + off.z > 0.5 * NEAR_M) {
+            match k
+                .project(&(end + off))
+                .filter(|_| end.z + off.z > 0.5 * NEAR_M)
+            {
                 Some(p) => {
                     u_lo = u_lo.min(p.x);
                     u_hi = u_hi.max(p.x);

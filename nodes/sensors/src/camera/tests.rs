@@ -477,6 +477,48 @@ fn water_effects_act_as_parameterised() {
 }
 
 #[test]
+fn pipe_shadow_and_lamp_act_as_parameterised() {
+    let config = clean_config();
+    let f = straight();
+    // Straight down from 2.7 m above the pipe: the pipe runs up the image centre.
+    let down = CameraConfig {
+        pitch_down_deg: 90.0,
+        ..clean_config()
+    };
+    let position = Vector3::new(0.0, 0.0, -5.0);
+    let seabed_at = |image: &[u8], i: usize| f64::from(image[3 * (120 * 320 + i) + 1]);
+    let mut shadowed = Appearance::clean();
+    shadowed.light.pipe_occlusion = 1.0;
+    let (image, _) = render(&down, &shadowed, &f, position, level(0.0), 0);
+    let (plain, _) = render(&down, &Appearance::clean(), &f, position, level(0.0), 0);
+    // Beside the pipe (about 30 px off the centre line) the seabed is darker than
+    // far away, and only the shadow changed it.
+    let (beside, far) = (seabed_at(&image, 160 + 32), seabed_at(&image, 10));
+    assert!(beside < 0.85 * far, "beside {beside} far {far}");
+    assert_eq!(far, seabed_at(&plain, 10));
+    assert_eq!(seabed_at(&plain, 160 + 32), far);
+    // A lamp lights the near seabed more than the far one.
+    let mut lamp = Appearance::clean();
+    lamp.light.ambient_rgb = [0.0; 3];
+    lamp.light.lamp_intensity = 4.0;
+    let (image, _) = render(
+        &config,
+        &lamp,
+        &f,
+        Vector3::new(0.0, 3.0, -5.0),
+        level(0.0),
+        0,
+    );
+    let green = |j: usize| f64::from(image[3 * (j * 320 + 160) + 1]);
+    assert!(
+        green(230) > 2.0 * green(20) && green(230) > 20.0,
+        "{} {}",
+        green(230),
+        green(20)
+    );
+}
+
+#[test]
 fn default_look_shows_the_pipe_in_every_effect_on() {
     // All effects on, the pipeline_straight start pose: the pipe still stands out
     // along the true centre line (what the reward's Canny and Hough rely on).

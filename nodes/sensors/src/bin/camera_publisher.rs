@@ -1,0 +1,140 @@
+//! camera_publisher: the vehicle file's camera over the scenario's pipeline field at the
+//! ground-truth pose: camera/image_raw (rgb8), camera/camera_info, and the true pipe
+//! centre line on camera/center_line_truth, all with the stamp of that pose.
+
+use anyhow::{Context, Result, bail};
+use auv_msgs::auv::{CenterLine, EpisodeEvent};
+use auv_msgs::nav_msgs::Odometry;
+use auv_msgs::sensor_msgs::{CameraInfo, Image};
+use auv_msgs::std_msgs::Header;
+use auv_msgs::tf2_msgs::TFMessage;
+use auv_runtime::{NodeConfig, ParamSpec, RosNode, qos};
+use auv_sensors::camera::{Appearance, CameraConfig, GroundTruth, Renderer};
+use auv_sensors::follow::{EpisodeTracker, RateGate, pose};
+use auv_sensors::tf::static_mount;
+use auv_sim::Scenario;
+use auv_sim::world::World;
+use std::path::PathBuf;
+use std::time::Duration;
+
+fn center_line(truth: &GroundTruth, header: Header, config: &CameraConfig) -> CenterLine {
+    let (cx, cy) = (
+        f64::from(config.width) / 2.0,
+        f64::from(config.height) / 2.0,
+    );
+    let distance = (cx * truth.theta_rad.cos() + cy * truth.theta_rad.sin() - truth.rho_px).abs();
+    CenterLine {
+        header,
+        detected: truth.visible,
+        rho: if truth.visible { truth.rho_px } else { 0.0 },
+        theta: if truth.visible { truth.theta_rad } else { 0.0 },
+        distance_to_center: if truth.visible { distance } else { 0.0 },
+        num_lines: 0,
+    }
+}
+
+fn main() -> Result<()> {
+    let mut node = RosNode::from_env(NodeConfig {
+        name: "camera_publisher",
+        namespace: "/girona500",
+        params: vec![
+            ParamSpec::string(
+                "scenario",
+                concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/../../scenarios/pipeline_straight.yaml"
+                ),
+                "scenario file: the same one girona_sim runs",
+            ),
+            ParamSpec::integer(
+                "seed",
+                0,
+                "girona_sim's seed (episode k is seeded seed + k)",
+            )
+            .range(0.0, 9.0e15),
+            ParamSpec::string(
+                "robot_name",
+                "girona500",
+                "frame prefix: <robot>/camera_optical",
+            ),
+        ],
+    })?;
+    if let Some(arg) = node.user_args().first() {
+        bail!(
+            "unexpected argument {arg:?}: camera_publisher takes ROS parameters (-p name:=value)"
+        );
+    }
+    let path = PathBuf::from(node.param_string("scenario")?);
+    let scenario = Scenario::load(&path).context("parameter `scenario`")?;
+    let config = CameraConfig::from_sensors(&scenario.vehicle.sensors)
+        .with_context(|| format!("vehicle `{}`", scenario.vehicle.name))?;
+    let base = Appearance::from_mapping(&scenario.spec.appearance)
+        .with_context(|| format!("{}: appearance", path.display()))?;
+    let seed = node.param_i64("seed")? as u64;
+    let mut tracker = EpisodeTracker::new(scenario, seed)?;
+    if !matches!(tracker.world(), World::Pipeline(_)) {
+        bail!(
+            "{}: camera_publisher renders pipeline fields; this scenario has an obstacle field",
+            path.display()
+        );
+    }
+    let mut renderer = Renderer::new(&config, &base.for_episode(tracker.episode_seed(0)))?;
+    let robot = node.param_string("robot_name")?;
+    let frame = format!("{robot}/camera_optical");
+    let odom = node.subscriber::<Odometry>("ground_truth/odometry", qos::reliable(10))?;
+    let events = node.subscriber::<EpisodeEvent>("episode/events", qos::reliable(100))?;
+    let images = node.publisher::<Image>("camera/image_raw", qos::reliable(5))?;
+    let infos = node.publisher::<CameraInfo>("camera/camera_info", qos::reliable(5))?;
+    let truths = node.publisher::<CenterLine>("camera/center_line_truth", qos::reliable(10))?;
+    let tf_static = node.publisher::<TFMessage>("/tf_static", qos::latched())?;
+    let (position, rotation) = config.mount_in_body_flu();
+    tf_static.publish(static_mount(
+        &format!("{robot}/base_link"),
+        &frame,
+        position,
+        rotation,
+    ))?;
+    let mut gate = RateGate::new(config.rate_hz);
+    let mut buffer = Vec::new();
+    log::info!(
+        "{}x{} rgb8, {} deg horizontal field of view, {} Hz, on {}",
+        config.width,
+        config.height,
+        config.horizontal_fov_deg,
+        config.rate_hz,
+        images.topic()
+    );
+    let result = node.run_until_stopped(async {
+        loop {
+            let msg = odom.recv().await?;
+            while let Some(e) = events.try_recv()? {
+                if tracker.on_event(&e)? {
+                    renderer
+                        .set_appearance(&base.for_episode(tracker.episode_seed(e.episode_id)))?;
+                }
+            }
+            let stamp = msg.header.stamp;
+            let stamp_ns = stamp.to_nanos().max(0) as u64;
+            if !gate.due(stamp_ns) {
+                continue;
+            }
+            let Some((position, attitude)) = pose(&msg) else {
+                log::warn!("ground truth with a NaN or zero pose at {stamp:?}: no frame");
+                continue;
+            };
+            let World::Pipeline(field) = tracker.world() else {
+                continue;
+            };
+            let frame_seed = stamp_ns ^ tracker.episode_seed(tracker.episode_id()).rotate_left(32);
+            let truth = renderer.render(field, position, attitude, frame_seed, &mut buffer);
+            let header = Header::new(stamp, &frame);
+            images.publish(config.image(stamp, &frame, buffer.clone()))?;
+            infos.publish(config.camera_info(stamp, &frame))?;
+            truths.publish(center_line(&truth, header, &config))?;
+        }
+        #[allow(unreachable_code)]
+        Ok::<(), anyhow::Error>(())
+    });
+    node.shutdown(Duration::from_millis(200));
+    result.unwrap_or(Ok(()))
+}
