@@ -55,3 +55,18 @@ world:
       - [85.0, 4.0]
       - [87.5, 2.071]
       - [90.0, 0.0]
+# Domain randomisation for training: each episode draws its own water, light, seabed
+# and pipe look (seeded by the episode seed).
+appearance:
+  randomize:
+    turbidity_scale: [0.5, 2.0]
+    light_scale: [0.6, 1.4]
+    texture_scale: [0.5, 2.0]
+    texture_contrast_scale: [0.5, 1.5]
+    snow_density_scale: [0.0, 3.0]
+    pipe_diameter_scale: [0.8, 1.2]
+    attenuation_color_jitter: 0.2
+    backscatter_color_jitter: 0.2
+    color_cast_jitter: 0.1
+    seabed_color_jitter: 0.2
+    pipe_color_jitter: 0.3

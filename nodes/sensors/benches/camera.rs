@@ -1,7 +1,7 @@
 //! Camera frames per second on one core, every effect on (attenuation, backscatter,
-//! cast, down-welling light and lamp, textured seabed, marine snow, blur, noise), at
-//! the policy's 84x84, the default 320x240 and 640x480. Target: 1,000 frames/s at
-//! 320x240.
+//! cast, down-welling light and lamp, pipe shadow, textured seabed, marine snow,
+//! blur, noise), at the policy's 84x84, the default 320x240 and 640x480, plus the
+//! default look at 320x240. Target: 1,000 frames/s at 320x240.
 
 use auv_sensors::camera::{Appearance, CameraConfig, Renderer};
 use auv_sim::scenario::PipeSpec;
@@ -44,6 +44,18 @@ fn render(c: &mut Criterion) {
         let mut image = Vec::new();
         let mut seed = 0u64;
         group.bench_function(format!("{width}x{height}"), |b| {
+            b.iter(|| {
+                seed += 1;
+                black_box(renderer.render(&field, position, attitude, seed, &mut image));
+            })
+        });
+    }
+    // The scenario defaults (no lamp, light snow) for comparison.
+    let config = CameraConfig::default();
+    if let Ok(mut renderer) = Renderer::new(&config, &Appearance::default()) {
+        let mut image = Vec::new();
+        let mut seed = 0u64;
+        group.bench_function("320x240 default look", |b| {
             b.iter(|| {
                 seed += 1;
                 black_box(renderer.render(&field, position, attitude, seed, &mut image));

@@ -119,18 +119,18 @@ fn main() -> Result<(), Box<dyn Error>> {
 
     let mut randomised = clear.clone();
     let r = &mut randomised.randomize;
-    r.turbidity_scale = [0.6, 2.0];
-    r.attenuation_color_jitter = 0.2;
-    r.backscatter_color_jitter = 0.3;
-    r.color_cast_jitter = 0.08;
-    r.light_scale = [0.6, 1.5];
-    r.seabed_color_jitter = 0.3;
+    r.turbidity_scale = [0.5, 2.5];
+    r.attenuation_color_jitter = 0.3;
+    r.backscatter_color_jitter = 0.4;
+    r.color_cast_jitter = 0.1;
+    r.light_scale = [0.5, 1.6];
+    r.seabed_color_jitter = 0.4;
     r.texture_scale = [0.5, 2.0];
-    r.texture_contrast_scale = [0.3, 1.5];
-    r.snow_density_scale = [0.0, 4.0];
-    r.pipe_color_jitter = 0.4;
+    r.texture_contrast_scale = [0.3, 1.6];
+    r.snow_density_scale = [0.0, 5.0];
+    r.pipe_color_jitter = 0.5;
     r.pipe_diameter_scale = [0.8, 1.25];
-    let episode = randomised.for_episode(11);
+    let episode = randomised.for_episode(5);
     frame(
         &out_dir,
         "camera_randomised.png",

@@ -7,8 +7,14 @@
 //!   view, mount, rate, noise, blur) and the ROS `CameraInfo` it implies.
 //! - [`Appearance`]: the scenario's `appearance` mapping (water, light, seabed, snow)
 //!   and its seeded per-episode randomisation, [`Appearance::for_episode`].
-//! - [`Renderer`]: built once per appearance; [`Renderer::render`] draws one frame and
+//! - [`Renderer`]: built once per camera; [`Renderer::render`] draws one frame and
 //!   returns the [`GroundTruth`] centre line of the pipe in Hough (rho, theta) form.
+//!
+//! Files: `config` (the sensor), `appearance` and `randomize` (the look and its
+//! per-episode draw), `projection` (intrinsics, mount, optical frame), `scene` (the
+//! pipe's cylinders, their image bands and shadow), `texture` (sediment),
+//! `effects/` (water and light, snow, blur, encoding and noise), `ground_truth`,
+//! `render` (the per-row passes that tie them together).
 //!
 //! Frames: the world is ENU, the vehicle attitude rotates body FLU to world ENU, the
 //! camera mount is given in body FRD like the rest of the vehicle file, and images
@@ -30,7 +36,7 @@ mod tests;
 pub use appearance::{
     Appearance, BackscatterLook, LightLook, MarineSnowLook, PipeLook, SeabedLook, WaterLook,
 };
-pub use config::CameraConfig;
+pub use config::{CameraConfig, ENCODING_RGB8};
 pub use ground_truth::{GroundTruth, MIN_VISIBLE_PX};
 pub use projection::{CameraPose, Intrinsics};
 pub use randomize::{Randomize, Range};

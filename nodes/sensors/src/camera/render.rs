@@ -9,12 +9,12 @@ use super::CameraError;
 use super::appearance::Appearance;
 use super::config::CameraConfig;
 use super::effects::{
-    Blob, Encoder, Lights, Snow, WATER_ENTRIES, WaterLut, WyRand, blur_column_row, blur_row,
-    fast_max, fast_min, gaussian_kernel, round_bits,
+    Blob, Encoder, Lights, SeabedTable, Snow, WATER_ENTRIES, WaterLut, WyRand, blur_column_row,
+    blur_row, fast_max, fast_min, gaussian_kernel, round_bits,
 };
 use super::ground_truth::{GroundTruth, ground_truth};
 use super::projection::{CameraPose, Intrinsics};
-use super::scene::{PipeShape, Segment, prepare_segments, shadow_table};
+use super::scene::{PipeShape, Segment, ShadowModel, prepare_segments};
 use super::texture::SedimentTexture;
 use auv_sim::world::PipelineField;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -52,10 +52,13 @@ pub struct Renderer {
     /// |ray| per pixel for the z = 1 optical rays, row-major.
     ray_norm: Vec<f32>,
     segments: Vec<Segment>,
-    /// The pipe's shadow by lateral offset (see `scene::shadow_table`), for `shadow_key`.
-    shadows: Vec<f32>,
-    /// (radius, axis height, strength) the shadow table was built for.
-    shadow_key: [f64; 3],
+    /// The contact shadow model and the (radius, axis height, strength) it is for.
+    shadow: Option<([f64; 3], ShadowModel)>,
+    /// The water table with the seabed's colour and diffuse light folded in
+    /// (`WaterLut::seabed_table`), for `seabed_key`.
+    seabed_lut: Box<SeabedTable>,
+    /// (albedo, diffuse light) the seabed table was built for.
+    seabed_key: [f32; 6],
 }
 
 /// What the shading of one frame needs besides the ray.
@@ -117,8 +120,9 @@ impl Renderer {
             row_axis: [0.0; 3],
             ray_norm,
             segments: Vec::new(),
-            shadows: Vec::new(),
-            shadow_key: [f64::NAN; 3],
+            shadow: None,
+            seabed_lut: Box::new([[0.0; 9]; WATER_ENTRIES]),
+            seabed_key: [f32::NAN; 6],
         };
         renderer.build_beam();
         Ok(renderer)
@@ -146,12 +150,13 @@ impl Renderer {
     }
 
     /// Switches to another appearance (a new episode): rebuilds the texture and the
-    /// tables, a few milliseconds.
+    /// tables (about 6 ms, mostly the sediment tile).
     pub fn set_appearance(&mut self, appearance: &Appearance) -> Result<(), CameraError> {
         appearance.validate()?;
         self.appearance = appearance.clone();
         self.texture = SedimentTexture::new(&appearance.seabed, appearance.seed);
         self.water = WaterLut::new(appearance);
+        self.seabed_key = [f32::NAN; 6];
         self.snow = Snow::new(appearance);
         self.encoder = Encoder::new(
             appearance.color_cast_rgb,
@@ -223,6 +228,7 @@ impl Renderer {
         let inside = altitude <= 0.0;
         let frame = self.frame(field, &pose, altitude.max(1e-3));
         if !inside {
+            let shadow = self.shadow_model(&pipe);
             prepare_segments(
                 &mut self.segments,
                 &pipe,
@@ -230,13 +236,21 @@ impl Renderer {
                 &pose,
                 &self.intrinsics,
                 far_m,
-                self.appearance.light.pipe_occlusion,
+                shadow,
             );
-            let strength = self.appearance.light.pipe_occlusion;
-            let key = [pipe.radius_m, pipe.axis_height_m(), strength];
-            if key != self.shadow_key {
-                self.shadows = shadow_table(&pipe, strength);
-                self.shadow_key = key;
+            let key = [
+                frame.seabed_rgb[0],
+                frame.seabed_rgb[1],
+                frame.seabed_rgb[2],
+                frame.seabed_light[0],
+                frame.seabed_light[1],
+                frame.seabed_light[2],
+            ];
+            if key != self.seabed_key {
+                self.seabed_lut = self
+                    .water
+                    .seabed_table(frame.seabed_rgb, frame.seabed_light);
+                self.seabed_key = key;
             }
             self.snow.blobs(
                 &mut self.blobs,
@@ -278,6 +292,24 @@ impl Renderer {
             }
         }
         truth
+    }
+
+    /// The contact shadow for the drawn pipe (None when occlusion is off), rebuilt
+    /// only when the pipe's size or the strength changes.
+    fn shadow_model(&mut self, pipe: &PipeShape) -> Option<ShadowModel> {
+        let strength = self.appearance.light.pipe_occlusion;
+        if strength <= 0.0 {
+            return None;
+        }
+        let key = [pipe.radius_m, pipe.axis_height_m(), strength];
+        match self.shadow {
+            Some((k, model)) if k == key => Some(model),
+            _ => {
+                let model = ShadowModel::new(key[0], key[1], key[2]);
+                self.shadow = Some((key, model));
+                Some(model)
+            }
+        }
     }
 
     /// Vertical blur and encoding of output row `y` (the rows it needs are blurred
@@ -328,6 +360,7 @@ impl Renderer {
     /// parameter for every pixel, the pipe cylinders over their spans, the table
     /// indices for every pixel (these three vectorise), then the table lookups and
     /// the shading.
+    // Out of line: called once per row, and profiles then show the shading apart.
     #[inline(never)]
     fn shade_row<const LAMP: bool>(&mut self, j: usize, f: &Frame) {
         let w = self.tan_x.len();
@@ -337,7 +370,6 @@ impl Renderer {
         let norm = self.ray_norm.get(j * w..(j + 1) * w).unwrap_or(&[]);
         let profile = self.lamp_profile.get(j * w..(j + 1) * w).unwrap_or(&[]);
         let rays = &self.rays;
-        let shadows = &self.shadows;
         let s = &mut self.scratch;
         let h = f.altitude_m;
 
@@ -372,9 +404,7 @@ impl Renderer {
             let ts = &s.t[range.clone()];
             let lights = &mut s.light[range];
             for (((light, &t), &rx), &ry) in lights.iter_mut().zip(ts).zip(xs).zip(ys) {
-                let (k, beside) = seg.shadow_lookup(rx + ox, ry + oy, t);
-                let kept = shadows.get(k as usize).copied().unwrap_or(1.0);
-                *light = light.min(if beside { kept } else { 1.0 });
+                *light = fast_min(*light, seg.light_kept(rx + ox, ry + oy, t));
             }
         }
 
@@ -408,7 +438,7 @@ impl Renderer {
 
         // Lookups and shading.
         let lights = &f.lights;
-        let seabed: [f32; 3] = std::array::from_fn(|c| f.seabed_rgb[c] * f.seabed_light[c]);
+        let seabed_lut = &self.seabed_lut;
         let texture = &self.texture;
         let veil = water.veil;
         let per_pixel = s
@@ -423,8 +453,8 @@ impl Renderer {
                 px.copy_from_slice(&veil);
                 continue;
             }
-            let e = water.entry(wi);
             if s.pipe.get(i).copied().unwrap_or(false) {
+                let e = water.entry(wi);
                 let up = s.pipe_up.get(i).copied().unwrap_or(0.0);
                 let lamp = if LAMP {
                     // beam / d^2 times the pipe's own cosine, facing / |ray|.
@@ -441,17 +471,17 @@ impl Renderer {
                 }
             } else {
                 let tex = texture.texel(ti);
+                let k = &seabed_lut[wi as usize & (WATER_ENTRIES - 1)];
                 if LAMP {
                     // The lamp is beside the camera: the pipe's shadow of it is
                     // hidden behind the pipe, so only the diffuse light is occluded.
                     for c in 0..3 {
-                        let light = f.seabed_light[c] * kept + lamp * e[c];
-                        px[c] = f.seabed_rgb[c] * tex * light * e[c] + e[3 + c];
+                        px[c] = tex * (k[c] * kept + k[6 + c] * lamp) + k[3 + c];
                     }
                 } else {
                     let tex = tex * kept;
                     for c in 0..3 {
-                        px[c] = seabed[c] * tex * e[c] + e[3 + c];
+                        px[c] = k[c] * tex + k[3 + c];
                     }
                 }
             }

@@ -1,10 +1,12 @@
 //! The scene's geometry for one frame: the seabed plane and the pipe as one cylinder
 //! per polyline segment, lying on the seabed with its axis at
 //! `radius * (1 - 2 * burial_fraction)` above it (the seabed plane hides the buried
-//! part). Segments are culled against the view and given a pixel bounding box, so a
-//! pixel tests only the few cylinders that can cover it.
+//! part). Segments are culled against the view and given a pixel band (their box,
+//! narrowed per row to between their silhouette lines), so a pixel tests only the
+//! cylinders that can cover it. The pipe also hides part of the diffuse light from
+//! the seabed beside it: a soft contact shadow, in closed form per pixel.
 
-use super::effects::round_bits;
+use super::effects::{fast_max, fast_min};
 use super::projection::{CameraPose, Intrinsics};
 use auv_sim::scenario::PipeSpec;
 use nalgebra::Vector3;
@@ -119,8 +121,8 @@ pub(super) struct Segment {
     s_max: f32,
     axis_height: f32,
     inv_r: f32,
-    /// Shadow table entries per metre of lateral offset.
-    shadow_per_m: f32,
+    /// The shadow's model (see [`ShadowModel`]).
+    shadow_model: ShadowModel,
 }
 
 /// The fraction of a uniform (cosine-weighted) sky that a long cylinder of radius `r`
@@ -179,38 +181,90 @@ impl Segment {
         })
     }
 
-    /// The shadow's table index (|lateral offset| over the table step, capped) and
-    /// whether the seabed point `t` along the ray `d` is beside the segment rather
-    /// than past its ends. Branch-free, so a span of these vectorises.
+    /// The fraction of the diffuse light kept at the seabed point `t` along the ray
+    /// `d` (1 past the segment's ends). Branch-free, so a span of these vectorises.
     #[inline(always)]
-    pub fn shadow_lookup(&self, dx: f32, dy: f32, t: f32) -> (u32, bool) {
+    pub fn light_kept(&self, dx: f32, dy: f32, t: f32) -> f32 {
         let s = self.wu + t * (dx * self.ux + dy * self.uy);
         let delta = self.wn + t * (dx * self.nx + dy * self.ny);
-        let k = (delta.abs() * self.shadow_per_m).min((SHADOW_ENTRIES - 1) as f32);
-        (
-            round_bits(k) & (SHADOW_ENTRIES as u32 - 1),
-            !(s < self.s_min || s > self.s_max),
-        )
+        let kept = self.shadow_model.kept(delta);
+        if s < self.s_min || s > self.s_max {
+            1.0
+        } else {
+            kept
+        }
     }
 }
 
-/// Entries of the shadow table over lateral offsets [0, reach].
-pub(super) const SHADOW_ENTRIES: usize = 256;
+/// The pipe's contact shadow as a function of the lateral offset delta of a seabed
+/// point from the axis: the hidden sky fraction ([`sky_blocked`]) is modelled as
+/// `min(1, A / (delta^2 + B))`, fitted over the reach (4 radii) beyond where the
+/// seabed meets the pipe; for a pipe resting on the seabed this is the exact
+/// r^2 / (delta^2 + r^2), buried ones are within 0.03. The fraction at the
+/// reach is taken off so the shadow fades to nothing there. Build it once per pipe
+/// (a few hundred evaluations of the exact fraction).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct ShadowModel {
+    a: f32,
+    b: f32,
+    edge: f32,
+    /// strength / (1 - edge).
+    gain: f32,
+}
 
-/// The light kept on the seabed beside a pipe, by lateral offset from its axis in
-/// [0, reach] (`SHADOW_ENTRIES` steps): 1 - strength * the sky fraction hidden, with
-/// the fraction at the reach taken off so the shadow fades to nothing there.
-pub(super) fn shadow_table(pipe: &PipeShape, strength: f64) -> Vec<f32> {
-    let (r, a) = (pipe.radius_m as f32, pipe.axis_height_m() as f32);
-    let reach = SHADOW_REACH_RADII as f32 * r;
-    let edge = sky_blocked(reach, a, r);
-    (0..SHADOW_ENTRIES)
-        .map(|k| {
-            let delta = reach * k as f32 / (SHADOW_ENTRIES - 1) as f32;
-            let faded = ((sky_blocked(delta, a, r) - edge) / (1.0 - edge)).max(0.0);
-            1.0 - strength as f32 * faded
-        })
-        .collect()
+impl ShadowModel {
+    pub fn new(radius_m: f64, axis_height_m: f64, strength: f64) -> ShadowModel {
+        let (r, h) = (radius_m as f32, axis_height_m as f32);
+        let reach = SHADOW_REACH_RADII as f32 * r;
+        // Where the seabed meets the pipe (under the axis if it rests on it).
+        let contact = (r * r - h * h).max(0.0).sqrt();
+        let samples: Vec<(f32, f32)> = (0..48)
+            .map(|k| {
+                let delta = contact + 0.01 * r + (reach - contact - 0.01 * r) * k as f32 / 47.0;
+                (delta, sky_blocked(delta, h, r))
+            })
+            .collect();
+        let far_field = 0.25 * (h + r) * (h + r);
+        // Exact at a point just beside the contact, A from 0.3 to 1 of the far-field
+        // value (a + r)^2 / 4; keep the fit with the smallest worst error.
+        let mut best = (f32::INFINITY, far_field, r * r);
+        for beside in [0.01, 0.03, 0.1] {
+            let x = contact + beside * r;
+            let y = sky_blocked(x, h, r).max(1e-3);
+            for k in 0..=32 {
+                let a = far_field * (0.3 + 0.7 * k as f32 / 32.0);
+                // delta^2 + B stays positive beyond the contact.
+                let b = (a / y - x * x).max(-0.999 * contact * contact + 1e-9);
+                let worst = samples
+                    .iter()
+                    .map(|&(d, exact)| (exact - (a / (d * d + b)).min(1.0)).abs())
+                    .fold(0.0f32, f32::max);
+                if worst < best.0 {
+                    best = (worst, a, b);
+                }
+            }
+        }
+        let (_, a, b) = best;
+        let edge = (a / (reach * reach + b)).min(0.999);
+        ShadowModel {
+            a,
+            b,
+            edge,
+            gain: strength as f32 / (1.0 - edge),
+        }
+    }
+
+    /// The hidden sky fraction at lateral offset `delta`, m.
+    #[inline(always)]
+    pub fn blocked(&self, delta: f32) -> f32 {
+        fast_min(self.a / (delta * delta + self.b), 1.0)
+    }
+
+    /// The fraction of the diffuse light kept at lateral offset `delta`, m.
+    #[inline(always)]
+    pub fn kept(&self, delta: f32) -> f32 {
+        1.0 - self.gain * fast_max(self.blocked(delta) - self.edge, 0.0)
+    }
 }
 
 /// How far each segment is extended at its start and end so consecutive cylinders
@@ -324,7 +378,7 @@ fn band(
 }
 
 /// The cylinders that can appear in this frame, with their pixel bands; the seabed
-/// beside each is shadowed with `shadow_strength` (0: off).
+/// beside each is shadowed by `shadow` (None: off).
 pub(super) fn prepare_segments(
     out: &mut Vec<Segment>,
     pipe: &PipeShape,
@@ -332,7 +386,7 @@ pub(super) fn prepare_segments(
     pose: &CameraPose,
     k: &Intrinsics,
     far_m: f64,
-    shadow_strength: f64,
+    shadow: Option<ShadowModel>,
 ) {
     out.clear();
     let r = pipe.radius_m;
@@ -362,12 +416,17 @@ pub(super) fn prepare_segments(
         let Some(pipe_band) = band(pose, k, a, b, p0, u, r, far_m) else {
             continue;
         };
-        let shadow = (shadow_strength > 0.0)
-            .then(|| band(pose, k, a, b, p0, u, shadow_radius, far_m))
-            .flatten();
+        // The shadow lies in a strip of the seabed along the axis: its box is that
+        // of the wider cylinder, its rows are narrowed to between the strip's edges.
+        let shadow_band = shadow
+            .and_then(|_| band(pose, k, a, b, p0, u, shadow_radius, far_m))
+            .map(|b| Band {
+                planes: strip_planes(pose, k, Vector3::new(p0.x, p0.y, seabed_z_m), u, reach),
+                ..b
+            });
         out.push(Segment {
             pipe: pipe_band,
-            shadow,
+            shadow: shadow_band,
             ux: u.x as f32,
             uy: u.y as f32,
             nx: n.x as f32,
@@ -380,9 +439,46 @@ pub(super) fn prepare_segments(
             s_max: (length + ext1) as f32,
             axis_height: axis_height as f32,
             inv_r: (1.0 / r) as f32,
-            shadow_per_m: ((SHADOW_ENTRIES - 1) as f64 / reach) as f32,
+            shadow_model: shadow.unwrap_or(ShadowModel {
+                a: 0.0,
+                b: 1.0,
+                edge: 0.0,
+                gain: 0.0,
+            }),
         });
     }
+}
+
+/// The image half-planes bounded by the images of the two lines on the seabed
+/// `reach` to either side of the axis (through `p` on the seabed, along unit `u`):
+/// together they hold the image of the strip between them.
+fn strip_planes(
+    pose: &CameraPose,
+    k: &Intrinsics,
+    p: Vector3<f64>,
+    u: Vector3<f64>,
+    reach: f64,
+) -> Option<[[f32; 3]; 2]> {
+    let o = pose.origin_enu;
+    if o.z <= p.z {
+        return None;
+    }
+    let side = Vector3::new(-u.y, u.x, 0.0) * reach;
+    Some([side, -side].map(|off| {
+        let mut n = (p + off - o).cross(&u);
+        if n.dot(&(p - o)) < 0.0 {
+            n = -n;
+        }
+        image_half_plane(pose, k, &n)
+    }))
+}
+
+/// The image half-plane a x + b y + c >= 0 of the rays d with n . d >= 0 (n a world
+/// plane normal through the camera centre).
+fn image_half_plane(pose: &CameraPose, k: &Intrinsics, n: &Vector3<f64>) -> [f32; 3] {
+    let n = pose.world_from_optical.inverse_transform_vector(n);
+    let (a, b) = (n.x / k.fx_px, n.y / k.fy_px);
+    [a as f32, b as f32, (n.z - a * k.cx_px - b * k.cy_px) as f32]
 }
 
 /// The image half-planes bounded by the silhouette lines of the infinite cylinder
@@ -410,9 +506,7 @@ fn silhouette_planes(
         if n.dot(&(p0 - o)) < 0.0 {
             n = -n;
         }
-        let n = pose.world_from_optical.inverse_transform_vector(&n);
-        let (a, b) = (n.x / k.fx_px, n.y / k.fy_px);
-        [a as f32, b as f32, (n.z - a * k.cx_px - b * k.cy_px) as f32]
+        image_half_plane(pose, k, &n)
     }))
 }
 
@@ -439,20 +533,33 @@ mod tests {
     }
 
     #[test]
-    fn shadow_table_fades_out_at_its_reach() {
-        let points = [[0.0, 0.0], [1.0, 0.0]];
-        let pipe = PipeShape {
-            points_m: &points,
-            radius_m: 0.3,
-            burial_fraction: 0.0,
-        };
-        let t = shadow_table(&pipe, 1.0);
-        assert_eq!(t.len(), SHADOW_ENTRIES);
-        assert_eq!(t[0], 0.0);
-        assert!((t[SHADOW_ENTRIES - 1] - 1.0).abs() < 1e-6);
-        assert!(t.windows(2).all(|w| w[0] <= w[1] + 1e-7));
-        let off = shadow_table(&pipe, 0.0);
-        assert!(off.iter().all(|&v| v == 1.0));
+    fn shadow_model_follows_the_sky_fraction_and_fades_out() {
+        let r = 0.3;
+        for burial in [0.0, 0.1, 0.25, 0.5, 0.75, 0.9] {
+            let h = r * (1.0 - 2.0 * burial);
+            let m = ShadowModel::new(r, h, 1.0);
+            let contact = (r * r - h * h).max(0.0).sqrt() as f32;
+            for k in 0..=100 {
+                let near = contact + 0.01 * r as f32;
+                let delta = near + (4.0 * r as f32 - near) * k as f32 / 100.0;
+                let exact = sky_blocked(delta, h as f32, r as f32);
+                let model = m.blocked(delta);
+                assert!(
+                    (exact - model).abs() < 0.03,
+                    "burial {burial} delta {delta}: {exact} vs {model}"
+                );
+            }
+            // Faded to nothing at the reach, darkest at the pipe.
+            assert!((m.kept(4.0 * r as f32) - 1.0).abs() < 1e-6);
+            assert!(m.kept(contact + 0.01) < m.kept(2.0 * r as f32));
+            assert_eq!(m.kept(-0.5), m.kept(0.5));
+        }
+        // Resting on the seabed the model is exact.
+        let m = ShadowModel::new(r, r, 1.0);
+        for delta in [0.05f32, 0.3, 0.6, 1.0] {
+            assert!((m.blocked(delta) - sky_blocked(delta, 0.3, 0.3)).abs() < 1e-5);
+        }
+        assert_eq!(ShadowModel::new(r, r, 0.0).kept(0.1), 1.0);
     }
 
     #[test]
@@ -500,7 +607,8 @@ mod tests {
             burial_fraction: 0.0,
         };
         let mut segs = Vec::new();
-        prepare_segments(&mut segs, &pipe, -8.0, &pose, &k, 100.0, 1.0);
+        let shadow = ShadowModel::new(0.25, 0.25, 1.0);
+        prepare_segments(&mut segs, &pipe, -8.0, &pose, &k, 100.0, Some(shadow));
         assert_eq!(segs.len(), 1, "the far segment is outside the view");
         let s = segs[0];
         let b = s.pipe;

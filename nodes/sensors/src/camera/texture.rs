@@ -18,7 +18,7 @@ pub(super) const LEVELS: usize = 6;
 
 /// The sediment tile and its mip chain, as albedo multipliers `offset + gain * v`.
 pub(super) struct SedimentTexture {
-    texels: Box<[u8]>,
+    texels: Box<[u8; STORAGE]>,
     /// Where each mip level starts (for tests; lookups compute it).
     #[cfg_attr(not(test), allow(dead_code))]
     offsets: [usize; LEVELS],
@@ -79,12 +79,17 @@ impl SedimentTexture {
                 }
             }
         }
-        // Padded to a power of two so a masked index needs no bounds check.
+        // Padded to a power of two, in a fixed-size box, so a masked index needs no
+        // bounds check.
         texels.resize(STORAGE, 128);
+        let texels: Box<[u8; STORAGE]> = texels
+            .into_boxed_slice()
+            .try_into()
+            .unwrap_or_else(|_| Box::new([128; STORAGE]));
         let contrast = look.texture_contrast as f32;
         let texel_m = look.texture_scale_m / COARSE_CELL as f64;
         SedimentTexture {
-            texels: texels.into_boxed_slice(),
+            texels,
             offsets,
             texel_m,
             tile_m: texel_m * SIZE as f64,
@@ -118,11 +123,7 @@ impl SedimentTexture {
     /// The albedo multiplier of the texel at storage `index`.
     #[inline(always)]
     pub fn texel(&self, index: u32) -> f32 {
-        let v = self
-            .texels
-            .get(index as usize & (STORAGE - 1))
-            .copied()
-            .unwrap_or(128);
+        let v = self.texels[index as usize & (STORAGE - 1)];
         self.offset + self.gain * f32::from(v)
     }
 }

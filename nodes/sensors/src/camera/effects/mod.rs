@@ -1,0 +1,61 @@
+//! What the water and the sensor do to the light, as tables built once per
+//! appearance so a frame costs lookups and vector arithmetic: water and light
+//! ([`water`]), marine snow ([`snow`]), the optics' blur ([`blur`]) and the sensor's
+//! encoding with noise ([`encode`]). Shared here: the cheap float and hash helpers
+//! the per-pixel passes use.
+
+pub(super) mod blur;
+pub(super) mod encode;
+pub(super) mod snow;
+pub(super) mod water;
+
+pub(super) use blur::{blur_column_row, blur_row, gaussian_kernel};
+pub(super) use encode::Encoder;
+pub(super) use snow::{Blob, Snow};
+pub(super) use water::{Lights, SeabedTable, WATER_ENTRIES, WaterLut};
+
+/// max(a, b) as one `maxss`: `f32::max` also handles NaN, which costs a compare
+/// and a blend in the per-pixel passes (b wins when either is NaN).
+#[inline(always)]
+pub(super) fn fast_max(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+/// min(a, b) as one `minss` (b wins when either is NaN).
+#[inline(always)]
+pub(super) fn fast_min(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
+/// Adding 1.5 * 2^23 to an f32 of magnitude below 2^22 leaves it rounded to an
+/// integer in the low mantissa bits: a float-to-int conversion in two instructions,
+/// exact modulo 2^22, for table indices and texel coordinates.
+#[inline(always)]
+pub(super) fn round_bits(v: f32) -> u32 {
+    (v + 12_582_912.0).to_bits()
+}
+
+/// splitmix64: a cheap, well-mixed hash for seeds, cells and pixels.
+#[inline(always)]
+pub(super) fn mix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// wyrand: one multiply per 64 random bits, for the per-pixel noise.
+pub(super) struct WyRand(u64);
+
+impl WyRand {
+    pub fn new(seed: u64) -> WyRand {
+        WyRand(mix64(seed))
+    }
+
+    #[inline(always)]
+    pub fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0xa076_1d64_78bd_642f);
+        let t = u128::from(self.0) * u128::from(self.0 ^ 0xe703_7ed1_a0b4_28db);
+        ((t >> 64) as u64) ^ (t as u64)
+    }
+}
