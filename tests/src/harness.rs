@@ -192,3 +192,12 @@ pub fn workspace_binary(name: &str) -> PathBuf {
     );
     path
 }
+
+/// The last JSON line a successful child printed on stdout (its summary).
+pub fn json_summary(name: &str, out: &Output) -> serde_json::Value {
+    assert!(out.status.success(), "{}", describe(name, out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout.lines().rev().find(|l| l.starts_with('{'));
+    let line = line.unwrap_or_else(|| panic!("no JSON summary\n{}", describe(name, out)));
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("bad JSON {line}: {e}"))
+}

@@ -8,14 +8,6 @@ use std::time::Duration;
 
 const PROBE: &str = env!("CARGO_BIN_EXE_interop_probe");
 
-fn json(name: &str, out: &std::process::Output) -> Value {
-    assert!(out.status.success(), "{}", describe(name, out));
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let line = stdout.lines().rev().find(|l| l.starts_with('{'));
-    let line = line.unwrap_or_else(|| panic!("no JSON summary\n{}", describe(name, out)));
-    serde_json::from_str(line).unwrap_or_else(|e| panic!("bad JSON {line}: {e}"))
-}
-
 fn python(domain: u16, args: &[&str]) -> std::process::Command {
     let mut cmd = ros_command(venv_python(), domain);
     cmd.arg(repo_root().join("tests/python/interop_rclpy.py"))
@@ -46,8 +38,8 @@ fn rust_publishers_reach_rclpy_with_every_field_intact() {
             &["-p", &format!("count:={count}"), "-p", "rate_hz:=10.0"],
         ),
     );
-    let sent = json("interop_probe publish", &tx.wait(Duration::from_secs(60)));
-    let got = json("rclpy receiver", &rx.wait(Duration::from_secs(90)));
+    let sent = json_summary("interop_probe publish", &tx.wait(Duration::from_secs(60)));
+    let got = json_summary("rclpy receiver", &rx.wait(Duration::from_secs(90)));
     eprintln!(
         "Rust -> rclpy, {} sent per topic at 10 Hz: {}",
         sent["sent"], got["topics"]
@@ -87,8 +79,8 @@ fn rclpy_publishers_reach_rust_subscribers() {
         ),
     );
     let tx = Guard::spawn("rclpy sender", &mut python(domain, &["send", "30"]));
-    let sent = json("rclpy sender", &tx.wait(Duration::from_secs(60)));
-    let got = json("interop_probe subscribe", &rx.wait(Duration::from_secs(60)));
+    let sent = json_summary("rclpy sender", &tx.wait(Duration::from_secs(60)));
+    let got = json_summary("interop_probe subscribe", &rx.wait(Duration::from_secs(60)));
     eprintln!("rclpy -> Rust: sent {sent}, received {got}");
     assert_eq!(
         got["bad"],
@@ -111,7 +103,7 @@ fn rclpy_sees_namespaced_node_topics_params_and_logs() {
         "rclpy graph",
         &mut python(domain, &["graph", "/test/interop_probe"]),
     );
-    let g = json("rclpy graph", &graph.wait(Duration::from_secs(90)));
+    let g = json_summary("rclpy graph", &graph.wait(Duration::from_secs(90)));
     eprintln!("rclpy graph view: {g}");
     assert_eq!(g["node_found"], true, "nodes seen: {}", g["nodes"]);
     assert_eq!(
@@ -142,7 +134,7 @@ fn rclpy_sees_namespaced_node_topics_params_and_logs() {
         "no /rosout messages from the node"
     );
     let out = node.interrupt(Duration::from_secs(10));
-    let summary = json("interop_probe serve", &out);
+    let summary = json_summary("interop_probe serve", &out);
     assert_eq!(
         summary["count"], 11,
         "the node did not see the value rclpy set"
@@ -151,7 +143,7 @@ fn rclpy_sees_namespaced_node_topics_params_and_logs() {
 
 fn ping_pong(domain: u16, pinger: &mut std::process::Command) -> Value {
     let pong = Guard::spawn("interop_probe pong", &mut probe(domain, "pong", &[]));
-    let result = json(
+    let result = json_summary(
         "pinger",
         &Guard::spawn("pinger", pinger).wait(Duration::from_secs(60)),
     );
@@ -187,11 +179,11 @@ fn sim_time_follows_rosgraph_clock_from_rclpy() {
         ),
     );
     let clock = Guard::spawn("rclpy clock", &mut python(domain, &["clock", "5"]));
-    let followed = json(
+    let followed = json_summary(
         "interop_probe follow_clock",
         &follower.wait(Duration::from_secs(60)),
     );
-    json("rclpy clock", &clock.wait(Duration::from_secs(60)));
+    json_summary("rclpy clock", &clock.wait(Duration::from_secs(60)));
     assert_eq!(followed["sim"], true);
     let now = followed["now_ns"].as_i64().unwrap();
     assert!(
@@ -229,8 +221,8 @@ fn rclpy_calls_rust_trigger_server() {
             &["trigger", &count.to_string(), "/interop_probe/trigger"],
         ),
     );
-    let called = json("rclpy trigger", &client.wait(Duration::from_secs(90)));
-    let served = json(
+    let called = json_summary("rclpy trigger", &client.wait(Duration::from_secs(90)));
+    let served = json_summary(
         "interop_probe trigger_server",
         &server.wait(Duration::from_secs(30)),
     );
@@ -273,7 +265,7 @@ fn rust_client_calls_polling_rust_server_and_rclpy_server() {
             "interop_probe trigger_client",
             &mut probe(domain, "trigger_client", &args),
         );
-        json(
+        json_summary(
             "interop_probe trigger_client",
             &client.wait(Duration::from_secs(60)),
         )
@@ -296,7 +288,7 @@ fn rust_client_calls_polling_rust_server_and_rclpy_server() {
         ),
     );
     let rust = run_client(domain, "/interop_probe/trigger");
-    let served = json(
+    let served = json_summary(
         "interop_probe trigger_server poll",
         &server.wait(Duration::from_secs(30)),
     );
@@ -313,7 +305,7 @@ fn rust_client_calls_polling_rust_server_and_rclpy_server() {
         &mut python(domain, &["trigger_server", &count.to_string()]),
     );
     let py = run_client(domain, "/interop_rclpy/trigger");
-    let py_served = json(
+    let py_served = json_summary(
         "rclpy trigger_server",
         &py_server.wait(Duration::from_secs(30)),
     );

@@ -73,6 +73,27 @@ pub fn pose(odom: &Odometry) -> Option<(Vector3<f64>, UnitQuaternion<f64>)> {
     ok.then(|| (position, UnitQuaternion::from_quaternion(raw)))
 }
 
+/// A ground-truth message's stamp (ns) and pose if the gate lets it through; a NaN or
+/// zero pose is skipped with a warning naming `what` would have been made from it.
+pub fn due_pose(
+    gate: &mut RateGate,
+    odom: &Odometry,
+    what: &str,
+) -> Option<(u64, Vector3<f64>, UnitQuaternion<f64>)> {
+    let stamp_ns = odom.header.stamp.to_nanos().max(0) as u64;
+    if !gate.due(stamp_ns) {
+        return None;
+    }
+    let Some((position, attitude)) = pose(odom) else {
+        log::warn!(
+            "ground truth with a NaN or zero pose at {:?}: no {what}",
+            odom.header.stamp
+        );
+        return None;
+    };
+    Some((stamp_ns, position, attitude))
+}
+
 /// Lets through one stamp per period: stamps at `period` spacing pass, and a stamp
 /// that goes backwards (a new simulator run) restarts the gate.
 #[derive(Debug, Clone)]

@@ -32,20 +32,13 @@ fn rclpy_sees(sensor: &str, scenario: &str, seconds: u32) -> Value {
     let out = Guard::spawn("rclpy sensors", &mut py).wait(Duration::from_secs(60));
     let sim_out = sim.interrupt(Duration::from_secs(10));
     let sensor_out = sensor_node.interrupt(Duration::from_secs(10));
-    assert!(out.status.success(), "{}", describe("rclpy", &out));
     assert!(
         sensor_out.status.success(),
         "{}\n{}",
         describe(sensor, &sensor_out),
         describe("girona_sim", &sim_out)
     );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let line = stdout
-        .lines()
-        .rev()
-        .find(|l| l.starts_with('{'))
-        .expect("JSON line");
-    let v: Value = serde_json::from_str(line).unwrap();
+    let v = json_summary("rclpy", &out);
     eprintln!("{sensor}: rclpy saw {v}");
     v
 }

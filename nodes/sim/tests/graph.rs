@@ -163,14 +163,7 @@ fn rclpy_teleop_drives_girona_sim_and_sees_its_topics() {
         .args(["drive", "5", "1,1,0,0,0"]);
     let out = Guard::spawn("rclpy sim_rclpy drive", &mut py).wait(Duration::from_secs(60));
     let sim_out = sim.interrupt(Duration::from_secs(10));
-    assert!(out.status.success(), "{}", describe("rclpy", &out));
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let line = stdout
-        .lines()
-        .rev()
-        .find(|l| l.starts_with('{'))
-        .expect("JSON line");
-    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    let v = json_summary("rclpy", &out);
     eprintln!("rclpy saw: {v}");
     for (topic, n) in v["counts"].as_object().unwrap() {
         assert!(n.as_u64().unwrap() >= 20, "rclpy got only {n} on {topic}");

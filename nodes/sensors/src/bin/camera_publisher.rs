@@ -10,7 +10,7 @@ use auv_msgs::std_msgs::Header;
 use auv_msgs::tf2_msgs::TFMessage;
 use auv_runtime::{NodeConfig, ParamSpec, RosNode, qos};
 use auv_sensors::camera::{Appearance, CameraConfig, GroundTruth, Renderer};
-use auv_sensors::follow::{EpisodeTracker, RateGate, pose};
+use auv_sensors::follow::{EpisodeTracker, RateGate, due_pose};
 use auv_sensors::tf::static_mount;
 use auv_sim::Scenario;
 use auv_sim::world::World;
@@ -113,15 +113,10 @@ fn main() -> Result<()> {
                         .set_appearance(&base.for_episode(tracker.episode_seed(e.episode_id)))?;
                 }
             }
-            let stamp = msg.header.stamp;
-            let stamp_ns = stamp.to_nanos().max(0) as u64;
-            if !gate.due(stamp_ns) {
-                continue;
-            }
-            let Some((position, attitude)) = pose(&msg) else {
-                log::warn!("ground truth with a NaN or zero pose at {stamp:?}: no frame");
+            let Some((stamp_ns, position, attitude)) = due_pose(&mut gate, &msg, "frame") else {
                 continue;
             };
+            let stamp = msg.header.stamp;
             let World::Pipeline(field) = tracker.world() else {
                 continue;
             };

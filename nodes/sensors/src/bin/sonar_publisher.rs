@@ -8,7 +8,7 @@ use auv_msgs::nav_msgs::Odometry;
 use auv_msgs::sensor_msgs::LaserScan;
 use auv_msgs::tf2_msgs::TFMessage;
 use auv_runtime::{NodeConfig, ParamSpec, RosNode, qos};
-use auv_sensors::follow::{EpisodeTracker, RateGate, pose};
+use auv_sensors::follow::{EpisodeTracker, RateGate, due_pose};
 use auv_sensors::sonar::{Sonar, SonarConfig, SonarNoise};
 use auv_sensors::tf::static_mount;
 use auv_sim::Scenario;
@@ -98,14 +98,10 @@ fn main() -> Result<()> {
                     noise = SonarNoise::new(&config, tracker.episode_seed(e.episode_id))?;
                 }
             }
-            let stamp = msg.header.stamp;
-            if !gate.due(stamp.to_nanos().max(0) as u64) {
-                continue;
-            }
-            let Some((position, attitude)) = pose(&msg) else {
-                log::warn!("ground truth with a NaN or zero pose at {stamp:?}: no scan");
+            let Some((_, position, attitude)) = due_pose(&mut gate, &msg, "scan") else {
                 continue;
             };
+            let stamp = msg.header.stamp;
             let yaw = attitude.euler_angles().2;
             match tracker.world() {
                 World::Obstacles(field) => {
