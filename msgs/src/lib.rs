@@ -11,6 +11,7 @@ pub mod builtin_interfaces;
 pub mod cdr;
 mod fixed_array;
 pub mod geometry_msgs;
+pub mod image;
 pub mod nav_msgs;
 pub mod rosgraph_msgs;
 pub mod schema;

@@ -1,2 +1,23 @@
-//! Rewards: Hough centre-line extraction from camera frames (paper IV.C.1) and the
-//! obstacle-task shaped reward (paper eq. 5-6); the `reward_node` wires them to topics.
+//! Rewards of the paper's two tasks and the image processing behind the pipeline one.
+//!
+//! - [`extractor`]: the pipe's centre line from one camera frame (paper section
+//!   IV.C.1, Fig. 5): [`blur`], [`canny`] and [`hough`] with OpenCV's conventions,
+//!   written so the hot loops vectorise ([`simd`] picks AVX2 at run time), then the
+//!   angle histogram of [`centre_line`].
+//! - [`reward`]: eq. 5-6 (obstacle avoidance) and eq. 7 (pipeline following).
+//! - [`overlay`]: the debug image (edges and lines drawn over the frame).
+//!
+//! Pure and deterministic: reward_node wires it to topics, the trainer calls it
+//! in-process.
+
+pub mod blur;
+pub mod canny;
+pub mod centre_line;
+pub mod extractor;
+pub mod hough;
+pub mod overlay;
+pub mod reward;
+mod simd;
+
+pub use centre_line::{CentreLine, CentreLineParams};
+pub use extractor::{Extraction, Extractor, ExtractorParams, ParamError, StageTimes};

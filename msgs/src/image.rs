@@ -1,0 +1,225 @@
+//! Checked access to the pixels of a `sensor_msgs/Image`, and its conversion to 8-bit
+//! grey: the one place the reward's Hough extraction and the policy's camera encoder
+//! read camera frames, so both accept and refuse exactly the same images.
+
+use crate::sensor_msgs::Image;
+use thiserror::Error;
+
+/// Why an image's bytes cannot be read as pixels.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ImageError {
+    #[error("unsupported image encoding {0:?} (expected rgb8, bgr8, rgba8, bgra8 or mono8)")]
+    UnsupportedEncoding(String),
+    #[error("image is empty ({width}x{height})")]
+    Empty { width: u32, height: u32 },
+    #[error("image step {step} B is smaller than width {width} x {channels} B per pixel")]
+    StepTooSmall {
+        step: u32,
+        width: u32,
+        channels: usize,
+    },
+    #[error("image data has {len} B, {height} rows of step {step} B need {needed} B")]
+    Truncated {
+        len: usize,
+        height: u32,
+        step: u32,
+        needed: usize,
+    },
+}
+
+/// The 8-bit pixel layouts accepted (ROS `sensor_msgs/image_encodings` names).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Encoding {
+    Rgb8,
+    Bgr8,
+    Rgba8,
+    Bgra8,
+    Mono8,
+}
+
+impl Encoding {
+    /// Parses a ROS encoding name.
+    pub fn parse(name: &str) -> Result<Encoding, ImageError> {
+        Ok(match name {
+            "rgb8" => Encoding::Rgb8,
+            "bgr8" => Encoding::Bgr8,
+            "rgba8" => Encoding::Rgba8,
+            "bgra8" => Encoding::Bgra8,
+            "mono8" | "8UC1" => Encoding::Mono8,
+            other => return Err(ImageError::UnsupportedEncoding(other.to_owned())),
+        })
+    }
+
+    /// Bytes per pixel.
+    pub fn channels(self) -> usize {
+        match self {
+            Encoding::Mono8 => 1,
+            Encoding::Rgb8 | Encoding::Bgr8 => 3,
+            Encoding::Rgba8 | Encoding::Bgra8 => 4,
+        }
+    }
+
+    /// Byte offsets of red, green and blue in a pixel (all 0 for grey).
+    fn rgb_offsets(self) -> [usize; 3] {
+        match self {
+            Encoding::Mono8 => [0, 0, 0],
+            Encoding::Rgb8 | Encoding::Rgba8 => [0, 1, 2],
+            Encoding::Bgr8 | Encoding::Bgra8 => [2, 1, 0],
+        }
+    }
+}
+
+/// A validated view of packed 8-bit rows: every row of `step` bytes is present and
+/// holds at least `width` pixels.
+#[derive(Debug, Clone, Copy)]
+pub struct ImageView<'a> {
+    pub width: usize,
+    pub height: usize,
+    pub step: usize,
+    pub encoding: Encoding,
+    data: &'a [u8],
+}
+
+impl<'a> ImageView<'a> {
+    /// Checks an Image message's geometry against its bytes.
+    pub fn of(image: &'a Image) -> Result<ImageView<'a>, ImageError> {
+        ImageView::new(
+            &image.encoding,
+            image.width,
+            image.height,
+            image.step,
+            &image.data,
+        )
+    }
+
+    /// Checks packed rows described by a ROS encoding name, size in px and row step
+    /// in bytes. Bytes after the last full row are ignored.
+    pub fn new(
+        encoding: &str,
+        width: u32,
+        height: u32,
+        step: u32,
+        data: &'a [u8],
+    ) -> Result<ImageView<'a>, ImageError> {
+        let encoding = Encoding::parse(encoding)?;
+        if width == 0 || height == 0 {
+            return Err(ImageError::Empty { width, height });
+        }
+        let channels = encoding.channels();
+        if (step as usize) < width as usize * channels {
+            return Err(ImageError::StepTooSmall {
+                step,
+                width,
+                channels,
+            });
+        }
+        // The last row needs only its pixels, not its padding.
+        let needed = (height as usize - 1) * step as usize + width as usize * channels;
+        if data.len() < needed {
+            return Err(ImageError::Truncated {
+                len: data.len(),
+                height,
+                step,
+                needed,
+            });
+        }
+        Ok(ImageView {
+            width: width as usize,
+            height: height as usize,
+            step: step as usize,
+            encoding,
+            data,
+        })
+    }
+
+    /// The pixel bytes of row `y` (exactly `width * channels` long).
+    pub fn row(&self, y: usize) -> &'a [u8] {
+        let start = y * self.step;
+        &self.data[start..start + self.width * self.encoding.channels()]
+    }
+
+    /// Converts to 8-bit grey into `out` (resized to width * height, row-major) with
+    /// the ITU-R BT.601 luma weights in the same 15-bit fixed point as OpenCV 4's
+    /// `cvtColor(..., COLOR_RGB2GRAY)`, so grey frames match OpenCV's exactly.
+    pub fn to_grey(&self, out: &mut Vec<u8>) {
+        out.resize(self.width * self.height, 0);
+        let channels = self.encoding.channels();
+        let [r, g, b] = self.encoding.rgb_offsets();
+        for (y, dst) in out.chunks_exact_mut(self.width).enumerate() {
+            let src = self.row(y);
+            if channels == 1 {
+                dst.copy_from_slice(src);
+                continue;
+            }
+            for (d, px) in dst.iter_mut().zip(src.chunks_exact(channels)) {
+                *d = luma(px[r], px[g], px[b]);
+            }
+        }
+    }
+}
+
+/// BT.601 luma in OpenCV's fixed point (`RGB2Gray<uchar>`): weights 9798, 19235,
+/// 3735 over 2^15 (they sum to 2^15), rounded half up.
+#[inline]
+fn luma(r: u8, g: u8, b: u8) -> u8 {
+    const SHIFT: u32 = 15;
+    let y = 9798 * u32::from(r) + 19235 * u32::from(g) + 3735 * u32::from(b);
+    ((y + (1 << (SHIFT - 1))) >> SHIFT) as u8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_encoding_gives_the_same_grey() {
+        // Two pixels: pure red and a mid grey-blue, each layout with one padding byte.
+        let (rgb, grey_expected) = ([[255u8, 0, 0], [10, 120, 200]], [76u8, 96]);
+        assert_eq!(luma(255, 0, 0), 76);
+        assert_eq!(luma(10, 120, 200), 96);
+        for (name, pixel) in [
+            ("rgb8", &(|p: [u8; 3]| vec![p[0], p[1], p[2]]) as &dyn Fn([u8; 3]) -> Vec<u8>),
+            ("bgr8", &|p: [u8; 3]| vec![p[2], p[1], p[0]]),
+            ("rgba8", &|p: [u8; 3]| vec![p[0], p[1], p[2], 9]),
+            ("bgra8", &|p: [u8; 3]| vec![p[2], p[1], p[0], 9]),
+        ] {
+            let mut data: Vec<u8> = rgb.iter().flat_map(|p| pixel(*p)).collect();
+            data.push(0xee);
+            let step = data.len() as u32;
+            let view = ImageView::new(name, 2, 1, step, &data).expect(name);
+            let mut out = Vec::new();
+            view.to_grey(&mut out);
+            assert_eq!(out, grey_expected, "{name}");
+        }
+        let mut out = Vec::new();
+        ImageView::new("mono8", 3, 2, 4, &[1, 2, 3, 0, 4, 5, 6])
+            .unwrap()
+            .to_grey(&mut out);
+        assert_eq!(out, [1, 2, 3, 4, 5, 6]);
+    }
+
+    #[test]
+    fn bad_geometry_is_named() {
+        let data = [0u8; 20];
+        assert_eq!(
+            ImageView::new("rgb16", 2, 2, 12, &data).unwrap_err(),
+            ImageError::UnsupportedEncoding("rgb16".into())
+        );
+        assert!(matches!(
+            ImageView::new("rgb8", 0, 2, 6, &data),
+            Err(ImageError::Empty { .. })
+        ));
+        let err = ImageView::new("rgb8", 4, 2, 6, &data).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "image step 6 B is smaller than width 4 x 3 B per pixel"
+        );
+        let err = ImageView::new("rgb8", 3, 3, 9, &data).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "image data has 20 B, 3 rows of step 9 B need 27 B"
+        );
+        // The last row may omit its padding.
+        assert!(ImageView::new("rgb8", 3, 2, 10, &data[..19]).is_ok());
+    }
+}

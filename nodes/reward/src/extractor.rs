@@ -1,0 +1,326 @@
+//! The whole centre-line extraction of one frame (paper Fig. 5): grey, Gaussian blur,
+//! Canny, Hough, angle histogram. One `Extractor` per image stream keeps every buffer
+//! and table, so a frame allocates nothing once the size is known.
+
+use crate::blur::{BlurScratch, GaussianKernel, gaussian_blur};
+use crate::canny::{CannyScratch, CannyThresholds, Edges, canny};
+use crate::centre_line::{CentreLine, CentreLineParams, centre_line};
+use crate::hough::{Hough, HoughParams, Line};
+use auv_msgs::image::ImageView;
+use serde::Deserialize;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// Tunable parameters of the extraction, as the node's `extractor.*` parameters and
+/// the YAML `extractor:` section spell them.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExtractorParams {
+    /// Gaussian kernel size, px, odd (default 5).
+    pub blur_ksize: usize,
+    /// Gaussian sigma, px; 0 derives it from the size as OpenCV does (default 0,
+    /// 1.1 px for size 5).
+    pub blur_sigma: f64,
+    /// Canny hysteresis thresholds on the Sobel magnitude (default 30 and 90: the
+    /// rendered pipe edges are 40-120 grey levels, L1 magnitude 4x that).
+    pub canny_low: f64,
+    pub canny_high: f64,
+    /// Euclidean gradient magnitude instead of L1 (default false, as OpenCV).
+    pub l2_gradient: bool,
+    /// Hough resolution: rho in px (default 1), theta in degrees (default 1).
+    pub hough_rho_px: f64,
+    pub hough_theta_deg: f64,
+    /// A Hough line needs more votes than this fraction of the image's shorter side
+    /// (default 0.3), so the same setting works at every resolution.
+    pub hough_threshold_fraction: f64,
+    /// At most this many Hough lines enter the histogram, strongest first
+    /// (default 40).
+    pub max_lines: usize,
+    /// Histogram bins over 180 deg (default 36, the paper's).
+    pub histogram_bins: usize,
+    /// Width of the modal window in bins, odd (default 3; 1 is the paper's single
+    /// bin).
+    pub window_bins: usize,
+}
+
+impl Default for ExtractorParams {
+    fn default() -> ExtractorParams {
+        ExtractorParams {
+            blur_ksize: 5,
+            blur_sigma: 0.0,
+            canny_low: 30.0,
+            canny_high: 90.0,
+            l2_gradient: false,
+            hough_rho_px: 1.0,
+            hough_theta_deg: 1.0,
+            hough_threshold_fraction: 0.3,
+            max_lines: 40,
+            histogram_bins: 36,
+            window_bins: 3,
+        }
+    }
+}
+
+/// A parameter out of its range, named as in the parameter file.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("extractor.{name} = {value}: {expected}")]
+pub struct ParamError {
+    pub name: &'static str,
+    pub value: String,
+    pub expected: &'static str,
+}
+
+impl ExtractorParams {
+    /// Checks every parameter's range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let err = |name, value: &dyn std::fmt::Display, expected| {
+            Err(ParamError {
+                name,
+                value: value.to_string(),
+                expected,
+            })
+        };
+        let finite_pos = |v: f64| v.is_finite() && v > 0.0;
+        if self.blur_ksize % 2 == 0 || self.blur_ksize > 31 {
+            return err("blur_ksize", &self.blur_ksize, "an odd size from 1 to 31");
+        }
+        if !(self.blur_sigma.is_finite() && self.blur_sigma >= 0.0) {
+            return err("blur_sigma", &self.blur_sigma, "finite and >= 0");
+        }
+        if !(self.canny_low.is_finite() && self.canny_low >= 0.0) {
+            return err("canny_low", &self.canny_low, "finite and >= 0");
+        }
+        if !(self.canny_high.is_finite() && self.canny_high >= 0.0) {
+            return err("canny_high", &self.canny_high, "finite and >= 0");
+        }
+        if !finite_pos(self.hough_rho_px) || self.hough_rho_px > 100.0 {
+            return err("hough_rho_px", &self.hough_rho_px, "in (0, 100] px");
+        }
+        if !finite_pos(self.hough_theta_deg) || self.hough_theta_deg > 90.0 {
+            return err("hough_theta_deg", &self.hough_theta_deg, "in (0, 90] deg");
+        }
+        if !(0.0..=10.0).contains(&self.hough_threshold_fraction) {
+            return err(
+                "hough_threshold_fraction",
+                &self.hough_threshold_fraction,
+                "in [0, 10]",
+            );
+        }
+        if self.max_lines == 0 {
+            return err("max_lines", &self.max_lines, "at least 1");
+        }
+        if !(2..=360).contains(&self.histogram_bins) {
+            return err("histogram_bins", &self.histogram_bins, "from 2 to 360");
+        }
+        if self.window_bins % 2 == 0 || self.window_bins > self.histogram_bins {
+            return err(
+                "window_bins",
+                &self.window_bins,
+                "odd and at most histogram_bins",
+            );
+        }
+        Ok(())
+    }
+
+    /// The Hough vote threshold for a `width` x `height` image.
+    pub fn hough_threshold(&self, width: usize, height: usize) -> u32 {
+        (self.hough_threshold_fraction * width.min(height) as f64).floor() as u32
+    }
+
+    fn hough(&self, width: usize, height: usize) -> HoughParams {
+        HoughParams {
+            rho_step: self.hough_rho_px,
+            theta_step: self.hough_theta_deg.to_radians(),
+            threshold: self.hough_threshold(width, height),
+            max_lines: self.max_lines,
+        }
+    }
+}
+
+/// Time spent in each stage of the last frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StageTimes {
+    pub grey: Duration,
+    pub blur: Duration,
+    pub canny: Duration,
+    pub hough: Duration,
+    pub histogram: Duration,
+}
+
+impl StageTimes {
+    pub fn total(&self) -> Duration {
+        self.grey + self.blur + self.canny + self.hough + self.histogram
+    }
+}
+
+/// One frame's result: the centre line and what it was found from.
+#[derive(Debug, Clone, Default)]
+pub struct Extraction {
+    pub centre: CentreLine,
+    pub width: usize,
+    pub height: usize,
+    /// Hough lines, strongest first (pixel-index form).
+    pub lines: Vec<Line>,
+    pub edges: Edges,
+    pub times: StageTimes,
+}
+
+/// The extraction for one image stream.
+#[derive(Debug)]
+pub struct Extractor {
+    params: ExtractorParams,
+    kernel: GaussianKernel,
+    hough: Option<Hough>,
+    grey: Vec<u8>,
+    blurred: Vec<u8>,
+    blur_scratch: BlurScratch,
+    canny_scratch: CannyScratch,
+}
+
+impl Extractor {
+    /// Validates the parameters; tables for an image size are built on its first
+    /// frame.
+    pub fn new(params: ExtractorParams) -> Result<Extractor, ParamError> {
+        params.validate()?;
+        Ok(Extractor {
+            kernel: GaussianKernel::new(params.blur_ksize, params.blur_sigma),
+            params,
+            hough: None,
+            grey: Vec::new(),
+            blurred: Vec::new(),
+            blur_scratch: BlurScratch::default(),
+            canny_scratch: CannyScratch::default(),
+        })
+    }
+
+    pub fn params(&self) -> &ExtractorParams {
+        &self.params
+    }
+
+    /// The grey frame of the last extraction (row-major, width x height).
+    pub fn grey(&self) -> &[u8] {
+        &self.grey
+    }
+
+    /// Extracts the centre line of a checked image into `out`.
+    pub fn extract(&mut self, image: &ImageView, out: &mut Extraction) {
+        let t0 = Instant::now();
+        image.to_grey(&mut self.grey);
+        let t1 = Instant::now();
+        self.extract_grey_timed(image.width, image.height, out, t0, t1);
+    }
+
+    /// Extracts the centre line of a grey frame (row-major, `width` x `height`).
+    pub fn extract_grey(&mut self, grey: &[u8], width: usize, height: usize, out: &mut Extraction) {
+        assert_eq!(grey.len(), width * height, "grey frame size");
+        let t0 = Instant::now();
+        self.grey.clear();
+        self.grey.extend_from_slice(grey);
+        let t1 = Instant::now();
+        self.extract_grey_timed(width, height, out, t0, t1);
+    }
+
+    fn extract_grey_timed(
+        &mut self,
+        width: usize,
+        height: usize,
+        out: &mut Extraction,
+        t0: Instant,
+        t1: Instant,
+    ) {
+        let p = &self.params;
+        gaussian_blur(
+            &self.kernel,
+            &self.grey,
+            width,
+            height,
+            &mut self.blurred,
+            &mut self.blur_scratch,
+        );
+        let t2 = Instant::now();
+        let thresholds = CannyThresholds {
+            low: p.canny_low,
+            high: p.canny_high,
+            l2_gradient: p.l2_gradient,
+        };
+        canny(
+            &thresholds,
+            &self.blurred,
+            width,
+            height,
+            &mut out.edges,
+            &mut self.canny_scratch,
+        );
+        let t3 = Instant::now();
+        if self.hough.as_ref().is_none_or(|h| h.size() != (width, height)) {
+            self.hough = Some(Hough::new(p.hough(width, height), width, height));
+        }
+        let hough = self.hough.as_mut().expect("built above");
+        hough.lines(&out.edges, &mut out.lines);
+        let t4 = Instant::now();
+        let histogram = CentreLineParams {
+            bins: p.histogram_bins,
+            window_bins: p.window_bins,
+        };
+        out.centre = centre_line(&out.lines, width, height, &histogram);
+        let t5 = Instant::now();
+        out.width = width;
+        out.height = height;
+        out.times = StageTimes {
+            grey: t1 - t0,
+            blur: t2 - t1,
+            canny: t3 - t2,
+            hough: t4 - t3,
+            histogram: t5 - t4,
+        };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_bad_values_are_named() {
+        ExtractorParams::default().validate().expect("defaults");
+        let bad = ExtractorParams {
+            blur_ksize: 4,
+            ..Default::default()
+        };
+        assert_eq!(
+            bad.validate().unwrap_err().to_string(),
+            "extractor.blur_ksize = 4: an odd size from 1 to 31"
+        );
+        let bad = ExtractorParams {
+            canny_high: f64::NAN,
+            ..Default::default()
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("canny_high = NaN"));
+        let bad = ExtractorParams {
+            window_bins: 2,
+            ..Default::default()
+        };
+        assert!(Extractor::new(bad).is_err());
+    }
+
+    #[test]
+    fn a_synthetic_bright_bar_is_found() {
+        // A bright vertical bar 20 px wide centred on x = 100 of a 240 x 160 frame.
+        let (w, h) = (240, 160);
+        let grey: Vec<u8> = (0..w * h)
+            .map(|i| if (90..110).contains(&(i % w)) { 180 } else { 60 })
+            .collect();
+        let mut x = Extractor::new(ExtractorParams::default()).unwrap();
+        let mut out = Extraction::default();
+        x.extract_grey(&grey, w, h, &mut out);
+        let c = out.centre;
+        assert!(c.detected && c.heading.abs() < 1e-9, "{c:?} {:?}", out.lines);
+        // The bar spans pixel corners 90..110: centre at 100 (pixel-corner form).
+        assert!((c.rho - 100.0).abs() <= 1.0, "{c:?}");
+        assert!((c.distance_to_centre - 20.0).abs() <= 1.0, "{c:?}");
+        assert!((c.spread - 20.0).abs() <= 2.0, "{c:?}");
+        // A flat frame has no line.
+        x.extract_grey(&vec![90; w * h], w, h, &mut out);
+        assert!(!out.centre.detected && out.lines.is_empty());
+    }
+}
