@@ -138,10 +138,9 @@ impl<'a> ImageView<'a> {
         &self.data[start..start + self.width * self.encoding.channels()]
     }
 
-    /// Converts to 8-bit grey into `out` (resized to width * height, row-major) with
-    /// the ITU-R BT.601 luma weights in the same 15-bit fixed point as OpenCV 4's
-    /// `cvtColor(..., COLOR_RGB2GRAY)`, so grey frames match OpenCV's exactly.
-    pub fn to_grey(&self, out: &mut Vec<u8>) {
+    /// Converts to 8-bit grey into `out` (resized to width * height, row-major) as
+    /// the weighted sum of red, green and blue (mono8 is copied as it is).
+    pub fn to_grey(&self, weights: &GreyWeights, out: &mut Vec<u8>) {
         out.resize(self.width * self.height, 0);
         let channels = self.encoding.channels();
         let [r, g, b] = self.encoding.rgb_offsets();
@@ -152,19 +151,55 @@ impl<'a> ImageView<'a> {
                 continue;
             }
             for (d, px) in dst.iter_mut().zip(src.chunks_exact(channels)) {
-                *d = luma(px[r], px[g], px[b]);
+                *d = weights.apply(px[r], px[g], px[b]);
             }
         }
     }
 }
 
-/// BT.601 luma in OpenCV's fixed point (`RGB2Gray<uchar>`): weights 9798, 19235,
-/// 3735 over 2^15 (they sum to 2^15), rounded half up.
-#[inline]
-fn luma(r: u8, g: u8, b: u8) -> u8 {
+/// Weights of red, green and blue in a grey conversion, in 15-bit fixed point
+/// summing to 2^15 (so no sum overflows a byte), rounded half up, as OpenCV 4's
+/// `RGB2Gray<uchar>`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GreyWeights([u32; 3]);
+
+/// A grey weight triple that is not a convex combination.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("grey weights {0:?} must be finite, >= 0 and sum to 1")]
+pub struct GreyWeightsError(pub [f64; 3]);
+
+impl GreyWeights {
     const SHIFT: u32 = 15;
-    let y = 9798 * u32::from(r) + 19235 * u32::from(g) + 3735 * u32::from(b);
-    ((y + (1 << (SHIFT - 1))) >> SHIFT) as u8
+
+    /// ITU-R BT.601 luma, OpenCV's `COLOR_RGB2GRAY` bit for bit: 9798, 19235, 3735.
+    pub const LUMA: GreyWeights = GreyWeights([9798, 19235, 3735]);
+
+    /// Weights for red, green and blue (each >= 0, summing to 1 within 1e-6),
+    /// quantised with the rounding residue on blue (which reproduces [`Self::LUMA`]
+    /// from 0.299, 0.587, 0.114).
+    pub fn new(rgb: [f64; 3]) -> Result<GreyWeights, GreyWeightsError> {
+        let valid = rgb.iter().all(|w| w.is_finite() && *w >= 0.0)
+            && (rgb.iter().sum::<f64>() - 1.0).abs() <= 1e-6;
+        if !valid {
+            return Err(GreyWeightsError(rgb));
+        }
+        let one = 1i64 << Self::SHIFT;
+        let q = rgb.map(|w| (w * one as f64).round() as i64);
+        let blue = (one - q[0] - q[1]).max(0);
+        let red = q[0].min(one);
+        Ok(GreyWeights([
+            red as u32,
+            (one - red - blue) as u32,
+            blue as u32,
+        ]))
+    }
+
+    #[inline]
+    fn apply(&self, r: u8, g: u8, b: u8) -> u8 {
+        let [wr, wg, wb] = self.0;
+        let y = wr * u32::from(r) + wg * u32::from(g) + wb * u32::from(b);
+        ((y + (1 << (Self::SHIFT - 1))) >> Self::SHIFT) as u8
+    }
 }
 
 #[cfg(test)]
@@ -175,10 +210,19 @@ mod tests {
     fn every_encoding_gives_the_same_grey() {
         // Two pixels: pure red and a mid grey-blue, each layout with one padding byte.
         let (rgb, grey_expected) = ([[255u8, 0, 0], [10, 120, 200]], [76u8, 96]);
-        assert_eq!(luma(255, 0, 0), 76);
-        assert_eq!(luma(10, 120, 200), 96);
+        let luma = GreyWeights::LUMA;
+        assert_eq!(luma.apply(255, 0, 0), 76);
+        assert_eq!(luma.apply(10, 120, 200), 96);
+        assert_eq!(GreyWeights::new([0.299, 0.587, 0.114]), Ok(luma));
+        let blue = GreyWeights::new([0.0, 0.0, 1.0]).unwrap();
+        assert_eq!((blue.apply(1, 2, 3), blue.apply(255, 255, 255)), (3, 255));
+        assert!(GreyWeights::new([0.5, 0.6, 0.0]).is_err());
+        assert!(GreyWeights::new([f64::NAN, 0.5, 0.5]).is_err());
         for (name, pixel) in [
-            ("rgb8", &(|p: [u8; 3]| vec![p[0], p[1], p[2]]) as &dyn Fn([u8; 3]) -> Vec<u8>),
+            (
+                "rgb8",
+                &(|p: [u8; 3]| vec![p[0], p[1], p[2]]) as &dyn Fn([u8; 3]) -> Vec<u8>,
+            ),
             ("bgr8", &|p: [u8; 3]| vec![p[2], p[1], p[0]]),
             ("rgba8", &|p: [u8; 3]| vec![p[0], p[1], p[2], 9]),
             ("bgra8", &|p: [u8; 3]| vec![p[2], p[1], p[0], 9]),
@@ -188,13 +232,13 @@ mod tests {
             let step = data.len() as u32;
             let view = ImageView::new(name, 2, 1, step, &data).expect(name);
             let mut out = Vec::new();
-            view.to_grey(&mut out);
+            view.to_grey(&luma, &mut out);
             assert_eq!(out, grey_expected, "{name}");
         }
         let mut out = Vec::new();
         ImageView::new("mono8", 3, 2, 4, &[1, 2, 3, 0, 4, 5, 6])
             .unwrap()
-            .to_grey(&mut out);
+            .to_grey(&GreyWeights::LUMA, &mut out);
         assert_eq!(out, [1, 2, 3, 4, 5, 6]);
     }
 

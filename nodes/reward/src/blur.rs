@@ -19,12 +19,14 @@ impl GaussianKernel {
     /// 0.3 ((ksize - 1) / 2 - 1) + 0.8, and sizes up to 9 then use OpenCV's fixed
     /// binomial tables.
     pub fn new(ksize: usize, sigma: f64) -> GaussianKernel {
-        assert!(ksize % 2 == 1, "Gaussian kernel size must be odd");
+        assert!(!ksize.is_multiple_of(2), "Gaussian kernel size must be odd");
         let fixed: Option<&[f64]> = match ksize {
             1 => Some(&[1.0]),
             3 => Some(&[0.25, 0.5, 0.25]),
             5 => Some(&[0.0625, 0.25, 0.375, 0.25, 0.0625]),
-            7 => Some(&[0.03125, 0.109375, 0.21875, 0.28125, 0.21875, 0.109375, 0.03125]),
+            7 => Some(&[
+                0.03125, 0.109375, 0.21875, 0.28125, 0.21875, 0.109375, 0.03125,
+            ]),
             9 => Some(&[
                 1.0 / 256.0,
                 8.0 / 256.0,
@@ -216,7 +218,14 @@ mod tests {
         // A flat image stays flat.
         let mut out = Vec::new();
         let kernel = GaussianKernel::new(5, 0.0);
-        gaussian_blur(&kernel, &[200; 64], 8, 8, &mut out, &mut BlurScratch::default());
+        gaussian_blur(
+            &kernel,
+            &[200; 64],
+            8,
+            8,
+            &mut out,
+            &mut BlurScratch::default(),
+        );
         assert!(out.iter().all(|&v| v == 200));
     }
 }

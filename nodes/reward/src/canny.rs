@@ -127,7 +127,15 @@ fn canny_impl(
     }
     s.stack.clear();
     // Ring slot of image row y is y % 3; row -1 (slot 2) stays zero magnitude.
-    sobel_row(&s.padded, stride, 0, &mut s.dx[0], &mut s.dy[0], &mut s.mag[0], l2);
+    sobel_row(
+        &s.padded,
+        stride,
+        0,
+        &mut s.dx[0],
+        &mut s.dy[0],
+        &mut s.mag[0],
+        l2,
+    );
     for y in 0..h {
         let (cur, next, prev) = (y % 3, (y + 1) % 3, (y + 2) % 3);
         if y + 1 < h {
@@ -227,14 +235,7 @@ fn sobel_row(
 /// its two neighbours across the gradient (horizontal, vertical or one of the
 /// diagonals) with selects. Writes CANDIDATE, EDGE (above high) or NOT_EDGE.
 #[inline(always)]
-fn suppress_row(
-    mag: [&[i32]; 3],
-    dx: &[i16],
-    dy: &[i16],
-    low: i32,
-    high: i32,
-    map: &mut [u8],
-) {
+fn suppress_row(mag: [&[i32]; 3], dx: &[i16], dy: &[i16], low: i32, high: i32, map: &mut [u8]) {
     let w = map.len();
     let (up, mid, down) = (&mag[0][..w + 2], &mag[1][..w + 2], &mag[2][..w + 2]);
     let (dx, dy) = (&dx[..w], &dy[..w]);
@@ -312,7 +313,9 @@ mod tests {
         // Dark left half, bright right half: the gradient peaks on both columns next
         // to the step; NMS keeps the left one (strict on the left neighbour only).
         let (w, h) = (12, 8);
-        let src: Vec<u8> = (0..w * h).map(|i| if i % w < 6 { 20 } else { 120 }).collect();
+        let src: Vec<u8> = (0..w * h)
+            .map(|i| if i % w < 6 { 20 } else { 120 })
+            .collect();
         let e = detect(&src, w, h, 50.0, 150.0);
         assert_eq!(e.len(), h);
         assert!(e.xs.iter().all(|&x| x == 5), "{:?}", e.xs);

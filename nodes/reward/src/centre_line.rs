@@ -1,6 +1,10 @@
 //! The pipe's centre line from its Hough lines (paper section IV.C.1): a histogram of
-//! line angles, the modal bin's lines are the pipe's edges, their mean angle is the
-//! centre line's and the middle of the nearest and farthest of them its position.
+//! line angles, the modal bin's lines are the pipe's edges, and the centre line runs
+//! midway between the nearest and farthest of them. The paper takes their mean angle
+//! and the middle of their positions, which is exact for parallel edges; under
+//! perspective a pipe's edges converge towards its vanishing point, so here the centre
+//! line is the bisector of the two extreme lines: the same line when they are
+//! parallel, and still the pipe's axis when they are not.
 //!
 //! Angles are folded so that the same image line always lands in the same bin: a
 //! line's normal angle theta in [0, pi) becomes the heading psi in [-pi/2, pi/2)
@@ -20,9 +24,9 @@ use std::f64::consts::{FRAC_PI_2, PI};
 pub struct CentreLineParams {
     /// Histogram bins over 180 deg (the paper's 36, 5 deg each).
     pub bins: usize,
-    /// Width of the modal window in bins (odd). 1 is the paper's single bin; 3 keeps
-    /// the two edges of a pipe together when perspective makes them converge by
-    /// more than a bin.
+    /// Width of the modal window in bins (odd). 1 is the paper's single bin; wider
+    /// keeps the two edges of a pipe together when perspective makes them converge
+    /// by more than a bin.
     pub window_bins: usize,
 }
 
@@ -30,7 +34,7 @@ impl Default for CentreLineParams {
     fn default() -> CentreLineParams {
         CentreLineParams {
             bins: 36,
-            window_bins: 3,
+            window_bins: 7,
         }
     }
 }
@@ -145,28 +149,27 @@ pub fn centre_line(
         .filter(|f| in_window.contains(&f.bin))
         .map(|f| unwrap_near(f, centre))
         .collect();
-    let n = family.len() as f64;
-    let mean_heading = family.iter().map(|p| p.0).sum::<f64>() / n;
-    let (near, far) = family
+    // The nearest and farthest lines, and the bisector between them: the points
+    // equidistant from both satisfy (n_a + n_b) . p = o_a + o_b.
+    let cmp = |p: &&(f64, f64), q: &&(f64, f64)| p.1.total_cmp(&q.1);
+    let near = *family
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-            (lo.min(p.1), hi.max(p.1))
-        });
-    let offset = 0.5 * (near + far);
-    // Back into [-pi/2, pi/2).
+        .min_by(cmp)
+        .expect("the modal window has a line");
+    let far = *family
+        .iter()
+        .max_by(cmp)
+        .expect("the modal window has a line");
+    let (nx, ny) = (near.0.cos() + far.0.cos(), near.0.sin() + far.0.sin());
+    let norm = nx.hypot(ny);
     let (heading, offset) = unwrap_near(
         &Folded {
-            heading: mean_heading,
-            offset,
+            heading: ny.atan2(nx),
+            offset: (near.1 + far.1) / norm,
             bin: 0,
         },
         0.0,
     );
-    let (heading, offset) = if heading >= FRAC_PI_2 {
-        (heading - PI, -offset)
-    } else {
-        (heading, offset)
-    };
     // Pixel-corner Hough form: the centre is at (w/2, h/2) there.
     let (theta, normal_sign) = if heading < 0.0 {
         (heading + PI, -1.0)
@@ -183,7 +186,7 @@ pub fn centre_line(
         theta,
         distance_to_centre: offset.abs(),
         num_lines: family.len(),
-        spread: far - near,
+        spread: far.1 - near.1,
     }
 }
 
@@ -210,7 +213,12 @@ mod tests {
     #[test]
     fn two_vertical_edges_give_their_middle() {
         // Pixel-index centre (160, 120); edges at x = 150 and x = 180.
-        let c = centre_line(&[line(150.0, 0.0), line(180.0, 0.0)], W, H, &Default::default());
+        let c = centre_line(
+            &[line(150.0, 0.0), line(180.0, 0.0)],
+            W,
+            H,
+            &Default::default(),
+        );
         assert!(c.detected);
         assert_eq!((c.heading, c.offset, c.num_lines), (0.0, 5.0, 2));
         assert_eq!(c.distance_to_centre, 5.0);
@@ -232,11 +240,13 @@ mod tests {
         assert_eq!(c.num_lines, 2, "{c:?}");
         assert!(c.heading.abs() < 1e-12, "{c:?}");
         // Offsets from the centre: 150 - (160 cos 1 + 120 sin 1) and
-        // -(-178 - (160 cos 179 + 120 sin 179)).
+        // -(-178 - (160 cos 179 + 120 sin 179)); the bisector's normal is the sum of
+        // the two, of length 2 cos 1 deg.
         let o1 = 150.0 - (160.0 * 1f64.to_radians().cos() + 120.0 * 1f64.to_radians().sin());
         let t = 179f64.to_radians();
         let o2 = 178.0 + 160.0 * t.cos() + 120.0 * t.sin();
-        assert!((c.offset - 0.5 * (o1 + o2)).abs() < 1e-9, "{c:?} {o1} {o2}");
+        let expected = (o1 + o2) / (2.0 * 1f64.to_radians().cos());
+        assert!((c.offset - expected).abs() < 1e-9, "{c:?} {o1} {o2}");
     }
 
     #[test]
@@ -260,8 +270,25 @@ mod tests {
         ];
         let c = centre_line(&lines, W, H, &Default::default());
         assert_eq!(c.num_lines, 3);
-        assert!((c.heading - 10f64.to_radians()).abs() < 1e-9);
+        // The bisector of the extremes (10 and 9 deg).
+        assert!((c.heading - 9.5f64.to_radians()).abs() < 1e-9, "{c:?}");
         assert!(!centre_line(&[], W, H, &Default::default()).detected);
+    }
+
+    #[test]
+    fn converging_edges_give_the_axis() {
+        // The edges of a pipe in perspective, meeting at the vanishing point (160, -200)
+        // (pixel indices), at 8 deg either side of the vertical: the centre line is the
+        // vertical through the vanishing point, x = 160, 0.5 px off the image centre.
+        let edge = |deg: f64| {
+            let theta = deg.rem_euclid(180.0);
+            let t = theta.to_radians();
+            line(160.0 * t.cos() - 200.0 * t.sin(), theta)
+        };
+        let c = centre_line(&[edge(8.0), edge(-8.0)], W, H, &Default::default());
+        assert!(c.heading.abs() < 1e-9, "{c:?}");
+        assert!((c.rho - 160.5).abs() < 1e-9, "{c:?}");
+        assert_eq!(c.num_lines, 2);
     }
 
     #[test]
@@ -271,7 +298,10 @@ mod tests {
             // A point on the input line (pixel indices) shifted by half a pixel lies on
             // the output line (pixel corners).
             let t = f64::to_radians(theta);
-            let (px, py) = (rho * t.cos() + 30.0 * -t.sin(), rho * t.sin() + 30.0 * t.cos());
+            let (px, py) = (
+                rho * t.cos() + 30.0 * -t.sin(),
+                rho * t.sin() + 30.0 * t.cos(),
+            );
             let residual = (px + 0.5) * c.theta.cos() + (py + 0.5) * c.theta.sin() - c.rho;
             assert!(residual.abs() < 1e-9, "{rho} {theta}: {c:?}");
             assert!((0.0..PI).contains(&c.theta));

@@ -6,7 +6,7 @@ use crate::blur::{BlurScratch, GaussianKernel, gaussian_blur};
 use crate::canny::{CannyScratch, CannyThresholds, Edges, canny};
 use crate::centre_line::{CentreLine, CentreLineParams, centre_line};
 use crate::hough::{Hough, HoughParams, Line};
-use auv_msgs::image::ImageView;
+use auv_msgs::image::{GreyWeights, ImageView};
 use serde::Deserialize;
 use std::time::{Duration, Instant};
 use thiserror::Error;
@@ -16,13 +16,19 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExtractorParams {
+    /// Weights of red, green and blue in the grey frame the edges are found in
+    /// (default [0, 0, 1], the blue channel: a yellow pipe absorbs blue, so it stands
+    /// out against blue-green water and seabed where luma hardly separates them;
+    /// [0.299, 0.587, 0.114] is BT.601 luma, OpenCV's COLOR_RGB2GRAY).
+    pub grey_weights: [f64; 3],
     /// Gaussian kernel size, px, odd (default 5).
     pub blur_ksize: usize,
     /// Gaussian sigma, px; 0 derives it from the size as OpenCV does (default 0,
     /// 1.1 px for size 5).
     pub blur_sigma: f64,
-    /// Canny hysteresis thresholds on the Sobel magnitude (default 30 and 90: the
-    /// rendered pipe edges are 40-120 grey levels, L1 magnitude 4x that).
+    /// Canny hysteresis thresholds on the Sobel L1 magnitude, 4x the grey step of an
+    /// ideal edge (default 15 and 45: the best detection rate for the rendered scenes
+    /// at acceptable false detections, see the accuracy test).
     pub canny_low: f64,
     pub canny_high: f64,
     /// Euclidean gradient magnitude instead of L1 (default false, as OpenCV).
@@ -38,25 +44,26 @@ pub struct ExtractorParams {
     pub max_lines: usize,
     /// Histogram bins over 180 deg (default 36, the paper's).
     pub histogram_bins: usize,
-    /// Width of the modal window in bins, odd (default 3; 1 is the paper's single
-    /// bin).
+    /// Width of the modal window in bins, odd (default 7, 35 deg: keeps both edges of
+    /// a close pipe converging in perspective; 1 is the paper's single bin).
     pub window_bins: usize,
 }
 
 impl Default for ExtractorParams {
     fn default() -> ExtractorParams {
         ExtractorParams {
+            grey_weights: [0.0, 0.0, 1.0],
             blur_ksize: 5,
             blur_sigma: 0.0,
-            canny_low: 30.0,
-            canny_high: 90.0,
+            canny_low: 15.0,
+            canny_high: 45.0,
             l2_gradient: false,
             hough_rho_px: 1.0,
             hough_theta_deg: 1.0,
             hough_threshold_fraction: 0.3,
             max_lines: 40,
             histogram_bins: 36,
-            window_bins: 3,
+            window_bins: 7,
         }
     }
 }
@@ -81,7 +88,14 @@ impl ExtractorParams {
             })
         };
         let finite_pos = |v: f64| v.is_finite() && v > 0.0;
-        if self.blur_ksize % 2 == 0 || self.blur_ksize > 31 {
+        if GreyWeights::new(self.grey_weights).is_err() {
+            return err(
+                "grey_weights",
+                &format!("{:?}", self.grey_weights),
+                "three weights >= 0 summing to 1",
+            );
+        }
+        if self.blur_ksize.is_multiple_of(2) || self.blur_ksize > 31 {
             return err("blur_ksize", &self.blur_ksize, "an odd size from 1 to 31");
         }
         if !(self.blur_sigma.is_finite() && self.blur_sigma >= 0.0) {
@@ -112,7 +126,7 @@ impl ExtractorParams {
         if !(2..=360).contains(&self.histogram_bins) {
             return err("histogram_bins", &self.histogram_bins, "from 2 to 360");
         }
-        if self.window_bins % 2 == 0 || self.window_bins > self.histogram_bins {
+        if self.window_bins.is_multiple_of(2) || self.window_bins > self.histogram_bins {
             return err(
                 "window_bins",
                 &self.window_bins,
@@ -169,6 +183,7 @@ pub struct Extraction {
 #[derive(Debug)]
 pub struct Extractor {
     params: ExtractorParams,
+    weights: GreyWeights,
     kernel: GaussianKernel,
     hough: Option<Hough>,
     grey: Vec<u8>,
@@ -183,6 +198,7 @@ impl Extractor {
     pub fn new(params: ExtractorParams) -> Result<Extractor, ParamError> {
         params.validate()?;
         Ok(Extractor {
+            weights: GreyWeights::new(params.grey_weights).expect("validated"),
             kernel: GaussianKernel::new(params.blur_ksize, params.blur_sigma),
             params,
             hough: None,
@@ -205,7 +221,7 @@ impl Extractor {
     /// Extracts the centre line of a checked image into `out`.
     pub fn extract(&mut self, image: &ImageView, out: &mut Extraction) {
         let t0 = Instant::now();
-        image.to_grey(&mut self.grey);
+        image.to_grey(&self.weights, &mut self.grey);
         let t1 = Instant::now();
         self.extract_grey_timed(image.width, image.height, out, t0, t1);
     }
@@ -252,7 +268,11 @@ impl Extractor {
             &mut self.canny_scratch,
         );
         let t3 = Instant::now();
-        if self.hough.as_ref().is_none_or(|h| h.size() != (width, height)) {
+        if self
+            .hough
+            .as_ref()
+            .is_none_or(|h| h.size() != (width, height))
+        {
             self.hough = Some(Hough::new(p.hough(width, height), width, height));
         }
         let hough = self.hough.as_mut().expect("built above");
@@ -295,7 +315,12 @@ mod tests {
             canny_high: f64::NAN,
             ..Default::default()
         };
-        assert!(bad.validate().unwrap_err().to_string().contains("canny_high = NaN"));
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("canny_high = NaN")
+        );
         let bad = ExtractorParams {
             window_bins: 2,
             ..Default::default()
@@ -308,13 +333,23 @@ mod tests {
         // A bright vertical bar 20 px wide centred on x = 100 of a 240 x 160 frame.
         let (w, h) = (240, 160);
         let grey: Vec<u8> = (0..w * h)
-            .map(|i| if (90..110).contains(&(i % w)) { 180 } else { 60 })
+            .map(|i| {
+                if (90..110).contains(&(i % w)) {
+                    180
+                } else {
+                    60
+                }
+            })
             .collect();
         let mut x = Extractor::new(ExtractorParams::default()).unwrap();
         let mut out = Extraction::default();
         x.extract_grey(&grey, w, h, &mut out);
         let c = out.centre;
-        assert!(c.detected && c.heading.abs() < 1e-9, "{c:?} {:?}", out.lines);
+        assert!(
+            c.detected && c.heading.abs() < 1f64.to_radians(),
+            "{c:?} {:?}",
+            out.lines
+        );
         // The bar spans pixel corners 90..110: centre at 100 (pixel-corner form).
         assert!((c.rho - 100.0).abs() <= 1.0, "{c:?}");
         assert!((c.distance_to_centre - 20.0).abs() <= 1.0, "{c:?}");

@@ -75,10 +75,17 @@ impl Hough {
             numangle -= 1;
         }
         let numrho = (((width + height) * 2 + 1) as f64 / params.rho_step).round() as usize;
-        let irho = 1.0 / params.rho_step;
-        let angles = (0..numangle).map(|n| n as f64 * step);
-        let cos = angles.clone().map(|a| (a.cos() * irho) as f32).collect();
-        let sin = angles.map(|a| (a.sin() * irho) as f32).collect();
+        // Tables as OpenCV's createTrigTable builds them: the angle accumulates in
+        // f32, its sine and cosine are taken in f64 and scaled by 1/rho in f32, so
+        // every vote lands in the same rho bin as OpenCV's.
+        let irho = 1.0 / params.rho_step as f32;
+        let (mut cos, mut sin) = (Vec::with_capacity(numangle), Vec::with_capacity(numangle));
+        let mut angle = 0.0f32;
+        for _ in 0..numangle {
+            cos.push((f64::from(angle).cos() * f64::from(irho)) as f32);
+            sin.push((f64::from(angle).sin() * f64::from(irho)) as f32);
+            angle += step as f32;
+        }
         Hough {
             params,
             width,
@@ -215,8 +222,14 @@ mod tests {
         hough.lines(&edges, &mut lines);
         assert_eq!(lines.len(), 2, "{lines:?}");
         // Pixel (20, 30) is on both lines and votes for each.
-        assert_eq!((lines[0].rho, lines[0].theta, lines[0].votes), (30.0, PI / 2.0, 65));
-        assert_eq!((lines[1].rho, lines[1].theta, lines[1].votes), (20.0, 0.0, 49));
+        assert_eq!(
+            (lines[0].rho, lines[0].theta, lines[0].votes),
+            (30.0, PI / 2.0, 65)
+        );
+        assert_eq!(
+            (lines[1].rho, lines[1].theta, lines[1].votes),
+            (20.0, 0.0, 49)
+        );
     }
 
     #[test]

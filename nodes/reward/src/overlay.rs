@@ -93,7 +93,13 @@ mod tests {
         };
         let mut rgb = Vec::new();
         draw(&vec![100; w * h], &x, &mut rgb);
-        let px = |x: usize, y: usize| [rgb[3 * (y * w + x)], rgb[3 * (y * w + x) + 1], rgb[3 * (y * w + x) + 2]];
+        let px = |x: usize, y: usize| {
+            [
+                rgb[3 * (y * w + x)],
+                rgb[3 * (y * w + x) + 1],
+                rgb[3 * (y * w + x) + 2],
+            ]
+        };
         assert_eq!(px(0, 0), [50, 50, 50]);
         assert_eq!(px(1, 1), EDGE);
         assert_eq!(px(0, 6), LINE);

@@ -228,7 +228,12 @@ mod tests {
             surge_m_s: f64::INFINITY,
             ..step(&[1.0])
         };
-        assert!(obstacle_reward(&p, &s).unwrap_err().to_string().contains("surge"));
+        assert!(
+            obstacle_reward(&p, &s)
+                .unwrap_err()
+                .to_string()
+                .contains("surge")
+        );
         let bad = ObstacleRewardParams {
             arrival_bonus: -1.0,
             ..Default::default()

@@ -1,0 +1,238 @@
+//! Accuracy of the centre-line extraction on rendered frames against the camera's
+//! ground truth, over poses, looks and turbidity levels.
+
+mod frames;
+
+use auv_msgs::image::ImageView;
+use auv_reward::{Extraction, Extractor, ExtractorParams};
+use frames::Frame;
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// A line as (heading from the image's vertical axis, signed offset from the image
+/// centre) in pixel-corner coordinates, heading unwrapped to within pi/2 of `near`.
+fn heading_offset(rho: f64, theta: f64, w: usize, h: usize, near: f64) -> (f64, f64) {
+    let mut offset = rho - (w as f64 / 2.0 * theta.cos() + h as f64 / 2.0 * theta.sin());
+    let mut heading = theta;
+    while heading - near >= FRAC_PI_2 {
+        heading -= PI;
+        offset = -offset;
+    }
+    while heading - near < -FRAC_PI_2 {
+        heading += PI;
+        offset = -offset;
+    }
+    (heading, offset)
+}
+
+#[derive(Debug, Default)]
+struct Stats {
+    visible: usize,
+    detected: usize,
+    absent: usize,
+    false_detections: usize,
+    angle_err_deg: Vec<f64>,
+    offset_err_px: Vec<f64>,
+    /// The frame of the largest offset error, and that error.
+    worst: Option<(String, f64)>,
+}
+
+impl Stats {
+    fn add(&mut self, frame: &Frame, x: &Extraction) {
+        let t = &frame.truth;
+        if !t.visible {
+            self.absent += 1;
+            self.false_detections += usize::from(x.centre.detected);
+            return;
+        }
+        self.visible += 1;
+        if !x.centre.detected {
+            return;
+        }
+        self.detected += 1;
+        let (th, to) = heading_offset(t.rho_px, t.theta_rad, frame.width, frame.height, 0.0);
+        let c = &x.centre;
+        let (dh, d_o) = heading_offset(c.rho, c.theta, frame.width, frame.height, th);
+        self.angle_err_deg.push((dh - th).abs().to_degrees());
+        let err = (d_o - to).abs();
+        self.offset_err_px.push(err);
+        if self.worst.as_ref().is_none_or(|w| err > w.1) {
+            self.worst = Some((frame.name.clone(), err));
+        }
+    }
+
+    fn rate(&self) -> f64 {
+        self.detected as f64 / self.visible.max(1) as f64
+    }
+
+    fn quantile(v: &[f64], q: f64) -> f64 {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v.get(((v.len() as f64 - 1.0) * q).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    }
+
+    fn mean(v: &[f64]) -> f64 {
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    }
+
+    fn report(&self, label: &str) {
+        eprintln!(
+            "{label}: detected {}/{} ({:.1} %), false {}/{}; angle err mean {:.2} median {:.2} p90 {:.2} max {:.2} deg; offset err mean {:.2} median {:.2} p90 {:.2} max {:.2} px (worst {:?})",
+            self.detected,
+            self.visible,
+            100.0 * self.rate(),
+            self.false_detections,
+            self.absent,
+            Self::mean(&self.angle_err_deg),
+            Self::quantile(&self.angle_err_deg, 0.5),
+            Self::quantile(&self.angle_err_deg, 0.9),
+            Self::quantile(&self.angle_err_deg, 1.0),
+            Self::mean(&self.offset_err_px),
+            Self::quantile(&self.offset_err_px, 0.5),
+            Self::quantile(&self.offset_err_px, 0.9),
+            Self::quantile(&self.offset_err_px, 1.0),
+            self.worst.as_ref().map(|w| &w.0),
+        );
+    }
+}
+
+/// Grey frame of the extractor's configured conversion.
+fn grey_of(extractor: &mut Extractor, f: &Frame, out: &mut Extraction) -> Vec<u8> {
+    let view = ImageView::new(
+        "rgb8",
+        f.width as u32,
+        f.height as u32,
+        3 * f.width as u32,
+        &f.rgb,
+    )
+    .expect("rendered frame");
+    extractor.extract(&view, out);
+    extractor.grey().to_vec()
+}
+
+fn evaluate(frames: &[Frame], params: &ExtractorParams) -> Stats {
+    let mut extractor = Extractor::new(params.clone()).unwrap();
+    let mut out = Extraction::default();
+    let mut stats = Stats::default();
+    for f in frames {
+        grey_of(&mut extractor, f, &mut out);
+        stats.add(f, &out);
+    }
+    stats
+}
+
+/// The same chain built from imageproc (the reference): its Gaussian blur, its Canny
+/// (L2 magnitude; it blurs again internally with sigma 1.4), its Hough (4-neighbour
+/// suppression, no vote order), then our histogram. Thresholds are converted from L1
+/// to L2 magnitude units (x 1 / 1.2, the mean ratio for edges at random angles).
+fn imageproc_centre(
+    grey: &[u8],
+    w: usize,
+    h: usize,
+    p: &ExtractorParams,
+) -> auv_reward::CentreLine {
+    use imageproc::hough::{LineDetectionOptions, detect_lines};
+    let image = imageproc::image::GrayImage::from_raw(w as u32, h as u32, grey.to_vec()).unwrap();
+    let blurred = imageproc::filter::gaussian_blur_f32(&image, 1.1);
+    let edges = imageproc::edges::canny(
+        &blurred,
+        (p.canny_low / 1.2) as f32,
+        (p.canny_high / 1.2) as f32,
+    );
+    let options = LineDetectionOptions {
+        vote_threshold: p.hough_threshold(w, h) + 1,
+        suppression_radius: 1,
+    };
+    let lines: Vec<auv_reward::hough::Line> = detect_lines(&edges, options)
+        .into_iter()
+        .map(|l| auv_reward::hough::Line {
+            rho: f64::from(l.r),
+            theta: f64::from(l.angle_in_degrees).to_radians(),
+            votes: 1,
+        })
+        .collect();
+    let histogram = auv_reward::CentreLineParams {
+        bins: p.histogram_bins,
+        window_bins: p.window_bins,
+    };
+    auv_reward::centre_line::centre_line(&lines, w, h, &histogram)
+}
+
+const TURBIDITIES: [f64; 4] = [0.5, 1.0, 2.0, 3.0];
+
+/// Detection rate and errors per size and turbidity, against set floors; and the
+/// imageproc reference on the same frames is no more accurate.
+#[test]
+fn accuracy_on_rendered_frames() {
+    let params = ExtractorParams::default();
+    // (width, height, frames per turbidity, min detection rate, max median offset
+    // error px)
+    let sizes = [
+        (128, 128, 30, 0.85, 2.0),
+        (320, 240, 30, 0.85, 2.0),
+        (640, 480, 15, 0.75, 4.0),
+    ];
+    for (w, h, n, min_rate, max_offset_px) in sizes {
+        let frames = frames::render(w, h, n, &TURBIDITIES, 1.5, 11 + u64::from(w));
+        let mut reference = Stats::default();
+        let mut extractor = Extractor::new(params.clone()).unwrap();
+        let mut out = Extraction::default();
+        let mut agree = (0usize, 0usize);
+        for f in &frames {
+            let grey = grey_of(&mut extractor, f, &mut out);
+            let centre = imageproc_centre(&grey, f.width, f.height, &params);
+            let ours = out.centre;
+            out.centre = centre;
+            reference.add(f, &out);
+            if ours.detected && centre.detected {
+                agree.1 += 1;
+                let (oh, oo) = heading_offset(ours.rho, ours.theta, f.width, f.height, 0.0);
+                let (rh, ro) = heading_offset(centre.rho, centre.theta, f.width, f.height, oh);
+                agree.0 +=
+                    usize::from((oh - rh).abs() < 3f64.to_radians() && (oo - ro).abs() < 4.0);
+            }
+        }
+        for t in TURBIDITIES {
+            let subset: Vec<&Frame> = frames.iter().filter(|f| f.turbidity == t).collect();
+            let mut stats = Stats::default();
+            let mut extractor = Extractor::new(params.clone()).unwrap();
+            for f in subset {
+                grey_of(&mut extractor, f, &mut out);
+                stats.add(f, &out);
+            }
+            stats.report(&format!("{w}x{h} turbidity {t}"));
+        }
+        let ours = evaluate(&frames, &params);
+        ours.report(&format!("{w}x{h} all"));
+        reference.report(&format!("{w}x{h} imageproc reference"));
+        eprintln!(
+            "{w}x{h}: ours and imageproc agree (3 deg, 4 px) on {}/{} frames both detect",
+            agree.0, agree.1
+        );
+        let median = |v: &[f64]| Stats::quantile(v, 0.5);
+        assert!(
+            ours.rate() >= min_rate,
+            "{w}x{h}: detection rate {:.3}",
+            ours.rate()
+        );
+        assert!(median(&ours.angle_err_deg) <= 1.5, "{w}x{h}: {:?}", ours);
+        assert!(
+            median(&ours.offset_err_px) <= max_offset_px,
+            "{w}x{h}: {:?}",
+            ours
+        );
+        assert!(
+            ours.false_detections * 4 <= ours.absent.max(4),
+            "{w}x{h}: {ours:?}"
+        );
+        // At least as good as the reference.
+        assert!(
+            ours.rate() >= reference.rate() - 0.02,
+            "{w}x{h}: {ours:?} vs {reference:?}"
+        );
+        assert!(median(&ours.angle_err_deg) <= median(&reference.angle_err_deg) + 0.25);
+        assert!(median(&ours.offset_err_px) <= median(&reference.offset_err_px) + 0.5);
+        assert!(agree.0 * 10 >= agree.1 * 6, "{w}x{h}: agreement {agree:?}");
+    }
+}
