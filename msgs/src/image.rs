@@ -142,16 +142,29 @@ impl<'a> ImageView<'a> {
     /// the weighted sum of red, green and blue (mono8 is copied as it is).
     pub fn to_grey(&self, weights: &GreyWeights, out: &mut Vec<u8>) {
         out.resize(self.width * self.height, 0);
-        let channels = self.encoding.channels();
+        // The weights in the pixel's byte order, so the inner loop has fixed offsets
+        // and a fixed stride and vectorises.
         let [r, g, b] = self.encoding.rgb_offsets();
-        for (y, dst) in out.chunks_exact_mut(self.width).enumerate() {
-            let src = self.row(y);
-            if channels == 1 {
-                dst.copy_from_slice(src);
-                continue;
+        let mut ordered = [0u32; 3];
+        for (offset, w) in [r, g, b].into_iter().zip(weights.0) {
+            ordered[offset] = w;
+        }
+        match self.encoding.channels() {
+            3 => self.convert::<3>(ordered, out),
+            4 => self.convert::<4>(ordered, out),
+            _ => {
+                for (y, dst) in out.chunks_exact_mut(self.width).enumerate() {
+                    dst.copy_from_slice(self.row(y));
+                }
             }
-            for (d, px) in dst.iter_mut().zip(src.chunks_exact(channels)) {
-                *d = weights.apply(px[r], px[g], px[b]);
+        }
+    }
+
+    fn convert<const C: usize>(&self, [w0, w1, w2]: [u32; 3], out: &mut [u8]) {
+        for (y, dst) in out.chunks_exact_mut(self.width).enumerate() {
+            for (d, px) in dst.iter_mut().zip(self.row(y).chunks_exact(C)) {
+                let v = w0 * u32::from(px[0]) + w1 * u32::from(px[1]) + w2 * u32::from(px[2]);
+                *d = GreyWeights::descale(v);
             }
         }
     }
@@ -194,11 +207,16 @@ impl GreyWeights {
         ]))
     }
 
-    #[inline]
+    #[cfg(test)]
     fn apply(&self, r: u8, g: u8, b: u8) -> u8 {
         let [wr, wg, wb] = self.0;
-        let y = wr * u32::from(r) + wg * u32::from(g) + wb * u32::from(b);
-        ((y + (1 << (Self::SHIFT - 1))) >> Self::SHIFT) as u8
+        Self::descale(wr * u32::from(r) + wg * u32::from(g) + wb * u32::from(b))
+    }
+
+    /// Rounds a weighted sum half up back to 8 bits.
+    #[inline]
+    fn descale(sum: u32) -> u8 {
+        ((sum + (1 << (Self::SHIFT - 1))) >> Self::SHIFT) as u8
     }
 }
 

@@ -1,16 +1,24 @@
-//! Separable Gaussian blur of 8-bit grey images in 8.8 fixed point, the arithmetic
+//! Separable Gaussian blur of 8-bit grey images in fixed point, the arithmetic
 //! of OpenCV's bit-exact `GaussianBlur` for 8-bit images: the kernel is quantised to
 //! Q8 (taps sum to 256), the horizontal pass keeps 8 fraction bits in u16, the
 //! vertical pass 16 in u32, and the result is rounded half up. Borders reflect
 //! without repeating the edge pixel (OpenCV's BORDER_REFLECT_101).
 
-use crate::simd::dispatch;
+use crate::simd::dispatched;
 
 /// A quantised 1-D Gaussian kernel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GaussianKernel {
     /// Q8 taps, odd count, summing to 256.
     taps: Vec<u16>,
+    /// The taps the passes use: divided by their common factor when it is 16 or more
+    /// (binomial kernels, OpenCV's fixed tables up to size 5), so both passes fit in
+    /// u16 (twice the lanes of u32) with the same result; and the fraction bits the
+    /// vertical sum then has.
+    pass_taps: Vec<u16>,
+    wide_taps: Vec<u32>,
+    narrow: bool,
+    shift: u32,
 }
 
 impl GaussianKernel {
@@ -61,7 +69,21 @@ impl GaussianKernel {
         let sum: i32 = taps.iter().map(|&t| i32::from(t)).sum();
         let centre = ksize / 2;
         taps[centre] = (i32::from(taps[centre]) + 256 - sum) as u16;
-        GaussianKernel { taps }
+        let factor = taps.iter().fold(256u16, |g, &t| gcd(g, t));
+        let narrow = factor >= 16;
+        let (pass_taps, shift): (Vec<u16>, u32) = if narrow {
+            let bits = factor.trailing_zeros();
+            (taps.iter().map(|t| t / factor).collect(), 16 - 2 * bits)
+        } else {
+            (taps.clone(), 16)
+        };
+        GaussianKernel {
+            wide_taps: pass_taps.iter().map(|&t| u32::from(t)).collect(),
+            taps,
+            pass_taps,
+            narrow,
+            shift,
+        }
     }
 
     /// Half-width, px.
@@ -89,9 +111,11 @@ fn reflect(i: isize, n: usize) -> usize {
 #[derive(Debug, Default)]
 pub struct BlurScratch {
     padded: Vec<u8>,
-    /// Horizontal pass result of every row, 8.8 fixed point.
+    /// Horizontal pass result of every row, fixed point.
     rows: Vec<u16>,
-    acc: Vec<u32>,
+    /// One row of vertical sums, for divided binomial taps and for any kernel.
+    narrow: Vec<u16>,
+    wide: Vec<u32>,
 }
 
 /// Blurs the `width` x `height` grey image `src` into `dst` (resized).
@@ -105,7 +129,18 @@ pub fn gaussian_blur(
 ) {
     assert_eq!(src.len(), width * height, "image size");
     dst.resize(width * height, 0);
-    dispatch(|| blur_impl(kernel, src, width, height, dst, scratch));
+    blur_dispatched(kernel, src, width, height, dst, scratch);
+}
+
+dispatched! {
+    fn blur_dispatched(
+        kernel: &GaussianKernel,
+        src: &[u8],
+        width: usize,
+        height: usize,
+        dst: &mut [u8],
+        scratch: &mut BlurScratch,
+    ) => blur_impl
 }
 
 #[inline(always)]
@@ -117,29 +152,80 @@ fn blur_impl(
     dst: &mut [u8],
     scratch: &mut BlurScratch,
 ) {
-    let taps = &kernel.taps[..];
+    let (taps, shift) = (&kernel.pass_taps[..], kernel.shift);
     let r = kernel.radius();
     scratch.padded.resize(width + 2 * r, 0);
     scratch.rows.resize(width * height, 0);
-    scratch.acc.resize(width, 0);
     for (row, out) in src
         .chunks_exact(width)
         .zip(scratch.rows.chunks_exact_mut(width))
     {
         horizontal(taps, row, &mut scratch.padded, out);
     }
+    if kernel.narrow {
+        scratch.narrow.resize(width, 0);
+        vertical(taps, &scratch.rows, height, shift, &mut scratch.narrow, dst);
+    } else {
+        scratch.wide.resize(width, 0);
+        let taps = &kernel.wide_taps[..];
+        vertical(taps, &scratch.rows, height, shift, &mut scratch.wide, dst);
+    }
+}
+
+fn gcd(a: u16, b: u16) -> u16 {
+    if b == 0 { a } else { gcd(b, a % b) }
+}
+
+/// A vertical-pass accumulator: u16 for divided binomial taps, u32 for any kernel.
+trait Accumulator:
+    Copy
+    + From<u16>
+    + std::ops::Mul<Output = Self>
+    + std::ops::AddAssign
+    + std::ops::Shr<u32, Output = Self>
+{
+    fn to_u8(self) -> u8;
+}
+
+impl Accumulator for u16 {
+    #[inline(always)]
+    fn to_u8(self) -> u8 {
+        self as u8
+    }
+}
+
+impl Accumulator for u32 {
+    #[inline(always)]
+    fn to_u8(self) -> u8 {
+        self as u8
+    }
+}
+
+/// The vertical pass over the horizontal results `rows` (`height` rows): for each
+/// output row, accumulate tap by tap, round half up and drop `shift` fraction bits.
+#[inline(always)]
+fn vertical<A: Accumulator>(
+    taps: &[A],
+    rows: &[u16],
+    height: usize,
+    shift: u32,
+    acc: &mut [A],
+    dst: &mut [u8],
+) {
+    let width = acc.len();
+    let r = taps.len() / 2;
+    let round = A::from(1u16 << (shift - 1));
     for (y, out) in dst.chunks_exact_mut(width).enumerate() {
-        let acc = &mut scratch.acc[..];
-        acc.fill(1 << 15);
+        acc.fill(round);
         for (k, &w) in taps.iter().enumerate() {
             let sy = reflect(y as isize + k as isize - r as isize, height);
-            let row = &scratch.rows[sy * width..(sy + 1) * width];
+            let row = &rows[sy * width..(sy + 1) * width];
             for (a, &v) in acc.iter_mut().zip(row) {
-                *a += u32::from(w) * u32::from(v);
+                *a += w * A::from(v);
             }
         }
         for (o, &a) in out.iter_mut().zip(acc.iter()) {
-            *o = (a >> 16) as u8;
+            *o = (a >> shift).to_u8();
         }
     }
 }

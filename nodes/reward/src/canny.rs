@@ -5,7 +5,7 @@
 //! neighbours. Rows stream through three-row ring buffers so the working set stays
 //! in L1, and the per-pixel work is branch-free so it vectorises.
 
-use crate::simd::dispatch;
+use crate::simd::dispatched;
 
 /// Edge pixels of one frame, in row-major order (what the Hough transform votes
 /// with), px from the top-left pixel.
@@ -101,7 +101,18 @@ pub fn canny(
     scratch: &mut CannyScratch,
 ) {
     assert_eq!(src.len(), width * height, "image size");
-    dispatch(|| canny_impl(thresholds, src, width, height, edges, scratch));
+    canny_dispatched(thresholds, src, width, height, edges, scratch);
+}
+
+dispatched! {
+    fn canny_dispatched(
+        thresholds: &CannyThresholds,
+        src: &[u8],
+        width: usize,
+        height: usize,
+        edges: &mut Edges,
+        scratch: &mut CannyScratch,
+    ) => canny_impl
 }
 
 #[inline(always)]
@@ -157,11 +168,8 @@ fn canny_impl(
             map_row,
         );
         let base = ((y + 1) * stride + 1) as u32;
-        for (x, state) in map_row.iter().enumerate() {
-            if *state == EDGE {
-                s.stack.push(base + x as u32);
-            }
-        }
+        let stack = &mut s.stack;
+        for_each_edge(map_row, |x| stack.push(base + x as u32));
     }
     hysteresis(&mut s.map, stride, &mut s.stack);
     edges.width = w;
@@ -170,18 +178,10 @@ fn canny_impl(
     edges.ys.clear();
     for y in 0..h {
         let row = &s.map[(y + 1) * stride + 1..(y + 1) * stride + 1 + w];
-        // Most of a frame is not edge: skip eight pixels at a time.
-        for (cx, chunk) in row.chunks(8).enumerate() {
-            if chunk.iter().all(|&v| v != EDGE) {
-                continue;
-            }
-            for (i, &v) in chunk.iter().enumerate() {
-                if v == EDGE {
-                    edges.xs.push((cx * 8 + i) as i32);
-                    edges.ys.push(y as i32);
-                }
-            }
-        }
+        for_each_edge(row, |x| {
+            edges.xs.push(x as i32);
+            edges.ys.push(y as i32);
+        });
     }
 }
 
@@ -237,10 +237,14 @@ fn sobel_row(
 #[inline(always)]
 fn suppress_row(mag: [&[i32]; 3], dx: &[i16], dy: &[i16], low: i32, high: i32, map: &mut [u8]) {
     let w = map.len();
-    let (up, mid, down) = (&mag[0][..w + 2], &mag[1][..w + 2], &mag[2][..w + 2]);
+    // Every neighbour as its own slice of exactly w, so the loop has no bounds checks.
+    let [up, mid, down] = mag;
+    let (ul, uc, ur) = (&up[..w], &up[1..w + 1], &up[2..w + 2]);
+    let (ml, m, mr) = (&mid[..w], &mid[1..w + 1], &mid[2..w + 2]);
+    let (dl, dc, dr) = (&down[..w], &down[1..w + 1], &down[2..w + 2]);
     let (dx, dy) = (&dx[..w], &dy[..w]);
     for x in 0..w {
-        let m = mid[x + 1];
+        let v = m[x];
         let (gx, gy) = (i32::from(dx[x]), i32::from(dy[x]));
         let ax = gx.abs();
         let ay = gy.abs() << SHIFT;
@@ -250,31 +254,51 @@ fn suppress_row(mag: [&[i32]; 3], dx: &[i16], dy: &[i16], low: i32, high: i32, m
         let vertical = ay > tg67;
         // Same-sign derivatives: the gradient runs along the main diagonal.
         let main = (gx ^ gy) >= 0;
-        let (da, db) = if main {
-            (up[x], down[x + 2])
-        } else {
-            (up[x + 2], down[x])
-        };
-        let (a, b) = if horizontal {
-            (mid[x], mid[x + 2])
+        let da = if main { ul[x] } else { ur[x] };
+        let db = if main { dr[x] } else { dl[x] };
+        let a = if horizontal {
+            ml[x]
         } else if vertical {
-            (up[x + 1], down[x + 1])
+            uc[x]
         } else {
-            (da, db)
+            da
         };
-        // OpenCV: strict on the first neighbour, non-strict on the second except on
-        // diagonals.
+        let b = if horizontal {
+            mr[x]
+        } else if vertical {
+            dc[x]
+        } else {
+            db
+        };
+        // OpenCV: strict against the first neighbour; against the second non-strict
+        // (v + 1 > b) except on diagonals.
         let diagonal = !horizontal && !vertical;
-        let maximum = m > a && (m > b || (m == b && !diagonal));
-        let candidate = m > low && maximum;
-        let strong = candidate && m > high;
-        map[x] = if strong {
-            EDGE
-        } else if candidate {
-            CANDIDATE
-        } else {
-            NOT_EDGE
-        };
+        let maximum = (v > a) & (v + i32::from(!diagonal) > b);
+        let candidate = (v > low) & maximum;
+        let strong = candidate & (v > high);
+        // NOT_EDGE 1, CANDIDATE 0, EDGE 2.
+        map[x] = u8::from(!candidate) + 2 * u8::from(strong);
+    }
+}
+
+/// Calls `f` with the index of every EDGE byte of `row`, eight bytes at a time: the
+/// states are 0, 1 and 2, so a word with no bit 1 set in any byte has no edge.
+#[inline(always)]
+fn for_each_edge(row: &[u8], mut f: impl FnMut(usize)) {
+    const BIT1: u64 = 0x0202_0202_0202_0202;
+    let mut words = row.chunks_exact(8);
+    for (k, word) in words.by_ref().enumerate() {
+        let mut bits = u64::from_le_bytes(word.try_into().expect("8 bytes")) & BIT1;
+        while bits != 0 {
+            f(k * 8 + (bits.trailing_zeros() / 8) as usize);
+            bits &= bits - 1;
+        }
+    }
+    let base = row.len() - words.remainder().len();
+    for (i, &v) in words.remainder().iter().enumerate() {
+        if v == EDGE {
+            f(base + i);
+        }
     }
 }
 

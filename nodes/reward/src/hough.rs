@@ -11,7 +11,7 @@
 //! of a block of pixels are computed as one vector operation.
 
 use crate::canny::Edges;
-use crate::simd::dispatch;
+use crate::simd::dispatched;
 use std::f64::consts::PI;
 
 /// A detected line and the number of edge pixels that voted for it.
@@ -57,7 +57,9 @@ pub struct Hough {
     cos: Vec<f32>,
     sin: Vec<f32>,
     /// (numangle + 2) x (numrho + 2) votes, with a zero frame for the peak test.
-    accum: Vec<u32>,
+    /// u16 halves the memory swept per frame; a cell saturates at 65535 votes, which
+    /// takes a line of 65535 edge pixels.
+    accum: Vec<u16>,
     peaks: Vec<(u32, u32)>,
     xf: Vec<f32>,
     yf: Vec<f32>,
@@ -118,7 +120,19 @@ impl Hough {
             (self.width, self.height),
             "edge map size"
         );
-        dispatch(|| self.vote(edges));
+        self.accum.fill(0);
+        self.xf.clear();
+        self.xf.extend(edges.xs.iter().map(|&x| x as f32));
+        self.yf.clear();
+        self.yf.extend(edges.ys.iter().map(|&y| y as f32));
+        vote(
+            &mut self.accum,
+            self.numrho,
+            &self.cos,
+            &self.sin,
+            &self.xf,
+            &self.yf,
+        );
         self.find_peaks();
         lines.clear();
         // rho 0 at index (numrho - 1) / 2, integer division as OpenCV 4.13+.
@@ -133,56 +147,66 @@ impl Hough {
         }
     }
 
-    #[inline(always)]
-    fn vote(&mut self, edges: &Edges) {
-        self.accum.fill(0);
-        self.xf.clear();
-        self.xf.extend(edges.xs.iter().map(|&x| x as f32));
-        self.yf.clear();
-        self.yf.extend(edges.ys.iter().map(|&y| y as f32));
-        let rstride = self.numrho + 2;
-        // +1 for the frame column; (numrho - 1) / 2 centres rho 0, as OpenCV.
-        let offset = ((self.numrho - 1) / 2 + 1) as i32;
-        let mut index = [0i32; BLOCK];
-        for n in 0..self.numangle {
-            let (c, s) = (self.cos[n], self.sin[n]);
-            let row = &mut self.accum[(n + 1) * rstride..(n + 2) * rstride];
-            for (xs, ys) in self.xf.chunks(BLOCK).zip(self.yf.chunks(BLOCK)) {
-                let index = &mut index[..xs.len()];
-                for ((i, &x), &y) in index.iter_mut().zip(xs).zip(ys) {
-                    let v = x * c + y * s + ROUND_MAGIC;
-                    *i = (v.to_bits() as i32 - ROUND_MAGIC.to_bits() as i32) + offset;
-                }
-                for &i in index.iter() {
-                    row[i as usize] += 1;
-                }
-            }
-        }
-    }
-
     fn find_peaks(&mut self) {
         self.peaks.clear();
-        let threshold = self.params.threshold;
+        let threshold = self.params.threshold.min(u32::from(u16::MAX)) as u16;
         let rstride = self.numrho + 2;
         let a = &self.accum;
+        const CHUNK: usize = 32;
         for n in 1..=self.numangle {
             let row = n * rstride;
-            for r in 1..=self.numrho {
-                let i = row + r;
-                let v = a[i];
-                if v > threshold
-                    && v > a[i - 1]
-                    && v >= a[i + 1]
-                    && v > a[i - rstride]
-                    && v >= a[i + rstride]
-                {
-                    self.peaks.push((v, i as u32));
+            // Almost every cell is below the threshold: test 32 at a time with a
+            // vector max before looking at any one.
+            for start in (1..=self.numrho).step_by(CHUNK) {
+                let end = (start + CHUNK).min(self.numrho + 1);
+                let max = a[row + start..row + end].iter().fold(0, |m, &v| m.max(v));
+                if max <= threshold {
+                    continue;
+                }
+                for i in row + start..row + end {
+                    let v = a[i];
+                    if v > threshold
+                        && v > a[i - 1]
+                        && v >= a[i + 1]
+                        && v > a[i - rstride]
+                        && v >= a[i + rstride]
+                    {
+                        self.peaks.push((u32::from(v), i as u32));
+                    }
                 }
             }
         }
         // Strongest first; equal votes in accumulator order (theta, then rho).
         self.peaks
             .sort_unstable_by(|p, q| q.0.cmp(&p.0).then(p.1.cmp(&q.1)));
+    }
+}
+
+dispatched! {
+    fn vote(accum: &mut [u16], numrho: usize, cos: &[f32], sin: &[f32], xs: &[f32], ys: &[f32])
+        => vote_impl
+}
+
+/// Casts the votes of pixels (`xs`, `ys`) into `accum`, one angle row at a time.
+#[inline(always)]
+fn vote_impl(accum: &mut [u16], numrho: usize, cos: &[f32], sin: &[f32], xs: &[f32], ys: &[f32]) {
+    let rstride = numrho + 2;
+    // +1 for the frame column; (numrho - 1) / 2 centres rho 0, as OpenCV.
+    let offset = ((numrho - 1) / 2 + 1) as i32;
+    let mut index = [0i32; BLOCK];
+    for (n, (&c, &s)) in cos.iter().zip(sin).enumerate() {
+        let row = &mut accum[(n + 1) * rstride..(n + 2) * rstride];
+        for (xs, ys) in xs.chunks(BLOCK).zip(ys.chunks(BLOCK)) {
+            let index = &mut index[..xs.len()];
+            for ((i, &x), &y) in index.iter_mut().zip(xs).zip(ys) {
+                let v = x * c + y * s + ROUND_MAGIC;
+                *i = (v.to_bits() as i32 - ROUND_MAGIC.to_bits() as i32) + offset;
+            }
+            for &i in index.iter() {
+                let cell = &mut row[i as usize];
+                *cell = cell.saturating_add(1);
+            }
+        }
     }
 }
 
