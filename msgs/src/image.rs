@@ -149,10 +149,13 @@ impl<'a> ImageView<'a> {
         for (offset, w) in [r, g, b].into_iter().zip(weights.0) {
             ordered[offset] = w;
         }
-        match self.encoding.channels() {
-            3 => self.convert::<3>(ordered, out),
-            4 => self.convert::<4>(ordered, out),
-            _ => {
+        let one_channel = ordered.iter().position(|&w| w == 1 << GreyWeights::SHIFT);
+        match (self.encoding.channels(), one_channel) {
+            (3, Some(k)) => self.pick::<3>(k, out),
+            (4, Some(k)) => self.pick::<4>(k, out),
+            (3, None) => self.convert::<3>(ordered, out),
+            (4, None) => self.convert::<4>(ordered, out),
+            (_, _) => {
                 for (y, dst) in out.chunks_exact_mut(self.width).enumerate() {
                     dst.copy_from_slice(self.row(y));
                 }
@@ -160,11 +163,26 @@ impl<'a> ImageView<'a> {
         }
     }
 
-    fn convert<const C: usize>(&self, [w0, w1, w2]: [u32; 3], out: &mut [u8]) {
+    /// One channel as it is (a weight of 1): no arithmetic.
+    fn pick<const C: usize>(&self, channel: usize, out: &mut [u8]) {
         for (y, dst) in out.chunks_exact_mut(self.width).enumerate() {
             for (d, px) in dst.iter_mut().zip(self.row(y).chunks_exact(C)) {
-                let v = w0 * u32::from(px[0]) + w1 * u32::from(px[1]) + w2 * u32::from(px[2]);
-                *d = GreyWeights::descale(v);
+                *d = px[channel];
+            }
+        }
+    }
+
+    fn convert<const C: usize>(&self, [w0, w1, w2]: [u32; 3], out: &mut [u8]) {
+        for (y, dst) in out.chunks_exact_mut(self.width).enumerate() {
+            let src = self.row(y);
+            let n = dst.len();
+            // Plain strided indexing (lengths known to match) is the form the loop
+            // vectoriser turns into interleaved vector loads.
+            let src = &src[..n * C];
+            for i in 0..n {
+                let (r, g, b) = (src[C * i], src[C * i + 1], src[C * i + 2]);
+                let v = w0 * u32::from(r) + w1 * u32::from(g) + w2 * u32::from(b);
+                dst[i] = GreyWeights::descale(v);
             }
         }
     }
@@ -252,6 +270,9 @@ mod tests {
             let mut out = Vec::new();
             view.to_grey(&luma, &mut out);
             assert_eq!(out, grey_expected, "{name}");
+            // One channel alone is copied: blue of the two pixels.
+            view.to_grey(&GreyWeights::new([0.0, 0.0, 1.0]).unwrap(), &mut out);
+            assert_eq!(out, [0, 200], "{name}");
         }
         let mut out = Vec::new();
         ImageView::new("mono8", 3, 2, 4, &[1, 2, 3, 0, 4, 5, 6])

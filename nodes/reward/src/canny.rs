@@ -75,6 +75,7 @@ const EDGE: u8 = 2;
 
 /// tan(22.5 deg) in 15-bit fixed point.
 const TG22: i32 = 13573;
+#[cfg(test)]
 const SHIFT: i32 = 15;
 
 /// Reusable buffers of the detector.
@@ -85,10 +86,72 @@ pub struct CannyScratch {
     /// Three rows of dx and dy (w each), and of magnitude (w + 2, zero ends).
     dx: [Vec<i16>; 3],
     dy: [Vec<i16>; 3],
-    mag: [Vec<i32>; 3],
+    mags: Rings,
     /// (w + 2) x (h + 2) states; the frame stays NOT_EDGE.
     map: Vec<u8>,
     stack: Vec<u32>,
+}
+
+/// Magnitude rows of both kinds.
+#[derive(Debug, Default)]
+struct Rings {
+    l1: [Vec<i16>; 3],
+    l2: [Vec<i32>; 3],
+}
+
+/// A gradient magnitude: L1 fits i16 (at most 2 x 1020), so its rows vectorise twice
+/// as wide; L2 (squared) needs i32.
+trait Magnitude: Copy + Ord + Default + std::ops::Add<Output = Self> + From<bool> {
+    fn of(gx: i16, gy: i16) -> Self;
+    /// An integer threshold in this type's range (comparisons unchanged).
+    fn threshold(t: i32) -> Self;
+    fn ring(rings: &mut Rings) -> &mut [Vec<Self>; 3];
+    /// `if c { a } else { b }` as bit operations on the values: a plain `if` over two
+    /// loads is turned into a load from a selected address, which does not vectorise.
+    fn pick(c: bool, a: Self, b: Self) -> Self;
+}
+
+impl Magnitude for i16 {
+    #[inline(always)]
+    fn of(gx: i16, gy: i16) -> i16 {
+        gx.abs() + gy.abs()
+    }
+
+    fn threshold(t: i32) -> i16 {
+        t.clamp(-1, i32::from(i16::MAX)) as i16
+    }
+
+    fn ring(rings: &mut Rings) -> &mut [Vec<i16>; 3] {
+        &mut rings.l1
+    }
+
+    #[inline(always)]
+    fn pick(c: bool, a: i16, b: i16) -> i16 {
+        let mask = -i16::from(c);
+        (a & mask) | (b & !mask)
+    }
+}
+
+impl Magnitude for i32 {
+    #[inline(always)]
+    fn of(gx: i16, gy: i16) -> i32 {
+        let (gx, gy) = (i32::from(gx), i32::from(gy));
+        gx * gx + gy * gy
+    }
+
+    fn threshold(t: i32) -> i32 {
+        t
+    }
+
+    fn ring(rings: &mut Rings) -> &mut [Vec<i32>; 3] {
+        &mut rings.l2
+    }
+
+    #[inline(always)]
+    fn pick(c: bool, a: i32, b: i32) -> i32 {
+        let mask = -i32::from(c);
+        (a & mask) | (b & !mask)
+    }
 }
 
 /// Finds the edges of the `width` x `height` grey image `src` into `edges`.
@@ -101,22 +164,37 @@ pub fn canny(
     scratch: &mut CannyScratch,
 ) {
     assert_eq!(src.len(), width * height, "image size");
-    canny_dispatched(thresholds, src, width, height, edges, scratch);
+    if thresholds.l2_gradient {
+        canny_l2(thresholds, src, width, height, edges, scratch);
+    } else {
+        canny_l1(thresholds, src, width, height, edges, scratch);
+    }
 }
 
 dispatched! {
-    fn canny_dispatched(
+    fn canny_l1(
         thresholds: &CannyThresholds,
         src: &[u8],
         width: usize,
         height: usize,
         edges: &mut Edges,
         scratch: &mut CannyScratch,
-    ) => canny_impl
+    ) => canny_impl::<i16>
+}
+
+dispatched! {
+    fn canny_l2(
+        thresholds: &CannyThresholds,
+        src: &[u8],
+        width: usize,
+        height: usize,
+        edges: &mut Edges,
+        scratch: &mut CannyScratch,
+    ) => canny_impl::<i32>
 }
 
 #[inline(always)]
-fn canny_impl(
+fn canny_impl<M: Magnitude>(
     thresholds: &CannyThresholds,
     src: &[u8],
     w: usize,
@@ -125,16 +203,17 @@ fn canny_impl(
     s: &mut CannyScratch,
 ) {
     let (low, high) = thresholds.integer();
-    let l2 = thresholds.l2_gradient;
+    let (low, high) = (M::threshold(low), M::threshold(high));
     pad_replicate(src, w, h, &mut s.padded);
     let stride = w + 2;
     s.map.clear();
     s.map.resize(stride * (h + 2), NOT_EDGE);
+    let mag = M::ring(&mut s.mags);
     for i in 0..3 {
         s.dx[i].resize(w, 0);
         s.dy[i].resize(w, 0);
-        s.mag[i].clear();
-        s.mag[i].resize(w + 2, 0);
+        mag[i].clear();
+        mag[i].resize(w + 2, M::default());
     }
     s.stack.clear();
     // Ring slot of image row y is y % 3; row -1 (slot 2) stays zero magnitude.
@@ -144,23 +223,22 @@ fn canny_impl(
         0,
         &mut s.dx[0],
         &mut s.dy[0],
-        &mut s.mag[0],
-        l2,
+        &mut mag[0],
     );
     for y in 0..h {
         let (cur, next, prev) = (y % 3, (y + 1) % 3, (y + 2) % 3);
         if y + 1 < h {
-            let (dx, dy, mag) = (&mut s.dx[next], &mut s.dy[next], &mut s.mag[next]);
-            sobel_row(&s.padded, stride, y + 1, dx, dy, mag, l2);
+            let (dx, dy, m) = (&mut s.dx[next], &mut s.dy[next], &mut mag[next]);
+            sobel_row(&s.padded, stride, y + 1, dx, dy, m);
         } else {
-            s.mag[next].fill(0);
+            mag[next].fill(M::default());
         }
         if y == 0 {
-            s.mag[prev].fill(0);
+            mag[prev].fill(M::default());
         }
         let map_row = &mut s.map[(y + 1) * stride + 1..(y + 1) * stride + 1 + w];
         suppress_row(
-            [&s.mag[prev], &s.mag[cur], &s.mag[next]],
+            [&mag[prev], &mag[cur], &mag[next]],
             &s.dx[cur],
             &s.dy[cur],
             low,
@@ -202,14 +280,13 @@ fn pad_replicate(src: &[u8], w: usize, h: usize, padded: &mut Vec<u8>) {
 
 /// Sobel derivatives and magnitude of image row `y` (padded row y + 1 is its centre).
 #[inline(always)]
-fn sobel_row(
+fn sobel_row<M: Magnitude>(
     padded: &[u8],
     stride: usize,
     y: usize,
     dx: &mut [i16],
     dy: &mut [i16],
-    mag: &mut [i32],
-    l2: bool,
+    mag: &mut [M],
 ) {
     let w = stride - 2;
     let r0 = &padded[y * stride..(y + 1) * stride];
@@ -222,12 +299,7 @@ fn sobel_row(
         let gy = (p(r2, 0) + 2 * p(r2, 1) + p(r2, 2)) - (p(r0, 0) + 2 * p(r0, 1) + p(r0, 2));
         dx[x] = gx;
         dy[x] = gy;
-        let (gx, gy) = (i32::from(gx), i32::from(gy));
-        mag[x] = if l2 {
-            gx * gx + gy * gy
-        } else {
-            gx.abs() + gy.abs()
-        };
+        mag[x] = M::of(gx, gy);
     }
 }
 
@@ -235,7 +307,14 @@ fn sobel_row(
 /// its two neighbours across the gradient (horizontal, vertical or one of the
 /// diagonals) with selects. Writes CANDIDATE, EDGE (above high) or NOT_EDGE.
 #[inline(always)]
-fn suppress_row(mag: [&[i32]; 3], dx: &[i16], dy: &[i16], low: i32, high: i32, map: &mut [u8]) {
+fn suppress_row<M: Magnitude>(
+    mag: [&[M]; 3],
+    dx: &[i16],
+    dy: &[i16],
+    low: M,
+    high: M,
+    map: &mut [u8],
+) {
     let w = map.len();
     // Every neighbour as its own slice of exactly w, so the loop has no bounds checks.
     let [up, mid, down] = mag;
@@ -245,40 +324,33 @@ fn suppress_row(mag: [&[i32]; 3], dx: &[i16], dy: &[i16], low: i32, high: i32, m
     let (dx, dy) = (&dx[..w], &dy[..w]);
     for x in 0..w {
         let v = m[x];
-        let (gx, gy) = (i32::from(dx[x]), i32::from(dy[x]));
-        let ax = gx.abs();
-        let ay = gy.abs() << SHIFT;
-        let tg22 = ax * TG22;
-        let tg67 = tg22 + (ax << (SHIFT + 1));
-        let horizontal = ay < tg22;
-        let vertical = ay > tg67;
+        let (gx, gy) = (dx[x], dy[x]);
+        let (horizontal, vertical) = direction(gx.unsigned_abs(), gy.unsigned_abs());
         // Same-sign derivatives: the gradient runs along the main diagonal.
         let main = (gx ^ gy) >= 0;
-        let da = if main { ul[x] } else { ur[x] };
-        let db = if main { dr[x] } else { dl[x] };
-        let a = if horizontal {
-            ml[x]
-        } else if vertical {
-            uc[x]
-        } else {
-            da
-        };
-        let b = if horizontal {
-            mr[x]
-        } else if vertical {
-            dc[x]
-        } else {
-            db
-        };
+        let da = M::pick(main, ul[x], ur[x]);
+        let db = M::pick(main, dr[x], dl[x]);
+        let a = M::pick(horizontal, ml[x], M::pick(vertical, uc[x], da));
+        let b = M::pick(horizontal, mr[x], M::pick(vertical, dc[x], db));
         // OpenCV: strict against the first neighbour; against the second non-strict
         // (v + 1 > b) except on diagonals.
         let diagonal = !horizontal && !vertical;
-        let maximum = (v > a) & (v + i32::from(!diagonal) > b);
+        let maximum = (v > a) & (v + M::from(!diagonal) > b);
         let candidate = (v > low) & maximum;
         let strong = candidate & (v > high);
         // NOT_EDGE 1, CANDIDATE 0, EDGE 2.
         map[x] = u8::from(!candidate) + 2 * u8::from(strong);
     }
+}
+
+/// OpenCV's direction test (horizontal: |dy| 2^15 < |dx| TG22; vertical:
+/// |dy| 2^15 > |dx| (TG22 + 2^16)) in 16-bit lanes: with q = floor(|dx| TG22 / 2^15),
+/// which never divides exactly for 0 < |dx| <= 1020, horizontal is |dy| <= q (and
+/// |dx| > 0) and vertical is |dy| > 2 |dx| + q.
+#[inline(always)]
+fn direction(ax: u16, ay: u16) -> (bool, bool) {
+    let q = ((u32::from(ax) * (2 * TG22 as u32)) >> 16) as u16;
+    ((ay <= q) & (ax > 0), ay > 2 * ax + q)
 }
 
 /// Calls `f` with the index of every EDGE byte of `row`, eight bytes at a time: the
@@ -369,6 +441,20 @@ mod tests {
         assert_eq!(weak_half.count(), w - 11, "{e:?}");
         // Weak everywhere: nothing.
         assert!(detect(&step(false), w, h, 60.0, 150.0).is_empty());
+    }
+
+    #[test]
+    fn sixteen_bit_direction_test_is_opencvs() {
+        for ax in 0..=1020i32 {
+            for ay in 0..=1020i32 {
+                let tg22 = ax * TG22;
+                let expected = (
+                    (ay << SHIFT) < tg22,
+                    (ay << SHIFT) > tg22 + (ax << (SHIFT + 1)),
+                );
+                assert_eq!(direction(ax as u16, ay as u16), expected, "{ax} {ay}");
+            }
+        }
     }
 
     #[test]

@@ -39,11 +39,27 @@ fn read_pgm(path: &Path) -> (usize, usize, Vec<u8>) {
 
 #[test]
 fn edges_and_lines_match_opencv_exactly() {
-    let dir = std::env::temp_dir().join(format!("auv_reward_opencv_{}", std::process::id()));
+    check_against_opencv(ExtractorParams::default(), "l1");
+}
+
+#[test]
+fn l2_gradient_and_another_kernel_match_opencv_exactly() {
+    let params = ExtractorParams {
+        l2_gradient: true,
+        canny_low: 12.0,
+        canny_high: 36.0,
+        blur_ksize: 7,
+        ..Default::default()
+    };
+    check_against_opencv(params, "l2");
+}
+
+fn check_against_opencv(params: ExtractorParams, label: &str) {
+    let dir =
+        std::env::temp_dir().join(format!("auv_reward_opencv_{label}_{}", std::process::id()));
     let (frames_dir, edges_dir) = (dir.join("frames"), dir.join("edges"));
     std::fs::create_dir_all(&frames_dir).unwrap();
     std::fs::create_dir_all(&edges_dir).unwrap();
-    let params = ExtractorParams::default();
     let mut extractor = Extractor::new(params.clone()).unwrap();
     let mut ours = std::collections::BTreeMap::new();
     let mut frames = Vec::new();
