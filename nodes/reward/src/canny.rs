@@ -209,11 +209,11 @@ fn canny_impl<M: Magnitude>(
     s.map.clear();
     s.map.resize(stride * (h + 2), NOT_EDGE);
     let mag = M::ring(&mut s.mags);
-    for i in 0..3 {
-        s.dx[i].resize(w, 0);
-        s.dy[i].resize(w, 0);
-        mag[i].clear();
-        mag[i].resize(w + 2, M::default());
+    for ((dx, dy), m) in s.dx.iter_mut().zip(&mut s.dy).zip(mag.iter_mut()) {
+        dx.resize(w, 0);
+        dy.resize(w, 0);
+        m.clear();
+        m.resize(w + 2, M::default());
     }
     s.stack.clear();
     // Ring slot of image row y is y % 3; row -1 (slot 2) stays zero magnitude.
