@@ -7,13 +7,13 @@ use crate::canny::{CannyScratch, CannyThresholds, Edges, canny};
 use crate::centre_line::{CentreLine, CentreLineParams, centre_line};
 use crate::hough::{Hough, HoughParams, Line};
 use auv_msgs::image::{GreyWeights, ImageView};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
 /// Tunable parameters of the extraction, as the node's `extractor.*` parameters and
 /// the YAML `extractor:` section spell them.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ExtractorParams {
     /// Weights of red, green and blue in the grey frame the edges are found in

@@ -13,6 +13,7 @@
 pub mod blur;
 pub mod canny;
 pub mod centre_line;
+pub mod config;
 pub mod extractor;
 pub mod hough;
 pub mod overlay;
@@ -20,4 +21,5 @@ pub mod reward;
 mod simd;
 
 pub use centre_line::{CentreLine, CentreLineParams};
+pub use config::{ConfigError, RewardConfig};
 pub use extractor::{Extraction, Extractor, ExtractorParams, ParamError, StageTimes};

@@ -14,6 +14,7 @@ pub mod params;
 pub mod qos;
 mod service;
 pub mod shutdown;
+pub mod throttle;
 
 pub use args::{ArgsError, RosArgs};
 pub use clock::NodeClock;
@@ -24,6 +25,7 @@ pub use params::{ParamError, ParamSpec};
 pub use ros2_client::{ParameterValue, QosProfile};
 pub use service::{RequestId, RosService, ServiceClient, ServiceServer};
 pub use shutdown::Shutdown;
+pub use throttle::{Throttle, held_back};
 
 /// Why a node could not start or a topic or service operation failed.
 #[derive(Debug, thiserror::Error)]

@@ -6,11 +6,11 @@
 //! simulator's COLLISION event (the hull can touch what no beam sees).
 
 use super::{InputError, Term, Terms, WeightError, check_weights, finite};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// Weights and thresholds (the YAML `obstacle:` section). Penalties and bonuses are
 /// magnitudes; the terms carry the sign.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObstacleRewardParams {
     /// A range below this is a collision, m (default 0.3).

@@ -9,10 +9,10 @@
 
 use super::{InputError, Term, Terms, WeightError, check_weights, finite};
 use crate::centre_line::{CentreLine, half_diagonal};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// The YAML `pipeline:` section.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PipelineRewardParams {
     /// Reward of a frame without a pipe is -lost_penalty (default 1).

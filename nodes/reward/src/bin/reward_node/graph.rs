@@ -1,0 +1,401 @@
+//! The node: one reward per sensor message of its mode, stamped with that message's
+//! stamp, computed from the surge/sway/yaw rate of dvl/twist at (or just before) the
+//! same stamp. Inputs that cannot be used (a bad image, no fresh twist) are warned
+//! about, rate limited per topic, and give no reward rather than a wrong one.
+
+use super::settings;
+use anyhow::{Result, bail};
+use auv_msgs::auv::{CenterLine, EpisodeEvent, Reward};
+use auv_msgs::builtin_interfaces::Time;
+use auv_msgs::geometry_msgs::TwistStamped;
+use auv_msgs::image::ImageView;
+use auv_msgs::sensor_msgs::{Image, LaserScan};
+use auv_msgs::std_msgs::Header;
+use auv_reward::reward::obstacle::{ObstacleStep, obstacle_reward};
+use auv_reward::reward::pipeline::PipelineReward;
+use auv_reward::{Extraction, Extractor, RewardConfig, overlay};
+use auv_runtime::{
+    NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Throttle, held_back, qos,
+};
+use std::time::Duration;
+
+/// How often a repeating warning is repeated.
+const WARN_PERIOD: Duration = Duration::from_secs(5);
+/// How long to wait for the twist of a sensor message's stamp before using the
+/// latest one (wall time; lockstep publishes both within milliseconds).
+const TWIST_WAIT: Duration = Duration::from_millis(50);
+
+fn params() -> Vec<ParamSpec> {
+    let mut p = vec![
+        ParamSpec::string(
+            "mode",
+            "pipeline",
+            "pipeline (camera, eq. 7) or obstacle (sonar, eq. 5-6)",
+        ),
+        ParamSpec::bool(
+            "debug_image",
+            false,
+            "publish hough/debug_image (pipeline mode)",
+        ),
+        ParamSpec::double(
+            "twist_timeout_s",
+            0.5,
+            "a twist further than this from a sensor stamp is stale: no reward, s",
+        )
+        .range(0.0, 3600.0),
+    ];
+    p.extend(settings::params());
+    p
+}
+
+pub fn print_help() {
+    println!(
+        "reward_node: rewards of the pipeline-following and obstacle-avoidance tasks.\n\n\
+         usage: reward_node [--ros-args -p name:=value ...]\n\
+         \x20      reward_node extract IMAGE.png... [--json] [--debug-out DIR] [--set KEY=VALUE]...\n\n\
+         topics (in the node namespace, default /girona500):\n\
+         \x20 in:  dvl/twist, episode/events, and camera/image_raw (pipeline) or sonar/scan (obstacle)\n\
+         \x20 out: reward (auv_msgs/Reward), hough/center_line (auv_msgs/CenterLine),\n\
+         \x20      hough/debug_image (with debug_image:=true), episode/events (PIPELINE_LOST)\n\nparameters:"
+    );
+    for p in params() {
+        println!("  {:<36} {:?}  {}", p.name, p.default, p.description);
+    }
+}
+
+pub fn run() -> Result<()> {
+    let mut node = RosNode::from_env(NodeConfig {
+        name: "reward_node",
+        namespace: "/girona500",
+        params: params(),
+    })?;
+    if let Some(arg) = node.user_args().first() {
+        bail!(
+            "unexpected argument {arg:?}: reward_node takes ROS parameters (-p name:=value), or `extract IMAGE...`"
+        );
+    }
+    let config = settings::from_node(&node)?;
+    let mode = node.param_string("mode")?;
+    if !matches!(mode.as_str(), "pipeline" | "obstacle") {
+        bail!("parameter `mode` = {mode:?}: expected pipeline or obstacle");
+    }
+    let common = Common {
+        twist: TwistSource {
+            sub: node.subscriber("dvl/twist", qos::reliable(10))?,
+            latest: None,
+            timeout_ns: (node.param_f64("twist_timeout_s")? * 1e9) as i64,
+            stale: Throttle::new(WARN_PERIOD),
+        },
+        events: node.subscriber("episode/events", qos::reliable(100))?,
+        rewards: node.publisher("reward", qos::reliable(10))?,
+        bad_input: Throttle::new(WARN_PERIOD),
+    };
+    let result = match mode.as_str() {
+        "pipeline" => {
+            let task = Pipeline::new(&mut node, &config, common)?;
+            node.run_until_stopped(task.run())
+        }
+        "obstacle" => {
+            let task = Obstacle::new(&mut node, &config, common)?;
+            node.run_until_stopped(task.run())
+        }
+        _ => unreachable!("mode checked above"),
+    };
+    node.shutdown(Duration::from_millis(200));
+    result.unwrap_or(Ok(()))
+}
+
+/// What both modes share: the twist, the events, the reward output.
+struct Common {
+    twist: TwistSource,
+    events: Subscriber<EpisodeEvent>,
+    rewards: Publisher<Reward>,
+    bad_input: Throttle,
+}
+
+impl Common {
+    /// The next message of `sub`; an undecodable one is warned about and skipped.
+    async fn next<M: auv_msgs::RosMessage>(&mut self, sub: &Subscriber<M>) -> Result<M> {
+        loop {
+            match sub.recv().await {
+                Ok(m) => return Ok(m),
+                Err(e) => {
+                    if let Some(n) = self.bad_input.hit() {
+                        log::warn!("{e}; message skipped{}", held_back(n));
+                    }
+                }
+            }
+        }
+    }
+
+    /// A bad input of a topic: warned about (rate limited), no reward.
+    fn reject(&mut self, topic: &str, why: &dyn std::fmt::Display) {
+        if let Some(n) = self.bad_input.hit() {
+            log::warn!("{topic}: {why}; no reward for it{}", held_back(n));
+        }
+    }
+
+    fn accept(&mut self, topic: &str) {
+        if self.bad_input.clear() {
+            log::info!("{topic}: usable input again");
+        }
+    }
+}
+
+/// The body velocities of dvl/twist, matched to sensor stamps.
+struct TwistSource {
+    sub: Subscriber<TwistStamped>,
+    latest: Option<TwistStamped>,
+    timeout_ns: i64,
+    stale: Throttle,
+}
+
+/// Surge and sway, m/s; yaw rate, rad/s.
+type Velocities = (f64, f64, f64);
+
+impl TwistSource {
+    /// The velocities at `stamp`: waits briefly for a twist at least that recent,
+    /// then takes the latest if it is within the timeout of the stamp.
+    async fn at(&mut self, stamp: Time) -> Option<Velocities> {
+        let target = stamp.to_nanos();
+        loop {
+            while let Ok(Some(t)) = self.sub.try_recv() {
+                self.latest = Some(t);
+            }
+            if self
+                .latest
+                .as_ref()
+                .is_some_and(|t| t.header.stamp.to_nanos() >= target)
+            {
+                break;
+            }
+            match self.sub.recv_timeout(TWIST_WAIT).await {
+                Ok(Some(t)) => self.latest = Some(t),
+                Ok(None) | Err(_) => break,
+            }
+        }
+        let fresh = self
+            .latest
+            .as_ref()
+            .filter(|t| (t.header.stamp.to_nanos() - target).abs() <= self.timeout_ns);
+        match fresh {
+            Some(t) => {
+                if self.stale.clear() {
+                    log::info!("{}: fresh again", self.sub.topic());
+                }
+                let (lin, ang) = (&t.twist.linear, &t.twist.angular);
+                Some((lin.x, lin.y, ang.z))
+            }
+            None => {
+                if let Some(n) = self.stale.hit() {
+                    let last = self.latest.as_ref().map_or("none yet".to_owned(), |t| {
+                        format!("last at {:?}", t.header.stamp)
+                    });
+                    log::warn!(
+                        "{}: no twist within {} ms of stamp {stamp:?} ({last}); no reward{}",
+                        self.sub.topic(),
+                        self.timeout_ns / 1_000_000,
+                        held_back(n)
+                    );
+                }
+                None
+            }
+        }
+    }
+}
+
+/// Pipeline following: a reward and a centre line per camera frame.
+struct Pipeline {
+    common: Common,
+    images: Subscriber<Image>,
+    lines: Publisher<CenterLine>,
+    debug: Option<Publisher<Image>>,
+    events_out: Publisher<EpisodeEvent>,
+    extractor: Extractor,
+    reward: PipelineReward,
+    episode_id: u32,
+}
+
+impl Pipeline {
+    fn new(node: &mut RosNode, config: &RewardConfig, common: Common) -> Result<Pipeline> {
+        let debug = node.param_bool("debug_image")?;
+        let task = Pipeline {
+            images: node.subscriber("camera/image_raw", qos::reliable(5))?,
+            lines: node.publisher("hough/center_line", qos::reliable(10))?,
+            debug: if debug {
+                Some(node.publisher("hough/debug_image", qos::reliable(5))?)
+            } else {
+                None
+            },
+            events_out: node.publisher("episode/events", qos::reliable(100))?,
+            extractor: Extractor::new(config.extractor.clone())?,
+            reward: PipelineReward::new(config.pipeline.clone())?,
+            episode_id: 0,
+            common,
+        };
+        log::info!(
+            "pipeline mode: {} -> {}, {}{}",
+            task.images.topic(),
+            task.common.rewards.topic(),
+            task.lines.topic(),
+            if debug { ", hough/debug_image" } else { "" }
+        );
+        Ok(task)
+    }
+
+    async fn run(mut self) -> Result<()> {
+        let mut out = Extraction::default();
+        let mut overlay_rgb = Vec::new();
+        loop {
+            let image = self.common.next(&self.images).await?;
+            while let Ok(Some(e)) = self.common.events.try_recv() {
+                if e.kind == EpisodeEvent::RESET {
+                    self.reward.reset();
+                    self.episode_id = e.episode_id;
+                }
+            }
+            let topic = self.images.topic().to_owned();
+            let view = match ImageView::of(&image) {
+                Ok(v) => v,
+                Err(e) => {
+                    self.common.reject(&topic, &e);
+                    continue;
+                }
+            };
+            self.common.accept(&topic);
+            self.extractor.extract(&view, &mut out);
+            let c = &out.centre;
+            self.lines.publish(CenterLine {
+                header: image.header.clone(),
+                detected: c.detected,
+                rho: c.rho,
+                theta: c.theta,
+                distance_to_center: c.distance_to_centre,
+                num_lines: c.num_lines as u32,
+            })?;
+            if let Some(debug) = &self.debug {
+                overlay::draw(self.extractor.grey(), &out, &mut overlay_rgb);
+                debug.publish(Image {
+                    header: image.header.clone(),
+                    height: out.height as u32,
+                    width: out.width as u32,
+                    encoding: "rgb8".to_owned(),
+                    is_bigendian: 0,
+                    step: 3 * out.width as u32,
+                    data: overlay_rgb.clone(),
+                })?;
+            }
+            let stamp = image.header.stamp;
+            let Some((surge, _, _)) = self.common.twist.at(stamp).await else {
+                continue;
+            };
+            let outcome = match self.reward.step(&out.centre, out.width, out.height, surge) {
+                Ok(o) => o,
+                Err(e) => {
+                    self.common.reject("dvl/twist", &e);
+                    continue;
+                }
+            };
+            self.common
+                .rewards
+                .publish(outcome.terms.to_msg(image.header.clone()))?;
+            if outcome.lost {
+                log::warn!("pipeline lost at {stamp:?} (episode {})", self.episode_id);
+                self.events_out.publish(EpisodeEvent {
+                    header: Header {
+                        stamp,
+                        frame_id: image.header.frame_id.clone(),
+                    },
+                    kind: EpisodeEvent::PIPELINE_LOST,
+                    waypoint_index: 0,
+                    episode_id: self.episode_id,
+                })?;
+            }
+        }
+    }
+}
+
+/// Obstacle avoidance: a reward per sonar scan.
+struct Obstacle {
+    common: Common,
+    scans: Subscriber<LaserScan>,
+    params: auv_reward::reward::obstacle::ObstacleRewardParams,
+    /// Events not yet attributed to a scan.
+    pending: Vec<EpisodeEvent>,
+}
+
+impl Obstacle {
+    fn new(node: &mut RosNode, config: &RewardConfig, common: Common) -> Result<Obstacle> {
+        let task = Obstacle {
+            scans: node.subscriber("sonar/scan", qos::reliable(10))?,
+            params: config.obstacle.clone(),
+            pending: Vec::new(),
+            common,
+        };
+        log::info!(
+            "obstacle mode: {} -> {}",
+            task.scans.topic(),
+            task.common.rewards.topic()
+        );
+        Ok(task)
+    }
+
+    /// Whether a waypoint was reached and a collision happened by `stamp`: events
+    /// stamped at or before it are consumed, and those before the latest RESET among
+    /// them belonged to an episode whose scans are gone.
+    fn flags_until(&mut self, stamp: Time) -> (bool, bool) {
+        while let Ok(Some(e)) = self.common.events.try_recv() {
+            self.pending.push(e);
+        }
+        let t = stamp.to_nanos();
+        let (due, later): (Vec<_>, Vec<_>) = self
+            .pending
+            .drain(..)
+            .partition(|e| e.header.stamp.to_nanos() <= t);
+        self.pending = later;
+        let start = due
+            .iter()
+            .rposition(|e| e.kind == EpisodeEvent::RESET)
+            .map_or(0, |i| i + 1);
+        let current = &due[start..];
+        (
+            current
+                .iter()
+                .any(|e| e.kind == EpisodeEvent::WAYPOINT_REACHED),
+            current.iter().any(|e| e.kind == EpisodeEvent::COLLISION),
+        )
+    }
+
+    async fn run(mut self) -> Result<()> {
+        let mut ranges = Vec::new();
+        loop {
+            let scan = self.common.next(&self.scans).await?;
+            let stamp = scan.header.stamp;
+            let Some((surge, sway, yaw_rate)) = self.common.twist.at(stamp).await else {
+                continue;
+            };
+            let (waypoint_reached, hull_collision) = self.flags_until(stamp);
+            ranges.clear();
+            ranges.extend(scan.ranges.iter().map(|&r| f64::from(r)));
+            let step = ObstacleStep {
+                ranges: &ranges,
+                max_range_m: f64::from(scan.range_max),
+                surge_m_s: surge,
+                sway_m_s: sway,
+                yaw_rate_rad_s: yaw_rate,
+                waypoint_reached,
+                hull_collision,
+            };
+            let topic = self.scans.topic().to_owned();
+            match obstacle_reward(&self.params, &step) {
+                Ok(terms) => {
+                    self.common.accept(&topic);
+                    self.common
+                        .rewards
+                        .publish(terms.to_msg(scan.header.clone()))?;
+                }
+                Err(e) => self.common.reject(&topic, &e),
+            }
+        }
+    }
+}
