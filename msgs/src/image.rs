@@ -172,19 +172,114 @@ impl<'a> ImageView<'a> {
         }
     }
 
-    fn convert<const C: usize>(&self, [w0, w1, w2]: [u32; 3], out: &mut [u8]) {
+    fn convert<const C: usize>(&self, w: [u32; 3], out: &mut [u8]) {
         for (y, dst) in out.chunks_exact_mut(self.width).enumerate() {
             let src = self.row(y);
-            let n = dst.len();
-            // Plain strided indexing (lengths known to match) is the form the loop
-            // vectoriser turns into interleaved vector loads.
-            let src = &src[..n * C];
-            for i in 0..n {
-                let (r, g, b) = (src[C * i], src[C * i + 1], src[C * i + 2]);
-                let v = w0 * u32::from(r) + w1 * u32::from(g) + w2 * u32::from(b);
-                dst[i] = GreyWeights::descale(v);
+            // The compiler does not vectorise the three-byte stride: 16 pixels at a time
+            // by hand where the CPU has SSSE3 byte shuffles.
+            #[cfg(target_arch = "x86_64")]
+            let done = if C == 3 && std::is_x86_feature_detected!("ssse3") {
+                // SAFETY: SSSE3 was just detected.
+                unsafe { sse::grey_rgb(src, dst, w) }
+            } else {
+                0
+            };
+            #[cfg(not(target_arch = "x86_64"))]
+            let done = 0;
+            for (d, px) in dst[done..].iter_mut().zip(src[done * C..].chunks_exact(C)) {
+                let v = w[0] * u32::from(px[0]) + w[1] * u32::from(px[1]) + w[2] * u32::from(px[2]);
+                *d = GreyWeights::descale(v);
             }
         }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod sse {
+    use std::arch::x86_64::*;
+
+    /// Shuffle control picking bytes `from..` with stride 3 into lanes `lanes`,
+    /// zeroing every other lane.
+    const fn picks(first_lane: usize, last_lane: usize, from: usize) -> [i8; 16] {
+        let mut m = [-1i8; 16];
+        let mut lane = first_lane;
+        while lane <= last_lane {
+            m[lane] = (from + 3 * (lane - first_lane)) as i8;
+            lane += 1;
+        }
+        m
+    }
+
+    /// For byte k of a pixel (0, 1, 2): the shuffles of the three 16-byte loads
+    /// holding 16 pixels that gather that byte of every pixel in order.
+    const MASKS: [[[i8; 16]; 3]; 3] = [
+        [picks(0, 5, 0), picks(6, 10, 2), picks(11, 15, 1)],
+        [picks(0, 4, 1), picks(5, 10, 0), picks(11, 15, 2)],
+        [picks(0, 4, 2), picks(5, 9, 1), picks(10, 15, 0)],
+    ];
+
+    #[inline(always)]
+    unsafe fn load(m: &[i8; 16]) -> __m128i {
+        unsafe { _mm_loadu_si128(m.as_ptr().cast()) }
+    }
+
+    /// Converts whole blocks of 16 packed 3-byte pixels of `src` into `dst` with the
+    /// Q15 weights `w` (byte order), exactly as the scalar formula; returns the
+    /// number of pixels done.
+    #[target_feature(enable = "ssse3")]
+    pub(super) unsafe fn grey_rgb(src: &[u8], dst: &mut [u8], w: [u32; 3]) -> usize {
+        let blocks = dst.len() / 16;
+        // (w0, w1) pairs and (w2, 16384) pairs for _mm_madd_epi16; every weight is
+        // below 2^15 here (a weight of exactly 2^15 takes the single-channel path).
+        let w01 = _mm_set1_epi32(((w[1] as i32) << 16) | w[0] as i32);
+        let w2r = _mm_set1_epi32((16384 << 16) | w[2] as i32);
+        let ones = _mm_set1_epi16(1);
+        let zero = _mm_setzero_si128();
+        for k in 0..blocks {
+            let p = &src[48 * k..48 * k + 48];
+            // SAFETY: p holds 48 bytes; unaligned loads.
+            let (a, b, c) = unsafe {
+                (
+                    _mm_loadu_si128(p.as_ptr().cast()),
+                    _mm_loadu_si128(p.as_ptr().add(16).cast()),
+                    _mm_loadu_si128(p.as_ptr().add(32).cast()),
+                )
+            };
+            let gather = |m: &[[i8; 16]; 3]| unsafe {
+                _mm_or_si128(
+                    _mm_or_si128(
+                        _mm_shuffle_epi8(a, load(&m[0])),
+                        _mm_shuffle_epi8(b, load(&m[1])),
+                    ),
+                    _mm_shuffle_epi8(c, load(&m[2])),
+                )
+            };
+            let (c0, c1, c2) = (gather(&MASKS[0]), gather(&MASKS[1]), gather(&MASKS[2]));
+            let half = |lo: bool| {
+                let widen = |x| {
+                    if lo {
+                        _mm_unpacklo_epi8(x, zero)
+                    } else {
+                        _mm_unpackhi_epi8(x, zero)
+                    }
+                };
+                let (x0, x1, x2) = (widen(c0), widen(c1), widen(c2));
+                let quarter = |first: bool| {
+                    let (p01, p2) = if first {
+                        (_mm_unpacklo_epi16(x0, x1), _mm_unpacklo_epi16(x2, ones))
+                    } else {
+                        (_mm_unpackhi_epi16(x0, x1), _mm_unpackhi_epi16(x2, ones))
+                    };
+                    let sum = _mm_add_epi32(_mm_madd_epi16(p01, w01), _mm_madd_epi16(p2, w2r));
+                    _mm_srli_epi32::<15>(sum)
+                };
+                _mm_packs_epi32(quarter(true), quarter(false))
+            };
+            let grey = _mm_packus_epi16(half(true), half(false));
+            // SAFETY: dst holds 16 bytes at 16 k.
+            unsafe { _mm_storeu_si128(dst.as_mut_ptr().add(16 * k).cast(), grey) };
+        }
+        16 * blocks
     }
 }
 
@@ -273,6 +368,25 @@ mod tests {
             // One channel alone is copied: blue of the two pixels.
             view.to_grey(&GreyWeights::new([0.0, 0.0, 1.0]).unwrap(), &mut out);
             assert_eq!(out, [0, 200], "{name}");
+        }
+        // Whole SIMD blocks and a scalar tail give the scalar formula's bytes.
+        let (w, h) = (37, 3);
+        let data: Vec<u8> = (0..w * h * 3).map(|i| (i * 53 % 256) as u8).collect();
+        for weights in [
+            GreyWeights::LUMA,
+            GreyWeights::new([0.5, 0.25, 0.25]).unwrap(),
+        ] {
+            for name in ["rgb8", "bgr8"] {
+                let view = ImageView::new(name, w as u32, h as u32, 3 * w as u32, &data).unwrap();
+                let mut out = Vec::new();
+                view.to_grey(&weights, &mut out);
+                let [r, g, b] = view.encoding.rgb_offsets();
+                let expected: Vec<u8> = data
+                    .chunks_exact(3)
+                    .map(|p| weights.apply(p[r], p[g], p[b]))
+                    .collect();
+                assert_eq!(out, expected, "{name} {weights:?}");
+            }
         }
         let mut out = Vec::new();
         ImageView::new("mono8", 3, 2, 4, &[1, 2, 3, 0, 4, 5, 6])
