@@ -16,5 +16,5 @@ if [ ! -x "$AUV_VENV/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want"
     "$AUV_VENV/bin/pip" install --quiet --disable-pip-version-check -r "$req"
     echo "$want" > "$stamp"
 fi
-"$AUV_VENV/bin/python" -c 'import rclpy, mcap_ros2, rosbags, cv2' \
+"$AUV_VENV/bin/python" -c 'import rclpy, mcap_ros2, rosbags, cv2, onnx, onnxruntime' \
     || { echo "setup_venv: venv in $AUV_VENV is broken; delete it and rerun" >&2; exit 1; }

@@ -1,2 +1,17 @@
-//! Policy: observation encoders shared with the trainer, the ONNX model contract and
-//! tract inference; the `policy_node` turns observations into thruster setpoints.
+//! The PPO policy as the vehicle runs it: observation encoders shared with the
+//! trainer ([`encoder`]), the ONNX model contract checked at load ([`contract`],
+//! docs/policy_contract.md), tract inference with a plan built once ([`model`]), and
+//! the Gaussian policy's decision and action mapping ([`decision`]). Pure: policy_node
+//! wires it to topics.
+
+pub mod contract;
+pub mod decision;
+pub mod encoder;
+pub mod model;
+pub mod runner;
+
+pub use contract::{ContractError, ModelMeta, Task};
+pub use decision::{Decision, Mode, Sampler};
+pub use encoder::{Motion, ObstacleEncoder, PipelineEncoder};
+pub use model::{Model, ModelError, Outputs, Recurrent};
+pub use runner::{Observation, Runner, Step, StepError};

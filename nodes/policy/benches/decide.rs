@@ -1,0 +1,131 @@
+//! Decision latency side by side with onnxruntime: tract's encode + infer + map for
+//! the obstacle MLP and the 84x84 CNN-LSTM (from a 320x240 rgb8 frame) against
+//! onnxruntime (Python, one thread) running the same ONNX files, in one run. Ours
+//! includes the encoding and the action mapping; onnxruntime's is inference alone.
+//!
+//! `launch_scripts/bench_policy.sh` (creates the venv), or
+//! `AUV_VENV=... cargo bench -p auv_policy --bench decide [-- --runs N]`.
+
+#[path = "../tests/models/mod.rs"]
+mod models;
+
+use auv_msgs::image::ImageView;
+use auv_policy::{Mode, Model, Motion, Observation, Recurrent, Runner, Sampler};
+use auv_tests::harness::{repo_root, venv_python};
+use std::time::Instant;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn p90(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() * 9 / 10]
+}
+
+/// Times `f` `runs` times after 50 warm-ups, us.
+fn time(runs: usize, mut f: impl FnMut()) -> Vec<f64> {
+    for _ in 0..50 {
+        f();
+    }
+    (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e6
+        })
+        .collect()
+}
+
+fn main() {
+    let mut runs = 1000;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--runs" => {
+                runs = args
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .filter(|&n: &usize| n > 0)
+                    .expect("--runs needs a positive integer")
+            }
+            "--bench" => {}
+            other => panic!("unknown argument {other} (expected --runs N)"),
+        }
+    }
+    println!("Decision latency, one thread, {runs} runs (us): tract (ours) vs onnxruntime");
+    println!(
+        "{:<24} {:>9} {:>9} {:>12} {:>9} {:>9} {:>8}",
+        "model", "ours", "p90", "infer only", "ort", "ort p90", "ort/ours"
+    );
+    let motion = Motion {
+        surge_m_s: 0.5,
+        sway_m_s: 0.0,
+        yaw_rate_rad_s: 0.1,
+        heading_rad: 0.2,
+    };
+    let frame: Vec<u8> = (0..320 * 240 * 3).map(|i| (i * 7 % 251) as u8).collect();
+    for name in ["obstacle_mlp.onnx", "pipeline_cnn_lstm.onnx"] {
+        let path = models::path(name);
+        let mut runner = Runner::new(
+            Model::load(&path).unwrap(),
+            Sampler::new(Mode::Deterministic, 0),
+        );
+        let ranges = [2.0f32, 4.0, 10.0, 6.0, 8.0];
+        let ours = time(runs, || {
+            let obs = if name.starts_with("obstacle") {
+                Observation::Obstacle {
+                    ranges: &ranges,
+                    motion,
+                }
+            } else {
+                let image = ImageView::new("rgb8", 320, 240, 960, &frame).unwrap();
+                Observation::Pipeline { image, motion }
+            };
+            std::hint::black_box(runner.step(obs).unwrap());
+        });
+        let mut model = Model::load(&path).unwrap();
+        let (sensor, motion_in) = (
+            vec![0.1f32; model.meta().sensor_len()],
+            vec![0.1f32; model.meta().motion_len()],
+        );
+        let mut state = Recurrent::zeros(model.meta());
+        let infer = time(runs, || {
+            std::hint::black_box(model.run(&sensor, &motion_in, &mut state).unwrap());
+        });
+        let out = std::process::Command::new(venv_python())
+            .arg(repo_root().join("tests/python/bench_policy_ort.py"))
+            .arg(&path)
+            .args(["--runs", &runs.to_string(), "--json"])
+            .output()
+            .expect("run bench_policy_ort.py");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let ort: serde_json::Value = serde_json::from_slice(&out.stdout).expect("ort JSON");
+        let (om, op) = (
+            ort["median_us"].as_f64().unwrap(),
+            ort["p90_us"].as_f64().unwrap(),
+        );
+        let m = median(ours.clone());
+        println!(
+            "{:<24} {:>9.1} {:>9.1} {:>12.1} {:>9.1} {:>9.1} {:>7.2}x",
+            name,
+            m,
+            p90(ours),
+            median(infer),
+            om,
+            op,
+            om / m
+        );
+        if name.starts_with("obstacle") {
+            println!(
+                "  (onnxruntime's Python call overhead: {:.1} us, included in its times)",
+                ort["call_overhead_us"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
+    }
+}

@@ -1,0 +1,347 @@
+//! The node: one decision per new primary observation (sonar scan or camera frame),
+//! published on thrusters/setpoints with the observation's stamp and on policy/step
+//! for recording. The watchdog runs at the control rate: while any input is older
+//! than `input_timeout_s` (the primary one included: zero thrust is then repeated at
+//! `rate_hz`) or a step fails, it commands zero thrust and says why, and says so
+//! again when control resumes.
+
+use crate::inputs::Latest;
+use crate::reload::Reloader;
+use anyhow::{Context, Result, bail};
+use auv_msgs::auv::{EpisodeEvent, PolicyStep};
+use auv_msgs::builtin_interfaces::Time;
+use auv_msgs::geometry_msgs::TwistStamped;
+use auv_msgs::image::ImageView;
+use auv_msgs::sensor_msgs::{Image, Imu, LaserScan};
+use auv_msgs::setpoints::Setpoints;
+use auv_msgs::std_msgs::{Float64MultiArray, Header};
+use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler, Task};
+use auv_runtime::{
+    NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Throttle, held_back, qos,
+};
+use std::path::PathBuf;
+use std::time::Duration;
+
+const WARN_PERIOD: Duration = Duration::from_secs(5);
+
+fn params() -> Vec<ParamSpec> {
+    vec![
+        ParamSpec::string(
+            "model",
+            "",
+            "ONNX model file (docs/policy_contract.md); reloaded when it changes",
+        ),
+        ParamSpec::string(
+            "mode",
+            "deterministic",
+            "deterministic (mean action) or stochastic (seeded samples)",
+        ),
+        ParamSpec::integer("seed", 0, "seed of the stochastic mode's sampling").range(0.0, 9.0e15),
+        ParamSpec::double(
+            "input_timeout_s",
+            0.5,
+            "an input older than this (wall clock) means zero thrust, s",
+        )
+        .range(0.01, 3600.0),
+        ParamSpec::double(
+            "rate_hz",
+            10.0,
+            "watchdog rate: zero thrust is repeated at it while inputs are stale, Hz",
+        )
+        .range(0.1, 1000.0),
+        ParamSpec::double(
+            "reload_check_s",
+            1.0,
+            "how often the model file is checked for changes, s",
+        )
+        .range(0.05, 3600.0),
+        ParamSpec::string(
+            "robot_name",
+            "girona500",
+            "frame prefix of published headers",
+        ),
+    ]
+}
+
+pub fn print_help() {
+    println!(
+        "policy_node: ONNX PPO policy for the Girona 500.\n\n\
+         usage: policy_node --ros-args -p model:=FILE.onnx [-p name:=value ...]\n\n\
+         topics (in the node namespace, default /girona500):\n\
+         \x20 in:  dvl/twist, imu/data, episode/events, and sonar/scan (obstacle models)\n\
+         \x20      or camera/image_raw (pipeline models)\n\
+         \x20 out: thrusters/setpoints (stamped with the observation), policy/step\n\nparameters:"
+    );
+    for p in params() {
+        println!("  {:<16} {:?}  {}", p.name, p.default, p.description);
+    }
+}
+
+/// The primary observation topic of a task.
+enum Primary {
+    Scan(Subscriber<LaserScan>),
+    Image(Subscriber<Image>),
+}
+
+/// A received primary observation.
+enum Received {
+    Scan(LaserScan),
+    Image(Image),
+}
+
+impl Received {
+    fn stamp(&self) -> Time {
+        match self {
+            Received::Scan(s) => s.header.stamp,
+            Received::Image(i) => i.header.stamp,
+        }
+    }
+}
+
+impl Primary {
+    fn topic(&self) -> &str {
+        match self {
+            Primary::Scan(s) => s.topic(),
+            Primary::Image(s) => s.topic(),
+        }
+    }
+
+    async fn next(&self, timeout: Duration) -> Result<Option<Received>, auv_runtime::RuntimeError> {
+        Ok(match self {
+            Primary::Scan(s) => s.recv_timeout(timeout).await?.map(Received::Scan),
+            Primary::Image(s) => s.recv_timeout(timeout).await?.map(Received::Image),
+        })
+    }
+}
+
+/// Yaw of an ENU/FLU orientation, rad.
+fn yaw(imu: &Imu) -> f64 {
+    let q = &imu.orientation;
+    (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+}
+
+struct Control {
+    runner: Runner,
+    primary: Primary,
+    twist: Latest<TwistStamped>,
+    imu: Latest<Imu>,
+    events: Subscriber<EpisodeEvent>,
+    setpoints: Publisher<Float64MultiArray>,
+    steps: Publisher<PolicyStep>,
+    reloader: Reloader,
+    timeout: Duration,
+    period: Duration,
+    frame: String,
+    /// Rate limit of the fail-safe warning; active while thrust is held at zero.
+    failsafe: Throttle,
+    bad_message: Throttle,
+    /// When the last primary observation arrived (wall clock).
+    last_primary: std::time::Instant,
+}
+
+pub fn run() -> Result<()> {
+    let mut node = RosNode::from_env(NodeConfig {
+        name: "policy_node",
+        namespace: "/girona500",
+        params: params(),
+    })?;
+    if let Some(arg) = node.user_args().first() {
+        bail!("unexpected argument {arg:?}: policy_node takes ROS parameters (-p name:=value)");
+    }
+    let path = PathBuf::from(node.param_string("model")?);
+    if path.as_os_str().is_empty() {
+        bail!("parameter `model` is required: -p model:=FILE.onnx (see docs/policy_contract.md)");
+    }
+    let mode = match node.param_string("mode")?.as_str() {
+        "deterministic" => Mode::Deterministic,
+        "stochastic" => Mode::Stochastic,
+        other => bail!("parameter `mode` = {other:?}: expected deterministic or stochastic"),
+    };
+    let model = Model::load(&path).context("parameter `model`")?;
+    let task = model.meta().task;
+    log::info!(
+        "model {} ({} task, actions {:?}), {:?} mode",
+        model.id(),
+        task.name(),
+        model.meta().action.names,
+        mode
+    );
+    let sampler = Sampler::new(mode, node.param_i64("seed")? as u64);
+    let primary = match task {
+        Task::Obstacle => Primary::Scan(node.subscriber("sonar/scan", qos::reliable(10))?),
+        Task::Pipeline => Primary::Image(node.subscriber("camera/image_raw", qos::reliable(5))?),
+    };
+    let mut control = Control {
+        runner: Runner::new(model, sampler),
+        primary,
+        twist: Latest::new(node.subscriber("dvl/twist", qos::reliable(10))?),
+        imu: Latest::new(node.subscriber("imu/data", qos::reliable(10))?),
+        events: node.subscriber("episode/events", qos::reliable(100))?,
+        setpoints: node.publisher("thrusters/setpoints", qos::reliable(10))?,
+        steps: node.publisher("policy/step", qos::reliable(10))?,
+        reloader: Reloader::new(
+            path,
+            Duration::from_secs_f64(node.param_f64("reload_check_s")?),
+        ),
+        timeout: Duration::from_secs_f64(node.param_f64("input_timeout_s")?),
+        period: Duration::from_secs_f64(1.0 / node.param_f64("rate_hz")?),
+        frame: format!("{}/base_link", node.param_string("robot_name")?),
+        failsafe: Throttle::new(WARN_PERIOD),
+        bad_message: Throttle::new(WARN_PERIOD),
+        last_primary: std::time::Instant::now(),
+    };
+    log::info!(
+        "{} + dvl/twist + imu/data -> {}, {}",
+        control.primary.topic(),
+        control.setpoints.topic(),
+        control.steps.topic()
+    );
+    let result = node.run_until_stopped(control.run());
+    node.shutdown(Duration::from_millis(200));
+    result.unwrap_or(Ok(()))
+}
+
+impl Control {
+    async fn run(&mut self) -> Result<()> {
+        // Zero thrust until the first decision.
+        self.hold("waiting for the first observation", None)?;
+        loop {
+            self.poll_reload();
+            let received = match self.primary.next(self.period).await {
+                Ok(r) => r,
+                Err(e) => {
+                    if let Some(n) = self.bad_message.hit() {
+                        log::warn!("{e}; message skipped{}", held_back(n));
+                    }
+                    continue;
+                }
+            };
+            for e in self.twist.drain().into_iter().chain(self.imu.drain()) {
+                if let Some(n) = self.bad_message.hit() {
+                    log::warn!("{e}; message skipped{}", held_back(n));
+                }
+            }
+            self.drain_events();
+            let Some(received) = received else {
+                let silent = self.last_primary.elapsed();
+                if silent > self.timeout {
+                    let why = format!(
+                        "{}: no observation for {:.2} s",
+                        self.primary.topic(),
+                        silent.as_secs_f64()
+                    );
+                    self.hold(&why, None)?;
+                }
+                continue;
+            };
+            self.last_primary = std::time::Instant::now();
+            let stamp = received.stamp();
+            let (Some(twist), Some(imu)) =
+                (self.twist.fresh(self.timeout), self.imu.fresh(self.timeout))
+            else {
+                let why = if self.twist.fresh(self.timeout).is_none() {
+                    self.twist.why_stale()
+                } else {
+                    self.imu.why_stale()
+                };
+                self.hold(&why, Some(stamp))?;
+                continue;
+            };
+            let motion = Motion {
+                surge_m_s: twist.twist.linear.x,
+                sway_m_s: twist.twist.linear.y,
+                yaw_rate_rad_s: twist.twist.angular.z,
+                heading_rad: yaw(imu),
+            };
+            let result = match &received {
+                Received::Scan(scan) => self.runner.step(Observation::Obstacle {
+                    ranges: &scan.ranges,
+                    motion,
+                }),
+                Received::Image(image) => match ImageView::of(image) {
+                    Ok(view) => self.runner.step(Observation::Pipeline {
+                        image: view,
+                        motion,
+                    }),
+                    Err(e) => Err(auv_policy::StepError::Encode(e.into())),
+                },
+            };
+            match result {
+                Ok(step) => {
+                    if self.failsafe.clear() {
+                        log::info!(
+                            "inputs usable again: policy {} in control",
+                            self.runner.model().id()
+                        );
+                    }
+                    let values = step.decision.setpoints.to_vec();
+                    self.setpoints.publish(
+                        Setpoints {
+                            stamp: Some(stamp),
+                            values,
+                        }
+                        .to_msg(),
+                    )?;
+                    self.steps.publish(PolicyStep {
+                        header: Header::new(stamp, &self.frame),
+                        observation: step.observation,
+                        action: step.decision.action,
+                        log_prob: step.decision.log_prob,
+                        value: step.decision.value,
+                        model_id: self.runner.model().id().to_owned(),
+                    })?;
+                }
+                Err(e) => {
+                    let why = format!("{}: {e}", self.primary.topic());
+                    self.hold(&why, Some(stamp))?;
+                }
+            }
+        }
+    }
+
+    /// Zero thrust, stamped with the observation it answers if any, with a
+    /// rate-limited warning saying why.
+    fn hold(&mut self, why: &str, stamp: Option<Time>) -> Result<()> {
+        if let Some(n) = self.failsafe.hit() {
+            log::warn!("zero thrust: {why}{}", held_back(n));
+        }
+        let values = vec![0.0; auv_policy::contract::THRUSTERS];
+        self.setpoints
+            .publish(Setpoints { stamp, values }.to_msg())?;
+        Ok(())
+    }
+
+    fn drain_events(&mut self) {
+        loop {
+            match self.events.try_recv() {
+                Ok(Some(e)) => match e.kind {
+                    EpisodeEvent::RESET => self.runner.reset(e.waypoint_index as usize),
+                    EpisodeEvent::WAYPOINT_REACHED => {
+                        self.runner.waypoint_reached(e.waypoint_index as usize)
+                    }
+                    _ => {}
+                },
+                Ok(None) => return,
+                Err(e) => {
+                    if let Some(n) = self.bad_message.hit() {
+                        log::warn!("{e}; message skipped{}", held_back(n));
+                    }
+                }
+            }
+        }
+    }
+
+    fn poll_reload(&mut self) {
+        match self.reloader.poll() {
+            None => {}
+            Some(Ok(model)) => {
+                let id = model.id().to_owned();
+                match self.runner.swap(model) {
+                    Ok(old) => log::info!("model {id} now in control (was {})", old.id()),
+                    Err(e) => log::error!("{e}; keeping the running model"),
+                }
+            }
+            Some(Err(e)) => log::error!("{e}; keeping model {}", self.runner.model().id()),
+        }
+    }
+}

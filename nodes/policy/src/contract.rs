@@ -1,0 +1,394 @@
+//! The model contract (docs/policy_contract.md), checked when a model is loaded: the
+//! task, the input and output names, shapes and types, and the metadata that tells the
+//! node how to encode observations and map actions. A model that does not match is
+//! refused with an error that names what was expected and what was found.
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use thiserror::Error;
+use tract_onnx::pb;
+
+/// The contract version this code implements (`auv.contract`).
+pub const CONTRACT_VERSION: &str = "1";
+
+/// Why a model was refused.
+#[derive(Debug, Error)]
+pub enum ContractError {
+    #[error(
+        "metadata `{key}` is missing (the contract needs auv.contract, auv.task, auv.encoder, auv.normalization, auv.action)"
+    )]
+    MissingMetadata { key: &'static str },
+    #[error("metadata `{key}` is not valid: {reason}")]
+    BadMetadata { key: &'static str, reason: String },
+    #[error("contract version {found:?} is not supported (expected {CONTRACT_VERSION:?})")]
+    Version { found: String },
+    #[error("{kind} names: expected {expected:?}, found {found:?}")]
+    Names {
+        kind: &'static str,
+        expected: Vec<String>,
+        found: Vec<String>,
+    },
+    #[error("{kind} `{name}`: expected shape {expected:?} float32, found {found}")]
+    Shape {
+        kind: &'static str,
+        name: String,
+        expected: Vec<usize>,
+        found: String,
+    },
+}
+
+/// The task a model was trained for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Task {
+    Obstacle,
+    Pipeline,
+}
+
+impl Task {
+    pub fn name(self) -> &'static str {
+        match self {
+            Task::Obstacle => "obstacle",
+            Task::Pipeline => "pipeline",
+        }
+    }
+}
+
+/// `auv.encoder` of an obstacle model.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleEncoderMeta {
+    /// Sonar beams, in scan order.
+    pub beams: usize,
+    /// Ranges are divided by this, m.
+    pub range_max_m: f64,
+    /// Size of the one-hot waypoint code.
+    pub waypoints: usize,
+}
+
+/// `auv.encoder` of a pipeline model.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PipelineEncoderMeta {
+    /// The frame is resized to this, px.
+    pub width: usize,
+    pub height: usize,
+    /// Red, green, blue weights of the grey frame.
+    pub grey_weights: [f64; 3],
+}
+
+/// How observations are encoded.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EncoderMeta {
+    Obstacle(ObstacleEncoderMeta),
+    Pipeline(PipelineEncoderMeta),
+}
+
+/// Running mean and standard deviation of one input, per element or one value for
+/// all elements.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stats {
+    pub mean: Vec<f32>,
+    pub std: Vec<f32>,
+}
+
+/// `auv.normalization`: x' = clip((x - mean) / std, -clip, clip).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NormalizationMeta {
+    pub clip: f32,
+    pub sensor: Stats,
+    pub motion: Stats,
+}
+
+/// `auv.action`: setpoint i = clip(sum_j thrusters[i][j] action_j, -1, 1).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActionMeta {
+    pub names: Vec<String>,
+    pub thrusters: Vec<Vec<f64>>,
+}
+
+/// Everything the contract says about a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelMeta {
+    pub task: Task,
+    pub version: String,
+    pub encoder: EncoderMeta,
+    pub normalization: NormalizationMeta,
+    pub action: ActionMeta,
+    /// LSTM state size (pipeline models), 0 for feed-forward ones.
+    pub hidden: usize,
+}
+
+/// Thrusters of the Girona 500 the action mapping drives.
+pub const THRUSTERS: usize = 5;
+
+impl ModelMeta {
+    /// Number of actions.
+    pub fn actions(&self) -> usize {
+        self.action.names.len()
+    }
+
+    /// Input names and shapes the contract requires, in order.
+    pub fn inputs(&self) -> Vec<(&'static str, Vec<usize>)> {
+        let m = self.motion_len();
+        match &self.encoder {
+            EncoderMeta::Obstacle(e) => vec![("sensor", vec![1, e.beams]), ("motion", vec![1, m])],
+            EncoderMeta::Pipeline(e) => vec![
+                ("sensor", vec![1, 1, e.height, e.width]),
+                ("motion", vec![1, m]),
+                ("h_in", vec![1, 1, self.hidden]),
+                ("c_in", vec![1, 1, self.hidden]),
+            ],
+        }
+    }
+
+    /// Output names and shapes the contract requires, in order.
+    pub fn outputs(&self) -> Vec<(&'static str, Vec<usize>)> {
+        let a = self.actions();
+        let mut o = vec![
+            ("action_mean", vec![1, a]),
+            ("action_log_std", vec![1, a]),
+            ("value", vec![1, 1]),
+        ];
+        if self.task == Task::Pipeline {
+            o.push(("h_out", vec![1, 1, self.hidden]));
+            o.push(("c_out", vec![1, 1, self.hidden]));
+        }
+        o
+    }
+
+    /// Length of the motion vector: u, v, r, cos and sin of the heading, then the
+    /// one-hot waypoint code (obstacle task).
+    pub fn motion_len(&self) -> usize {
+        5 + match &self.encoder {
+            EncoderMeta::Obstacle(e) => e.waypoints,
+            EncoderMeta::Pipeline(_) => 0,
+        }
+    }
+
+    /// Length of the sensor vector.
+    pub fn sensor_len(&self) -> usize {
+        match &self.encoder {
+            EncoderMeta::Obstacle(e) => e.beams,
+            EncoderMeta::Pipeline(e) => e.width * e.height,
+        }
+    }
+}
+
+fn metadata<'a>(
+    map: &'a BTreeMap<&str, &str>,
+    key: &'static str,
+) -> Result<&'a str, ContractError> {
+    map.get(key)
+        .copied()
+        .ok_or(ContractError::MissingMetadata { key })
+}
+
+fn json<T: serde::de::DeserializeOwned>(
+    map: &BTreeMap<&str, &str>,
+    key: &'static str,
+) -> Result<T, ContractError> {
+    serde_json::from_str(metadata(map, key)?).map_err(|e| ContractError::BadMetadata {
+        key,
+        reason: e.to_string(),
+    })
+}
+
+fn bad(key: &'static str, reason: impl Into<String>) -> ContractError {
+    ContractError::BadMetadata {
+        key,
+        reason: reason.into(),
+    }
+}
+
+/// Shape and element type of a graph input or output, as text for messages, and the
+/// shape if it is fully known float32.
+fn describe(v: &pb::ValueInfoProto) -> (String, Option<Vec<usize>>) {
+    use pb::tensor_shape_proto::dimension::Value as Dim;
+    use pb::type_proto::Value;
+    let Some(Value::TensorType(t)) = v.r#type.as_ref().and_then(|t| t.value.as_ref()) else {
+        return ("not a tensor".into(), None);
+    };
+    let dims: Vec<String> = t
+        .shape
+        .as_ref()
+        .map(|s| {
+            s.dim
+                .iter()
+                .map(|d| match &d.value {
+                    Some(Dim::DimValue(n)) => n.to_string(),
+                    Some(Dim::DimParam(p)) => p.clone(),
+                    None => "?".into(),
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let float = t.elem_type == pb::tensor_proto::DataType::Float as i32;
+    let known: Option<Vec<usize>> = dims.iter().map(|d| d.parse().ok()).collect();
+    let text = format!(
+        "[{}] {}",
+        dims.join(", "),
+        pb::tensor_proto::DataType::try_from(t.elem_type)
+            .map(|d| d.as_str_name().to_lowercase())
+            .unwrap_or_else(|_| format!("type {}", t.elem_type))
+    );
+    (text, known.filter(|_| float))
+}
+
+/// Checks a parsed ONNX model against the contract and returns its metadata.
+pub fn check(model: &pb::ModelProto) -> Result<ModelMeta, ContractError> {
+    let map: BTreeMap<&str, &str> = model
+        .metadata_props
+        .iter()
+        .map(|e| (e.key.as_str(), e.value.as_str()))
+        .collect();
+    let version = metadata(&map, "auv.contract")?;
+    if version != CONTRACT_VERSION {
+        return Err(ContractError::Version {
+            found: version.to_owned(),
+        });
+    }
+    let task: Task = serde_json::from_value(serde_json::Value::String(
+        metadata(&map, "auv.task")?.to_owned(),
+    ))
+    .map_err(|_| bad("auv.task", "expected \"obstacle\" or \"pipeline\""))?;
+    let encoder = match task {
+        Task::Obstacle => {
+            let e: ObstacleEncoderMeta = json(&map, "auv.encoder")?;
+            if e.beams == 0 || !(e.range_max_m.is_finite() && e.range_max_m > 0.0) {
+                return Err(bad("auv.encoder", "beams must be >= 1 and range_max_m > 0"));
+            }
+            EncoderMeta::Obstacle(e)
+        }
+        Task::Pipeline => {
+            let e: PipelineEncoderMeta = json(&map, "auv.encoder")?;
+            if e.width == 0 || e.height == 0 || e.width * e.height > 4096 * 4096 {
+                return Err(bad("auv.encoder", "width and height must be 1..4096"));
+            }
+            if auv_msgs::image::GreyWeights::new(e.grey_weights).is_err() {
+                return Err(bad("auv.encoder", "grey_weights must be >= 0 and sum to 1"));
+            }
+            EncoderMeta::Pipeline(e)
+        }
+    };
+    let normalization: NormalizationMeta = json(&map, "auv.normalization")?;
+    let action: ActionMeta = json(&map, "auv.action")?;
+    let mut meta = ModelMeta {
+        task,
+        version: map.get("auv.model_version").unwrap_or(&"").to_string(),
+        encoder,
+        normalization,
+        action,
+        hidden: 0,
+    };
+    check_action(&meta.action)?;
+    let graph = model.graph.as_ref();
+    let inputs: Vec<&pb::ValueInfoProto> = graph
+        .map(|g| {
+            // Initializers may be listed as inputs in older IR versions.
+            let init: Vec<&str> = g.initializer.iter().map(|t| t.name.as_str()).collect();
+            g.input
+                .iter()
+                .filter(|i| !init.contains(&i.name.as_str()))
+                .collect()
+        })
+        .unwrap_or_default();
+    let outputs: Vec<&pb::ValueInfoProto> =
+        graph.map(|g| g.output.iter().collect()).unwrap_or_default();
+    if task == Task::Pipeline {
+        // The state size comes from h_in's last dimension.
+        meta.hidden = inputs
+            .iter()
+            .find(|i| i.name == "h_in")
+            .and_then(|i| describe(i).1)
+            .and_then(|s| s.last().copied())
+            .unwrap_or(0);
+    }
+    check_values("input", &meta.inputs(), &inputs)?;
+    check_values("output", &meta.outputs(), &outputs)?;
+    check_stats("sensor", &meta.normalization.sensor, meta.sensor_len())?;
+    check_stats("motion", &meta.normalization.motion, meta.motion_len())?;
+    if !(meta.normalization.clip.is_finite() && meta.normalization.clip > 0.0) {
+        return Err(bad("auv.normalization", "clip must be > 0"));
+    }
+    Ok(meta)
+}
+
+fn check_action(a: &ActionMeta) -> Result<(), ContractError> {
+    if a.names.is_empty() {
+        return Err(bad("auv.action", "names must list at least one action"));
+    }
+    if a.thrusters.len() != THRUSTERS {
+        return Err(bad(
+            "auv.action",
+            format!(
+                "thrusters must have {THRUSTERS} rows (one per thruster), found {}",
+                a.thrusters.len()
+            ),
+        ));
+    }
+    for (i, row) in a.thrusters.iter().enumerate() {
+        if row.len() != a.names.len() || row.iter().any(|v| !v.is_finite()) {
+            return Err(bad(
+                "auv.action",
+                format!(
+                    "thruster row {i} must have {} finite values (one per action)",
+                    a.names.len()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn check_stats(name: &str, s: &Stats, len: usize) -> Result<(), ContractError> {
+    let ok_len = |n: usize| n == 1 || n == len;
+    if !ok_len(s.mean.len()) || s.mean.len() != s.std.len() {
+        return Err(bad(
+            "auv.normalization",
+            format!(
+                "{name}: mean and std need 1 or {len} values each, found {} and {}",
+                s.mean.len(),
+                s.std.len()
+            ),
+        ));
+    }
+    if s.mean.iter().any(|m| !m.is_finite()) || s.std.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(bad(
+            "auv.normalization",
+            format!("{name}: mean finite and std > 0"),
+        ));
+    }
+    Ok(())
+}
+
+fn check_values(
+    kind: &'static str,
+    expected: &[(&'static str, Vec<usize>)],
+    found: &[&pb::ValueInfoProto],
+) -> Result<(), ContractError> {
+    let names: Vec<String> = found.iter().map(|v| v.name.clone()).collect();
+    let want: Vec<String> = expected.iter().map(|e| e.0.to_owned()).collect();
+    if names != want {
+        return Err(ContractError::Names {
+            kind,
+            expected: want,
+            found: names,
+        });
+    }
+    for ((name, shape), v) in expected.iter().zip(found) {
+        let (text, known) = describe(v);
+        if known.as_ref() != Some(shape) {
+            return Err(ContractError::Shape {
+                kind,
+                name: (*name).to_owned(),
+                expected: shape.clone(),
+                found: text,
+            });
+        }
+    }
+    Ok(())
+}

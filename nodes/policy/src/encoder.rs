@@ -1,0 +1,319 @@
+//! Observation encoders (paper section IV.B-C), shared with the trainer: sonar ranges
+//! and the one-hot waypoint code for obstacle avoidance, the camera frame resized to
+//! the model's grey input for pipeline following, the motion vector for both, and the
+//! running mean/std normalisation that travels with the model.
+
+use crate::contract::{NormalizationMeta, ObstacleEncoderMeta, PipelineEncoderMeta, Stats};
+use auv_msgs::image::{GreyWeights, ImageError, ImageView};
+use thiserror::Error;
+
+/// An observation the model cannot be fed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum EncodeError {
+    #[error("{what} is {value} (must be finite)")]
+    NotFinite { what: &'static str, value: f64 },
+    #[error("sonar scan has {found} ranges, the model expects {expected} beams")]
+    Beams { found: usize, expected: usize },
+    #[error("waypoint index {index} is beyond the model's {count} waypoints")]
+    Waypoint { index: usize, count: usize },
+    #[error("camera frame: {0}")]
+    Image(#[from] ImageError),
+}
+
+fn finite(what: &'static str, v: f64) -> Result<f64, EncodeError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(EncodeError::NotFinite { what, value: v })
+    }
+}
+
+/// Body velocities and heading: surge and sway, m/s; yaw rate, rad/s; heading (yaw
+/// from the IMU), rad.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion {
+    pub surge_m_s: f64,
+    pub sway_m_s: f64,
+    pub yaw_rate_rad_s: f64,
+    pub heading_rad: f64,
+}
+
+impl Motion {
+    /// [u, v, r, cos heading, sin heading] into `out`.
+    fn encode(&self, out: &mut Vec<f32>) -> Result<(), EncodeError> {
+        let h = finite("heading", self.heading_rad)?;
+        out.extend([
+            finite("surge velocity", self.surge_m_s)? as f32,
+            finite("sway velocity", self.sway_m_s)? as f32,
+            finite("yaw rate", self.yaw_rate_rad_s)? as f32,
+            h.cos() as f32,
+            h.sin() as f32,
+        ]);
+        Ok(())
+    }
+}
+
+/// The obstacle task's encoder: ranges / range_max in [0, 1] (+inf, no return, is 1;
+/// -inf, too close to measure, is 0), and motion followed by the one-hot code of the
+/// waypoint being tracked.
+#[derive(Debug, Clone)]
+pub struct ObstacleEncoder {
+    meta: ObstacleEncoderMeta,
+}
+
+impl ObstacleEncoder {
+    pub fn new(meta: ObstacleEncoderMeta) -> ObstacleEncoder {
+        ObstacleEncoder { meta }
+    }
+
+    pub fn waypoints(&self) -> usize {
+        self.meta.waypoints
+    }
+
+    /// Encodes one step into `sensor` and `motion` (both cleared first).
+    pub fn encode(
+        &self,
+        ranges: &[f32],
+        motion: &Motion,
+        waypoint: usize,
+        sensor: &mut Vec<f32>,
+        motion_out: &mut Vec<f32>,
+    ) -> Result<(), EncodeError> {
+        sensor.clear();
+        motion_out.clear();
+        if ranges.len() != self.meta.beams {
+            return Err(EncodeError::Beams {
+                found: ranges.len(),
+                expected: self.meta.beams,
+            });
+        }
+        if waypoint >= self.meta.waypoints {
+            return Err(EncodeError::Waypoint {
+                index: waypoint,
+                count: self.meta.waypoints,
+            });
+        }
+        let max = self.meta.range_max_m as f32;
+        for &d in ranges {
+            let d = match d {
+                f32::INFINITY => max,
+                f32::NEG_INFINITY => 0.0,
+                d => finite("sonar range", f64::from(d))? as f32,
+            };
+            sensor.push((d / max).clamp(0.0, 1.0));
+        }
+        motion.encode(motion_out)?;
+        motion_out.extend((0..self.meta.waypoints).map(|i| f32::from(u8::from(i == waypoint))));
+        Ok(())
+    }
+}
+
+/// Per output pixel, the source pixels it averages and their weights.
+type Taps = Vec<Vec<(usize, f32)>>;
+
+/// Source pixels and weights of each output pixel of a 1-D area resize.
+fn area_taps(src: usize, dst: usize) -> Taps {
+    let scale = src as f64 / dst as f64;
+    (0..dst)
+        .map(|o| {
+            let (lo, hi) = (o as f64 * scale, (o + 1) as f64 * scale);
+            let mut taps = Vec::new();
+            let mut i = lo.floor() as usize;
+            while (i as f64) < hi && i < src {
+                let cover = (hi.min(i as f64 + 1.0) - lo.max(i as f64)).max(0.0);
+                if cover > 0.0 {
+                    taps.push((i, (cover / scale) as f32));
+                }
+                i += 1;
+            }
+            taps
+        })
+        .collect()
+}
+
+/// The pipeline task's encoder: the frame in the model's grey weights, resized to the
+/// model's input by area averaging (each output pixel the mean of the source area it
+/// covers, as OpenCV's INTER_AREA), scaled to [0, 1]; and the motion vector.
+#[derive(Debug, Clone)]
+pub struct PipelineEncoder {
+    meta: PipelineEncoderMeta,
+    weights: GreyWeights,
+    grey: Vec<u8>,
+    rows: Vec<f32>,
+    /// Taps for the last source size.
+    taps: Option<((usize, usize), Taps, Taps)>,
+}
+
+impl PipelineEncoder {
+    /// Panics on grey weights the contract check has not validated.
+    pub fn new(meta: PipelineEncoderMeta) -> PipelineEncoder {
+        let weights = GreyWeights::new(meta.grey_weights).expect("validated by the contract");
+        PipelineEncoder {
+            meta,
+            weights,
+            grey: Vec::new(),
+            rows: Vec::new(),
+            taps: None,
+        }
+    }
+
+    /// Encodes one frame and motion into `sensor` (height x width, row-major) and
+    /// `motion` (both cleared first).
+    pub fn encode(
+        &mut self,
+        image: &ImageView,
+        motion: &Motion,
+        sensor: &mut Vec<f32>,
+        motion_out: &mut Vec<f32>,
+    ) -> Result<(), EncodeError> {
+        sensor.clear();
+        motion_out.clear();
+        motion.encode(motion_out)?;
+        image.to_grey(&self.weights, &mut self.grey);
+        let (sw, sh) = (image.width, image.height);
+        let (w, h) = (self.meta.width, self.meta.height);
+        if self.taps.as_ref().is_none_or(|t| t.0 != (sw, sh)) {
+            self.taps = Some(((sw, sh), area_taps(sw, w), area_taps(sh, h)));
+        }
+        let (_, tx, ty) = self.taps.as_ref().expect("built above");
+        // Horizontal pass per source row, then vertical.
+        self.rows.clear();
+        for row in self.grey.chunks_exact(sw) {
+            self.rows.extend(tx.iter().map(|taps| {
+                taps.iter()
+                    .map(|&(i, wt)| wt * f32::from(row[i]))
+                    .sum::<f32>()
+            }));
+        }
+        for taps in ty {
+            for x in 0..w {
+                let v: f32 = taps.iter().map(|&(j, wt)| wt * self.rows[j * w + x]).sum();
+                sensor.push(v / 255.0);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// x' = clip((x - mean) / std, -clip, clip), in place; one-value stats apply to every
+/// element.
+pub fn normalize(x: &mut [f32], stats: &Stats, clip: f32) {
+    let pick = |v: &[f32], i: usize| if v.len() == 1 { v[0] } else { v[i] };
+    for (i, v) in x.iter_mut().enumerate() {
+        *v = ((*v - pick(&stats.mean, i)) / pick(&stats.std, i)).clamp(-clip, clip);
+    }
+}
+
+/// Normalises a sensor and a motion vector with a model's statistics.
+pub fn normalize_observation(meta: &NormalizationMeta, sensor: &mut [f32], motion: &mut [f32]) {
+    normalize(sensor, &meta.sensor, meta.clip);
+    normalize(motion, &meta.motion, meta.clip);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn motion() -> Motion {
+        Motion {
+            surge_m_s: 0.5,
+            sway_m_s: -0.1,
+            yaw_rate_rad_s: 0.2,
+            heading_rad: std::f64::consts::FRAC_PI_2,
+        }
+    }
+
+    #[test]
+    fn obstacle_vectors_by_hand() {
+        let e = ObstacleEncoder::new(ObstacleEncoderMeta {
+            beams: 5,
+            range_max_m: 10.0,
+            waypoints: 3,
+        });
+        let (mut s, mut m) = (Vec::new(), Vec::new());
+        e.encode(
+            &[2.5, 10.0, f32::INFINITY, f32::NEG_INFINITY, 12.0],
+            &motion(),
+            1,
+            &mut s,
+            &mut m,
+        )
+        .unwrap();
+        assert_eq!(s, [0.25, 1.0, 1.0, 0.0, 1.0]);
+        let cos = std::f64::consts::FRAC_PI_2.cos() as f32;
+        assert_eq!(m, [0.5, -0.1, 0.2, cos, 1.0, 0.0, 1.0, 0.0]);
+        assert_eq!(
+            e.encode(&[1.0; 4], &motion(), 0, &mut s, &mut m),
+            Err(EncodeError::Beams {
+                found: 4,
+                expected: 5
+            })
+        );
+        assert_eq!(
+            e.encode(&[1.0; 5], &motion(), 3, &mut s, &mut m)
+                .unwrap_err()
+                .to_string(),
+            "waypoint index 3 is beyond the model's 3 waypoints"
+        );
+        let err = e.encode(
+            &[1.0, f32::NAN, 1.0, 1.0, 1.0],
+            &motion(),
+            0,
+            &mut s,
+            &mut m,
+        );
+        assert_eq!(
+            err.unwrap_err().to_string(),
+            "sonar range is NaN (must be finite)"
+        );
+        let bad = Motion {
+            surge_m_s: f64::INFINITY,
+            ..motion()
+        };
+        assert!(e.encode(&[1.0; 5], &bad, 0, &mut s, &mut m).is_err());
+    }
+
+    #[test]
+    fn pipeline_frame_is_area_averaged_grey() {
+        let mut e = PipelineEncoder::new(PipelineEncoderMeta {
+            width: 2,
+            height: 2,
+            grey_weights: [0.0, 0.0, 1.0],
+        });
+        // A 4x2 mono8 frame: each output pixel averages a 2x1 block.
+        let data = [0u8, 255, 10, 20, 100, 100, 30, 50];
+        let view = ImageView::new("mono8", 4, 2, 4, &data).unwrap();
+        let (mut s, mut m) = (Vec::new(), Vec::new());
+        e.encode(&view, &motion(), &mut s, &mut m).unwrap();
+        let expect = [127.5, 15.0, 100.0, 40.0].map(|v: f32| v / 255.0);
+        for (a, b) in s.iter().zip(expect) {
+            assert!((a - b).abs() < 1e-6, "{s:?}");
+        }
+        assert_eq!(m.len(), 5);
+        // 3 -> 2 columns: thirds split 1.5 source pixels per output.
+        let taps = area_taps(3, 2);
+        assert_eq!(taps[0], [(0, 2.0 / 3.0), (1, 1.0 / 3.0)]);
+        assert_eq!(taps[1], [(1, 1.0 / 3.0), (2, 2.0 / 3.0)]);
+    }
+
+    #[test]
+    fn normalisation_by_hand() {
+        let stats = Stats {
+            mean: vec![1.0, 2.0],
+            std: vec![2.0, 0.5],
+        };
+        let mut x = [3.0, 2.0];
+        normalize(&mut x, &stats, 5.0);
+        assert_eq!(x, [1.0, 0.0]);
+        let mut x = [100.0, -100.0];
+        normalize(&mut x, &stats, 5.0);
+        assert_eq!(x, [5.0, -5.0]);
+        let one = Stats {
+            mean: vec![0.5],
+            std: vec![0.25],
+        };
+        let mut x = [0.0, 0.5, 1.0];
+        normalize(&mut x, &one, 5.0);
+        assert_eq!(x, [-2.0, 0.0, 2.0]);
+    }
+}

@@ -1,0 +1,199 @@
+//! One policy decision per observation, end to end: encode, normalise, run, decide;
+//! with the episode state a policy keeps (the waypoint being tracked, the LSTM state)
+//! and the model swap of a hot reload. What policy_node runs per message.
+
+use crate::contract::{EncoderMeta, Task};
+use crate::decision::{Decision, OutputError, Sampler};
+use crate::encoder::{
+    EncodeError, Motion, ObstacleEncoder, PipelineEncoder, normalize_observation,
+};
+use crate::model::{Model, ModelError, Recurrent};
+use auv_msgs::image::ImageView;
+use thiserror::Error;
+
+/// One step's inputs.
+#[derive(Debug, Clone, Copy)]
+pub enum Observation<'a> {
+    Obstacle {
+        ranges: &'a [f32],
+        motion: Motion,
+    },
+    Pipeline {
+        image: ImageView<'a>,
+        motion: Motion,
+    },
+}
+
+/// Why a step gave no decision (the caller then commands zero thrust).
+#[derive(Debug, Error)]
+pub enum StepError {
+    #[error("{0}")]
+    Encode(#[from] EncodeError),
+    #[error("{0}")]
+    Model(#[from] ModelError),
+    #[error("{0}")]
+    Output(#[from] OutputError),
+    #[error("a {given} observation for a {model} model")]
+    WrongTask {
+        given: &'static str,
+        model: &'static str,
+    },
+}
+
+/// A model that cannot replace the running one.
+#[derive(Debug, Error)]
+#[error("new model {new} is not compatible with the running {old}: {why}")]
+pub struct SwapError {
+    pub old: String,
+    pub new: String,
+    pub why: String,
+}
+
+enum Encoder {
+    Obstacle(ObstacleEncoder),
+    Pipeline(PipelineEncoder),
+}
+
+impl Encoder {
+    fn for_model(model: &Model) -> Encoder {
+        match &model.meta().encoder {
+            EncoderMeta::Obstacle(e) => Encoder::Obstacle(ObstacleEncoder::new(e.clone())),
+            EncoderMeta::Pipeline(e) => Encoder::Pipeline(PipelineEncoder::new(e.clone())),
+        }
+    }
+}
+
+/// A decision and the normalised observation it was made from (sensor then motion),
+/// for policy/step.
+#[derive(Debug, Clone)]
+pub struct Step {
+    pub decision: Decision,
+    pub observation: Vec<f32>,
+}
+
+/// The running policy.
+pub struct Runner {
+    model: Model,
+    encoder: Encoder,
+    sampler: Sampler,
+    recurrent: Recurrent,
+    waypoint: usize,
+    sensor: Vec<f32>,
+    motion: Vec<f32>,
+}
+
+impl Runner {
+    pub fn new(model: Model, sampler: Sampler) -> Runner {
+        Runner {
+            encoder: Encoder::for_model(&model),
+            recurrent: Recurrent::zeros(model.meta()),
+            model,
+            sampler,
+            waypoint: 0,
+            sensor: Vec::new(),
+            motion: Vec::new(),
+        }
+    }
+
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The waypoint whose one-hot code the obstacle observation carries.
+    pub fn waypoint(&self) -> usize {
+        self.waypoint
+    }
+
+    /// The LSTM state that the next step starts from.
+    pub fn recurrent(&self) -> &Recurrent {
+        &self.recurrent
+    }
+
+    /// A new episode: zero LSTM state, tracking `target` (the RESET event's waypoint).
+    pub fn reset(&mut self, target: usize) {
+        self.recurrent = Recurrent::zeros(self.model.meta());
+        self.waypoint = target;
+    }
+
+    /// Waypoint `index` was reached: track the next one (the last one stays tracked
+    /// until the episode ends; an index past the model's count makes the next step
+    /// fail with that error).
+    pub fn waypoint_reached(&mut self, index: usize) {
+        let count = match &self.encoder {
+            Encoder::Obstacle(e) => e.waypoints(),
+            Encoder::Pipeline(_) => 0,
+        };
+        self.waypoint = if index + 1 == count { index } else { index + 1 };
+    }
+
+    /// Replaces the model by one for the same task and observation encoding; the LSTM
+    /// state restarts from zero (it belongs to the old weights). Returns the old one.
+    pub fn swap(&mut self, model: Model) -> Result<Model, SwapError> {
+        let (old, new) = (self.model.meta(), model.meta());
+        let why = if old.task != new.task {
+            Some(format!("task {} vs {}", new.task.name(), old.task.name()))
+        } else if old.encoder != new.encoder {
+            Some(format!("encoder {:?} vs {:?}", new.encoder, old.encoder))
+        } else {
+            None
+        };
+        if let Some(why) = why {
+            return Err(SwapError {
+                old: self.model.id().to_owned(),
+                new: model.id().to_owned(),
+                why,
+            });
+        }
+        self.encoder = Encoder::for_model(&model);
+        self.recurrent = Recurrent::zeros(model.meta());
+        Ok(std::mem::replace(&mut self.model, model))
+    }
+
+    /// One decision. On an error the episode state is unchanged (the LSTM state is
+    /// only advanced by a successful step).
+    pub fn step(&mut self, observation: Observation) -> Result<Step, StepError> {
+        let task = self.model.meta().task;
+        match (&mut self.encoder, observation) {
+            (Encoder::Obstacle(e), Observation::Obstacle { ranges, motion }) => e.encode(
+                ranges,
+                &motion,
+                self.waypoint,
+                &mut self.sensor,
+                &mut self.motion,
+            )?,
+            (Encoder::Pipeline(e), Observation::Pipeline { image, motion }) => {
+                e.encode(&image, &motion, &mut self.sensor, &mut self.motion)?
+            }
+            (_, o) => {
+                return Err(StepError::WrongTask {
+                    given: match o {
+                        Observation::Obstacle { .. } => Task::Obstacle.name(),
+                        Observation::Pipeline { .. } => Task::Pipeline.name(),
+                    },
+                    model: task.name(),
+                });
+            }
+        }
+        normalize_observation(
+            &self.model.meta().normalization,
+            &mut self.sensor,
+            &mut self.motion,
+        );
+        let mut next = self.recurrent.clone();
+        let out = self.model.run(&self.sensor, &self.motion, &mut next)?;
+        let decision = self.sampler.decide(&out, &self.model.meta().action)?;
+        if next.h.iter().chain(&next.c).any(|v| !v.is_finite()) {
+            return Err(StepError::Output(OutputError {
+                what: "h_out/c_out",
+                values: next.h.clone(),
+            }));
+        }
+        self.recurrent = next;
+        let mut observation = self.sensor.clone();
+        observation.extend_from_slice(&self.motion);
+        Ok(Step {
+            decision,
+            observation,
+        })
+    }
+}

@@ -1,0 +1,200 @@
+//! The model contract on real ONNX files (made by tests/python/make_policy_models.py):
+//! good models load and compute what onnxruntime computes, mismatched ones are refused
+//! with the expected and found names and shapes, and the runner carries and resets
+//! the LSTM state.
+
+mod models;
+
+use auv_msgs::image::ImageView;
+use auv_policy::contract::EncoderMeta;
+use auv_policy::{Mode, Model, Motion, Observation, Recurrent, Runner, Sampler, Task};
+
+fn load(name: &str) -> Result<Model, String> {
+    Model::load(&models::path(name)).map_err(|e| e.to_string())
+}
+
+#[test]
+fn good_models_load_with_their_metadata() {
+    let m = load("obstacle_mlp.onnx").unwrap();
+    let meta = m.meta();
+    assert_eq!(meta.task, Task::Obstacle);
+    assert_eq!(meta.actions(), 3);
+    assert_eq!(meta.motion_len(), 9);
+    assert_eq!(m.id(), "obstacle_mlp.onnx@test-7");
+    let EncoderMeta::Obstacle(e) = &meta.encoder else {
+        panic!("{meta:?}")
+    };
+    assert_eq!((e.beams, e.waypoints, e.range_max_m), (5, 4, 10.0));
+    let p = load("pipeline_cnn_lstm.onnx").unwrap();
+    assert_eq!(
+        (p.meta().task, p.meta().hidden, p.meta().actions()),
+        (Task::Pipeline, 64, 2)
+    );
+}
+
+#[test]
+fn outputs_equal_onnxruntimes() {
+    let reference = models::reference();
+    for name in ["obstacle_mlp.onnx", "pipeline_cnn_lstm.onnx"] {
+        let mut m = load(name).unwrap();
+        let steps = reference[name]["steps"].as_array().unwrap();
+        let mut state = Recurrent::zeros(m.meta());
+        for (k, step) in steps.iter().enumerate() {
+            let i = &step["inputs"];
+            if m.meta().hidden > 0 && k == 0 {
+                state.h = models::floats(&i["h_in"]);
+                state.c = models::floats(&i["c_in"]);
+            }
+            if k > 0 {
+                // The reference fed back its own h_out/c_out: so do we.
+                assert_eq!(state.h.len(), 64);
+            }
+            let out = m
+                .run(
+                    &models::floats(&i["sensor"]),
+                    &models::floats(&i["motion"]),
+                    &mut state,
+                )
+                .unwrap();
+            let o = &step["outputs"];
+            let close = |what: &str, got: &[f32]| {
+                let want = models::floats(&o[what]);
+                assert_eq!(got.len(), want.len(), "{name} {what}");
+                for (a, b) in got.iter().zip(&want) {
+                    assert!(
+                        (a - b).abs() <= 1e-4 + 1e-4 * b.abs(),
+                        "{name} step {k} {what}: {a} vs {b}"
+                    );
+                }
+            };
+            close("action_mean", &out.action_mean);
+            close("action_log_std", &out.action_log_std);
+            close("value", &[out.value]);
+            if m.meta().hidden > 0 {
+                close("h_out", &state.h);
+                close("c_out", &state.c);
+            }
+        }
+    }
+}
+
+#[test]
+fn mismatched_models_are_refused_with_what_was_expected() {
+    let cases = [
+        (
+            "bad_input_name.onnx",
+            "input names: expected [\"sensor\", \"motion\"], found [\"ranges\", \"motion\"]",
+        ),
+        (
+            "bad_shape.onnx",
+            "input `sensor`: expected shape [1, 5] float32, found [1, 7] float",
+        ),
+        ("missing_metadata.onnx", "metadata `auv.action` is missing"),
+        (
+            "bad_metadata.onnx",
+            "metadata `auv.normalization` is not valid",
+        ),
+        ("truncated.onnx", "not an ONNX model"),
+    ];
+    for (file, expected) in cases {
+        let err = load(file).unwrap_err();
+        assert!(err.contains(expected), "{file}: {err}");
+        assert!(
+            err.contains(file),
+            "{file}: the message names the file: {err}"
+        );
+    }
+    let err = Model::load(std::path::Path::new("/nonexistent/model.onnx")).unwrap_err();
+    assert!(err.to_string().contains("cannot read"), "{err}");
+}
+
+fn frame() -> Vec<u8> {
+    (0..84 * 84).map(|i| (i % 251) as u8).collect()
+}
+
+#[test]
+fn the_lstm_state_is_carried_and_reset() {
+    let model = load("pipeline_cnn_lstm.onnx").unwrap();
+    let mut runner = Runner::new(model, Sampler::new(Mode::Deterministic, 0));
+    let data = frame();
+    let image = ImageView::new("mono8", 84, 84, 84, &data).unwrap();
+    let motion = Motion {
+        surge_m_s: 0.4,
+        ..Default::default()
+    };
+    let obs = Observation::Pipeline { image, motion };
+    let first = runner.step(obs).unwrap();
+    assert!(runner.recurrent().h.iter().any(|&v| v != 0.0));
+    let second = runner.step(obs).unwrap();
+    assert_ne!(
+        first.decision.action, second.decision.action,
+        "state carried"
+    );
+    runner.reset(0);
+    assert!(runner.recurrent().h.iter().all(|&v| v == 0.0));
+    let again = runner.step(obs).unwrap();
+    assert_eq!(
+        first.decision.action, again.decision.action,
+        "reset to the episode start"
+    );
+    assert_eq!(first.observation.len(), 84 * 84 + 5);
+    // A wrong task's observation is refused without touching the state.
+    let before = runner.recurrent().clone();
+    let err = runner
+        .step(Observation::Obstacle {
+            ranges: &[1.0; 5],
+            motion,
+        })
+        .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "a obstacle observation for a pipeline model"
+    );
+    assert_eq!(runner.recurrent(), &before);
+}
+
+#[test]
+fn obstacle_runner_tracks_waypoints_and_swaps_models() {
+    let model = load("obstacle_mlp.onnx").unwrap();
+    let mut runner = Runner::new(model, Sampler::new(Mode::Stochastic, 3));
+    let motion = Motion::default();
+    let obs = Observation::Obstacle {
+        ranges: &[2.0, 4.0, 10.0, 6.0, 8.0],
+        motion,
+    };
+    let s = runner.step(obs).unwrap();
+    // Normalised motion: the one-hot sits at index 5 (waypoint 0).
+    assert_eq!(s.observation.len(), 5 + 9);
+    assert!(s.decision.log_prob < 0.0 && s.decision.setpoints.iter().all(|v| v.abs() <= 1.0));
+    for (reached, tracked) in [(0, 1), (1, 2), (2, 3), (3, 3)] {
+        runner.waypoint_reached(reached);
+        assert_eq!(runner.waypoint(), tracked);
+    }
+    runner.reset(0);
+    assert_eq!(runner.waypoint(), 0);
+    // Same contract, new weights: accepted.
+    let v2 = load("obstacle_mlp_v2.onnx").unwrap();
+    let old = runner.swap(v2).unwrap();
+    assert_eq!(old.id(), "obstacle_mlp.onnx@test-7");
+    assert_eq!(runner.model().id(), "obstacle_mlp_v2.onnx@test-8");
+    // Another task: refused, the running model stays.
+    let err = runner
+        .swap(load("pipeline_cnn_lstm.onnx").unwrap())
+        .unwrap_err();
+    assert!(
+        err.to_string().contains("task pipeline vs obstacle"),
+        "{err}"
+    );
+    assert_eq!(runner.model().id(), "obstacle_mlp_v2.onnx@test-8");
+    // A scan with the wrong beam count: a named error.
+    let err = runner
+        .step(Observation::Obstacle {
+            ranges: &[1.0; 3],
+            motion,
+        })
+        .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "sonar scan has 3 ranges, the model expects 5 beams"
+    );
+}

@@ -1,0 +1,278 @@
+//! policy_node in a graph (inside the private network namespace of
+//! launch_scripts/test.sh), fed by this test: decisions equal the library runner's
+//! for the same inputs and carry the observation's stamp; a stale input drives zero
+//! thrust and control resumes when it returns; the model file is hot-reloaded while
+//! the node runs, and a corrupt file keeps the running model.
+
+mod models;
+
+use auv_msgs::auv::{EpisodeEvent, PolicyStep};
+use auv_msgs::builtin_interfaces::Time;
+use auv_msgs::geometry_msgs::{Quaternion, Twist, TwistStamped, Vector3};
+use auv_msgs::sensor_msgs::{Imu, LaserScan};
+use auv_msgs::setpoints::Setpoints;
+use auv_msgs::std_msgs::{Float64MultiArray, Header};
+use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler};
+use auv_runtime::{DiscoveryRange, NodeConfig, RosArgs, RosEnv, RosNode, Shutdown, qos};
+use auv_tests::harness::*;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+fn test_node(domain: u16) -> RosNode {
+    let config = NodeConfig {
+        name: "policy_test",
+        namespace: "/girona500",
+        params: vec![],
+    };
+    let env = RosEnv {
+        domain_id: domain,
+        range: DiscoveryRange::Localhost,
+    };
+    RosNode::start(
+        config,
+        RosArgs::parse(Vec::new()).unwrap(),
+        env,
+        Shutdown::default(),
+    )
+    .unwrap()
+}
+
+fn stamp(k: u32) -> Time {
+    Time::from_nanos(i64::from(k) * 100_000_000)
+}
+
+fn ranges(k: u32) -> Vec<f32> {
+    (0..5).map(|i| 1.0 + ((k + i) % 9) as f32).collect()
+}
+
+fn motion(k: u32) -> Motion {
+    Motion {
+        surge_m_s: 0.05 * f64::from(k % 10),
+        sway_m_s: 0.01,
+        yaw_rate_rad_s: -0.02,
+        heading_rad: 0.3,
+    }
+}
+
+fn scan(k: u32) -> LaserScan {
+    LaserScan {
+        header: Header::new(stamp(k), "girona500/sonar"),
+        angle_min: -1.05,
+        angle_max: 1.05,
+        angle_increment: 0.52,
+        time_increment: 0.0,
+        scan_time: 0.1,
+        range_min: 0.1,
+        range_max: 10.0,
+        ranges: ranges(k),
+        intensities: vec![],
+    }
+}
+
+fn twist(k: u32) -> TwistStamped {
+    let m = motion(k);
+    TwistStamped {
+        header: Header::new(stamp(k), "girona500/base_link"),
+        twist: Twist {
+            linear: Vector3 {
+                x: m.surge_m_s,
+                y: m.sway_m_s,
+                z: 0.0,
+            },
+            angular: Vector3 {
+                x: 0.0,
+                y: 0.0,
+                z: m.yaw_rate_rad_s,
+            },
+        },
+    }
+}
+
+fn imu(k: u32) -> Imu {
+    let h = motion(k).heading_rad;
+    Imu {
+        header: Header::new(stamp(k), "girona500/base_link"),
+        orientation: Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: (h / 2.0).sin(),
+            w: (h / 2.0).cos(),
+        },
+        ..Default::default()
+    }
+}
+
+/// Waits until `ok` or `timeout`, polling every 20 ms inside the node's executor.
+fn wait_for(node: &RosNode, timeout: Duration, mut ok: impl FnMut() -> bool) -> bool {
+    let start = Instant::now();
+    node.run_until_stopped(async {
+        while !ok() && start.elapsed() < timeout {
+            smol::Timer::after(Duration::from_millis(20)).await;
+        }
+    });
+    ok()
+}
+
+/// Replaces `to` atomically with the bytes of `from` (write beside, then rename).
+fn replace(from: &[u8], to: &Path) {
+    let tmp = to.with_extension("onnx.partial");
+    std::fs::write(&tmp, from).unwrap();
+    std::fs::rename(&tmp, to).unwrap();
+}
+
+#[test]
+fn decisions_watchdog_and_hot_reload() {
+    require_private_netns();
+    let domain = fresh_domain();
+    let dir = std::env::temp_dir().join(format!("auv_policy_graph_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let model_path = dir.join("model.onnx");
+    std::fs::copy(models::path("obstacle_mlp.onnx"), &model_path).unwrap();
+    let mut cmd = ros_command(env!("CARGO_BIN_EXE_policy_node"), domain);
+    cmd.args(["--ros-args", "-p"])
+        .arg(format!("model:={}", model_path.display()))
+        .args(["-p", "input_timeout_s:=0.4", "-p", "reload_check_s:=0.2"]);
+    let child = Guard::spawn("policy_node", &mut cmd);
+    let mut node = test_node(domain);
+    let scans = node
+        .publisher::<LaserScan>("sonar/scan", qos::reliable(10))
+        .unwrap();
+    let twists = node
+        .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
+        .unwrap();
+    let imus = node
+        .publisher::<Imu>("imu/data", qos::reliable(10))
+        .unwrap();
+    let events = node
+        .publisher::<EpisodeEvent>("episode/events", qos::reliable(10))
+        .unwrap();
+    let setpoints = node
+        .subscriber::<Float64MultiArray>("thrusters/setpoints", qos::reliable(100))
+        .unwrap();
+    let steps = node
+        .subscriber::<PolicyStep>("policy/step", qos::reliable(100))
+        .unwrap();
+    assert!(
+        wait_for(&node, Duration::from_secs(20), || {
+            scans.subscription_count(&node) > 0 && steps.publisher_count(&node) > 0
+        }),
+        "policy_node did not match"
+    );
+    events
+        .publish(EpisodeEvent {
+            header: Header::new(stamp(0), ""),
+            kind: EpisodeEvent::RESET,
+            waypoint_index: 0,
+            episode_id: 0,
+        })
+        .unwrap();
+    // Phase 1 (k 1..=10): all inputs. Phase 2 (11..=20): no twist (stale after 0.4 s).
+    // Phase 3 (21..=30): all inputs again. Phase 4 (31..=45): the model file is first
+    // corrupted, then replaced by v2.
+    let mut received: Vec<(Setpoints, Instant)> = Vec::new();
+    let mut recorded: Vec<PolicyStep> = Vec::new();
+    let mut collect = |node: &RosNode| {
+        wait_for(node, Duration::from_millis(100), || {
+            while let Ok(Some(m)) = setpoints.try_recv() {
+                received.push((Setpoints::from_msg(&m), Instant::now()));
+            }
+            while let Ok(Some(s)) = steps.try_recv() {
+                recorded.push(s);
+            }
+            false
+        });
+    };
+    for k in 1..=45u32 {
+        if !(11..=20).contains(&k) {
+            twists.publish(twist(k)).unwrap();
+        }
+        imus.publish(imu(k)).unwrap();
+        std::thread::sleep(Duration::from_millis(10));
+        scans.publish(scan(k)).unwrap();
+        if k == 31 {
+            replace(b"this is not an onnx model", &model_path);
+        }
+        if k == 38 {
+            replace(
+                &std::fs::read(models::path("obstacle_mlp_v2.onnx")).unwrap(),
+                &model_path,
+            );
+        }
+        collect(&node);
+    }
+    let out = child.interrupt(Duration::from_secs(10));
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{}", describe("policy_node", &out));
+
+    // The same decisions from the library, for the same inputs.
+    let mut reference = Runner::new(
+        Model::load(&models::path("obstacle_mlp.onnx")).unwrap(),
+        Sampler::new(Mode::Deterministic, 0),
+    );
+    let by_stamp = |k: u32| -> Option<&Setpoints> {
+        received
+            .iter()
+            .map(|r| &r.0)
+            .find(|s| s.stamp == Some(stamp(k)))
+    };
+    for k in (1..=10).chain(21..=30) {
+        let r = ranges(k);
+        let want = reference
+            .step(Observation::Obstacle {
+                ranges: &r,
+                motion: motion(k),
+            })
+            .unwrap();
+        let got = by_stamp(k).unwrap_or_else(|| panic!("no setpoints for step {k}\n{log}"));
+        assert!(got.values.iter().any(|v| *v != 0.0), "step {k}: {got:?}");
+        for (a, b) in got.values.iter().zip(want.decision.setpoints) {
+            assert!(
+                (a - b).abs() < 1e-6,
+                "step {k}: {:?} vs {:?}",
+                got.values,
+                want.decision.setpoints
+            );
+        }
+    }
+    // Without the twist: zero thrust once the last twist (k = 10) is 0.4 s old.
+    for k in 16..=20 {
+        let got = by_stamp(k).unwrap_or_else(|| panic!("no setpoints for step {k}\n{log}"));
+        assert!(
+            got.values.iter().all(|v| *v == 0.0),
+            "step {k} not zero: {got:?}"
+        );
+    }
+    assert!(
+        log.contains("zero thrust: /girona500/dvl/twist: last message"),
+        "{log}"
+    );
+    assert!(log.contains("inputs usable again"), "{log}");
+    // Hot reload: the corrupt file is refused and the old model keeps deciding, then
+    // v2 takes over.
+    assert!(
+        log.contains("not an ONNX model") && log.contains("keeping model model.onnx@test-7"),
+        "{log}"
+    );
+    assert!(
+        log.contains("model model.onnx@test-8 now in control (was model.onnx@test-7)"),
+        "{log}"
+    );
+    let ids: Vec<&str> = recorded.iter().map(|s| s.model_id.as_str()).collect();
+    assert!(
+        ids.contains(&"model.onnx@test-7") && ids.last() == Some(&"model.onnx@test-8"),
+        "{ids:?}"
+    );
+    for k in 31..=36 {
+        assert!(
+            by_stamp(k).is_some_and(|s| s.values.iter().any(|v| *v != 0.0)),
+            "step {k}"
+        );
+    }
+    // policy/step carries the observation (5 ranges + 9 motion values, normalised).
+    assert!(
+        recorded
+            .iter()
+            .all(|s| s.observation.len() == 14 && s.action.len() == 3)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
