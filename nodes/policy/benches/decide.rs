@@ -56,8 +56,8 @@ fn main() {
     }
     println!("Decision latency, one thread, {runs} runs (us): tract (ours) vs onnxruntime");
     println!(
-        "{:<24} {:>9} {:>9} {:>12} {:>9} {:>9} {:>8}",
-        "model", "ours", "p90", "infer only", "ort", "ort p90", "ort/ours"
+        "{:<24} {:>9} {:>9} {:>10} {:>10} {:>9} {:>9} {:>8}",
+        "model", "ours", "p90", "infer", "encode", "ort", "ort p90", "ort/ours"
     );
     let motion = Motion {
         surge_m_s: 0.5,
@@ -94,6 +94,18 @@ fn main() {
         let infer = time(runs, || {
             std::hint::black_box(model.run(&sensor, &motion_in, &mut state).unwrap());
         });
+        // The encoding alone (pipeline: grey + area resize of the 320x240 frame).
+        let encode = if let auv_policy::contract::EncoderMeta::Pipeline(e) = &model.meta().encoder {
+            let mut enc = auv_policy::PipelineEncoder::new(e.clone());
+            let (mut s, mut m) = (Vec::new(), Vec::new());
+            let image = ImageView::new("rgb8", 320, 240, 960, &frame).unwrap();
+            median(time(runs, || {
+                enc.encode(&image, &motion, &mut s, &mut m).unwrap();
+                std::hint::black_box(&s);
+            }))
+        } else {
+            f64::NAN
+        };
         let out = std::process::Command::new(venv_python())
             .arg(repo_root().join("tests/python/bench_policy_ort.py"))
             .arg(&path)
@@ -112,11 +124,12 @@ fn main() {
         );
         let m = median(ours.clone());
         println!(
-            "{:<24} {:>9.1} {:>9.1} {:>12.1} {:>9.1} {:>9.1} {:>7.2}x",
+            "{:<24} {:>9.1} {:>9.1} {:>10.1} {:>10.1} {:>9.1} {:>9.1} {:>7.2}x",
             name,
             m,
             p90(ours),
             median(infer),
+            encode,
             om,
             op,
             om / m

@@ -176,20 +176,22 @@ impl PipelineEncoder {
             self.taps = Some(((sw, sh), area_taps(sw, w), area_taps(sh, h)));
         }
         let (_, tx, ty) = self.taps.as_ref().expect("built above");
-        // Horizontal pass per source row, then vertical.
-        self.rows.clear();
-        for row in self.grey.chunks_exact(sw) {
-            self.rows.extend(tx.iter().map(|taps| {
-                taps.iter()
-                    .map(|&(i, wt)| wt * f32::from(row[i]))
-                    .sum::<f32>()
-            }));
-        }
+        // Vertical pass first, over whole source rows (contiguous, so it vectorises),
+        // then the horizontal pass over the few output rows.
+        self.rows.resize(sw, 0.0);
         for taps in ty {
-            for x in 0..w {
-                let v: f32 = taps.iter().map(|&(j, wt)| wt * self.rows[j * w + x]).sum();
-                sensor.push(v / 255.0);
+            self.rows.fill(0.0);
+            for &(j, wt) in taps {
+                let row = &self.grey[j * sw..(j + 1) * sw];
+                for (acc, &g) in self.rows.iter_mut().zip(row) {
+                    *acc += wt * f32::from(g);
+                }
             }
+            let rows = &self.rows;
+            sensor.extend(
+                tx.iter()
+                    .map(|taps| taps.iter().map(|&(i, wt)| wt * rows[i]).sum::<f32>() / 255.0),
+            );
         }
         Ok(())
     }

@@ -41,8 +41,13 @@ fn stamp(k: u32) -> Time {
     Time::from_nanos(i64::from(k) * 100_000_000)
 }
 
+/// Step k's sonar ranges; step 5 has a NaN (unusable: zero thrust for it).
 fn ranges(k: u32) -> Vec<f32> {
-    (0..5).map(|i| 1.0 + ((k + i) % 9) as f32).collect()
+    let mut r: Vec<f32> = (0..5).map(|i| 1.0 + ((k + i) % 9) as f32).collect();
+    if k == 5 {
+        r[2] = f32::NAN;
+    }
+    r
 }
 
 fn motion(k: u32) -> Motion {
@@ -215,7 +220,10 @@ fn decisions_watchdog_and_hot_reload() {
             .map(|r| &r.0)
             .find(|s| s.stamp == Some(stamp(k)))
     };
-    for k in (1..=10).chain(21..=30) {
+    let nan = by_stamp(5).unwrap_or_else(|| panic!("no setpoints for step 5\n{log}"));
+    assert!(nan.values.iter().all(|v| *v == 0.0), "NaN scan: {nan:?}");
+    assert!(log.contains("sonar range is NaN"), "{log}");
+    for k in (1..=4).chain(6..=10).chain(21..=30) {
         let r = ranges(k);
         let want = reference
             .step(Observation::Obstacle {
