@@ -201,3 +201,36 @@ pub fn json_summary(name: &str, out: &Output) -> serde_json::Value {
     let line = line.unwrap_or_else(|| panic!("no JSON summary\n{}", describe(name, out)));
     serde_json::from_str(line).unwrap_or_else(|e| panic!("bad JSON {line}: {e}"))
 }
+
+/// A node in the test process itself on `domain` (namespace /girona500, loopback
+/// discovery), for publishing inputs to and reading outputs of the nodes under test.
+pub fn test_node(name: &'static str, domain: u16) -> auv_runtime::RosNode {
+    use auv_runtime::{DiscoveryRange, NodeConfig, RosArgs, RosEnv, RosNode, Shutdown};
+    let config = NodeConfig {
+        name,
+        namespace: "/girona500",
+        params: vec![],
+    };
+    let env = RosEnv {
+        domain_id: domain,
+        range: DiscoveryRange::Localhost,
+    };
+    let args = RosArgs::parse(Vec::new()).expect("no arguments");
+    RosNode::start(config, args, env, Shutdown::default()).expect("start the test node")
+}
+
+/// Polls `ok` every 20 ms inside `node`'s executor until it holds or `timeout`
+/// passes; its last answer.
+pub fn wait_for(
+    node: &auv_runtime::RosNode,
+    timeout: Duration,
+    mut ok: impl FnMut() -> bool,
+) -> bool {
+    let start = Instant::now();
+    node.run_until_stopped(async {
+        while !ok() && start.elapsed() < timeout {
+            smol::Timer::after(Duration::from_millis(20)).await;
+        }
+    });
+    ok()
+}

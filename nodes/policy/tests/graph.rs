@@ -13,29 +13,10 @@ use auv_msgs::sensor_msgs::{Imu, LaserScan};
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
 use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler};
-use auv_runtime::{DiscoveryRange, NodeConfig, RosArgs, RosEnv, RosNode, Shutdown, qos};
+use auv_runtime::{RosNode, qos};
 use auv_tests::harness::*;
 use std::path::Path;
 use std::time::{Duration, Instant};
-
-fn test_node(domain: u16) -> RosNode {
-    let config = NodeConfig {
-        name: "policy_test",
-        namespace: "/girona500",
-        params: vec![],
-    };
-    let env = RosEnv {
-        domain_id: domain,
-        range: DiscoveryRange::Localhost,
-    };
-    RosNode::start(
-        config,
-        RosArgs::parse(Vec::new()).unwrap(),
-        env,
-        Shutdown::default(),
-    )
-    .unwrap()
-}
 
 fn stamp(k: u32) -> Time {
     Time::from_nanos(i64::from(k) * 100_000_000)
@@ -107,17 +88,6 @@ fn imu(k: u32) -> Imu {
     }
 }
 
-/// Waits until `ok` or `timeout`, polling every 20 ms inside the node's executor.
-fn wait_for(node: &RosNode, timeout: Duration, mut ok: impl FnMut() -> bool) -> bool {
-    let start = Instant::now();
-    node.run_until_stopped(async {
-        while !ok() && start.elapsed() < timeout {
-            smol::Timer::after(Duration::from_millis(20)).await;
-        }
-    });
-    ok()
-}
-
 /// Replaces `to` atomically with the bytes of `from` (write beside, then rename).
 fn replace(from: &[u8], to: &Path) {
     let tmp = to.with_extension("onnx.partial");
@@ -138,7 +108,7 @@ fn decisions_watchdog_and_hot_reload() {
         .arg(format!("model:={}", model_path.display()))
         .args(["-p", "input_timeout_s:=0.4", "-p", "reload_check_s:=0.2"]);
     let child = Guard::spawn("policy_node", &mut cmd);
-    let mut node = test_node(domain);
+    let mut node = test_node("policy_test", domain);
     let scans = node
         .publisher::<LaserScan>("sonar/scan", qos::reliable(10))
         .unwrap();

@@ -187,19 +187,17 @@ trait Accumulator:
     fn to_u8(self) -> u8;
 }
 
-impl Accumulator for u16 {
-    #[inline(always)]
-    fn to_u8(self) -> u8 {
-        self as u8
-    }
+macro_rules! accumulator {
+    ($($t:ty),*) => {$(
+        impl Accumulator for $t {
+            #[inline(always)]
+            fn to_u8(self) -> u8 {
+                self as u8
+            }
+        }
+    )*};
 }
-
-impl Accumulator for u32 {
-    #[inline(always)]
-    fn to_u8(self) -> u8 {
-        self as u8
-    }
-}
+accumulator!(u16, u32);
 
 /// The vertical pass over the horizontal results `rows` (`height` rows): for each
 /// output row, accumulate tap by tap, round half up and drop `shift` fraction bits.

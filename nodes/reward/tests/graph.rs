@@ -10,10 +10,10 @@ use auv_msgs::geometry_msgs::{Twist, TwistStamped, Vector3};
 use auv_msgs::sensor_msgs::{Image, LaserScan};
 use auv_msgs::std_msgs::Header;
 use auv_reward::reward::obstacle::{ObstacleRewardParams, ObstacleStep, obstacle_reward};
-use auv_runtime::{DiscoveryRange, NodeConfig, RosArgs, RosEnv, RosNode, Shutdown, qos};
+use auv_runtime::qos;
 use auv_tests::harness::*;
 use std::collections::BTreeMap;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 fn reward_node(domain: u16, params: &[&str]) -> std::process::Command {
     let mut cmd = ros_command(env!("CARGO_BIN_EXE_reward_node"), domain);
@@ -22,25 +22,6 @@ fn reward_node(domain: u16, params: &[&str]) -> std::process::Command {
         cmd.args(["-p", p]);
     }
     cmd
-}
-
-fn test_node(domain: u16) -> RosNode {
-    let config = NodeConfig {
-        name: "reward_test",
-        namespace: "/girona500",
-        params: vec![],
-    };
-    let env = RosEnv {
-        domain_id: domain,
-        range: DiscoveryRange::Localhost,
-    };
-    RosNode::start(
-        config,
-        RosArgs::parse(Vec::new()).unwrap(),
-        env,
-        Shutdown::default(),
-    )
-    .unwrap()
 }
 
 fn stamp(k: u32) -> Time {
@@ -90,17 +71,6 @@ fn event(k: u32, kind: u8) -> EpisodeEvent {
     }
 }
 
-/// Waits until `ok` or `timeout`, polling every 20 ms inside the node's executor.
-fn wait_for(node: &RosNode, timeout: Duration, mut ok: impl FnMut() -> bool) -> bool {
-    let start = Instant::now();
-    node.run_until_stopped(async {
-        while !ok() && start.elapsed() < timeout {
-            smol::Timer::after(Duration::from_millis(20)).await;
-        }
-    });
-    ok()
-}
-
 #[test]
 fn obstacle_rewards_equal_the_library_and_bad_scans_give_none() {
     require_private_netns();
@@ -116,7 +86,7 @@ fn obstacle_rewards_equal_the_library_and_bad_scans_give_none() {
             ],
         ),
     );
-    let mut node = test_node(domain);
+    let mut node = test_node("reward_test", domain);
     let twists = node
         .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
         .unwrap();
@@ -255,7 +225,7 @@ fn every_accepted_encoding_works_and_bad_images_are_named() {
         "reward_node",
         &mut reward_node(domain, &["mode:=pipeline", "debug_image:=true"]),
     );
-    let mut node = test_node(domain);
+    let mut node = test_node("reward_test", domain);
     let twists = node
         .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
         .unwrap();
@@ -359,7 +329,7 @@ fn pipeline_mode_follows_the_camera_ground_truth() {
     camera.args(["--ros-args", "-p", &scenario_param]);
     let camera = Guard::spawn("camera_publisher", &mut camera);
     let child = Guard::spawn("reward_node", &mut reward_node(domain, &["mode:=pipeline"]));
-    let mut node = test_node(domain);
+    let mut node = test_node("reward_test", domain);
     let lines = node
         .subscriber::<CenterLine>("hough/center_line", qos::reliable(100))
         .unwrap();

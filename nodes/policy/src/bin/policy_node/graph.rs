@@ -23,6 +23,9 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 const WARN_PERIOD: Duration = Duration::from_secs(5);
+/// How long a decision waits for the twist and IMU of its observation's stamp (wall
+/// time; lockstep publishes them within milliseconds of each other).
+const SAME_STEP_WAIT: Duration = Duration::from_millis(50);
 
 fn params() -> Vec<ParamSpec> {
     vec![
@@ -210,19 +213,15 @@ impl Control {
             let received = match self.primary.next(self.period).await {
                 Ok(r) => r,
                 Err(e) => {
-                    if let Some(n) = self.bad_message.hit() {
-                        log::warn!("{e}; message skipped{}", held_back(n));
-                    }
+                    self.bad(&e.to_string());
                     continue;
                 }
             };
-            for e in self.twist.drain().into_iter().chain(self.imu.drain()) {
-                if let Some(n) = self.bad_message.hit() {
-                    log::warn!("{e}; message skipped{}", held_back(n));
-                }
-            }
-            self.drain_events();
             let Some(received) = received else {
+                for e in self.twist.drain().into_iter().chain(self.imu.drain()) {
+                    self.bad(&e);
+                }
+                self.drain_events();
                 let silent = self.last_primary.elapsed();
                 if silent > self.timeout {
                     let why = format!(
@@ -236,6 +235,12 @@ impl Control {
             };
             self.last_primary = std::time::Instant::now();
             let stamp = received.stamp();
+            let mut errors = self.twist.reach(stamp, SAME_STEP_WAIT).await;
+            errors.extend(self.imu.reach(stamp, SAME_STEP_WAIT).await);
+            for e in errors {
+                self.bad(&e);
+            }
+            self.drain_events();
             let (Some(twist), Some(imu)) =
                 (self.twist.fresh(self.timeout), self.imu.fresh(self.timeout))
             else {
@@ -299,6 +304,12 @@ impl Control {
         }
     }
 
+    fn bad(&mut self, error: &str) {
+        if let Some(n) = self.bad_message.hit() {
+            log::warn!("{error}; message skipped{}", held_back(n));
+        }
+    }
+
     /// Zero thrust, stamped with the observation it answers if any, with a
     /// rate-limited warning saying why.
     fn hold(&mut self, why: &str, stamp: Option<Time>) -> Result<()> {
@@ -322,11 +333,7 @@ impl Control {
                     _ => {}
                 },
                 Ok(None) => return,
-                Err(e) => {
-                    if let Some(n) = self.bad_message.hit() {
-                        log::warn!("{e}; message skipped{}", held_back(n));
-                    }
-                }
+                Err(e) => self.bad(&e.to_string()),
             }
         }
     }

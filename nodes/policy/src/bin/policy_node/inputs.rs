@@ -1,17 +1,39 @@
 //! The latest message of each secondary input with its wall-clock arrival, for the
-//! watchdog: an input older than the timeout is stale.
+//! watchdog: an input older than the timeout is stale. A decision waits briefly for
+//! the secondary inputs of its observation's stamp, so lockstep runs use the state
+//! of the same step whatever order DDS delivers the topics in.
 
 use auv_msgs::RosMessage;
+use auv_msgs::builtin_interfaces::Time;
+use auv_msgs::geometry_msgs::TwistStamped;
+use auv_msgs::sensor_msgs::Imu;
 use auv_runtime::Subscriber;
 use std::time::{Duration, Instant};
 
+/// A message with a header stamp.
+pub trait Stamped {
+    fn stamp(&self) -> Time;
+}
+
+impl Stamped for TwistStamped {
+    fn stamp(&self) -> Time {
+        self.header.stamp
+    }
+}
+
+impl Stamped for Imu {
+    fn stamp(&self) -> Time {
+        self.header.stamp
+    }
+}
+
 /// A subscription and its newest message.
-pub struct Latest<M: RosMessage> {
+pub struct Latest<M: RosMessage + Stamped> {
     pub sub: Subscriber<M>,
     value: Option<(M, Instant)>,
 }
 
-impl<M: RosMessage> Latest<M> {
+impl<M: RosMessage + Stamped> Latest<M> {
     pub fn new(sub: Subscriber<M>) -> Latest<M> {
         Latest { sub, value: None }
     }
@@ -27,6 +49,30 @@ impl<M: RosMessage> Latest<M> {
                 Err(e) => errors.push(e.to_string()),
             }
         }
+    }
+
+    /// Waits up to `wait` for a message stamped at or after `stamp` (returns at once
+    /// when the newest one already is); errors are returned as by [`Self::drain`].
+    pub async fn reach(&mut self, stamp: Time, wait: Duration) -> Vec<String> {
+        let target = stamp.to_nanos();
+        let mut errors = self.drain();
+        let deadline = Instant::now() + wait;
+        while self
+            .value
+            .as_ref()
+            .is_none_or(|(m, _)| m.stamp().to_nanos() < target)
+        {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            match self.sub.recv_timeout(left).await {
+                Ok(Some(m)) => self.value = Some((m, Instant::now())),
+                Ok(None) => break,
+                Err(e) => errors.push(e.to_string()),
+            }
+        }
+        errors
     }
 
     /// The newest message if it arrived within `timeout`.
