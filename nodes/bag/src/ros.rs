@@ -5,15 +5,15 @@
 use crate::qos::{self, QosProfile, RmwTime};
 use crate::types::{self, TypeVisitor};
 use auv_msgs::RosMessage;
-use auv_runtime::{Publisher, RosNode, RuntimeError, Subscriber};
+use auv_runtime::{Publisher, RosNode, RuntimeError, SampleInfo, Subscriber};
 use futures::future::LocalBoxFuture;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 
 /// A subscription whose messages come out as CDR bytes.
 pub trait RawSubscriber {
     fn topic(&self) -> &str;
-    /// The next message, serialized.
-    fn recv_raw(&self) -> LocalBoxFuture<'_, Result<Vec<u8>, RuntimeError>>;
+    /// The next message, serialized, with its writer and sequence number.
+    fn recv_raw(&self) -> LocalBoxFuture<'_, Result<(Vec<u8>, SampleInfo), RuntimeError>>;
 }
 
 /// A publisher fed CDR bytes.
@@ -28,14 +28,15 @@ impl<M: RosMessage> RawSubscriber for Subscriber<M> {
     fn topic(&self) -> &str {
         Subscriber::topic(self)
     }
-    fn recv_raw(&self) -> LocalBoxFuture<'_, Result<Vec<u8>, RuntimeError>> {
+    fn recv_raw(&self) -> LocalBoxFuture<'_, Result<(Vec<u8>, SampleInfo), RuntimeError>> {
         Box::pin(async move {
-            let message = self.recv().await?;
-            auv_msgs::encode(&message).map_err(|e| RuntimeError::Receive {
+            let (message, info) = self.recv_with_info().await?;
+            let data = auv_msgs::encode(&message).map_err(|e| RuntimeError::Receive {
                 topic: Subscriber::topic(self).to_owned(),
                 type_name: M::TYPE_NAME,
                 reason: e.to_string(),
-            })
+            })?;
+            Ok((data, info))
         })
     }
 }

@@ -68,6 +68,8 @@ fn record_check_and_replay_into_a_fresh_graph() {
     drop(sim);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("bag_record: wrote"), "{stderr}");
+    // Reliable topics from a local publisher: nothing lost (sequence numbers checked).
+    assert!(stderr.contains(" 0 dropped, 0 receive errors)"), "{stderr}");
 
     let info = std::process::Command::new(INFO)
         .arg(&bag)

@@ -7,6 +7,7 @@
 pub mod args;
 pub mod clock;
 pub mod discovery;
+mod gaps;
 pub mod logging;
 pub mod names;
 mod node;
@@ -19,8 +20,9 @@ pub mod throttle;
 pub use args::{ArgsError, RosArgs};
 pub use clock::NodeClock;
 pub use discovery::{DiscoveryRange, EnvError, RosEnv};
+pub use gaps::SequenceGaps;
 pub use names::NameError;
-pub use node::{NodeConfig, Publisher, RosNode, Subscriber};
+pub use node::{NodeConfig, Publisher, RosNode, SampleInfo, Subscriber};
 pub use params::{ParamError, ParamSpec};
 pub use ros2_client::{ParameterValue, QosProfile};
 pub use service::{RequestId, RosService, ServiceClient, ServiceServer};

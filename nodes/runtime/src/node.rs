@@ -398,6 +398,27 @@ impl<M: RosMessage> Publisher<M> {
     }
 }
 
+/// Where a received message came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SampleInfo {
+    /// The publishing writer's GID.
+    pub writer: [u8; 16],
+    /// The writer's sequence number of this message (1 for its first).
+    pub sequence: i64,
+    /// When the writer sent it, ns since the Unix epoch (wall clock).
+    pub source_timestamp_ns: Option<i64>,
+}
+
+impl From<&ros2_client::MessageInfo> for SampleInfo {
+    fn from(info: &ros2_client::MessageInfo) -> SampleInfo {
+        SampleInfo {
+            writer: info.publisher_gid().to_bytes16(),
+            sequence: info.sequence_number(),
+            source_timestamp_ns: info.source_timestamp().map(|t| t.to_nanos()),
+        }
+    }
+}
+
 /// Typed subscription bound to its resolved topic name.
 pub struct Subscriber<M: RosMessage> {
     inner: ros2_client::Subscription<M>,
@@ -412,6 +433,17 @@ impl<M: RosMessage> Subscriber<M> {
             .async_take()
             .await
             .map(|(m, _)| m)
+            .map_err(|e| self.read_error(e))
+    }
+
+    /// The next message with where it came from: the writer and its sequence number
+    /// (for counting what was lost, see [`crate::SequenceGaps`]) and the writer's
+    /// source timestamp.
+    pub async fn recv_with_info(&self) -> Result<(M, SampleInfo), RuntimeError> {
+        self.inner
+            .async_take()
+            .await
+            .map(|(m, info)| (m, SampleInfo::from(&info)))
             .map_err(|e| self.read_error(e))
     }
 

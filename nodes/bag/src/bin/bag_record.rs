@@ -9,7 +9,7 @@
 use anyhow::{Context, bail};
 use auv_bag::ros::{self, GraphTopic, RawSubscriber};
 use auv_bag::{BagWriter, Compression, TopicId, TopicSpec, WriterOptions, types};
-use auv_runtime::{NodeConfig, RosArgs, RosEnv, RosNode, Shutdown};
+use auv_runtime::{NodeConfig, RosArgs, RosEnv, RosNode, SampleInfo, SequenceGaps, Shutdown};
 use clap::{Arg, ArgAction, value_parser};
 use futures::StreamExt;
 use futures::stream::FuturesUnordered;
@@ -95,6 +95,8 @@ struct Recording {
     names: BTreeSet<String>,
     warned: BTreeSet<String>,
     errors: u64,
+    /// Messages the publishers sent that never reached the recorder.
+    gaps: SequenceGaps,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -167,6 +169,7 @@ fn main() -> anyhow::Result<()> {
         names: BTreeSet::new(),
         warned: BTreeSet::new(),
         errors: 0,
+        gaps: SequenceGaps::default(),
     };
     let started = Instant::now();
     let clock = node.clock().clone();
@@ -194,10 +197,11 @@ fn main() -> anyhow::Result<()> {
             if stats_period > 0.0 && last_stats.elapsed().as_secs_f64() >= stats_period {
                 last_stats = Instant::now();
                 eprintln!(
-                    "bag_record: {} topics, {} messages, {:.1} MB, {} receive errors",
+                    "bag_record: {} topics, {} messages, {:.1} MB, {} dropped, {} receive errors",
                     rec.subs.len(),
                     rec.writer.message_count(),
                     rec.writer.payload_bytes() as f64 / 1e6,
+                    rec.gaps.missed(),
                     rec.errors
                 );
             }
@@ -207,7 +211,8 @@ fn main() -> anyhow::Result<()> {
                 futures::future::Either::Left((Some((index, result)), _)) => {
                     pending.push(next(index, rec.subs[index].clone()));
                     match result {
-                        Ok(data) => {
+                        Ok((data, info)) => {
+                            rec.gaps.record(&info);
                             let log_ns = u64::try_from(clock.now_nanos()).unwrap_or(0);
                             let publish_ns = match rec.has_header[index] {
                                 true => types::header_stamp_nanos(&data).unwrap_or(log_ns),
@@ -231,10 +236,11 @@ fn main() -> anyhow::Result<()> {
     let finished = rec.writer.finish();
     match (&result, finished) {
         (_, Ok(meta)) => eprintln!(
-            "bag_record: wrote {} ({} messages in {} files, {} receive errors)",
+            "bag_record: wrote {} ({} messages in {} files, {} dropped, {} receive errors)",
             output.display(),
             meta.message_count,
             meta.files.len(),
+            rec.gaps.missed(),
             rec.errors
         ),
         (_, Err(e)) => eprintln!(
@@ -251,7 +257,10 @@ fn main() -> anyhow::Result<()> {
 async fn next(
     index: usize,
     sub: Rc<dyn RawSubscriber>,
-) -> (usize, Result<Vec<u8>, auv_runtime::RuntimeError>) {
+) -> (
+    usize,
+    Result<(Vec<u8>, SampleInfo), auv_runtime::RuntimeError>,
+) {
     (index, sub.recv_raw().await)
 }
 
