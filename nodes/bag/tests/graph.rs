@@ -1,7 +1,8 @@
 //! bag_record and bag_play in DDS graphs (inside the private network namespace of
 //! launch_scripts/netns.sh): girona_sim recorded, the bag checked, replayed into a
 //! fresh graph where a subscriber gets the same messages in order with the original
-//! relative timing; and a recorder killed with SIGKILL leaves a recoverable bag.
+//! relative timing (also with the sonar and camera nodes, images included); and a
+//! recorder killed with SIGKILL leaves a recoverable bag.
 //! girona_sim comes from the same target dir (`auv_tests::harness::workspace_binary`).
 
 mod common;
@@ -21,14 +22,21 @@ const INFO: &str = env!("CARGO_BIN_EXE_bag_info");
 const ODOM: &str = "/girona500/ground_truth/odometry";
 
 fn start_sim(domain: u16) -> Guard {
+    start_sim_on(domain, "maze_simple.yaml")
+}
+
+fn scenario_param(file: &str) -> String {
+    format!(
+        "scenario:={}",
+        repo_root().join("scenarios").join(file).display()
+    )
+}
+
+fn start_sim_on(domain: u16, scenario: &str) -> Guard {
     let mut cmd = ros_command(workspace_binary("girona_sim"), domain);
-    cmd.arg("--ros-args").args(["-p", "mode:=realtime"]).args([
-        "-p",
-        &format!(
-            "scenario:={}",
-            repo_root().join("scenarios/maze_simple.yaml").display()
-        ),
-    ]);
+    cmd.arg("--ros-args")
+        .args(["-p", "mode:=realtime"])
+        .args(["-p", &scenario_param(scenario)]);
     Guard::spawn("girona_sim", &mut cmd)
 }
 
@@ -190,4 +198,103 @@ fn a_killed_recorder_leaves_a_recoverable_bag() {
     let info = std::process::Command::new(INFO).arg(&bag).output().unwrap();
     assert!(info.status.success(), "{}", describe("bag_info", &info));
     eprintln!("recovered {} messages after SIGKILL", report.messages);
+}
+
+/// Every message of `topic` in a bag, decoded, with its log time.
+fn messages_in<M: auv_msgs::RosMessage>(bag: &Path, topic: &str) -> Vec<(u64, M)> {
+    let mut out = Vec::new();
+    BagReader::open(bag)
+        .unwrap()
+        .read(|m| {
+            if m.topic() == topic {
+                out.push((m.log_time_ns, auv_msgs::decode::<M>(m.data).unwrap()));
+            }
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    out
+}
+
+#[test]
+fn sensor_graph_round_trip() {
+    use auv_msgs::sensor_msgs::{Image, LaserScan};
+    require_private_netns();
+    const SCAN: &str = "/girona500/sonar/scan";
+    const IMAGE: &str = "/girona500/camera/image_raw";
+    let bag = scratch("graph_sensors").join("sensors_bag");
+    let domain = fresh_domain();
+    // A pipe to look at (the sonar sees open water there: every beam at max range).
+    let scenario = scenario_param("pipeline_straight.yaml");
+    let sim = start_sim_on(domain, "pipeline_straight.yaml");
+    let sensors: Vec<Guard> = ["sonar_publisher", "camera_publisher"]
+        .iter()
+        .map(|name| {
+            let mut cmd = ros_command(workspace_binary(name), domain);
+            cmd.args(["--ros-args", "-p", &scenario]);
+            Guard::spawn(name, &mut cmd)
+        })
+        .collect();
+    let recorder = record(domain, &bag, &[SCAN, IMAGE, "--compression", "lz4"]);
+    std::thread::sleep(Duration::from_secs(6));
+    let out = recorder.interrupt(Duration::from_secs(10));
+    assert!(out.status.success(), "{}", describe("bag_record", &out));
+    drop(sensors);
+    drop(sim);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains(" 0 dropped, 0 receive errors)"), "{stderr}");
+    let scans = messages_in::<LaserScan>(&bag, SCAN);
+    let images = messages_in::<Image>(&bag, IMAGE);
+    assert!(
+        scans.len() >= 20 && images.len() >= 20,
+        "{} scans, {} images",
+        scans.len(),
+        images.len()
+    );
+
+    // Replay into a fresh domain and receive both topics.
+    let domain = fresh_domain();
+    let mut node = test_node("replay_listener", domain);
+    let scan_sub = node
+        .subscriber::<LaserScan>(SCAN, qos::reliable(100))
+        .unwrap();
+    let image_sub = node.subscriber::<Image>(IMAGE, qos::reliable(100)).unwrap();
+    let mut play = ros_command(PLAY, domain);
+    play.arg(&bag).args(["--delay", "2"]);
+    let player = Guard::spawn("bag_play", &mut play);
+    let (mut got_scans, mut got_images) = (Vec::new(), Vec::new());
+    wait_for(&node, Duration::from_secs(40), || {
+        while let Ok(Some(m)) = scan_sub.try_recv() {
+            got_scans.push((Instant::now(), m));
+        }
+        while let Ok(Some(m)) = image_sub.try_recv() {
+            got_images.push((Instant::now(), m));
+        }
+        got_scans.len() >= scans.len() && got_images.len() >= images.len()
+    });
+    let out = player.wait(Duration::from_secs(20));
+    assert!(out.status.success(), "{}", describe("bag_play", &out));
+    assert_eq!(got_scans.len(), scans.len(), "every scan replayed");
+    assert_eq!(got_images.len(), images.len(), "every image replayed");
+    for (k, ((_, a), (_, b))) in got_scans.iter().zip(&scans).enumerate() {
+        assert_eq!(a, b, "scan {k} differs or is out of order");
+    }
+    for (k, ((_, a), (_, b))) in got_images.iter().zip(&images).enumerate() {
+        assert!(a == b, "image {k} differs or is out of order");
+    }
+    // Relative timing of the images follows the recorded log times.
+    let (t0, r0) = (got_images[0].0, images[0].0);
+    let worst = got_images
+        .iter()
+        .zip(&images)
+        .map(|((t, _), (log, _))| {
+            (t.duration_since(t0).as_secs_f64() - (log - r0) as f64 / 1e9).abs()
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 0.1, "image replay timing off by up to {worst:.3} s");
+    eprintln!(
+        "replayed {} scans and {} images, worst image timing error {:.1} ms",
+        got_scans.len(),
+        got_images.len(),
+        worst * 1e3
+    );
 }
