@@ -190,19 +190,25 @@ fn refuses_an_existing_bag_and_finds_files_without_metadata() {
 }
 
 #[test]
-fn the_shipped_sample_bag_reads_clean() {
-    let bag =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bags/obstacle_maze_simple");
-    let reader = BagReader::open(&bag).unwrap();
-    let check = auv_bag::check_bag(&reader).unwrap();
-    assert!(check.is_clean(), "{check:?}");
-    let meta = reader.metadata().unwrap();
-    assert_eq!(meta.message_count, check.decoded);
-    let odom = check
-        .read
-        .topics
-        .iter()
-        .find(|t| t.name == "/girona500/ground_truth/odometry")
-        .unwrap();
-    assert!(odom.count >= 20, "{odom:?}");
+fn the_shipped_sample_bags_read_clean() {
+    for (name, topic, at_least) in [
+        (
+            "obstacle_maze_simple",
+            "/girona500/ground_truth/odometry",
+            20,
+        ),
+        ("pipeline_straight", "/girona500/camera/image_raw", 15),
+        ("pipeline_straight", "/girona500/reward", 15),
+    ] {
+        let bag = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../bags")
+            .join(name);
+        let reader = BagReader::open(&bag).unwrap();
+        let check = auv_bag::check_bag(&reader).unwrap();
+        assert!(check.is_clean(), "{name}: {check:?}");
+        let meta = reader.metadata().unwrap();
+        assert_eq!(meta.message_count, check.decoded, "{name}");
+        let t = check.read.topics.iter().find(|t| t.name == topic).unwrap();
+        assert!(t.count >= at_least, "{name}: {t:?}");
+    }
 }
