@@ -30,6 +30,8 @@ pub struct NodeConfig {
 /// A running node. Dropping it stops the spinner; call [`RosNode::shutdown`] to also
 /// linger so that reliable messages still queued reach their readers.
 pub struct RosNode {
+    /// The node's DDS participant, for graph queries.
+    context: ros2_client::Context,
     node: ros2_client::Node,
     namespace: String,
     name: String,
@@ -171,6 +173,7 @@ impl RosNode {
             env.range
         );
         Ok(RosNode {
+            context,
             node,
             namespace,
             name,
@@ -298,6 +301,12 @@ impl RosNode {
     }
 
     /// Arguments that were not ROS arguments, for the binary's own flags.
+    /// The node's DDS participant (cheap to clone): what it has discovered of the
+    /// graph, e.g. `discovered_topics_raw()`, without a second participant.
+    pub fn context(&self) -> &ros2_client::Context {
+        &self.context
+    }
+
     pub fn user_args(&self) -> &[String] {
         &self.args.user
     }

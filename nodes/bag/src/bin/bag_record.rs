@@ -154,9 +154,8 @@ fn main() -> anyhow::Result<()> {
         .iter()
         .map(|t| node.resolve_topic(t))
         .collect::<Result<_, _>>()?;
-    // The node's own participant is inside the runtime; a second one lists the graph.
-    let graph = auv_runtime::discovery::create_context(env)
-        .map_err(|e| anyhow::anyhow!("DDS discovery participant: {e:?}"))?;
+    // The node's own participant lists the graph.
+    let graph = node.context().clone();
 
     let writer = BagWriter::create(&output, options)
         .with_context(|| format!("creating bag {}", output.display()))?;
