@@ -4,7 +4,7 @@
 //! includes the encoding and the action mapping; onnxruntime's is inference alone.
 //!
 //! `launch_scripts/bench_policy.sh` (creates the venv), or
-//! `AUV_VENV=... cargo bench -p auv_policy --bench decide [-- --runs N]`.
+//! `AUV_VENV=... cargo bench -p auv_policy --bench decide [-- --runs N --rounds N]`.
 
 #[path = "../tests/models/mod.rs"]
 mod models;
@@ -38,8 +38,31 @@ fn time(runs: usize, mut f: impl FnMut()) -> Vec<f64> {
         .collect()
 }
 
+/// onnxruntime's (median, p90, Python call overhead) for `path`, us.
+fn ort_latency(path: &std::path::Path, runs: usize) -> (f64, f64, f64) {
+    let out = std::process::Command::new(venv_python())
+        .arg(repo_root().join("tests/python/bench_policy_ort.py"))
+        .arg(path)
+        .args(["--runs", &runs.to_string(), "--json"])
+        .output()
+        .expect("run bench_policy_ort.py");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let ort: serde_json::Value = serde_json::from_slice(&out.stdout).expect("ort JSON");
+    let field = |k: &str| ort[k].as_f64().unwrap_or(f64::NAN);
+    (
+        field("median_us"),
+        field("p90_us"),
+        field("call_overhead_us"),
+    )
+}
+
 fn main() {
     let mut runs = 1000;
+    let mut rounds = 3;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -50,11 +73,20 @@ fn main() {
                     .filter(|&n: &usize| n > 0)
                     .expect("--runs needs a positive integer")
             }
+            "--rounds" => {
+                rounds = args
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .filter(|&n: &usize| n > 0)
+                    .expect("--rounds needs a positive integer")
+            }
             "--bench" => {}
-            other => panic!("unknown argument {other} (expected --runs N)"),
+            other => panic!("unknown argument {other} (expected --runs N, --rounds N)"),
         }
     }
-    println!("Decision latency, one thread, {runs} runs (us): tract (ours) vs onnxruntime");
+    println!(
+        "Decision latency, one thread, best of {rounds} alternating rounds of {runs} runs (us): tract (ours) vs onnxruntime"
+    );
     println!(
         "{:<24} {:>9} {:>9} {:>10} {:>10} {:>9} {:>9} {:>8}",
         "model", "ours", "p90", "infer", "encode", "ort", "ort p90", "ort/ours"
@@ -73,7 +105,7 @@ fn main() {
             Sampler::new(Mode::Deterministic, 0),
         );
         let ranges = [2.0f32, 4.0, 10.0, 6.0, 8.0];
-        let ours = time(runs, || {
+        let mut step = || {
             let obs = if name.starts_with("obstacle") {
                 Observation::Obstacle {
                     ranges: &ranges,
@@ -84,7 +116,7 @@ fn main() {
                 Observation::Pipeline { image, motion }
             };
             std::hint::black_box(runner.step(obs).unwrap());
-        });
+        };
         let mut model = Model::load(&path).unwrap();
         let (sensor, motion_in) = (
             vec![0.1f32; model.meta().sensor_len()],
@@ -106,28 +138,27 @@ fn main() {
         } else {
             f64::NAN
         };
-        let out = std::process::Command::new(venv_python())
-            .arg(repo_root().join("tests/python/bench_policy_ort.py"))
-            .arg(&path)
-            .args(["--runs", &runs.to_string(), "--json"])
-            .output()
-            .expect("run bench_policy_ort.py");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let ort: serde_json::Value = serde_json::from_slice(&out.stdout).expect("ort JSON");
-        let (om, op) = (
-            ort["median_us"].as_f64().unwrap(),
-            ort["p90_us"].as_f64().unwrap(),
-        );
-        let m = median(ours.clone());
+        // Rounds alternate between the two runtimes; each side's best round counts,
+        // so a burst of load on this shared machine hits neither side alone.
+        let (mut best, mut best_ort) = ((f64::INFINITY, 0.0), (f64::INFINITY, 0.0, 0.0));
+        for _ in 0..rounds {
+            let ours = time(runs, &mut step);
+            let m = median(ours.clone());
+            if m < best.0 {
+                best = (m, p90(ours));
+            }
+            let ort = ort_latency(&path, runs);
+            if ort.0 < best_ort.0 {
+                best_ort = ort;
+            }
+        }
+        let ((m, p), (om, op, overhead)) = (best, best_ort);
+
         println!(
             "{:<24} {:>9.1} {:>9.1} {:>10.1} {:>10.1} {:>9.1} {:>9.1} {:>7.2}x",
             name,
             m,
-            p90(ours),
+            p,
             median(infer),
             encode,
             om,
@@ -137,7 +168,7 @@ fn main() {
         if name.starts_with("obstacle") {
             println!(
                 "  (onnxruntime's Python call overhead: {:.1} us, included in its times)",
-                ort["call_overhead_us"].as_f64().unwrap_or(f64::NAN)
+                overhead
             );
         }
     }
