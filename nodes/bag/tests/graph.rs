@@ -49,20 +49,6 @@ fn record(domain: u16, bag: &Path, extra: &[&str]) -> Guard {
     Guard::spawn("bag_record", &mut cmd)
 }
 
-fn odometry_in(bag: &Path) -> Vec<(u64, Odometry)> {
-    let mut out = Vec::new();
-    BagReader::open(bag)
-        .unwrap()
-        .read(|m| {
-            if m.topic() == ODOM {
-                out.push((m.log_time_ns, auv_msgs::decode::<Odometry>(m.data).unwrap()));
-            }
-            ControlFlow::Continue(())
-        })
-        .unwrap();
-    out
-}
-
 #[test]
 fn record_check_and_replay_into_a_fresh_graph() {
     require_private_netns();
@@ -92,7 +78,7 @@ fn record_check_and_replay_into_a_fresh_graph() {
     );
     let check = check_bag(&BagReader::open(&bag).unwrap()).unwrap();
     assert!(check.is_clean(), "{check:?}");
-    let recorded = odometry_in(&bag);
+    let recorded = messages_in::<Odometry>(&bag, ODOM);
     assert!(
         recorded.len() >= 20,
         "only {} odometry messages",
@@ -189,7 +175,7 @@ fn a_killed_recorder_leaves_a_recoverable_bag() {
         "recovered only {} messages",
         report.messages
     );
-    let recovered = odometry_in(&bag);
+    let recovered = messages_in::<Odometry>(&bag, ODOM);
     for pair in recovered.windows(2) {
         assert!(pair[0].1.header.stamp <= pair[1].1.header.stamp, "in order");
     }
