@@ -17,6 +17,7 @@ pub mod rosgraph_msgs;
 pub mod schema;
 pub mod sensor_msgs;
 pub mod setpoints;
+pub mod stamped;
 pub mod std_msgs;
 pub mod std_srvs;
 pub mod tf2_msgs;
@@ -26,6 +27,7 @@ pub mod auv;
 
 pub use cdr::{CdrError, decode, encode};
 pub use schema::SchemaError;
+pub use stamped::Stamped;
 pub use type_name::TypeName;
 
 use serde::{Serialize, de::DeserializeOwned};

@@ -93,8 +93,7 @@ fn fold(line: &Line, width: usize, height: usize, bin_width: f64, bins: usize) -
 
 /// Moves a heading by multiples of pi to within pi/2 of `centre` (flipping the
 /// offset with the normal each time).
-fn unwrap_near(f: &Folded, centre: f64) -> (f64, f64) {
-    let (mut heading, mut offset) = (f.heading, f.offset);
+fn unwrap_near(mut heading: f64, mut offset: f64, centre: f64) -> (f64, f64) {
     while heading - centre >= FRAC_PI_2 {
         heading -= PI;
         offset = -offset;
@@ -147,7 +146,7 @@ pub fn centre_line(
     let family: Vec<(f64, f64)> = folded
         .iter()
         .filter(|f| in_window.contains(&f.bin))
-        .map(|f| unwrap_near(f, centre))
+        .map(|f| unwrap_near(f.heading, f.offset, centre))
         .collect();
     // The nearest and farthest lines, and the bisector between them: the points
     // equidistant from both satisfy (n_a + n_b) . p = o_a + o_b.
@@ -162,14 +161,7 @@ pub fn centre_line(
         .expect("the modal window has a line");
     let (nx, ny) = (near.0.cos() + far.0.cos(), near.0.sin() + far.0.sin());
     let norm = nx.hypot(ny);
-    let (heading, offset) = unwrap_near(
-        &Folded {
-            heading: ny.atan2(nx),
-            offset: (near.1 + far.1) / norm,
-            bin: 0,
-        },
-        0.0,
-    );
+    let (heading, offset) = unwrap_near(ny.atan2(nx), (near.1 + far.1) / norm, 0.0);
     // Pixel-corner Hough form: the centre is at (w/2, h/2) there.
     let (theta, normal_sign) = if heading < 0.0 {
         (heading + PI, -1.0)

@@ -56,6 +56,26 @@ pub enum Obstacle {
 }
 
 impl Obstacle {
+    /// A circle of radius `r` m centred on (`x`, `y`) m.
+    pub fn circle(x: f64, y: f64, r: f64) -> Obstacle {
+        Obstacle::Circle {
+            center_m: [x, y],
+            radius_m: r,
+        }
+    }
+
+    /// A segment from `a` to `b`, m.
+    pub fn segment(a: [f64; 2], b: [f64; 2]) -> Obstacle {
+        Obstacle::Segment { a_m: a, b_m: b }
+    }
+
+    /// A polygon through `points`, m.
+    pub fn polygon(points: &[[f64; 2]]) -> Obstacle {
+        Obstacle::Polygon {
+            points_m: points.to_vec(),
+        }
+    }
+
     /// Checks the shape is well formed, so distance and intersection tests are meaningful.
     pub fn validate(&self) -> Result<(), GeometryError> {
         match self {
@@ -647,12 +667,44 @@ fn auto_cell_size(obstacles: &[Obstacle]) -> f64 {
     }
 }
 
+/// A seeded clutter of `n` obstacles in a `side_m` square, m: circles, star-shaped
+/// (generally concave) polygons and long segments, for tests and benchmarks of
+/// anything that works on obstacle fields (the same seed gives the same field).
+pub fn random_obstacles(rng: &mut impl rand::Rng, n: usize, side_m: f64) -> Vec<Obstacle> {
+    use rand::RngExt;
+    use std::f64::consts::TAU;
+    (0..n)
+        .map(|_| {
+            let c = [rng.random_range(0.0..side_m), rng.random_range(0.0..side_m)];
+            match rng.random_range(0..3) {
+                0 => Obstacle::circle(c[0], c[1], rng.random_range(0.2..4.0)),
+                1 => {
+                    let r = rng.random_range(0.5..6.0);
+                    let k = rng.random_range(3..10usize);
+                    let points_m = (0..k)
+                        .map(|j| {
+                            let a = TAU * (j as f64 + 0.8 * rng.random::<f64>()) / k as f64;
+                            let rr = r * rng.random_range(0.3..1.0);
+                            [c[0] + rr * a.cos(), c[1] + rr * a.sin()]
+                        })
+                        .collect();
+                    Obstacle::Polygon { points_m }
+                }
+                _ => {
+                    let (len, a) = (rng.random_range(0.5..30.0), rng.random_range(0.0..TAU));
+                    Obstacle::segment(c, [c[0] + len * a.cos(), c[1] + len * a.sin()])
+                }
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
     use rand_pcg::Pcg64Mcg;
-    use std::f64::consts::{FRAC_PI_2, PI, TAU};
+    use std::f64::consts::{FRAC_PI_2, PI};
 
     const EPS: f64 = 1e-6;
 
@@ -661,39 +713,22 @@ mod tests {
         Footprint::new([0.0, 0.0], 0.0, 2.0, 1.0)
     }
 
-    fn circle(x: f64, y: f64, r: f64) -> Obstacle {
-        Obstacle::Circle {
-            center_m: [x, y],
-            radius_m: r,
-        }
-    }
-
-    fn seg(a: [f64; 2], b: [f64; 2]) -> Obstacle {
-        Obstacle::Segment { a_m: a, b_m: b }
-    }
-
-    fn poly(points: &[[f64; 2]]) -> Obstacle {
-        Obstacle::Polygon {
-            points_m: points.to_vec(),
-        }
-    }
-
     fn translated(o: &Obstacle, dx: f64, dy: f64) -> Obstacle {
         let t = |p: &[f64; 2]| [p[0] + dx, p[1] + dy];
         match o {
             Obstacle::Circle { center_m, radius_m } => {
-                circle(center_m[0] + dx, center_m[1] + dy, *radius_m)
+                Obstacle::circle(center_m[0] + dx, center_m[1] + dy, *radius_m)
             }
             Obstacle::Polygon { points_m } => Obstacle::Polygon {
                 points_m: points_m.iter().map(t).collect(),
             },
-            Obstacle::Segment { a_m, b_m } => seg(t(a_m), t(b_m)),
+            Obstacle::Segment { a_m, b_m } => Obstacle::segment(t(a_m), t(b_m)),
         }
     }
 
     /// A U shape opening upward; its notch is x in (1, 3), y in (1, 4).
     fn u_shape() -> Obstacle {
-        poly(&[
+        Obstacle::polygon(&[
             [0.0, 0.0],
             [4.0, 0.0],
             [4.0, 4.0],
@@ -708,58 +743,73 @@ mod tests {
     #[test]
     fn rect_vs_circle() {
         let r = rect();
-        assert!(r.intersects(&circle(3.0, 0.0, 1.0)), "touching the side");
-        assert!(!r.intersects(&circle(3.0 + EPS, 0.0, 1.0)));
-        assert!(r.intersects(&circle(0.0, 2.0, 1.0)), "touching the top");
-        assert!(!r.intersects(&circle(0.0, 2.0 + EPS, 1.0)));
-        // Corner: (2.75, 2) is exactly 1.25 from the corner (2, 1), in binary too.
-        assert!(r.intersects(&circle(2.75, 2.0, 1.25)));
-        assert!(!r.intersects(&circle(2.75, 2.0, 1.25 - EPS)));
         assert!(
-            r.intersects(&circle(0.5, 0.2, 0.1)),
+            r.intersects(&Obstacle::circle(3.0, 0.0, 1.0)),
+            "touching the side"
+        );
+        assert!(!r.intersects(&Obstacle::circle(3.0 + EPS, 0.0, 1.0)));
+        assert!(
+            r.intersects(&Obstacle::circle(0.0, 2.0, 1.0)),
+            "touching the top"
+        );
+        assert!(!r.intersects(&Obstacle::circle(0.0, 2.0 + EPS, 1.0)));
+        // Corner: (2.75, 2) is exactly 1.25 from the corner (2, 1), in binary too.
+        assert!(r.intersects(&Obstacle::circle(2.75, 2.0, 1.25)));
+        assert!(!r.intersects(&Obstacle::circle(2.75, 2.0, 1.25 - EPS)));
+        assert!(
+            r.intersects(&Obstacle::circle(0.5, 0.2, 0.1)),
             "circle inside rectangle"
         );
         assert!(
-            r.intersects(&circle(0.0, 0.0, 50.0)),
+            r.intersects(&Obstacle::circle(0.0, 0.0, 50.0)),
             "rectangle inside circle"
         );
         // Rotated 90 degrees: now 2 wide, 4 tall.
         let r90 = Footprint::new([0.0, 0.0], FRAC_PI_2, 2.0, 1.0);
-        assert!(r90.intersects(&circle(0.0, 2.5, 0.5 + EPS)));
-        assert!(!r90.intersects(&circle(2.0 + EPS, 0.0, 1.0)));
-        assert!(!r90.intersects(&circle(1.5 + EPS, 0.0, 0.5)));
+        assert!(r90.intersects(&Obstacle::circle(0.0, 2.5, 0.5 + EPS)));
+        assert!(!r90.intersects(&Obstacle::circle(2.0 + EPS, 0.0, 1.0)));
+        assert!(!r90.intersects(&Obstacle::circle(1.5 + EPS, 0.0, 0.5)));
     }
 
     #[test]
     fn rect_vs_segment() {
         let r = rect();
         assert!(
-            r.intersects(&seg([2.0, -5.0], [2.0, 5.0])),
+            r.intersects(&Obstacle::segment([2.0, -5.0], [2.0, 5.0])),
             "touching the side"
         );
-        assert!(!r.intersects(&seg([2.0 + EPS, -5.0], [2.0 + EPS, 5.0])));
+        assert!(!r.intersects(&Obstacle::segment([2.0 + EPS, -5.0], [2.0 + EPS, 5.0])));
         assert!(
-            r.intersects(&seg([-5.0, 0.5], [5.0, 0.5])),
+            r.intersects(&Obstacle::segment([-5.0, 0.5], [5.0, 0.5])),
             "crossing through"
         );
-        assert!(r.intersects(&seg([-0.5, 0.0], [0.5, 0.0])), "wholly inside");
+        assert!(
+            r.intersects(&Obstacle::segment([-0.5, 0.0], [0.5, 0.0])),
+            "wholly inside"
+        );
         // Diagonal line x + y = 3 touches the corner (2, 1).
-        assert!(r.intersects(&seg([0.0, 3.0], [3.0, 0.0])));
-        assert!(!r.intersects(&seg([0.0, 3.0 + EPS], [3.0 + EPS, 0.0])));
+        assert!(r.intersects(&Obstacle::segment([0.0, 3.0], [3.0, 0.0])));
+        assert!(!r.intersects(&Obstacle::segment([0.0, 3.0 + EPS], [3.0 + EPS, 0.0])));
         // Its line would hit the rectangle, but the segment stops short.
-        assert!(!r.intersects(&seg([3.0, 0.0], [2.0 + EPS, 0.0])));
-        assert!(r.intersects(&seg([3.0, 0.0], [2.0, 0.0])));
+        assert!(!r.intersects(&Obstacle::segment([3.0, 0.0], [2.0 + EPS, 0.0])));
+        assert!(r.intersects(&Obstacle::segment([3.0, 0.0], [2.0, 0.0])));
         let r45 = Footprint::new([10.0, 10.0], PI / 4.0, 2.0, 1.0);
-        assert!(r45.intersects(&seg([10.0, 0.0], [10.0, 20.0])));
+        assert!(r45.intersects(&Obstacle::segment([10.0, 0.0], [10.0, 20.0])));
         let reach = 3.0 / 2f64.sqrt(); // x extent of the rotated corner
-        assert!(!r45.intersects(&seg([10.0 + reach + EPS, 0.0], [10.0 + reach + EPS, 20.0])));
-        assert!(r45.intersects(&seg([10.0 + reach - EPS, 0.0], [10.0 + reach - EPS, 20.0])));
+        assert!(!r45.intersects(&Obstacle::segment(
+            [10.0 + reach + EPS, 0.0],
+            [10.0 + reach + EPS, 20.0]
+        )));
+        assert!(r45.intersects(&Obstacle::segment(
+            [10.0 + reach - EPS, 0.0],
+            [10.0 + reach - EPS, 20.0]
+        )));
     }
 
     #[test]
     fn rect_vs_polygon() {
         let r = rect();
-        let sq = poly(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
+        let sq = Obstacle::polygon(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
         assert!(
             r.intersects(&translated(&sq, 2.0, 0.0)),
             "touching the side"
@@ -771,7 +821,7 @@ mod tests {
             r.intersects(&translated(&sq, -0.5, -0.5)),
             "polygon inside rectangle"
         );
-        let big = poly(&[[-10.0, -10.0], [-10.0, 10.0], [10.0, 10.0], [10.0, -10.0]]);
+        let big = Obstacle::polygon(&[[-10.0, -10.0], [-10.0, 10.0], [10.0, 10.0], [10.0, -10.0]]);
         assert!(r.intersects(&big), "rectangle inside polygon (clockwise)");
     }
 
@@ -797,8 +847,8 @@ mod tests {
     fn bad_footprint_does_not_panic() {
         let odd = Footprint::new([0.0, 0.0], f64::NAN, -1.0, f64::NAN);
         for o in [
-            circle(0.0, 0.0, 1.0),
-            seg([0.0, 0.0], [1.0, 0.0]),
+            Obstacle::circle(0.0, 0.0, 1.0),
+            Obstacle::segment([0.0, 0.0], [1.0, 0.0]),
             u_shape(),
         ] {
             let _ = odd.intersects(&o);
@@ -810,9 +860,9 @@ mod tests {
 
     #[test]
     fn distances() {
-        assert_eq!(distance(&circle(0.0, 0.0, 1.0), [3.0, 4.0]), 4.0);
-        assert_eq!(distance(&circle(0.0, 0.0, 1.0), [0.5, 0.0]), 0.0);
-        let s = seg([0.0, 0.0], [4.0, 0.0]);
+        assert_eq!(distance(&Obstacle::circle(0.0, 0.0, 1.0), [3.0, 4.0]), 4.0);
+        assert_eq!(distance(&Obstacle::circle(0.0, 0.0, 1.0), [0.5, 0.0]), 0.0);
+        let s = Obstacle::segment([0.0, 0.0], [4.0, 0.0]);
         assert_eq!(distance(&s, [2.0, 3.0]), 3.0);
         assert_eq!(distance(&s, [7.0, 4.0]), 5.0);
         let u = u_shape();
@@ -824,52 +874,52 @@ mod tests {
 
     #[test]
     fn validation_errors() {
-        assert!(circle(0.0, 0.0, 1.0).validate().is_ok());
+        assert!(Obstacle::circle(0.0, 0.0, 1.0).validate().is_ok());
         assert_eq!(
-            circle(0.0, 0.0, -1.0).validate(),
+            Obstacle::circle(0.0, 0.0, -1.0).validate(),
             Err(GeometryError::BadRadius(-1.0))
         );
         assert!(matches!(
-            circle(0.0, 0.0, f64::NAN).validate(),
+            Obstacle::circle(0.0, 0.0, f64::NAN).validate(),
             Err(GeometryError::BadRadius(_))
         ));
         assert!(matches!(
-            circle(f64::NAN, 0.0, 1.0).validate(),
+            Obstacle::circle(f64::NAN, 0.0, 1.0).validate(),
             Err(GeometryError::NonFinite(_))
         ));
         assert_eq!(
-            poly(&[[0.0, 0.0], [1.0, 0.0]]).validate(),
+            Obstacle::polygon(&[[0.0, 0.0], [1.0, 0.0]]).validate(),
             Err(GeometryError::TooFewPoints(2))
         );
         assert_eq!(
-            poly(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]).validate(),
+            Obstacle::polygon(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]).validate(),
             Err(GeometryError::ZeroArea)
         );
         assert!(matches!(
-            poly(&[[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]]).validate(),
+            Obstacle::polygon(&[[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]]).validate(),
             Err(GeometryError::RepeatedPoint(1, 2))
         ));
-        let bowtie = poly(&[[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 1.0]]);
+        let bowtie = Obstacle::polygon(&[[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 1.0]]);
         assert!(matches!(
             bowtie.validate(),
             Err(GeometryError::SelfIntersecting(_, _))
         ));
         // A spike that folds back along its own edge.
-        let fold = poly(&[[0.0, 0.0], [2.0, 0.0], [1.0, 0.0], [1.0, 1.0]]);
+        let fold = Obstacle::polygon(&[[0.0, 0.0], [2.0, 0.0], [1.0, 0.0], [1.0, 1.0]]);
         assert!(matches!(
             fold.validate(),
             Err(GeometryError::SelfIntersecting(_, _))
         ));
         assert!(u_shape().validate().is_ok());
         assert_eq!(
-            seg([1.0, 1.0], [1.0, 1.0]).validate(),
+            Obstacle::segment([1.0, 1.0], [1.0, 1.0]).validate(),
             Err(GeometryError::DegenerateSegment)
         );
         assert!(matches!(
-            seg([1.0, f64::INFINITY], [1.0, 1.0]).validate(),
+            Obstacle::segment([1.0, f64::INFINITY], [1.0, 1.0]).validate(),
             Err(GeometryError::NonFinite(_))
         ));
-        let err = ObstacleIndex::new(vec![circle(0.0, 0.0, 1.0), bowtie]).unwrap_err();
+        let err = ObstacleIndex::new(vec![Obstacle::circle(0.0, 0.0, 1.0), bowtie]).unwrap_err();
         assert!(matches!(
             err,
             GeometryError::InvalidObstacle { index: 1, .. }
@@ -880,7 +930,7 @@ mod tests {
             Err(GeometryError::BadCellSize(_))
         ));
         assert!(matches!(
-            ObstacleIndex::with_cell_size(vec![circle(0.0, 0.0, 1e4)], 1e-3),
+            ObstacleIndex::with_cell_size(vec![Obstacle::circle(0.0, 0.0, 1e4)], 1e-3),
             Err(GeometryError::GridTooLarge(_))
         ));
     }
@@ -891,46 +941,14 @@ mod tests {
                     - {type: polygon, points_m: [[0, 0], [1, 0], [0, 1]]}\n\
                     - {type: segment, a_m: [0, 0], b_m: [3.5, 0]}\n";
         let obs: Vec<Obstacle> = serde_yaml_ng::from_str(yaml).unwrap();
-        assert_eq!(obs[0], circle(1.0, 2.0, 0.5));
-        assert_eq!(obs[2], seg([0.0, 0.0], [3.5, 0.0]));
+        assert_eq!(obs[0], Obstacle::circle(1.0, 2.0, 0.5));
+        assert_eq!(obs[2], Obstacle::segment([0.0, 0.0], [3.5, 0.0]));
         let back: Vec<Obstacle> =
             serde_yaml_ng::from_str(&serde_yaml_ng::to_string(&obs).unwrap()).unwrap();
         assert_eq!(back, obs);
         let unknown = "{type: circle, center_m: [1, 2], radius_m: 0.5, colour: red}";
         assert!(serde_yaml_ng::from_str::<Obstacle>(unknown).is_err());
         assert!(serde_yaml_ng::from_str::<Obstacle>("{type: blob, center_m: [1, 2]}").is_err());
-    }
-
-    /// Star-shaped polygon: concave in general, simple by construction.
-    fn random_star(rng: &mut Pcg64Mcg, c: [f64; 2], r: f64) -> Obstacle {
-        let n = rng.random_range(3..10usize);
-        let points_m = (0..n)
-            .map(|k| {
-                let a = TAU * (k as f64 + 0.8 * rng.random::<f64>()) / n as f64;
-                let rr = r * rng.random_range(0.3..1.0);
-                [c[0] + rr * a.cos(), c[1] + rr * a.sin()]
-            })
-            .collect();
-        Obstacle::Polygon { points_m }
-    }
-
-    fn random_obstacles(rng: &mut Pcg64Mcg, n: usize, side_m: f64) -> Vec<Obstacle> {
-        (0..n)
-            .map(|_| {
-                let c = [rng.random_range(0.0..side_m), rng.random_range(0.0..side_m)];
-                match rng.random_range(0..3) {
-                    0 => circle(c[0], c[1], rng.random_range(0.2..4.0)),
-                    1 => {
-                        let r = rng.random_range(0.5..6.0);
-                        random_star(rng, c, r)
-                    }
-                    _ => {
-                        let (len, a) = (rng.random_range(0.5..30.0), rng.random_range(0.0..TAU));
-                        seg(c, [c[0] + len * a.cos(), c[1] + len * a.sin()])
-                    }
-                }
-            })
-            .collect()
     }
 
     fn random_footprint(rng: &mut Pcg64Mcg, lo: f64, hi: f64) -> Footprint {

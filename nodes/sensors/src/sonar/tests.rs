@@ -2,28 +2,11 @@
 
 use super::cast::{Ray, Recent, obstacle_hit};
 use super::*;
-use auv_sim::geometry::Obstacle;
+use auv_sim::geometry::{Obstacle, random_obstacles};
 use rand::RngExt;
-use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::f64::consts::{FRAC_PI_2, PI};
 
 const TOL: f64 = 1e-9;
-
-fn circle(x: f64, y: f64, r: f64) -> Obstacle {
-    Obstacle::Circle {
-        center_m: [x, y],
-        radius_m: r,
-    }
-}
-
-fn seg(a: [f64; 2], b: [f64; 2]) -> Obstacle {
-    Obstacle::Segment { a_m: a, b_m: b }
-}
-
-fn poly(points: &[[f64; 2]]) -> Obstacle {
-    Obstacle::Polygon {
-        points_m: points.to_vec(),
-    }
-}
 
 fn index(obstacles: Vec<Obstacle>) -> ObstacleIndex {
     ObstacleIndex::new(obstacles).unwrap()
@@ -84,7 +67,7 @@ fn brute_scan(sonar: &Sonar, obstacles: &[Obstacle], x: f64, y: f64, yaw: f64) -
 #[test]
 fn circle_ranges_with_mount_offset_and_yaw() {
     // Rock of radius 1 at (5, 0); the vehicle at the origin heading east.
-    let world = index(vec![circle(5.0, 0.0, 1.0)]);
+    let world = index(vec![Obstacle::circle(5.0, 0.0, 1.0)]);
     let sonar = Sonar::new(pencil(&[0.0])).unwrap();
     assert_close(&scan(&sonar, &world, 0.0, 0.0, 0.0), &[4.0]);
     // Mounted 0.5 m forward: 0.5 m nearer.
@@ -138,7 +121,7 @@ fn circle_ranges_with_mount_offset_and_yaw() {
 fn five_beams_to_a_wall() {
     // A wall along x = 4 from y = -20 to 20; the vehicle at the origin heading east,
     // the sonar 1 m forward: beams at angle a read 3 / cos a.
-    let world = index(vec![seg([4.0, -20.0], [4.0, 20.0])]);
+    let world = index(vec![Obstacle::segment([4.0, -20.0], [4.0, 20.0])]);
     let sonar = Sonar::new(SonarConfig {
         position_m: [1.0, 0.0, 0.0],
         ..pencil(&[-60.0, -30.0, 0.0, 30.0, 60.0])
@@ -150,7 +133,7 @@ fn five_beams_to_a_wall() {
         .collect();
     assert_close(&scan(&sonar, &world, 0.0, 0.0, 0.0), &want);
     // Rotated world: the wall along y = 4, the vehicle heading north.
-    let world = index(vec![seg([-20.0, 4.0], [20.0, 4.0])]);
+    let world = index(vec![Obstacle::segment([-20.0, 4.0], [20.0, 4.0])]);
     assert_close(&scan(&sonar, &world, 0.0, 0.0, FRAC_PI_2), &want);
     // Mount yawed 30 deg to starboard: beam a now reads 3 / cos(a - 30).
     let yawed = Sonar::new(SonarConfig {
@@ -176,11 +159,11 @@ fn five_beams_to_a_wall() {
 #[test]
 fn segment_ends_and_collinear() {
     let sonar = Sonar::new(pencil(&[0.0])).unwrap();
-    let world = index(vec![seg([3.0, -1.0], [3.0, 1.0])]);
+    let world = index(vec![Obstacle::segment([3.0, -1.0], [3.0, 1.0])]);
     assert_close(&scan(&sonar, &world, 0.0, 1.0, 0.0), &[3.0]); // touches the end
     assert_close(&scan(&sonar, &world, 0.0, 1.0 + 1e-6, 0.0), &[10.0]);
     // A wall seen edge-on reads its nearer end.
-    let world = index(vec![seg([6.0, 0.0], [2.5, 0.0])]);
+    let world = index(vec![Obstacle::segment([6.0, 0.0], [2.5, 0.0])]);
     assert_close(&scan(&sonar, &world, 0.0, 0.0, 0.0), &[2.5]);
     // Heading away from it: nothing.
     assert_close(&scan(&sonar, &world, 0.0, 0.0, PI), &[10.0]);
@@ -188,7 +171,7 @@ fn segment_ends_and_collinear() {
 
 /// A U shape opening up (+y); its notch is x in (1, 3), y in (1, 4).
 fn u_shape() -> Obstacle {
-    poly(&[
+    Obstacle::polygon(&[
         [0.0, 0.0],
         [4.0, 0.0],
         [4.0, 4.0],
@@ -203,7 +186,7 @@ fn u_shape() -> Obstacle {
 #[test]
 fn convex_polygon() {
     // A diamond |x - 6| + |y| <= 1, clockwise winding.
-    let world = index(vec![poly(&[
+    let world = index(vec![Obstacle::polygon(&[
         [5.0, 0.0],
         [6.0, 1.0],
         [7.0, 0.0],
@@ -261,18 +244,18 @@ fn concave_polygon() {
 
 #[test]
 fn inside_a_circle_reads_min_range() {
-    let world = index(vec![circle(0.0, 0.0, 2.0)]);
+    let world = index(vec![Obstacle::circle(0.0, 0.0, 2.0)]);
     let sonar = Sonar::new(SonarConfig::default()).unwrap();
     assert_close(&scan(&sonar, &world, 0.3, 0.2, 1.0), &[0.1; 5]);
 }
 
 #[test]
 fn beyond_range_and_empty_world() {
-    let world = index(vec![circle(20.0, 0.0, 1.0)]);
+    let world = index(vec![Obstacle::circle(20.0, 0.0, 1.0)]);
     let sonar = Sonar::new(SonarConfig::default()).unwrap();
     assert_close(&scan(&sonar, &world, 0.0, 0.0, 0.0), &[10.0; 5]);
     // Just inside max range: 9.5 m to the rock surface.
-    let near = index(vec![circle(10.5, 0.0, 1.0)]);
+    let near = index(vec![Obstacle::circle(10.5, 0.0, 1.0)]);
     let r = scan(&sonar, &near, 0.0, 0.0, 0.0);
     assert!(
         (r[2] - 9.5).abs() < TOL && r[0] == 10.0 && r[4] == 10.0,
@@ -303,7 +286,10 @@ fn beyond_range_and_empty_world() {
 #[test]
 fn ray_starting_outside_the_grid() {
     // Grid spans only the obstacles; the sensor sits well outside it.
-    let world = index(vec![circle(5.0, 5.0, 1.0), seg([8.0, 2.0], [8.0, 8.0])]);
+    let world = index(vec![
+        Obstacle::circle(5.0, 5.0, 1.0),
+        Obstacle::segment([8.0, 2.0], [8.0, 8.0]),
+    ]);
     let b = world.bounds();
     assert!(!b.contains([0.0, 5.0]));
     let sonar = Sonar::new(pencil(&[-10.0, 0.0, 10.0])).unwrap();
@@ -327,7 +313,7 @@ fn beam_cone_takes_the_nearest_ray() {
     // A small rock just off the beam axis: only the cone's edge ray sees it.
     // 3 deg cone, 3 rays at -1.5, 0, +1.5 deg. Rock centred 5 m out, 1.5 deg to port.
     let a = 1.5f64.to_radians();
-    let world = index(vec![circle(5.0 * a.cos(), 5.0 * a.sin(), 0.05)]);
+    let world = index(vec![Obstacle::circle(5.0 * a.cos(), 5.0 * a.sin(), 0.05)]);
     let pencil1 = Sonar::new(pencil(&[0.0])).unwrap();
     assert_close(&scan(&pencil1, &world, 0.0, 0.0, 0.0), &[10.0]);
     let cone = Sonar::new(SonarConfig {
@@ -339,43 +325,11 @@ fn beam_cone_takes_the_nearest_ray() {
     assert_close(&scan(&cone, &world, 0.0, 0.0, 0.0), &[4.95]);
     // Two walls: the centre ray would see the far one, the edge ray the near one.
     let world = index(vec![
-        seg([8.0, -1.0], [8.0, 1.0]),
-        seg([6.0, 0.05], [6.0, 1.0]),
+        Obstacle::segment([8.0, -1.0], [8.0, 1.0]),
+        Obstacle::segment([6.0, 0.05], [6.0, 1.0]),
     ]);
     assert_close(&scan(&pencil1, &world, 0.0, 0.0, 0.0), &[8.0]);
     assert_close(&scan(&cone, &world, 0.0, 0.0, 0.0), &[6.0 / a.cos()]);
-}
-
-/// Star-shaped polygon: concave in general, simple by construction.
-fn random_star(rng: &mut Pcg64Mcg, c: [f64; 2], r: f64) -> Obstacle {
-    let n = rng.random_range(3..10usize);
-    let points_m = (0..n)
-        .map(|k| {
-            let a = TAU * (k as f64 + 0.8 * rng.random::<f64>()) / n as f64;
-            let rr = r * rng.random_range(0.3..1.0);
-            [c[0] + rr * a.cos(), c[1] + rr * a.sin()]
-        })
-        .collect();
-    Obstacle::Polygon { points_m }
-}
-
-fn random_obstacles(rng: &mut Pcg64Mcg, n: usize, side_m: f64) -> Vec<Obstacle> {
-    (0..n)
-        .map(|_| {
-            let c = [rng.random_range(0.0..side_m), rng.random_range(0.0..side_m)];
-            match rng.random_range(0..3) {
-                0 => circle(c[0], c[1], rng.random_range(0.2..4.0)),
-                1 => {
-                    let r = rng.random_range(0.5..6.0);
-                    random_star(rng, c, r)
-                }
-                _ => {
-                    let (len, a) = (rng.random_range(0.5..30.0), rng.random_range(0.0..TAU));
-                    seg(c, [c[0] + len * a.cos(), c[1] + len * a.sin()])
-                }
-            }
-        })
-        .collect()
 }
 
 #[test]

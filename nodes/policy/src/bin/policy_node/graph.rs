@@ -5,7 +5,6 @@
 //! `rate_hz`) or a step fails, it commands zero thrust and says why, and says so
 //! again when control resumes.
 
-use crate::inputs::Latest;
 use crate::reload::Reloader;
 use anyhow::{Context, Result, bail};
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
@@ -17,7 +16,7 @@ use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
 use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler, Task};
 use auv_runtime::{
-    NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Throttle, held_back, qos,
+    Latest, NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Throttle, held_back, qos,
 };
 use std::path::PathBuf;
 use std::time::Duration;
@@ -213,7 +212,7 @@ impl Control {
             let received = match self.primary.next(self.period).await {
                 Ok(r) => r,
                 Err(e) => {
-                    self.bad(&e.to_string());
+                    self.bad(&e);
                     continue;
                 }
             };
@@ -304,7 +303,7 @@ impl Control {
         }
     }
 
-    fn bad(&mut self, error: &str) {
+    fn bad(&mut self, error: &dyn std::fmt::Display) {
         if let Some(n) = self.bad_message.hit() {
             log::warn!("{error}; message skipped{}", held_back(n));
         }
@@ -333,7 +332,7 @@ impl Control {
                     _ => {}
                 },
                 Ok(None) => return,
-                Err(e) => self.bad(&e.to_string()),
+                Err(e) => self.bad(&e),
             }
         }
     }

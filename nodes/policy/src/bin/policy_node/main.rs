@@ -3,7 +3,6 @@
 //! thrust when an input goes stale and hot reload of the model file.
 
 mod graph;
-mod inputs;
 mod reload;
 
 fn main() -> anyhow::Result<()> {

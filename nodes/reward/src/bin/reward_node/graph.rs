@@ -15,7 +15,7 @@ use auv_reward::reward::obstacle::{ObstacleStep, obstacle_reward};
 use auv_reward::reward::pipeline::PipelineReward;
 use auv_reward::{Extraction, Extractor, RewardConfig, overlay};
 use auv_runtime::{
-    NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Throttle, held_back, qos,
+    Latest, NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Throttle, held_back, qos,
 };
 use std::time::Duration;
 
@@ -81,10 +81,10 @@ pub fn run() -> Result<()> {
     }
     let common = Common {
         twist: TwistSource {
-            sub: node.subscriber("dvl/twist", qos::reliable(10))?,
-            latest: None,
+            latest: Latest::new(node.subscriber("dvl/twist", qos::reliable(10))?),
             timeout_ns: (node.param_f64("twist_timeout_s")? * 1e9) as i64,
             stale: Throttle::new(WARN_PERIOD),
+            bad: Throttle::new(WARN_PERIOD),
         },
         events: node.subscriber("episode/events", qos::reliable(100))?,
         rewards: node.publisher("reward", qos::reliable(10))?,
@@ -144,10 +144,10 @@ impl Common {
 
 /// The body velocities of dvl/twist, matched to sensor stamps.
 struct TwistSource {
-    sub: Subscriber<TwistStamped>,
-    latest: Option<TwistStamped>,
+    latest: Latest<TwistStamped>,
     timeout_ns: i64,
     stale: Throttle,
+    bad: Throttle,
 }
 
 /// Surge and sway, m/s; yaw rate, rad/s.
@@ -155,45 +155,34 @@ type Velocities = (f64, f64, f64);
 
 impl TwistSource {
     /// The velocities at `stamp`: waits briefly for a twist at least that recent,
-    /// then takes the latest if it is within the timeout of the stamp.
+    /// then takes the newest if it is within the timeout of the stamp.
     async fn at(&mut self, stamp: Time) -> Option<Velocities> {
-        let target = stamp.to_nanos();
-        loop {
-            while let Ok(Some(t)) = self.sub.try_recv() {
-                self.latest = Some(t);
-            }
-            if self
-                .latest
-                .as_ref()
-                .is_some_and(|t| t.header.stamp.to_nanos() >= target)
-            {
-                break;
-            }
-            match self.sub.recv_timeout(TWIST_WAIT).await {
-                Ok(Some(t)) => self.latest = Some(t),
-                Ok(None) | Err(_) => break,
+        for e in self.latest.reach(stamp, TWIST_WAIT).await {
+            if let Some(n) = self.bad.hit() {
+                log::warn!("{e}; message skipped{}", held_back(n));
             }
         }
+        let target = stamp.to_nanos();
         let fresh = self
             .latest
-            .as_ref()
+            .newest()
             .filter(|t| (t.header.stamp.to_nanos() - target).abs() <= self.timeout_ns);
         match fresh {
             Some(t) => {
                 if self.stale.clear() {
-                    log::info!("{}: fresh again", self.sub.topic());
+                    log::info!("{}: fresh again", self.latest.topic());
                 }
                 let (lin, ang) = (&t.twist.linear, &t.twist.angular);
                 Some((lin.x, lin.y, ang.z))
             }
             None => {
                 if let Some(n) = self.stale.hit() {
-                    let last = self.latest.as_ref().map_or("none yet".to_owned(), |t| {
+                    let last = self.latest.newest().map_or("none yet".to_owned(), |t| {
                         format!("last at {:?}", t.header.stamp)
                     });
                     log::warn!(
                         "{}: no twist within {} ms of stamp {stamp:?} ({last}); no reward{}",
-                        self.sub.topic(),
+                        self.latest.topic(),
                         self.timeout_ns / 1_000_000,
                         held_back(n)
                     );
@@ -254,15 +243,14 @@ impl Pipeline {
                     self.episode_id = e.episode_id;
                 }
             }
-            let topic = self.images.topic().to_owned();
             let view = match ImageView::of(&image) {
                 Ok(v) => v,
                 Err(e) => {
-                    self.common.reject(&topic, &e);
+                    self.common.reject(self.images.topic(), &e);
                     continue;
                 }
             };
-            self.common.accept(&topic);
+            self.common.accept(self.images.topic());
             self.extractor.extract(&view, &mut out);
             let c = &out.centre;
             self.lines.publish(CenterLine {
@@ -386,15 +374,14 @@ impl Obstacle {
                 waypoint_reached,
                 hull_collision,
             };
-            let topic = self.scans.topic().to_owned();
             match obstacle_reward(&self.params, &step) {
                 Ok(terms) => {
-                    self.common.accept(&topic);
+                    self.common.accept(self.scans.topic());
                     self.common
                         .rewards
                         .publish(terms.to_msg(scan.header.clone()))?;
                 }
-                Err(e) => self.common.reject(&topic, &e),
+                Err(e) => self.common.reject(self.scans.topic(), &e),
             }
         }
     }

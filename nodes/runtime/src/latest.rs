@@ -1,35 +1,16 @@
-//! The latest message of each secondary input with its wall-clock arrival, for the
-//! watchdog: an input older than the timeout is stale. A decision waits briefly for
-//! the secondary inputs of its observation's stamp, so lockstep runs use the state
-//! of the same step whatever order DDS delivers the topics in.
+//! The newest message of a secondary input, with its wall-clock arrival: a node
+//! that decides on one topic (a scan, a frame) waits briefly for the other inputs of
+//! that message's stamp, so lockstep runs use the state of the same step whatever
+//! order DDS delivers the topics in, and a watchdog can tell a stale input.
 
-use auv_msgs::RosMessage;
+use crate::{RuntimeError, Subscriber};
 use auv_msgs::builtin_interfaces::Time;
-use auv_msgs::geometry_msgs::TwistStamped;
-use auv_msgs::sensor_msgs::Imu;
-use auv_runtime::Subscriber;
+use auv_msgs::{RosMessage, Stamped};
 use std::time::{Duration, Instant};
-
-/// A message with a header stamp.
-pub trait Stamped {
-    fn stamp(&self) -> Time;
-}
-
-impl Stamped for TwistStamped {
-    fn stamp(&self) -> Time {
-        self.header.stamp
-    }
-}
-
-impl Stamped for Imu {
-    fn stamp(&self) -> Time {
-        self.header.stamp
-    }
-}
 
 /// A subscription and its newest message.
 pub struct Latest<M: RosMessage + Stamped> {
-    pub sub: Subscriber<M>,
+    sub: Subscriber<M>,
     value: Option<(M, Instant)>,
 }
 
@@ -38,22 +19,31 @@ impl<M: RosMessage + Stamped> Latest<M> {
         Latest { sub, value: None }
     }
 
+    pub fn topic(&self) -> &str {
+        self.sub.topic()
+    }
+
+    /// The newest message received, however old.
+    pub fn newest(&self) -> Option<&M> {
+        self.value.as_ref().map(|(m, _)| m)
+    }
+
     /// Takes every waiting message; undecodable ones are returned as errors to warn
     /// about (the newest good one is kept).
-    pub fn drain(&mut self) -> Vec<String> {
+    pub fn drain(&mut self) -> Vec<RuntimeError> {
         let mut errors = Vec::new();
         loop {
             match self.sub.try_recv() {
                 Ok(Some(m)) => self.value = Some((m, Instant::now())),
                 Ok(None) => return errors,
-                Err(e) => errors.push(e.to_string()),
+                Err(e) => errors.push(e),
             }
         }
     }
 
     /// Waits up to `wait` for a message stamped at or after `stamp` (returns at once
     /// when the newest one already is); errors are returned as by [`Self::drain`].
-    pub async fn reach(&mut self, stamp: Time, wait: Duration) -> Vec<String> {
+    pub async fn reach(&mut self, stamp: Time, wait: Duration) -> Vec<RuntimeError> {
         let target = stamp.to_nanos();
         let mut errors = self.drain();
         let deadline = Instant::now() + wait;
@@ -69,7 +59,7 @@ impl<M: RosMessage + Stamped> Latest<M> {
             match self.sub.recv_timeout(left).await {
                 Ok(Some(m)) => self.value = Some((m, Instant::now())),
                 Ok(None) => break,
-                Err(e) => errors.push(e.to_string()),
+                Err(e) => errors.push(e),
             }
         }
         errors
@@ -83,7 +73,7 @@ impl<M: RosMessage + Stamped> Latest<M> {
             .map(|(m, _)| m)
     }
 
-    /// Why the input is not fresh, for the watchdog's warning.
+    /// Why the input is not fresh, for a watchdog's warning.
     pub fn why_stale(&self) -> String {
         match &self.value {
             None => format!("{}: nothing received yet", self.sub.topic()),

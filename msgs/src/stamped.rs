@@ -1,0 +1,27 @@
+//! Messages that carry a `std_msgs/Header`, by their stamp: what lets a node match
+//! the inputs of one step across topics.
+
+use crate::builtin_interfaces::Time;
+
+/// A message with a header stamp.
+pub trait Stamped {
+    fn stamp(&self) -> Time;
+}
+
+macro_rules! stamped {
+    ($($ty:ty),*) => {$(
+        impl Stamped for $ty {
+            fn stamp(&self) -> Time {
+                self.header.stamp
+            }
+        }
+    )*};
+}
+
+stamped!(
+    crate::geometry_msgs::TwistStamped,
+    crate::sensor_msgs::Imu,
+    crate::sensor_msgs::LaserScan,
+    crate::sensor_msgs::Image,
+    crate::nav_msgs::Odometry
+);
