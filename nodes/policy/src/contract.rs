@@ -3,7 +3,7 @@
 //! node how to encode observations and map actions. A model that does not match is
 //! refused with an error that names what was expected and what was found.
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use thiserror::Error;
 use tract_onnx::pb;
@@ -55,7 +55,7 @@ impl Task {
 }
 
 /// `auv.encoder` of an obstacle model.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleEncoderMeta {
     /// Sonar beams, in scan order.
@@ -67,7 +67,7 @@ pub struct ObstacleEncoderMeta {
 }
 
 /// `auv.encoder` of a pipeline model.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PipelineEncoderMeta {
     /// The frame is resized to this, px.
@@ -86,7 +86,7 @@ pub enum EncoderMeta {
 
 /// Running mean and standard deviation of one input, per element or one value for
 /// all elements.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Stats {
     pub mean: Vec<f32>,
@@ -94,7 +94,7 @@ pub struct Stats {
 }
 
 /// `auv.normalization`: x' = clip((x - mean) / std, -clip, clip).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NormalizationMeta {
     pub clip: f32,
@@ -103,7 +103,7 @@ pub struct NormalizationMeta {
 }
 
 /// `auv.action`: setpoint i = clip(sum_j thrusters[i][j] action_j, -1, 1).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ActionMeta {
     pub names: Vec<String>,

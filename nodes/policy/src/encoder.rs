@@ -55,7 +55,8 @@ impl Motion {
 
 /// The obstacle task's encoder: ranges / range_max in [0, 1] (+inf, no return, is 1;
 /// -inf, too close to measure, is 0), and motion followed by the one-hot code of the
-/// waypoint being tracked.
+/// waypoint being tracked (none for a model of 0 waypoints: the paper's ablation
+/// without the code).
 #[derive(Debug, Clone)]
 pub struct ObstacleEncoder {
     meta: ObstacleEncoderMeta,
@@ -87,7 +88,7 @@ impl ObstacleEncoder {
                 expected: self.meta.beams,
             });
         }
-        if waypoint >= self.meta.waypoints {
+        if self.meta.waypoints > 0 && waypoint >= self.meta.waypoints {
             return Err(EncodeError::Waypoint {
                 index: waypoint,
                 count: self.meta.waypoints,
@@ -105,6 +106,16 @@ impl ObstacleEncoder {
         motion.encode(motion_out)?;
         motion_out.extend((0..self.meta.waypoints).map(|i| f32::from(u8::from(i == waypoint))));
         Ok(())
+    }
+}
+
+/// The waypoint tracked after waypoint `reached` of `count`: the next one, or the last
+/// one again (it stays tracked until the episode ends).
+pub fn tracked_after(reached: usize, count: usize) -> usize {
+    if reached + 1 == count {
+        reached
+    } else {
+        reached + 1
     }
 }
 
@@ -273,6 +284,15 @@ mod tests {
             ..motion()
         };
         assert!(e.encode(&[1.0; 5], &bad, 0, &mut s, &mut m).is_err());
+        let no_code = ObstacleEncoder::new(ObstacleEncoderMeta {
+            beams: 5,
+            range_max_m: 10.0,
+            waypoints: 0,
+        });
+        no_code
+            .encode(&[1.0; 5], &motion(), 2, &mut s, &mut m)
+            .unwrap();
+        assert_eq!(m.len(), 5);
     }
 
     #[test]

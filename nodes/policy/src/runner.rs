@@ -5,7 +5,7 @@
 use crate::contract::{EncoderMeta, Task};
 use crate::decision::{Decision, OutputError, Sampler};
 use crate::encoder::{
-    EncodeError, Motion, ObstacleEncoder, PipelineEncoder, normalize_observation,
+    EncodeError, Motion, ObstacleEncoder, PipelineEncoder, normalize_observation, tracked_after,
 };
 use crate::model::{Model, ModelError, Recurrent};
 use auv_msgs::image::ImageView;
@@ -123,7 +123,7 @@ impl Runner {
             Encoder::Obstacle(e) => e.waypoints(),
             Encoder::Pipeline(_) => 0,
         };
-        self.waypoint = if index + 1 == count { index } else { index + 1 };
+        self.waypoint = tracked_after(index, count);
     }
 
     /// Replaces the model by one for the same task and observation encoding; the LSTM

@@ -1,2 +1,18 @@
-//! Training: PPO with shared encoders over online rollouts (the same sim, sensor,
-//! reward and encoder crates in-process) and offline bags, with ONNX export.
+//! Training: PPO with shared encoders (paper eq. 2-4, Fig. 2) over online rollouts of
+//! the same simulator, sensor, reward and encoder crates the nodes run, in-process and
+//! on all cores; ONNX export per the policy node's contract; evaluation of the
+//! exported file the way the vehicle runs it.
+
+pub mod config;
+pub mod env;
+pub mod eval;
+pub mod net;
+pub mod normalize;
+pub mod onnx;
+pub mod plot;
+pub mod ppo;
+pub mod rollout;
+pub mod trainer;
+
+pub use config::TrainConfig;
+pub use trainer::{Metrics, Trainer};

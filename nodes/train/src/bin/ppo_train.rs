@@ -1,0 +1,209 @@
+//! ppo_train: train a PPO policy from a config file (resuming from its checkpoint),
+//! and evaluate an exported model on held-out episodes.
+
+use anyhow::{Context, Result, bail};
+use auv_train::config::EVAL_SEED_FLOOR;
+use auv_train::eval::evaluate_obstacle;
+use auv_train::plot::learning_curve;
+use auv_train::trainer::files;
+use auv_train::{Metrics, TrainConfig, Trainer};
+use clap::{Arg, ArgAction, value_parser};
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+
+fn cli() -> clap::Command {
+    let train = clap::Command::new("train")
+        .about("Train from a config file; writes model.onnx, metrics.csv, curve.png, eval.json and a checkpoint into --out")
+        .arg(Arg::new("config").long("config").value_parser(value_parser!(PathBuf)).help("training config YAML (not needed with --resume)"))
+        .arg(Arg::new("out").long("out").required(true).value_parser(value_parser!(PathBuf)).help("output folder"))
+        .arg(Arg::new("resume").long("resume").action(ArgAction::SetTrue).help("continue the run in --out from its checkpoint"))
+        .arg(Arg::new("total-steps").long("total-steps").value_parser(value_parser!(u64)).help("override ppo.total_steps"))
+        .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("override seed"))
+        .arg(Arg::new("no-one-hot").long("no-one-hot").action(ArgAction::SetTrue).help("ablation: no one-hot waypoint code in the motion input"))
+        .arg(Arg::new("sparse-reward").long("sparse-reward").action(ArgAction::SetTrue).help("ablation: arrival bonus and collision penalty only, no shaping"))
+        .arg(Arg::new("no-eval").long("no-eval").action(ArgAction::SetTrue).help("skip the held-out evaluation at the end"));
+    let eval = clap::Command::new("eval")
+        .about("Evaluate an ONNX model on held-out episodes (mean actions, as policy_node's deterministic mode)")
+        .arg(Arg::new("model").required(true).value_parser(value_parser!(PathBuf)))
+        .arg(Arg::new("task").long("task").default_value("obstacle").value_parser(["obstacle"]))
+        .arg(Arg::new("scenario").long("scenario").required(true).value_parser(value_parser!(PathBuf)))
+        .arg(Arg::new("episodes").long("episodes").default_value("100").value_parser(value_parser!(usize)))
+        .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("first episode seed (default 2^40; training seeds stay below)"))
+        .arg(Arg::new("config").long("config").value_parser(value_parser!(PathBuf)).help("take the reward weights from this training config"))
+        .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print the whole report as JSON"));
+    let export = clap::Command::new("export")
+        .about("Write model.onnx (and curve.png) from the last checkpoint of a run, e.g. one stopped early")
+        .arg(Arg::new("out").long("out").required(true).value_parser(value_parser!(PathBuf)).help("the run's output folder"));
+    clap::Command::new("ppo_train")
+        .about("PPO training and evaluation of AUV policies (paper eq. 2-4)")
+        .subcommand_required(true)
+        .subcommand(train)
+        .subcommand(eval)
+        .subcommand(export)
+}
+
+fn progress_line(m: &Metrics, iterations: u64) -> String {
+    format!(
+        "iter {}/{} | {} steps | {:.0} steps/s | return {:.1} | success {:.0}% | collision {:.0}% | waypoints {:.2} | len {:.0} | kl {:.4}",
+        m.iteration,
+        iterations,
+        m.env_steps,
+        m.steps_per_s,
+        m.mean_return,
+        100.0 * m.success_rate,
+        100.0 * m.collision_rate,
+        m.mean_waypoints,
+        m.mean_length,
+        m.approx_kl
+    )
+}
+
+fn train(args: &clap::ArgMatches) -> Result<()> {
+    let out = args.get_one::<PathBuf>("out").expect("required");
+    let mut trainer = if args.get_flag("resume") {
+        Trainer::resume(out).with_context(|| format!("resuming {}", out.display()))?
+    } else {
+        let Some(path) = args.get_one::<PathBuf>("config") else {
+            bail!(
+                "--config FILE is needed (or --resume to continue {})",
+                out.display()
+            );
+        };
+        let mut config = TrainConfig::load(path)?;
+        if let Some(&n) = args.get_one::<u64>("total-steps") {
+            config.ppo.total_steps = n;
+        }
+        if let Some(&s) = args.get_one::<u64>("seed") {
+            config.seed = s;
+        }
+        if args.get_flag("no-one-hot") {
+            config.strategies.one_hot_target = false;
+            config.model_version.push_str("-no-one-hot");
+        }
+        if args.get_flag("sparse-reward") {
+            config.strategies.shaped_reward = false;
+            config.model_version.push_str("-sparse-reward");
+        }
+        config.validate()?;
+        Trainer::new(config, out)?
+    };
+    let iterations = trainer.config.iterations();
+    let tty = std::io::stderr().is_terminal();
+    eprintln!(
+        "training {} on {} ({} envs x {} steps per batch, {} iterations) into {}",
+        trainer.config.model_version,
+        trainer.scenario().spec.name,
+        trainer.config.ppo.envs,
+        trainer.config.ppo.steps_per_env,
+        iterations,
+        out.display()
+    );
+    while !trainer.done() {
+        let m = trainer.iterate()?;
+        let line = progress_line(&m, iterations);
+        if tty {
+            eprint!("\r{line}\x1b[K");
+        } else if m.iteration % 10 == 0 || m.iteration == iterations {
+            eprintln!("{line}");
+        }
+        if m.iteration % 20 == 0 {
+            trainer.checkpoint()?;
+        }
+    }
+    if tty {
+        eprintln!();
+    }
+    trainer.checkpoint()?;
+    let model = write_outputs(&trainer)?;
+    if !args.get_flag("no-eval") {
+        let c = &trainer.config;
+        let report = evaluate_obstacle(
+            &model,
+            trainer.scenario(),
+            &c.reward,
+            c.eval.episodes,
+            c.eval.seed,
+        )?;
+        let path = out.join("eval.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&report)?)?;
+        print_summary(&report);
+    }
+    Ok(())
+}
+
+/// model.onnx and curve.png of a run.
+fn write_outputs(trainer: &Trainer) -> Result<PathBuf> {
+    let out = trainer.out_dir();
+    let model = out.join(files::MODEL);
+    trainer.export(&model)?;
+    let rows = Metrics::read_csv(&out.join(files::METRICS))?;
+    let title = format!(
+        "PPO {} ON {}",
+        trainer.config.model_version,
+        trainer.scenario().spec.name
+    );
+    learning_curve(&rows, &title.replace('_', " "), &out.join("curve.png"))
+        .context("writing curve.png")?;
+    eprintln!("wrote {}", model.display());
+    Ok(model)
+}
+
+fn export(args: &clap::ArgMatches) -> Result<()> {
+    let out = args.get_one::<PathBuf>("out").expect("required");
+    let trainer = Trainer::resume(out).with_context(|| format!("reading {}", out.display()))?;
+    write_outputs(&trainer)?;
+    Ok(())
+}
+
+fn print_summary(r: &auv_train::eval::ObstacleReport) {
+    println!(
+        "{} on {}: {} episodes from seed {}: success {:.1}%, collisions {:.1}%, timeouts {:.1}%, mean time to finish {}, mean waypoints reached {:.2}",
+        r.model,
+        r.scenario,
+        r.episodes,
+        r.first_seed,
+        100.0 * r.success_rate,
+        100.0 * r.collision_rate,
+        100.0 * r.timeout_rate,
+        r.mean_time_to_finish_s
+            .map_or("-".into(), |t| format!("{t:.1} s")),
+        r.mean_waypoints_reached
+    );
+}
+
+fn eval(args: &clap::ArgMatches) -> Result<()> {
+    let model = args.get_one::<PathBuf>("model").expect("required");
+    let scenario_path = args.get_one::<PathBuf>("scenario").expect("required");
+    let scenario = auv_sim::Scenario::load(scenario_path)?;
+    let reward = match args.get_one::<PathBuf>("config") {
+        Some(p) => TrainConfig::load(p)?.reward,
+        None => Default::default(),
+    };
+    let seed = args
+        .get_one::<u64>("seed")
+        .copied()
+        .unwrap_or(EVAL_SEED_FLOOR);
+    let episodes = *args.get_one::<usize>("episodes").expect("default");
+    if episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    let report = evaluate_obstacle(model, &scenario, &reward, episodes, seed)?;
+    if args.get_flag("json") {
+        let mut out = std::io::stdout().lock();
+        serde_json::to_writer_pretty(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        print_summary(&report);
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let args = cli().get_matches();
+    match args.subcommand() {
+        Some(("train", a)) => train(a),
+        Some(("eval", a)) => eval(a),
+        Some(("export", a)) => export(a),
+        _ => unreachable!("subcommand_required"),
+    }
+}

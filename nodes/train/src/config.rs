@@ -1,0 +1,306 @@
+//! The training configuration (one YAML file): the task and its scenario, PPO's
+//! hyperparameters (defaults from the paper authors' code), the network, the action
+//! mapping, the reward weights and the ablation switches. Sizes derived from it
+//! (batch, minibatches, iterations) are computed once, here.
+
+use auv_policy::contract::ActionMeta;
+use auv_reward::reward::obstacle::ObstacleRewardParams;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A configuration that cannot be trained with.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read {path}: {error}")]
+    Io {
+        path: PathBuf,
+        error: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Yaml { path: PathBuf, message: String },
+    #[error("{field} = {value}: {requirement}")]
+    Invalid {
+        field: &'static str,
+        value: String,
+        requirement: &'static str,
+    },
+}
+
+/// Which of the paper's tasks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TaskKind {
+    Obstacle,
+}
+
+/// PPO's hyperparameters (paper eq. 2-4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpoConfig {
+    /// Environments stepped in parallel.
+    pub envs: usize,
+    /// Steps per environment per batch (the authors' 256).
+    pub steps_per_env: usize,
+    /// Environment steps in all.
+    pub total_steps: u64,
+    pub epochs: usize,
+    pub minibatch: usize,
+    /// Adam's learning rate at the start; it decays linearly to 0 when `lr_decay`.
+    pub learning_rate: f64,
+    pub lr_decay: bool,
+    pub adam_eps: f64,
+    pub gamma: f64,
+    pub gae_lambda: f64,
+    /// epsilon of the clipped surrogate (eq. 2), also the value clip.
+    pub clip: f64,
+    /// c1 of eq. 4.
+    pub value_coef: f64,
+    /// c2 of eq. 4.
+    pub entropy_coef: f64,
+    /// Global gradient-norm limit.
+    pub max_grad_norm: f64,
+    /// Normalised observations are clipped to +/- this.
+    pub obs_clip: f64,
+    /// Advantages normalised per minibatch.
+    pub norm_adv: bool,
+    /// Rewards divided by the running std of the discounted return (clipped to
+    /// +/- 10), as the authors' VecNormalize.
+    pub norm_reward: bool,
+}
+
+impl Default for PpoConfig {
+    fn default() -> PpoConfig {
+        PpoConfig {
+            envs: 16,
+            steps_per_env: 256,
+            total_steps: 2_000_000,
+            epochs: 4,
+            minibatch: 64,
+            learning_rate: 1e-3,
+            lr_decay: true,
+            adam_eps: 1e-5,
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            clip: 0.2,
+            value_coef: 0.5,
+            entropy_coef: 0.01,
+            max_grad_norm: 0.5,
+            obs_clip: 5.0,
+            norm_adv: true,
+            norm_reward: true,
+        }
+    }
+}
+
+/// The actor-critic's sizes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetworkConfig {
+    /// Width of each encoder and of the policy and value heads' hidden layers.
+    pub hidden: usize,
+    /// The Gaussian's state-independent log standard deviation at the start.
+    pub init_log_std: f64,
+}
+
+impl Default for NetworkConfig {
+    fn default() -> NetworkConfig {
+        NetworkConfig {
+            hidden: 64,
+            init_log_std: -0.5,
+        }
+    }
+}
+
+/// The paper's two strategies for the obstacle task, switchable for its ablations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Strategies {
+    /// The one-hot code of the current waypoint in the motion input (off: no code).
+    pub one_hot_target: bool,
+    /// The multi-objective shaped reward (off: arrival bonus and collision penalty only).
+    pub shaped_reward: bool,
+}
+
+impl Default for Strategies {
+    fn default() -> Strategies {
+        Strategies {
+            one_hot_target: true,
+            shaped_reward: true,
+        }
+    }
+}
+
+/// Held-out evaluation run at the end of training.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EvalConfig {
+    pub episodes: usize,
+    /// First episode seed; training never uses seeds at or above [`EVAL_SEED_FLOOR`].
+    pub seed: u64,
+}
+
+/// Training episode seeds stay below this, evaluation seeds at or above it.
+pub const EVAL_SEED_FLOOR: u64 = 1 << 40;
+
+impl Default for EvalConfig {
+    fn default() -> EvalConfig {
+        EvalConfig {
+            episodes: 100,
+            seed: EVAL_SEED_FLOOR,
+        }
+    }
+}
+
+/// A training configuration file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    pub task: TaskKind,
+    /// Scenario file, relative to this file.
+    pub scenario: PathBuf,
+    /// Seeds the network's initial weights, the sampling and the episodes.
+    pub seed: u64,
+    /// Reported in the model as `auv.model_version`.
+    #[serde(default = "default_version")]
+    pub model_version: String,
+    #[serde(default)]
+    pub ppo: PpoConfig,
+    #[serde(default)]
+    pub network: NetworkConfig,
+    /// Actions and the thruster mapping the model carries.
+    pub action: ActionMeta,
+    #[serde(default)]
+    pub reward: ObstacleRewardParams,
+    #[serde(default)]
+    pub strategies: Strategies,
+    #[serde(default)]
+    pub eval: EvalConfig,
+}
+
+fn default_version() -> String {
+    "trained".into()
+}
+
+fn invalid(field: &'static str, value: impl ToString, requirement: &'static str) -> ConfigError {
+    ConfigError::Invalid {
+        field,
+        value: value.to_string(),
+        requirement,
+    }
+}
+
+impl TrainConfig {
+    /// Reads, resolves the scenario path against the file's folder, and validates.
+    pub fn load(path: &Path) -> Result<TrainConfig, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
+            path: path.to_owned(),
+            error,
+        })?;
+        let mut config: TrainConfig =
+            serde_yaml_ng::from_str(&text).map_err(|e| ConfigError::Yaml {
+                path: path.to_owned(),
+                message: e.to_string(),
+            })?;
+        if config.scenario.is_relative() {
+            let dir = path.parent().unwrap_or(Path::new("."));
+            config.scenario = dir.join(&config.scenario);
+        }
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Every size positive and every rate in range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let p = &self.ppo;
+        let positive = [
+            ("ppo.envs", p.envs),
+            ("ppo.steps_per_env", p.steps_per_env),
+            ("ppo.epochs", p.epochs),
+            ("ppo.minibatch", p.minibatch),
+            ("network.hidden", self.network.hidden),
+            ("eval.episodes", self.eval.episodes),
+        ];
+        for (field, v) in positive {
+            if v == 0 {
+                return Err(invalid(field, v, "must be at least 1"));
+            }
+        }
+        if p.minibatch > self.batch() {
+            return Err(invalid(
+                "ppo.minibatch",
+                p.minibatch,
+                "must not exceed envs x steps_per_env",
+            ));
+        }
+        let unit = [
+            ("ppo.gamma", p.gamma),
+            ("ppo.gae_lambda", p.gae_lambda),
+            ("ppo.clip", p.clip),
+        ];
+        for (field, v) in unit {
+            if !(v > 0.0 && v <= 1.0) {
+                return Err(invalid(field, v, "must be in (0, 1]"));
+            }
+        }
+        let positive = [
+            ("ppo.learning_rate", p.learning_rate),
+            ("ppo.adam_eps", p.adam_eps),
+            ("ppo.max_grad_norm", p.max_grad_norm),
+            ("ppo.obs_clip", p.obs_clip),
+        ];
+        for (field, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(field, v, "must be finite and above 0"));
+            }
+        }
+        let non_negative = [
+            ("ppo.value_coef", p.value_coef),
+            ("ppo.entropy_coef", p.entropy_coef),
+        ];
+        for (field, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(invalid(field, v, "must be finite and at least 0"));
+            }
+        }
+        if !self.network.init_log_std.is_finite() {
+            return Err(invalid(
+                "network.init_log_std",
+                self.network.init_log_std,
+                "must be finite",
+            ));
+        }
+        let a = &self.action;
+        if a.names.is_empty() {
+            return Err(invalid("action.names", "[]", "needs at least one action"));
+        }
+        if a.thrusters.len() != auv_policy::contract::THRUSTERS
+            || a.thrusters.iter().any(|row| row.len() != a.names.len())
+        {
+            return Err(invalid(
+                "action.thrusters",
+                format!("{:?}", a.thrusters),
+                "needs one row per thruster (5) and one column per action",
+            ));
+        }
+        if self.eval.seed < EVAL_SEED_FLOOR {
+            return Err(invalid(
+                "eval.seed",
+                self.eval.seed,
+                "must be at least 2^40 (training seeds stay below)",
+            ));
+        }
+        self.reward
+            .validate()
+            .map_err(|e| invalid("reward", e, "see the reward weights"))
+    }
+
+    /// Samples per batch.
+    pub fn batch(&self) -> usize {
+        self.ppo.envs * self.ppo.steps_per_env
+    }
+
+    /// Batches in the whole run (at least one).
+    pub fn iterations(&self) -> u64 {
+        (self.ppo.total_steps / self.batch() as u64).max(1)
+    }
+}

@@ -1,0 +1,323 @@
+//! One obstacle-avoidance environment in-process: the simulator, the sonar with its
+//! seeded noise, the paper's reward and the policy's encoder, each from its own crate,
+//! composed the way the node graph composes them (the scan is taken at the pose the
+//! step ends in; episode k of a seed stream is seeded like girona_sim's).
+
+use crate::config::Strategies;
+use auv_policy::contract::ActionMeta;
+use auv_policy::contract::ObstacleEncoderMeta;
+use auv_policy::decision::setpoints;
+use auv_policy::encoder::{EncodeError, Motion, ObstacleEncoder, tracked_after};
+use auv_reward::reward::InputError;
+use auv_reward::reward::obstacle::{ObstacleRewardParams, ObstacleStep, obstacle_reward};
+use auv_sensors::sonar::{Sonar, SonarConfig, SonarError, SonarNoise};
+use auv_sim::world::World;
+use auv_sim::{Command, Ending, EventKind, Scenario, SimError, Simulator, frames};
+
+/// Why an environment could not be built or stepped.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    #[error("simulator: {0}")]
+    Sim(#[from] SimError),
+    #[error("vehicle file, sensors.sonar: {0}")]
+    Sonar(#[from] SonarError),
+    #[error("reward: {0}")]
+    Reward(#[from] InputError),
+    #[error("observation: {0}")]
+    Encode(#[from] EncodeError),
+    #[error("scenario {0}: the obstacle task needs a maze or generated maze world")]
+    NotAMaze(String),
+}
+
+/// Episode seeds of one environment: `first + k * stride` for its k-th episode, so
+/// parallel environments never share a seed.
+#[derive(Debug, Clone, Copy)]
+pub struct Seeds {
+    pub first: u64,
+    pub stride: u64,
+}
+
+impl Seeds {
+    pub fn episode(&self, k: u64) -> u64 {
+        self.first.wrapping_add(k.wrapping_mul(self.stride))
+    }
+}
+
+/// How an episode went.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeStats {
+    pub seed: u64,
+    pub ending: Ending,
+    pub steps: u32,
+    /// Undiscounted sum of rewards.
+    pub return_: f64,
+    pub waypoints_reached: u32,
+    pub time_s: f64,
+}
+
+/// One step's outcome.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transition {
+    pub reward: f32,
+    /// A terminal state of the task (collision, or every waypoint reached).
+    pub terminated: bool,
+    /// Cut off by the time limit: not terminal, the value is bootstrapped.
+    pub truncated: bool,
+    /// Set on the step an episode ended; the environment has already reset.
+    pub episode: Option<EpisodeStats>,
+}
+
+/// An encoded observation, before normalisation.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Obs {
+    pub sensor: Vec<f32>,
+    pub motion: Vec<f32>,
+}
+
+/// The sonar configuration of a scenario's vehicle (defaults when it has none), as
+/// sonar_publisher reads it.
+pub fn sonar_config(scenario: &Scenario) -> Result<SonarConfig, SonarError> {
+    match scenario.vehicle.sensors.get("sonar") {
+        Some(v) => SonarConfig::from_yaml(v),
+        None => Ok(SonarConfig::default()),
+    }
+}
+
+/// The encoder a scenario's obstacle model needs: its beams, range and waypoints.
+pub fn encoder_meta(
+    scenario: &Scenario,
+    strategies: &Strategies,
+) -> Result<ObstacleEncoderMeta, EnvError> {
+    let sonar = sonar_config(scenario)?;
+    let waypoints = match &scenario.spec.world {
+        auv_sim::scenario::WorldSpec::Maze { waypoints_m, .. } => waypoints_m.len(),
+        auv_sim::scenario::WorldSpec::GeneratedMaze { generator, .. } => generator.waypoint_count,
+        auv_sim::scenario::WorldSpec::Pipeline { .. } => {
+            return Err(EnvError::NotAMaze(scenario.spec.name.clone()));
+        }
+    };
+    Ok(ObstacleEncoderMeta {
+        beams: sonar.beam_angles_deg.len(),
+        range_max_m: sonar.max_range_m,
+        waypoints: if strategies.one_hot_target {
+            waypoints
+        } else {
+            0
+        },
+    })
+}
+
+/// The obstacle-avoidance environment.
+pub struct ObstacleEnv {
+    sim: Simulator,
+    sonar: Sonar,
+    noise: SonarNoise,
+    encoder: ObstacleEncoder,
+    reward: ObstacleRewardParams,
+    shaped: bool,
+    mapping: ActionMeta,
+    seeds: Seeds,
+    episodes: u64,
+    /// Ranges of the current observation, m, as a LaserScan carries them (f32).
+    ranges: Vec<f32>,
+    scratch: Vec<f64>,
+    waypoint: usize,
+    ep_return: f64,
+    ep_steps: u32,
+    ep_reached: u32,
+    /// The observation an episode ended in (before the reset), for bootstrapping.
+    final_obs: Obs,
+}
+
+impl ObstacleEnv {
+    pub fn new(
+        scenario: &Scenario,
+        reward: ObstacleRewardParams,
+        strategies: &Strategies,
+        mapping: ActionMeta,
+        seeds: Seeds,
+    ) -> Result<ObstacleEnv, EnvError> {
+        let meta = encoder_meta(scenario, strategies)?;
+        let sonar = Sonar::new(sonar_config(scenario)?)?;
+        let first = seeds.episode(0);
+        let (sim, _) = Simulator::new(scenario.clone(), first)?;
+        let mut env = ObstacleEnv {
+            noise: sonar.noise(first),
+            ranges: vec![0.0; sonar.beam_count()],
+            scratch: vec![0.0; sonar.beam_count()],
+            sim,
+            sonar,
+            encoder: ObstacleEncoder::new(meta),
+            reward,
+            shaped: strategies.shaped_reward,
+            mapping,
+            seeds,
+            episodes: 0,
+            waypoint: 0,
+            ep_return: 0.0,
+            ep_steps: 0,
+            ep_reached: 0,
+            final_obs: Obs::default(),
+        };
+        env.scan();
+        Ok(env)
+    }
+
+    pub fn simulator(&self) -> &Simulator {
+        &self.sim
+    }
+
+    /// The current sonar ranges, m.
+    pub fn ranges(&self) -> &[f32] {
+        &self.ranges
+    }
+
+    /// The current body velocities and heading, as dvl/twist and imu/data give them.
+    pub fn motion(&self) -> Motion {
+        let t = self.sim.twist_flu();
+        Motion {
+            surge_m_s: t[0],
+            sway_m_s: t[1],
+            yaw_rate_rad_s: t[5],
+            heading_rad: frames::yaw_of(&self.sim.attitude_enu()),
+        }
+    }
+
+    /// The waypoint the observation's one-hot code names.
+    pub fn waypoint(&self) -> usize {
+        self.waypoint
+    }
+
+    /// The current observation, encoded.
+    pub fn observe(&self, obs: &mut Obs) -> Result<(), EnvError> {
+        self.encoder.encode(
+            &self.ranges,
+            &self.motion(),
+            self.waypoint,
+            &mut obs.sensor,
+            &mut obs.motion,
+        )?;
+        Ok(())
+    }
+
+    /// The observation the last finished episode ended in.
+    pub fn final_obs(&self) -> &Obs {
+        &self.final_obs
+    }
+
+    /// Maps `action` through the model's thruster mapping and steps one control period.
+    pub fn step_action(&mut self, action: &[f32]) -> Result<Transition, EnvError> {
+        let s = setpoints(&self.mapping, action);
+        self.step(&s)
+    }
+
+    /// Steps one control period with these thruster setpoints; resets when the
+    /// episode ends.
+    pub fn step(&mut self, setpoints: &[f64]) -> Result<Transition, EnvError> {
+        let events = self.sim.step(Command::Setpoints(setpoints))?;
+        self.scan();
+        let reached = events.iter().find(|e| e.kind == EventKind::WaypointReached);
+        let hull_collision = events.iter().any(|e| e.kind == EventKind::Collision);
+        let r = self.reward_for(reached.is_some(), hull_collision)?;
+        if let Some(e) = reached {
+            self.ep_reached += 1;
+            self.waypoint = tracked_after(e.waypoint_index as usize, self.encoder.waypoints());
+        }
+        self.ep_return += r;
+        self.ep_steps += 1;
+        let Some(ending) = self.sim.episode().ended else {
+            return Ok(Transition {
+                reward: r as f32,
+                terminated: false,
+                truncated: false,
+                episode: None,
+            });
+        };
+        let mut final_obs = std::mem::take(&mut self.final_obs);
+        self.observe(&mut final_obs)?;
+        self.final_obs = final_obs;
+        let stats = EpisodeStats {
+            seed: self.sim.episode().seed,
+            ending,
+            steps: self.ep_steps,
+            return_: self.ep_return,
+            waypoints_reached: self.ep_reached,
+            time_s: (self.sim.time_ns() - self.sim.episode().start_ns) as f64 * 1e-9,
+        };
+        self.reset()?;
+        Ok(Transition {
+            reward: r as f32,
+            terminated: ending != Ending::Timeout,
+            truncated: ending == Ending::Timeout,
+            episode: Some(stats),
+        })
+    }
+
+    /// Jumps to this environment's episode `k` (a resumed run goes on past the seeds
+    /// it has used).
+    pub fn start_at_episode(&mut self, k: u64) -> Result<(), EnvError> {
+        self.episodes = k.saturating_sub(1);
+        self.reset()
+    }
+
+    /// Starts this environment's next episode.
+    pub fn reset(&mut self) -> Result<(), EnvError> {
+        self.episodes += 1;
+        let seed = self.seeds.episode(self.episodes);
+        let event = self.sim.reset(seed)?;
+        self.noise = self.sonar.noise(seed);
+        self.waypoint = event.waypoint_index as usize;
+        self.ep_return = 0.0;
+        self.ep_steps = 0;
+        self.ep_reached = 0;
+        self.scan();
+        Ok(())
+    }
+
+    /// The paper's reward (eq. 5-6), or the sparse one of the ablation: the arrival
+    /// bonus and the collision penalty only.
+    fn reward_for(&self, reached: bool, hull_collision: bool) -> Result<f64, EnvError> {
+        let p = &self.reward;
+        if !self.shaped {
+            return Ok(if hull_collision {
+                -p.collision_penalty
+            } else if reached {
+                p.arrival_bonus
+            } else {
+                0.0
+            });
+        }
+        let ranges: Vec<f64> = self.ranges.iter().map(|&r| f64::from(r)).collect();
+        let m = self.motion();
+        let terms = obstacle_reward(
+            p,
+            &ObstacleStep {
+                ranges: &ranges,
+                max_range_m: self.sonar.config().max_range_m,
+                surge_m_s: m.surge_m_s,
+                sway_m_s: m.sway_m_s,
+                yaw_rate_rad_s: m.yaw_rate_rad_s,
+                waypoint_reached: reached,
+                hull_collision,
+            },
+        )?;
+        Ok(terms.total)
+    }
+
+    /// Casts the sonar at the current pose and adds the episode's noise.
+    fn scan(&mut self) {
+        let p = self.sim.position_enu();
+        let yaw = frames::yaw_of(&self.sim.attitude_enu());
+        match self.sim.world() {
+            World::Obstacles(field) => {
+                self.sonar
+                    .scan(&field.index, p.x, p.y, yaw, &mut self.scratch)
+            }
+            World::Pipeline(_) => self.scratch.fill(self.sonar.config().max_range_m),
+        }
+        self.noise.apply(&mut self.scratch);
+        for (o, &r) in self.ranges.iter_mut().zip(&self.scratch) {
+            *o = r as f32;
+        }
+    }
+}

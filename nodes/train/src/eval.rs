@@ -1,0 +1,170 @@
+//! Evaluation of an exported model the way the vehicle runs it: the ONNX file through
+//! auv_policy's Runner (contract check, encoder, normalisation, tract, mean action,
+//! mapping), on episodes whose seeds training never used (start jitter, sonar noise,
+//! currents), in parallel over all cores.
+
+use crate::config::Strategies;
+use crate::env::{EnvError, EpisodeStats, ObstacleEnv, Seeds};
+use auv_policy::{Mode, Model, ModelError, Observation, Runner, Sampler, StepError};
+use auv_reward::reward::obstacle::ObstacleRewardParams;
+use auv_sim::{Ending, Scenario};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::Path;
+
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    #[error("{0}")]
+    Model(#[from] ModelError),
+    #[error("{0}")]
+    Env(#[from] EnvError),
+    #[error("episode seed {seed}, step {step}: the policy gave no decision: {error}")]
+    Step {
+        seed: u64,
+        step: u32,
+        error: StepError,
+    },
+    #[error("{model} is a {task} model; this evaluation is for obstacle models")]
+    Task { model: String, task: &'static str },
+}
+
+/// One evaluated episode.
+#[derive(Debug, Clone, Serialize)]
+pub struct EpisodeReport {
+    pub seed: u64,
+    /// done, collision or timeout.
+    pub ending: &'static str,
+    pub waypoints_reached: u32,
+    pub time_s: f64,
+    #[serde(rename = "return")]
+    pub return_: f64,
+}
+
+/// The evaluation of one model on one scenario.
+#[derive(Debug, Clone, Serialize)]
+pub struct ObstacleReport {
+    pub model: String,
+    pub model_version: String,
+    pub scenario: String,
+    pub episodes: usize,
+    pub first_seed: u64,
+    /// Every waypoint reached in order without collision.
+    pub success_rate: f64,
+    pub collision_rate: f64,
+    pub timeout_rate: f64,
+    /// Mean time of the successful episodes, s.
+    pub mean_time_to_finish_s: Option<f64>,
+    pub mean_waypoints_reached: f64,
+    pub mean_return: f64,
+    pub per_episode: Vec<EpisodeReport>,
+}
+
+fn ending_name(e: Ending) -> &'static str {
+    match e {
+        Ending::Done => "done",
+        Ending::Collision => "collision",
+        Ending::Timeout => "timeout",
+    }
+}
+
+/// Runs one episode seeded `seed` with the model's mean actions.
+fn episode(
+    model_path: &Path,
+    scenario: &Scenario,
+    reward: &ObstacleRewardParams,
+    seed: u64,
+) -> Result<EpisodeStats, EvalError> {
+    let model = Model::load(model_path)?;
+    let strategies = Strategies {
+        one_hot_target: true,
+        shaped_reward: true,
+    };
+    let mapping = model.meta().action.clone();
+    let mut env = ObstacleEnv::new(
+        scenario,
+        reward.clone(),
+        &strategies,
+        mapping,
+        Seeds {
+            first: seed,
+            stride: 1,
+        },
+    )?;
+    let mut runner = Runner::new(model, Sampler::new(Mode::Deterministic, seed));
+    runner.reset(env.waypoint());
+    for step in 0.. {
+        let decision = runner
+            .step(Observation::Obstacle {
+                ranges: env.ranges(),
+                motion: env.motion(),
+            })
+            .map_err(|error| EvalError::Step { seed, step, error })?
+            .decision;
+        let before = env.waypoint();
+        let t = env.step(&decision.setpoints)?;
+        if let Some(stats) = t.episode {
+            return Ok(stats);
+        }
+        if env.waypoint() != before {
+            runner.waypoint_reached(before);
+        }
+    }
+    unreachable!("an episode ends by its time limit")
+}
+
+/// Evaluates an obstacle model over `episodes` episodes seeded `first_seed`,
+/// `first_seed + 1`, ...
+pub fn evaluate_obstacle(
+    model_path: &Path,
+    scenario: &Scenario,
+    reward: &ObstacleRewardParams,
+    episodes: usize,
+    first_seed: u64,
+) -> Result<ObstacleReport, EvalError> {
+    let model = Model::load(model_path)?;
+    if model.meta().task != auv_policy::Task::Obstacle {
+        return Err(EvalError::Task {
+            model: model_path.display().to_string(),
+            task: model.meta().task.name(),
+        });
+    }
+    let results: Vec<EpisodeStats> = (0..episodes as u64)
+        .into_par_iter()
+        .map(|k| episode(model_path, scenario, reward, first_seed + k))
+        .collect::<Result<_, _>>()?;
+    let n = episodes.max(1) as f64;
+    let rate = |e: Ending| results.iter().filter(|r| r.ending == e).count() as f64 / n;
+    let done: Vec<f64> = results
+        .iter()
+        .filter(|r| r.ending == Ending::Done)
+        .map(|r| r.time_s)
+        .collect();
+    Ok(ObstacleReport {
+        model: model_path.display().to_string(),
+        model_version: model.meta().version.clone(),
+        scenario: scenario.spec.name.clone(),
+        episodes,
+        first_seed,
+        success_rate: rate(Ending::Done),
+        collision_rate: rate(Ending::Collision),
+        timeout_rate: rate(Ending::Timeout),
+        mean_time_to_finish_s: (!done.is_empty())
+            .then(|| done.iter().sum::<f64>() / done.len() as f64),
+        mean_waypoints_reached: results
+            .iter()
+            .map(|r| f64::from(r.waypoints_reached))
+            .sum::<f64>()
+            / n,
+        mean_return: results.iter().map(|r| r.return_).sum::<f64>() / n,
+        per_episode: results
+            .iter()
+            .map(|r| EpisodeReport {
+                seed: r.seed,
+                ending: ending_name(r.ending),
+                waypoints_reached: r.waypoints_reached,
+                time_s: r.time_s,
+                return_: r.return_,
+            })
+            .collect(),
+    })
+}

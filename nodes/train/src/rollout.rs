@@ -1,0 +1,203 @@
+//! A rollout of (steps, envs) transitions from the vectorised environments, stored
+//! row-major the way GAE and the minibatches read it, with the bootstrap value of each
+//! step (see [`crate::ppo::gae`]).
+
+use crate::env::{EnvError, EpisodeStats, Obs, ObstacleEnv};
+use crate::normalize::{RewardScale, RunningStats};
+use auv_policy::decision::gaussian_log_prob;
+use auv_policy::encoder::normalize;
+use burn::prelude::*;
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+
+/// Observation statistics of both inputs.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ObsStats {
+    pub sensor: RunningStats,
+    pub motion: RunningStats,
+    pub clip: f32,
+}
+
+impl ObsStats {
+    /// Normalises one raw observation into the two rows.
+    pub fn apply(&self, obs: &Obs, sensor: &mut [f32], motion: &mut [f32]) {
+        sensor.copy_from_slice(&obs.sensor);
+        motion.copy_from_slice(&obs.motion);
+        normalize(sensor, &self.sensor.stats(), self.clip);
+        normalize(motion, &self.motion.stats(), self.clip);
+    }
+}
+
+/// The storage of one rollout.
+pub struct Rollout {
+    pub envs: usize,
+    pub steps: usize,
+    pub sensor_len: usize,
+    pub motion_len: usize,
+    pub actions_len: usize,
+    /// Normalised inputs, [steps * envs, len].
+    pub sensor: Vec<f32>,
+    pub motion: Vec<f32>,
+    pub actions: Vec<f32>,
+    pub log_probs: Vec<f32>,
+    pub values: Vec<f32>,
+    pub rewards: Vec<f32>,
+    pub ended: Vec<bool>,
+    pub next_values: Vec<f32>,
+    /// Episodes that ended during the rollout.
+    pub episodes: Vec<EpisodeStats>,
+}
+
+/// What computes the policy's mean and value for a batch of normalised rows.
+pub trait Policy {
+    /// sensor [n, B], motion [n, M] -> (mean [n, A], value [n]).
+    fn evaluate(&self, n: usize, sensor: &[f32], motion: &[f32]) -> (Vec<f32>, Vec<f32>);
+    fn log_std(&self) -> Vec<f32>;
+}
+
+impl Rollout {
+    /// Steps every environment `steps` times with actions sampled from `policy`,
+    /// folding each step's raw observations into `stats` before normalising them, and
+    /// scaling the stored rewards with `scale` (episode returns stay unscaled).
+    pub fn collect(
+        envs: &mut [ObstacleEnv],
+        steps: usize,
+        policy: &impl Policy,
+        stats: &mut ObsStats,
+        mut scale: Option<&mut RewardScale>,
+        rng: &mut Pcg64Mcg,
+    ) -> Result<Rollout, EnvError> {
+        let n = envs.len();
+        let mut raw = vec![Obs::default(); n];
+        for (e, o) in envs.iter().zip(&mut raw) {
+            e.observe(o)?;
+        }
+        let (b, m) = (raw[0].sensor.len(), raw[0].motion.len());
+        let a = policy.log_std().len();
+        let log_std = policy.log_std();
+        let total = steps * n;
+        let mut r = Rollout {
+            envs: n,
+            steps,
+            sensor_len: b,
+            motion_len: m,
+            actions_len: a,
+            sensor: vec![0.0; total * b],
+            motion: vec![0.0; total * m],
+            actions: vec![0.0; total * a],
+            log_probs: vec![0.0; total],
+            values: vec![0.0; total],
+            rewards: vec![0.0; total],
+            ended: vec![false; total],
+            next_values: vec![0.0; total],
+            episodes: Vec::new(),
+        };
+        // Truncated steps: (row, normalised final observation), valued at the end.
+        let mut truncated: Vec<(usize, Vec<f32>, Vec<f32>)> = Vec::new();
+        let mut terminal = vec![false; total];
+        for t in 0..steps {
+            let rows = t * n..(t + 1) * n;
+            let flat_s: Vec<f32> = raw.iter().flat_map(|o| o.sensor.iter().copied()).collect();
+            let flat_m: Vec<f32> = raw.iter().flat_map(|o| o.motion.iter().copied()).collect();
+            stats.sensor.update(&flat_s);
+            stats.motion.update(&flat_m);
+            for (i, o) in raw.iter().enumerate() {
+                let row = t * n + i;
+                let (s, mo) = (
+                    &mut r.sensor[row * b..(row + 1) * b],
+                    &mut r.motion[row * m..(row + 1) * m],
+                );
+                stats.apply(o, s, mo);
+            }
+            let (mean, value) = policy.evaluate(
+                n,
+                &r.sensor[rows.start * b..rows.end * b],
+                &r.motion[rows.start * m..rows.end * m],
+            );
+            for i in 0..n {
+                let row = t * n + i;
+                let mu = &mean[i * a..(i + 1) * a];
+                let act = &mut r.actions[row * a..(row + 1) * a];
+                for ((x, &mu), &ls) in act.iter_mut().zip(mu).zip(&log_std) {
+                    let z: f32 = StandardNormal.sample(rng);
+                    *x = mu + ls.exp() * z;
+                }
+                r.log_probs[row] = gaussian_log_prob(act, mu, &log_std);
+                r.values[row] = value[i];
+            }
+            let actions = &r.actions[rows.start * a..rows.end * a];
+            let results: Vec<_> = envs
+                .par_iter_mut()
+                .zip(raw.par_iter_mut())
+                .enumerate()
+                .map(|(i, (env, obs))| {
+                    let tr = env.step_action(&actions[i * a..(i + 1) * a])?;
+                    let fin = tr.truncated.then(|| env.final_obs().clone());
+                    env.observe(obs)?;
+                    Ok::<_, EnvError>((tr, fin))
+                })
+                .collect();
+            for (i, res) in results.into_iter().enumerate() {
+                let (tr, fin) = res?;
+                let row = t * n + i;
+                r.rewards[row] = tr.reward;
+                r.ended[row] = tr.terminated || tr.truncated;
+                terminal[row] = tr.terminated;
+                if let Some(fin) = fin {
+                    let mut s = vec![0.0; b];
+                    let mut mo = vec![0.0; m];
+                    stats.apply(&fin, &mut s, &mut mo);
+                    truncated.push((row, s, mo));
+                }
+                r.episodes.extend(tr.episode);
+            }
+            if let Some(scale) = scale.as_deref_mut() {
+                scale.apply(&mut r.rewards[rows.clone()], &r.ended[rows.clone()]);
+            }
+        }
+        // Bootstraps: the next row's value, the final observation's on truncation,
+        // 0 on termination; after the last step, the value of the current observation.
+        let mut last_s = vec![0.0; n * b];
+        let mut last_m = vec![0.0; n * m];
+        for (i, o) in raw.iter().enumerate() {
+            stats.apply(
+                o,
+                &mut last_s[i * b..(i + 1) * b],
+                &mut last_m[i * m..(i + 1) * m],
+            );
+        }
+        let (_, last_v) = policy.evaluate(n, &last_s, &last_m);
+        for row in 0..total {
+            r.next_values[row] = if terminal[row] {
+                0.0
+            } else if row + n < total {
+                r.values[row + n]
+            } else {
+                last_v[row % n]
+            };
+        }
+        if !truncated.is_empty() {
+            let s: Vec<f32> = truncated.iter().flat_map(|t| t.1.iter().copied()).collect();
+            let mo: Vec<f32> = truncated.iter().flat_map(|t| t.2.iter().copied()).collect();
+            let (_, v) = policy.evaluate(truncated.len(), &s, &mo);
+            for ((row, _, _), v) in truncated.iter().zip(v) {
+                r.next_values[*row] = v;
+            }
+        }
+        Ok(r)
+    }
+}
+
+/// Float rows as a [rows, len] tensor.
+pub fn rows(data: &[f32], len: usize, device: &Device) -> Tensor<2> {
+    Tensor::from_data(
+        TensorData::new(data.to_vec(), [data.len() / len, len]),
+        device,
+    )
+}
+
+/// Floats as a [n] tensor.
+pub fn column(data: &[f32], device: &Device) -> Tensor<1> {
+    Tensor::from_data(TensorData::new(data.to_vec(), [data.len()]), device)
+}

@@ -1,0 +1,573 @@
+//! The PPO training loop, top to bottom as CleanRL reads: seed, environments, rollout,
+//! GAE, epochs x shuffled minibatches, metrics; with checkpoints that resume and the
+//! ONNX export of the result.
+
+use crate::config::{EVAL_SEED_FLOOR, TrainConfig};
+use crate::env::{EnvError, EpisodeStats, ObstacleEnv, Seeds, encoder_meta};
+use crate::net::{MlpSizes, ObstacleNet};
+use crate::normalize::{RewardScale, RunningStats};
+use crate::onnx::{ObstacleModelInfo, obstacle_model, to_bytes};
+use crate::ppo::{LossConfig, LossInputs, gae, ppo_loss, scalar};
+use crate::rollout::{ObsStats, Policy, Rollout, column, rows};
+use auv_policy::contract::{NormalizationMeta, ObstacleEncoderMeta};
+use auv_sim::{Ending, Scenario};
+use burn::module::{Module, ModuleVisitor, Param};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::prelude::*;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Why training stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    #[error("scenario: {0}")]
+    Scenario(#[from] auv_sim::SimError),
+    #[error("environment: {0}")]
+    Env(#[from] EnvError),
+    #[error("{path}: {error}")]
+    Io {
+        path: PathBuf,
+        error: std::io::Error,
+    },
+    #[error("checkpoint {path}: {reason}")]
+    Checkpoint { path: PathBuf, reason: String },
+    #[error("the loss became {0} at iteration {1}: lower the learning rate")]
+    Diverged(f32, u64),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
+    move |error| TrainError::Io {
+        path: path.to_owned(),
+        error,
+    }
+}
+
+/// One iteration's metrics (a row of metrics.csv).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Metrics {
+    pub iteration: u64,
+    pub env_steps: u64,
+    pub wall_s: f64,
+    pub steps_per_s: f64,
+    pub episodes: u64,
+    /// Over the last 100 episodes.
+    pub mean_return: f64,
+    pub success_rate: f64,
+    pub collision_rate: f64,
+    pub mean_length: f64,
+    pub mean_waypoints: f64,
+    pub policy_loss: f64,
+    pub value_loss: f64,
+    pub entropy: f64,
+    pub approx_kl: f64,
+    pub clip_fraction: f64,
+    pub learning_rate: f64,
+}
+
+const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,episodes,mean_return,success_rate,collision_rate,mean_length,mean_waypoints,losses/policy,losses/value,losses/entropy,losses/approx_kl,losses/clip_fraction,learning_rate";
+
+impl Metrics {
+    fn csv(&self) -> String {
+        format!(
+            "{},{},{:.1},{:.0},{},{:.3},{:.3},{:.3},{:.1},{:.2},{:.5},{:.5},{:.4},{:.5},{:.4},{:.3e}",
+            self.iteration,
+            self.env_steps,
+            self.wall_s,
+            self.steps_per_s,
+            self.episodes,
+            self.mean_return,
+            self.success_rate,
+            self.collision_rate,
+            self.mean_length,
+            self.mean_waypoints,
+            self.policy_loss,
+            self.value_loss,
+            self.entropy,
+            self.approx_kl,
+            self.clip_fraction,
+            self.learning_rate
+        )
+    }
+
+    /// Reads the rows of a metrics.csv (for the curve, and on resume).
+    pub fn read_csv(path: &Path) -> Result<Vec<Metrics>, TrainError> {
+        let text = std::fs::read_to_string(path).map_err(io(path))?;
+        let bad = |line: usize| TrainError::Checkpoint {
+            path: path.to_owned(),
+            reason: format!("line {line} is not a metrics row"),
+        };
+        text.lines()
+            .enumerate()
+            .skip(1)
+            .filter(|(_, l)| !l.trim().is_empty())
+            .map(|(k, l)| {
+                let v: Vec<f64> = l
+                    .split(',')
+                    .map(|x| x.parse::<f64>().map_err(|_| bad(k + 1)))
+                    .collect::<Result<_, _>>()?;
+                if v.len() != 16 {
+                    return Err(bad(k + 1));
+                }
+                Ok(Metrics {
+                    iteration: v[0] as u64,
+                    env_steps: v[1] as u64,
+                    wall_s: v[2],
+                    steps_per_s: v[3],
+                    episodes: v[4] as u64,
+                    mean_return: v[5],
+                    success_rate: v[6],
+                    collision_rate: v[7],
+                    mean_length: v[8],
+                    mean_waypoints: v[9],
+                    policy_loss: v[10],
+                    value_loss: v[11],
+                    entropy: v[12],
+                    approx_kl: v[13],
+                    clip_fraction: v[14],
+                    learning_rate: v[15],
+                })
+            })
+            .collect()
+    }
+}
+
+/// Where training resumes from.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Progress {
+    iteration: u64,
+    env_steps: u64,
+    episodes: u64,
+    wall_s: f64,
+    stats: ObsStats,
+    reward_scale: RewardScale,
+    /// The last 100 episodes: how they ended, return, steps. (The sampling
+    /// generator is re-derived from the seed and the iteration.)
+    recent: Vec<(EndingCode, f64, u32, u32)>,
+}
+
+/// An episode ending as checkpoints store it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum EndingCode {
+    Done,
+    Collision,
+    Timeout,
+}
+
+impl From<Ending> for EndingCode {
+    fn from(e: Ending) -> EndingCode {
+        match e {
+            Ending::Done => EndingCode::Done,
+            Ending::Collision => EndingCode::Collision,
+            Ending::Timeout => EndingCode::Timeout,
+        }
+    }
+}
+
+/// The network used for rollouts: the trained one without autodiff.
+struct Inference<'a> {
+    net: &'a ObstacleNet,
+    device: &'a Device,
+    sizes: MlpSizes,
+}
+
+impl Policy for Inference<'_> {
+    fn evaluate(&self, n: usize, sensor: &[f32], motion: &[f32]) -> (Vec<f32>, Vec<f32>) {
+        let _ = n;
+        let h = self.net.forward(
+            rows(sensor, self.sizes.sensor, self.device),
+            rows(motion, self.sizes.motion, self.device),
+        );
+        let f = |t: burn::Tensor<1>| t.into_data().try_to_vec::<f32>().expect("f32");
+        (f(h.mean.flatten(0, 1)), f(h.value))
+    }
+
+    fn log_std(&self) -> Vec<f32> {
+        self.net
+            .log_std
+            .val()
+            .into_data()
+            .try_to_vec::<f32>()
+            .expect("f32")
+    }
+}
+
+/// Collects the squared norms of the gradients, then scales them to a global norm.
+struct GradNorm<'a> {
+    grads: &'a mut GradientsParams,
+    sum_sq: f64,
+    scale: Option<f32>,
+}
+
+impl ModuleVisitor for GradNorm<'_> {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        match self.scale {
+            None => {
+                if let Some(g) = self.grads.get::<D>(param.id) {
+                    self.sum_sq += f64::from(g.powi_scalar(2).sum().into_scalar::<f32>());
+                }
+            }
+            Some(s) => {
+                if let Some(g) = self.grads.remove::<D>(param.id) {
+                    self.grads.register(param.id, g * s);
+                }
+            }
+        }
+    }
+}
+
+/// Scales `grads` so their global L2 norm is at most `max`; returns the norm before.
+fn clip_global_norm<M: Module>(module: &M, grads: &mut GradientsParams, max: f64) -> f64 {
+    let mut v = GradNorm {
+        grads,
+        sum_sq: 0.0,
+        scale: None,
+    };
+    module.visit(&mut v);
+    let norm = v.sum_sq.sqrt();
+    if norm > max {
+        v.scale = Some((max / (norm + 1e-6)) as f32);
+        module.visit(&mut v);
+    }
+    norm
+}
+
+/// A training run.
+pub struct Trainer {
+    pub config: TrainConfig,
+    scenario: Scenario,
+    encoder: ObstacleEncoderMeta,
+    device: Device,
+    net: ObstacleNet,
+    optim: ModuleOptimizer,
+    envs: Vec<ObstacleEnv>,
+    progress: Progress,
+    out: PathBuf,
+}
+
+/// Files of a run's output folder.
+pub mod files {
+    pub const CONFIG: &str = "config.yaml";
+    pub const METRICS: &str = "metrics.csv";
+    pub const MODEL: &str = "model.onnx";
+    pub const CHECKPOINT: &str = "checkpoint";
+}
+
+impl Trainer {
+    /// A new run writing into `out` (created; its metrics.csv is started afresh).
+    pub fn new(config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
+        let scenario = Scenario::load(&config.scenario)?;
+        let encoder = encoder_meta(&scenario, &config.strategies)?;
+        let device = Device::flex().autodiff();
+        let sizes = MlpSizes {
+            sensor: encoder.beams,
+            motion: 5 + encoder.waypoints,
+            hidden: config.network.hidden,
+            actions: config.action.names.len(),
+        };
+        let net = ObstacleNet::new(sizes, config.network.init_log_std, config.seed, &device);
+        let optim = AdamConfig::new()
+            .with_epsilon(config.ppo.adam_eps as f32)
+            .init();
+        let n = config.ppo.envs;
+        // Training seeds: env i's episode k is seed * 2^20 + k * envs + i, below 2^40.
+        let base = (config.seed % (1 << 19)) << 20;
+        let envs = (0..n)
+            .map(|i| {
+                ObstacleEnv::new(
+                    &scenario,
+                    config.reward.clone(),
+                    &config.strategies,
+                    config.action.clone(),
+                    Seeds {
+                        first: base + i as u64,
+                        stride: n as u64,
+                    },
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        debug_assert!(base + (1 << 20) <= EVAL_SEED_FLOOR);
+        std::fs::create_dir_all(out).map_err(io(out))?;
+        let yaml = serde_yaml_ng::to_string(&config).expect("config serialises");
+        let cfg_path = out.join(files::CONFIG);
+        std::fs::write(&cfg_path, yaml).map_err(io(&cfg_path))?;
+        let metrics = out.join(files::METRICS);
+        std::fs::write(&metrics, format!("{CSV_HEADER}\n")).map_err(io(&metrics))?;
+        let progress = Progress {
+            iteration: 0,
+            env_steps: 0,
+            episodes: 0,
+            wall_s: 0.0,
+            stats: ObsStats {
+                sensor: RunningStats::new(sizes.sensor),
+                // u, v, r are normalised; cos, sin of the heading and the one-hot
+                // code pass through.
+                motion: RunningStats::fixed_from(sizes.motion, 3),
+                clip: config.ppo.obs_clip as f32,
+            },
+            reward_scale: RewardScale::new(n, config.ppo.gamma, 10.0),
+            recent: Vec::new(),
+        };
+        Ok(Trainer {
+            config,
+            scenario,
+            encoder,
+            device,
+            net,
+            optim,
+            envs,
+            progress,
+            out: out.to_owned(),
+        })
+    }
+
+    /// Resumes the run in `out` from its last checkpoint, with its own config.
+    pub fn resume(out: &Path) -> Result<Trainer, TrainError> {
+        let cfg_path = out.join(files::CONFIG);
+        let config =
+            crate::config::TrainConfig::load(&cfg_path).map_err(|e| TrainError::Checkpoint {
+                path: cfg_path.clone(),
+                reason: e.to_string(),
+            })?;
+        let metrics_path = out.join(files::METRICS);
+        let metrics = std::fs::read_to_string(&metrics_path).map_err(io(&metrics_path))?;
+        let mut t = Trainer::new(config, out)?;
+        std::fs::write(&metrics_path, &metrics).map_err(io(&metrics_path))?;
+        let dir = out.join(files::CHECKPOINT);
+        let ck = |reason: String| TrainError::Checkpoint {
+            path: dir.clone(),
+            reason,
+        };
+        let state_path = dir.join("progress.json");
+        let text = std::fs::read_to_string(&state_path).map_err(io(&state_path))?;
+        t.progress = serde_json::from_str(&text).map_err(|e| ck(e.to_string()))?;
+        t.net = t
+            .net
+            .clone()
+            .try_load_file(dir.join("net.bpk"))
+            .map_err(|e| ck(format!("net.bpk: {e:?}")))?;
+        let optim = AdamConfig::new()
+            .with_epsilon(t.config.ppo.adam_eps as f32)
+            .init();
+        t.optim = optim
+            .load(dir.join("optim.bpk"))
+            .map_err(|e| ck(format!("optim.bpk: {e:?}")))?;
+        // Environments continue on fresh episodes past those already used.
+        for env in &mut t.envs {
+            env.start_at_episode(t.progress.episodes + 1)?;
+        }
+        Ok(t)
+    }
+
+    pub fn out_dir(&self) -> &Path {
+        &self.out
+    }
+
+    pub fn done(&self) -> bool {
+        self.progress.iteration >= self.config.iterations()
+    }
+
+    /// Collects one rollout and updates the network on it.
+    pub fn iterate(&mut self) -> Result<Metrics, TrainError> {
+        let start = Instant::now();
+        let c = self.config.clone();
+        let p = &c.ppo;
+        let iteration = self.progress.iteration;
+        let mut rng =
+            Pcg64Mcg::seed_from_u64(c.seed ^ (iteration.wrapping_mul(0x9E37_79B9_7F4A_7C15)));
+        let inner = self.net.valid();
+        let inner_device = Device::flex();
+        let sizes = self.net.sizes();
+        let rollout = Rollout::collect(
+            &mut self.envs,
+            p.steps_per_env,
+            &Inference {
+                net: &inner,
+                device: &inner_device,
+                sizes,
+            },
+            &mut self.progress.stats,
+            p.norm_reward.then_some(&mut self.progress.reward_scale),
+            &mut rng,
+        )?;
+        let (adv, ret) = gae(
+            &rollout.rewards,
+            &rollout.values,
+            &rollout.next_values,
+            &rollout.ended,
+            rollout.envs,
+            p.gamma as f32,
+            p.gae_lambda as f32,
+        );
+        let frac = iteration as f64 / c.iterations() as f64;
+        let lr = if p.lr_decay {
+            p.learning_rate * (1.0 - frac)
+        } else {
+            p.learning_rate
+        };
+        let d = &self.device;
+        let all_s = rows(&rollout.sensor, rollout.sensor_len, d);
+        let all_m = rows(&rollout.motion, rollout.motion_len, d);
+        let all_a = rows(&rollout.actions, rollout.actions_len, d);
+        let all_lp = column(&rollout.log_probs, d);
+        let all_v = column(&rollout.values, d);
+        let all_ret = column(&ret, d);
+        let batch = rollout.log_probs.len();
+        let mut order: Vec<usize> = (0..batch).collect();
+        let loss_config = LossConfig {
+            clip: p.clip as f32,
+            value_coef: p.value_coef as f32,
+            entropy_coef: p.entropy_coef as f32,
+        };
+        let mut sums = [0.0f64; 5];
+        let mut count = 0.0;
+        for _ in 0..p.epochs {
+            order.shuffle(&mut rng);
+            for mb in order.chunks(p.minibatch) {
+                let idx = Tensor::<1, Int>::from_data(
+                    TensorData::new(mb.iter().map(|&i| i as i64).collect(), [mb.len()]),
+                    d,
+                );
+                let mut mb_adv: Vec<f32> = mb.iter().map(|&i| adv[i]).collect();
+                if p.norm_adv && mb_adv.len() > 1 {
+                    let mean = mb_adv.iter().sum::<f32>() / mb_adv.len() as f32;
+                    let var = mb_adv.iter().map(|a| (a - mean).powi(2)).sum::<f32>()
+                        / (mb_adv.len() - 1) as f32;
+                    let sd = var.sqrt() + 1e-8;
+                    mb_adv.iter_mut().for_each(|a| *a = (*a - mean) / sd);
+                }
+                let heads = self.net.forward(
+                    all_s.clone().select(0, idx.clone()),
+                    all_m.clone().select(0, idx.clone()),
+                );
+                let loss = ppo_loss(
+                    heads.mean,
+                    self.net.log_std.val(),
+                    heads.value,
+                    LossInputs {
+                        actions: all_a.clone().select(0, idx.clone()),
+                        old_log_prob: all_lp.clone().select(0, idx.clone()),
+                        advantages: column(&mb_adv, d),
+                        returns: all_ret.clone().select(0, idx.clone()),
+                        old_values: all_v.clone().select(0, idx),
+                    },
+                    loss_config,
+                );
+                let grads = loss.total.clone().backward();
+                let total = scalar(loss.total);
+                if !total.is_finite() {
+                    return Err(TrainError::Diverged(total, iteration));
+                }
+                let mut grads = GradientsParams::from_grads(grads, &self.net);
+                clip_global_norm(&self.net, &mut grads, p.max_grad_norm);
+                self.net = self.optim.step(lr, self.net.clone(), grads);
+                for (s, t) in sums.iter_mut().zip([
+                    loss.policy,
+                    loss.value,
+                    loss.entropy,
+                    loss.approx_kl,
+                    loss.clip_fraction,
+                ]) {
+                    *s += f64::from(scalar(t));
+                }
+                count += 1.0;
+            }
+        }
+        let pr = &mut self.progress;
+        pr.iteration += 1;
+        pr.env_steps += batch as u64;
+        pr.episodes += rollout.episodes.len() as u64;
+        pr.recent.extend(
+            rollout
+                .episodes
+                .iter()
+                .map(|e: &EpisodeStats| (e.ending.into(), e.return_, e.steps, e.waypoints_reached)),
+        );
+        let keep = pr.recent.len().saturating_sub(100);
+        pr.recent.drain(..keep);
+        let elapsed = start.elapsed().as_secs_f64();
+        pr.wall_s += elapsed;
+        let recent: VecDeque<_> = pr.recent.iter().collect();
+        let k = recent.len().max(1) as f64;
+        let rate = |e: Ending| recent.iter().filter(|r| r.0 == e.into()).count() as f64 / k;
+        let m = Metrics {
+            iteration: pr.iteration,
+            env_steps: pr.env_steps,
+            wall_s: pr.wall_s,
+            steps_per_s: batch as f64 / elapsed,
+            episodes: pr.episodes,
+            mean_return: recent.iter().map(|r| r.1).sum::<f64>() / k,
+            success_rate: rate(Ending::Done),
+            collision_rate: rate(Ending::Collision),
+            mean_length: recent.iter().map(|r| f64::from(r.2)).sum::<f64>() / k,
+            mean_waypoints: recent.iter().map(|r| f64::from(r.3)).sum::<f64>() / k,
+            policy_loss: sums[0] / count,
+            value_loss: sums[1] / count,
+            entropy: sums[2] / count,
+            approx_kl: sums[3] / count,
+            clip_fraction: sums[4] / count,
+            learning_rate: lr,
+        };
+        let path = self.out.join(files::METRICS);
+        let mut csv = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .map_err(io(&path))?;
+        use std::io::Write;
+        writeln!(csv, "{}", m.csv()).map_err(io(&path))?;
+        Ok(m)
+    }
+
+    /// Writes the checkpoint the run resumes from.
+    pub fn checkpoint(&self) -> Result<(), TrainError> {
+        let dir = self.out.join(files::CHECKPOINT);
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        let ck = |reason: String| TrainError::Checkpoint {
+            path: dir.clone(),
+            reason,
+        };
+        self.net
+            .clone()
+            .save_file(dir.join("net.bpk"))
+            .map_err(|e| ck(format!("{e:?}")))?;
+        self.optim
+            .save(dir.join("optim.bpk"))
+            .map_err(|e| ck(format!("{e:?}")))?;
+        let state = dir.join("progress.json");
+        let json = serde_json::to_string(&self.progress).expect("progress serialises");
+        std::fs::write(&state, json).map_err(io(&state))
+    }
+
+    /// The ONNX model of the current network and statistics.
+    pub fn export(&self, path: &Path) -> Result<(), TrainError> {
+        let s = &self.progress.stats;
+        let model = obstacle_model(
+            &self.net.valid(),
+            &ObstacleModelInfo {
+                version: &self.config.model_version,
+                encoder: &self.encoder,
+                normalization: &NormalizationMeta {
+                    clip: s.clip,
+                    sensor: s.sensor.stats(),
+                    motion: s.motion.stats(),
+                },
+                action: &self.config.action,
+            },
+        );
+        std::fs::write(path, to_bytes(&model)).map_err(io(path))
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The network (for tests comparing it with its export).
+    pub fn net(&self) -> &ObstacleNet {
+        &self.net
+    }
+}

@@ -1,0 +1,142 @@
+//! Whole-trainer tests on small budgets: a short run raises the return, the exported
+//! ONNX file equals the burn network in tract, a checkpoint resumes, and evaluation
+//! runs the exported file through the policy crate.
+
+use auv_policy::{Model, Recurrent};
+use auv_train::config::TrainConfig;
+use auv_train::trainer::files;
+use auv_train::{Metrics, Trainer};
+use burn::prelude::*;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("auv_train_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// The shipped config, shrunk: 8 envs x 64 steps per batch.
+fn small(total_steps: u64) -> TrainConfig {
+    let mut c = TrainConfig::load(&root().join("nodes/train/configs/obstacle.yaml")).unwrap();
+    c.ppo.envs = 8;
+    c.ppo.steps_per_env = 64;
+    c.ppo.minibatch = 128;
+    c.ppo.total_steps = total_steps;
+    c.eval.episodes = 4;
+    c.model_version = "test".into();
+    c
+}
+
+#[test]
+fn a_short_run_raises_the_return_per_step() {
+    // The velocity term (eq. 6) alone rewards surging at 0.5 m/s: within a few
+    // thousand steps the policy learns to move, and the reward per step rises.
+    let out = tmp("learns");
+    let mut t = Trainer::new(small(8 * 64 * 24), &out).unwrap();
+    while !t.done() {
+        t.iterate().unwrap();
+    }
+    let rows = Metrics::read_csv(&out.join(files::METRICS)).unwrap();
+    assert_eq!(rows.len(), 24);
+    let per_step = |r: &Metrics| r.mean_return / r.mean_length.max(1.0);
+    let first = per_step(&rows[2]);
+    let last = per_step(&rows[23]);
+    assert!(
+        last > first + 0.05,
+        "reward per step {first:.3} -> {last:.3}: {rows:#?}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn export_equals_the_burn_network_in_tract() {
+    let out = tmp("export");
+    let mut t = Trainer::new(small(8 * 64 * 2), &out).unwrap();
+    t.iterate().unwrap();
+    let path = out.join(files::MODEL);
+    t.export(&path).unwrap();
+    let mut model = Model::load(&path).unwrap();
+    assert_eq!(model.meta().version, "test");
+    let net = t.net().valid();
+    let sizes = net.sizes();
+    let d = Device::flex();
+    let mut worst = 0.0f32;
+    for k in 0..20 {
+        let sensor: Vec<f32> = (0..sizes.sensor)
+            .map(|i| ((i * 7 + k) % 11) as f32 * 0.3 - 1.5)
+            .collect();
+        let motion: Vec<f32> = (0..sizes.motion)
+            .map(|i| ((i * 5 + k * 3) % 13) as f32 * 0.25 - 1.5)
+            .collect();
+        let o = model
+            .run(&sensor, &motion, &mut Recurrent::default())
+            .unwrap();
+        let h = net.forward(
+            Tensor::from_data(TensorData::new(sensor, [1, sizes.sensor]), &d),
+            Tensor::from_data(TensorData::new(motion, [1, sizes.motion]), &d),
+        );
+        let mean = h.mean.into_data().try_to_vec::<f32>().unwrap();
+        let value = h.value.into_data().try_to_vec::<f32>().unwrap();
+        let log_std = net.log_std.val().into_data().try_to_vec::<f32>().unwrap();
+        for (a, b) in o
+            .action_mean
+            .iter()
+            .zip(&mean)
+            .chain(o.action_log_std.iter().zip(&log_std))
+        {
+            worst = worst.max((a - b).abs());
+        }
+        worst = worst.max((o.value - value[0]).abs());
+    }
+    assert!(worst < 1e-5, "tract vs burn: {worst}");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn a_checkpoint_resumes_the_same_network() {
+    let out = tmp("resume");
+    let mut t = Trainer::new(small(8 * 64 * 3), &out).unwrap();
+    t.iterate().unwrap();
+    t.checkpoint().unwrap();
+    let before = out.join("before.onnx");
+    t.export(&before).unwrap();
+    drop(t);
+    let mut r = Trainer::resume(&out).unwrap();
+    let after = out.join("after.onnx");
+    r.export(&after).unwrap();
+    assert_eq!(
+        std::fs::read(&before).unwrap(),
+        std::fs::read(&after).unwrap()
+    );
+    r.iterate().unwrap();
+    let rows = Metrics::read_csv(&out.join(files::METRICS)).unwrap();
+    assert_eq!(rows.iter().map(|m| m.iteration).collect::<Vec<_>>(), [1, 2]);
+    assert!(!r.done());
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn bad_configs_are_refused_by_name() {
+    let mut c = small(1000);
+    c.ppo.minibatch = 100_000;
+    let e = c.validate().unwrap_err().to_string();
+    assert!(e.contains("ppo.minibatch"), "{e}");
+    let mut c = small(1000);
+    c.action.thrusters.pop();
+    let e = c.validate().unwrap_err().to_string();
+    assert!(e.contains("action.thrusters"), "{e}");
+    let mut c = small(1000);
+    c.eval.seed = 5;
+    assert!(c.validate().unwrap_err().to_string().contains("eval.seed"));
+    let dir = tmp("badyaml");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("c.yaml");
+    std::fs::write(&p, "task: obstacle\nscenario: x.yaml\nseed: 1\nppo: {epochz: 3}\naction: {names: [a], thrusters: [[1],[1],[0],[0],[0]]}\n").unwrap();
+    let e = TrainConfig::load(&p).unwrap_err().to_string();
+    assert!(e.contains("epochz"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
