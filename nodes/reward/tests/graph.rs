@@ -180,10 +180,10 @@ fn obstacle_rewards_equal_the_library_and_bad_scans_give_none() {
         7.5,
         "arrival bonus"
     );
-    assert_eq!(got[&stamp(5).to_nanos()].total, -10.0, "sonar collision");
+    assert_eq!(got[&stamp(5).to_nanos()].total, -20.0, "sonar collision");
     assert_eq!(
         got[&stamp(7).to_nanos()].total,
-        -10.0,
+        -20.0,
         "hull collision event"
     );
     assert!(log.contains("sonar range is NaN"), "{log}");

@@ -203,7 +203,10 @@ impl TrainConfig {
             })?;
         if config.scenario.is_relative() {
             let dir = path.parent().unwrap_or(Path::new("."));
-            config.scenario = dir.join(&config.scenario);
+            let joined = dir.join(&config.scenario);
+            // Absolute, so the copy in a run's folder (read on --resume) still points
+            // at it.
+            config.scenario = std::fs::canonicalize(&joined).unwrap_or(joined);
         }
         config.validate()?;
         Ok(config)

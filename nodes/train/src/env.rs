@@ -3,7 +3,7 @@
 //! composed the way the node graph composes them (the scan is taken at the pose the
 //! step ends in; episode k of a seed stream is seeded like girona_sim's).
 
-use crate::config::Strategies;
+use crate::config::{Strategies, TrainConfig};
 use auv_policy::contract::ActionMeta;
 use auv_policy::contract::ObstacleEncoderMeta;
 use auv_policy::decision::setpoints;
@@ -105,6 +105,30 @@ pub fn encoder_meta(
             0
         },
     })
+}
+
+/// A config's `ppo.envs` environments: environment i's episode k is seeded
+/// `first + k * envs + i`.
+pub fn vectorised(
+    scenario: &Scenario,
+    config: &TrainConfig,
+    first: u64,
+) -> Result<Vec<ObstacleEnv>, EnvError> {
+    let n = config.ppo.envs as u64;
+    (0..n)
+        .map(|i| {
+            ObstacleEnv::new(
+                scenario,
+                config.reward.clone(),
+                &config.strategies,
+                config.action.clone(),
+                Seeds {
+                    first: first + i,
+                    stride: n,
+                },
+            )
+        })
+        .collect()
 }
 
 /// The obstacle-avoidance environment.

@@ -13,6 +13,7 @@ pub mod plot;
 pub mod ppo;
 pub mod rollout;
 pub mod trainer;
+pub mod update;
 
 pub use config::TrainConfig;
 pub use trainer::{Metrics, Trainer};

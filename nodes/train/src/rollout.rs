@@ -47,6 +47,8 @@ pub struct Rollout {
     pub next_values: Vec<f32>,
     /// Episodes that ended during the rollout.
     pub episodes: Vec<EpisodeStats>,
+    /// Mean reward per step before scaling.
+    pub mean_reward: f64,
 }
 
 /// What computes the policy's mean and value for a batch of normalised rows.
@@ -92,6 +94,7 @@ impl Rollout {
             ended: vec![false; total],
             next_values: vec![0.0; total],
             episodes: Vec::new(),
+            mean_reward: 0.0,
         };
         // Truncated steps: (row, normalised final observation), valued at the end.
         let mut truncated: Vec<(usize, Vec<f32>, Vec<f32>)> = Vec::new();
@@ -152,6 +155,11 @@ impl Rollout {
                 }
                 r.episodes.extend(tr.episode);
             }
+            r.mean_reward += r.rewards[rows.clone()]
+                .iter()
+                .map(|&x| f64::from(x))
+                .sum::<f64>()
+                / total as f64;
             if let Some(scale) = scale.as_deref_mut() {
                 scale.apply(&mut r.rewards[rows.clone()], &r.ended[rows.clone()]);
             }

@@ -3,16 +3,17 @@
 //! ONNX export of the result.
 
 use crate::config::{EVAL_SEED_FLOOR, TrainConfig};
-use crate::env::{EnvError, EpisodeStats, ObstacleEnv, Seeds, encoder_meta};
+use crate::env::{EnvError, EpisodeStats, ObstacleEnv, encoder_meta, vectorised};
 use crate::net::{MlpSizes, ObstacleNet};
 use crate::normalize::{RewardScale, RunningStats};
 use crate::onnx::{ObstacleModelInfo, obstacle_model, to_bytes};
-use crate::ppo::{LossConfig, LossInputs, gae, ppo_loss, scalar};
-use crate::rollout::{ObsStats, Policy, Rollout, column, rows};
+use crate::ppo::{LossConfig, LossInputs, gae};
+use crate::rollout::{ObsStats, Rollout, column, rows};
+use crate::update::{self, BurnPolicy};
 use auv_policy::contract::{NormalizationMeta, ObstacleEncoderMeta};
 use auv_sim::{Ending, Scenario};
-use burn::module::{Module, ModuleVisitor, Param};
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::module::Module;
+use burn::optim::{AdamConfig, ModuleOptimizer};
 use burn::prelude::*;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -61,6 +62,8 @@ pub struct Metrics {
     pub collision_rate: f64,
     pub mean_length: f64,
     pub mean_waypoints: f64,
+    /// Mean reward per step of this batch (unscaled).
+    pub mean_reward: f64,
     pub policy_loss: f64,
     pub value_loss: f64,
     pub entropy: f64,
@@ -69,12 +72,12 @@ pub struct Metrics {
     pub learning_rate: f64,
 }
 
-const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,episodes,mean_return,success_rate,collision_rate,mean_length,mean_waypoints,losses/policy,losses/value,losses/entropy,losses/approx_kl,losses/clip_fraction,learning_rate";
+const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,episodes,mean_return,success_rate,collision_rate,mean_length,mean_waypoints,mean_reward,losses/policy,losses/value,losses/entropy,losses/approx_kl,losses/clip_fraction,learning_rate";
 
 impl Metrics {
     fn csv(&self) -> String {
         format!(
-            "{},{},{:.1},{:.0},{},{:.3},{:.3},{:.3},{:.1},{:.2},{:.5},{:.5},{:.4},{:.5},{:.4},{:.3e}",
+            "{},{},{:.1},{:.0},{},{:.3},{:.3},{:.3},{:.1},{:.2},{:.4},{:.5},{:.5},{:.4},{:.5},{:.4},{:.3e}",
             self.iteration,
             self.env_steps,
             self.wall_s,
@@ -85,6 +88,7 @@ impl Metrics {
             self.collision_rate,
             self.mean_length,
             self.mean_waypoints,
+            self.mean_reward,
             self.policy_loss,
             self.value_loss,
             self.entropy,
@@ -110,7 +114,7 @@ impl Metrics {
                     .split(',')
                     .map(|x| x.parse::<f64>().map_err(|_| bad(k + 1)))
                     .collect::<Result<_, _>>()?;
-                if v.len() != 16 {
+                if v.len() != 17 {
                     return Err(bad(k + 1));
                 }
                 Ok(Metrics {
@@ -124,12 +128,13 @@ impl Metrics {
                     collision_rate: v[7],
                     mean_length: v[8],
                     mean_waypoints: v[9],
-                    policy_loss: v[10],
-                    value_loss: v[11],
-                    entropy: v[12],
-                    approx_kl: v[13],
-                    clip_fraction: v[14],
-                    learning_rate: v[15],
+                    mean_reward: v[10],
+                    policy_loss: v[11],
+                    value_loss: v[12],
+                    entropy: v[13],
+                    approx_kl: v[14],
+                    clip_fraction: v[15],
+                    learning_rate: v[16],
                 })
             })
             .collect()
@@ -167,74 +172,6 @@ impl From<Ending> for EndingCode {
             Ending::Timeout => EndingCode::Timeout,
         }
     }
-}
-
-/// The network used for rollouts: the trained one without autodiff.
-struct Inference<'a> {
-    net: &'a ObstacleNet,
-    device: &'a Device,
-    sizes: MlpSizes,
-}
-
-impl Policy for Inference<'_> {
-    fn evaluate(&self, n: usize, sensor: &[f32], motion: &[f32]) -> (Vec<f32>, Vec<f32>) {
-        let _ = n;
-        let h = self.net.forward(
-            rows(sensor, self.sizes.sensor, self.device),
-            rows(motion, self.sizes.motion, self.device),
-        );
-        let f = |t: burn::Tensor<1>| t.into_data().try_to_vec::<f32>().expect("f32");
-        (f(h.mean.flatten(0, 1)), f(h.value))
-    }
-
-    fn log_std(&self) -> Vec<f32> {
-        self.net
-            .log_std
-            .val()
-            .into_data()
-            .try_to_vec::<f32>()
-            .expect("f32")
-    }
-}
-
-/// Collects the squared norms of the gradients, then scales them to a global norm.
-struct GradNorm<'a> {
-    grads: &'a mut GradientsParams,
-    sum_sq: f64,
-    scale: Option<f32>,
-}
-
-impl ModuleVisitor for GradNorm<'_> {
-    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        match self.scale {
-            None => {
-                if let Some(g) = self.grads.get::<D>(param.id) {
-                    self.sum_sq += f64::from(g.powi_scalar(2).sum().into_scalar::<f32>());
-                }
-            }
-            Some(s) => {
-                if let Some(g) = self.grads.remove::<D>(param.id) {
-                    self.grads.register(param.id, g * s);
-                }
-            }
-        }
-    }
-}
-
-/// Scales `grads` so their global L2 norm is at most `max`; returns the norm before.
-fn clip_global_norm<M: Module>(module: &M, grads: &mut GradientsParams, max: f64) -> f64 {
-    let mut v = GradNorm {
-        grads,
-        sum_sq: 0.0,
-        scale: None,
-    };
-    module.visit(&mut v);
-    let norm = v.sum_sq.sqrt();
-    if norm > max {
-        v.scale = Some((max / (norm + 1e-6)) as f32);
-        module.visit(&mut v);
-    }
-    norm
 }
 
 /// A training run.
@@ -277,20 +214,7 @@ impl Trainer {
         let n = config.ppo.envs;
         // Training seeds: env i's episode k is seed * 2^20 + k * envs + i, below 2^40.
         let base = (config.seed % (1 << 19)) << 20;
-        let envs = (0..n)
-            .map(|i| {
-                ObstacleEnv::new(
-                    &scenario,
-                    config.reward.clone(),
-                    &config.strategies,
-                    config.action.clone(),
-                    Seeds {
-                        first: base + i as u64,
-                        stride: n as u64,
-                    },
-                )
-            })
-            .collect::<Result<Vec<_>, _>>()?;
+        let envs = vectorised(&scenario, &config, base)?;
         debug_assert!(base + (1 << 20) <= EVAL_SEED_FLOOR);
         std::fs::create_dir_all(out).map_err(io(out))?;
         let yaml = serde_yaml_ng::to_string(&config).expect("config serialises");
@@ -380,13 +304,14 @@ impl Trainer {
         let iteration = self.progress.iteration;
         let mut rng =
             Pcg64Mcg::seed_from_u64(c.seed ^ (iteration.wrapping_mul(0x9E37_79B9_7F4A_7C15)));
+        let frac = iteration as f64 / c.iterations() as f64;
         let inner = self.net.valid();
         let inner_device = Device::flex();
         let sizes = self.net.sizes();
         let rollout = Rollout::collect(
             &mut self.envs,
             p.steps_per_env,
-            &Inference {
+            &BurnPolicy {
                 net: &inner,
                 device: &inner_device,
                 sizes,
@@ -404,7 +329,6 @@ impl Trainer {
             p.gamma as f32,
             p.gae_lambda as f32,
         );
-        let frac = iteration as f64 / c.iterations() as f64;
         let lr = if p.lr_decay {
             p.learning_rate * (1.0 - frac)
         } else {
@@ -441,39 +365,28 @@ impl Trainer {
                     let sd = var.sqrt() + 1e-8;
                     mb_adv.iter_mut().for_each(|a| *a = (*a - mean) / sd);
                 }
-                let heads = self.net.forward(
-                    all_s.clone().select(0, idx.clone()),
-                    all_m.clone().select(0, idx.clone()),
-                );
-                let loss = ppo_loss(
-                    heads.mean,
-                    self.net.log_std.val(),
-                    heads.value,
-                    LossInputs {
-                        actions: all_a.clone().select(0, idx.clone()),
-                        old_log_prob: all_lp.clone().select(0, idx.clone()),
-                        advantages: column(&mb_adv, d),
-                        returns: all_ret.clone().select(0, idx.clone()),
-                        old_values: all_v.clone().select(0, idx),
+                let (net, parts) = update::step(
+                    self.net.clone(),
+                    &mut self.optim,
+                    update::Minibatch {
+                        sensor: all_s.clone().select(0, idx.clone()),
+                        motion: all_m.clone().select(0, idx.clone()),
+                        loss: LossInputs {
+                            actions: all_a.clone().select(0, idx.clone()),
+                            old_log_prob: all_lp.clone().select(0, idx.clone()),
+                            advantages: column(&mb_adv, d),
+                            returns: all_ret.clone().select(0, idx.clone()),
+                            old_values: all_v.clone().select(0, idx),
+                        },
                     },
                     loss_config,
-                );
-                let grads = loss.total.clone().backward();
-                let total = scalar(loss.total);
-                if !total.is_finite() {
-                    return Err(TrainError::Diverged(total, iteration));
-                }
-                let mut grads = GradientsParams::from_grads(grads, &self.net);
-                clip_global_norm(&self.net, &mut grads, p.max_grad_norm);
-                self.net = self.optim.step(lr, self.net.clone(), grads);
-                for (s, t) in sums.iter_mut().zip([
-                    loss.policy,
-                    loss.value,
-                    loss.entropy,
-                    loss.approx_kl,
-                    loss.clip_fraction,
-                ]) {
-                    *s += f64::from(scalar(t));
+                    lr,
+                    p.max_grad_norm,
+                )
+                .map_err(|total| TrainError::Diverged(total, iteration))?;
+                self.net = net;
+                for (s, t) in sums.iter_mut().zip(parts) {
+                    *s += f64::from(t);
                 }
                 count += 1.0;
             }
@@ -506,6 +419,7 @@ impl Trainer {
             collision_rate: rate(Ending::Collision),
             mean_length: recent.iter().map(|r| f64::from(r.2)).sum::<f64>() / k,
             mean_waypoints: recent.iter().map(|r| f64::from(r.3)).sum::<f64>() / k,
+            mean_reward: rollout.mean_reward,
             policy_loss: sums[0] / count,
             value_loss: sums[1] / count,
             entropy: sums[2] / count,

@@ -33,18 +33,20 @@ fn small(total_steps: u64) -> TrainConfig {
 
 #[test]
 fn a_short_run_raises_the_return_per_step() {
-    // The velocity term (eq. 6) alone rewards surging at 0.5 m/s: within a few
-    // thousand steps the policy learns to move, and the reward per step rises.
+    // In open water the velocity term (eq. 6) rewards surging at 0.5 m/s and holding
+    // the heading: within a few thousand steps the policy learns to move, and the
+    // reward per step rises from the -0.25 of standing still.
     let out = tmp("learns");
-    let mut t = Trainer::new(small(8 * 64 * 24), &out).unwrap();
+    let mut c = small(8 * 64 * 24);
+    c.scenario = root().join("scenarios/open_water.yaml");
+    let mut t = Trainer::new(c, &out).unwrap();
     while !t.done() {
         t.iterate().unwrap();
     }
     let rows = Metrics::read_csv(&out.join(files::METRICS)).unwrap();
     assert_eq!(rows.len(), 24);
-    let per_step = |r: &Metrics| r.mean_return / r.mean_length.max(1.0);
-    let first = per_step(&rows[2]);
-    let last = per_step(&rows[23]);
+    let first = rows[0].mean_reward;
+    let last = rows[23].mean_reward;
     assert!(
         last > first + 0.05,
         "reward per step {first:.3} -> {last:.3}: {rows:#?}"
@@ -139,4 +141,41 @@ fn bad_configs_are_refused_by_name() {
     let e = TrainConfig::load(&p).unwrap_err().to_string();
     assert!(e.contains("epochz"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_environment_composes_sim_sonar_reward_and_encoder() {
+    use auv_sim::Scenario;
+    use auv_train::config::Strategies;
+    use auv_train::env::{Obs, ObstacleEnv, Seeds};
+    let c = small(1000);
+    let scenario = Scenario::load(&c.scenario).unwrap();
+    let seeds = Seeds {
+        first: 5,
+        stride: 1,
+    };
+    let mut env = ObstacleEnv::new(
+        &scenario,
+        c.reward.clone(),
+        &Strategies::default(),
+        c.action.clone(),
+        seeds,
+    )
+    .unwrap();
+    let mut obs = Obs::default();
+    env.observe(&mut obs).unwrap();
+    // Five ranges in [0, 1], u v r cos sin and the one-hot code of waypoint 0 of 3.
+    assert_eq!(obs.sensor.len(), 5);
+    assert!(obs.sensor.iter().all(|r| (0.0..=1.0).contains(r)));
+    assert_eq!(obs.motion[5..], [1.0, 0.0, 0.0]);
+    // At rest the velocity term is -(0.5)^2; the first steps are neither terminal nor
+    // truncated.
+    let t = env.step_action(&[0.0, 0.0]).unwrap();
+    assert!(!t.terminated && !t.truncated && t.episode.is_none());
+    // The arrival bonus: every scan of the first steps sees the walls, and waypoint 0
+    // is not reached yet.
+    assert!(t.reward < 1.0, "{t:?}");
+    assert_eq!(env.waypoint(), 0);
+    env.start_at_episode(1).unwrap();
+    assert_eq!(env.simulator().episode().seed, 6);
 }

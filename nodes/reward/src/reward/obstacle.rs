@@ -15,10 +15,10 @@ use serde::{Deserialize, Serialize};
 pub struct ObstacleRewardParams {
     /// A range below this is a collision, m (default 0.3).
     pub collision_range_m: f64,
-    /// r_collision = -collision_penalty (default 10).
+    /// r_collision = -collision_penalty (default 20).
     pub collision_penalty: f64,
-    /// r_alive per metre of summed range, 1/m (default 0.01: five beams at the
-    /// 10 m maximum give 0.5 per step).
+    /// r_alive per metre of summed range, 1/m (default 0.002: five beams at the
+    /// 10 m maximum give 0.1 per step).
     pub alive_per_m: f64,
     /// Target surge u_d, m/s (default 0.5).
     pub target_surge_m_s: f64,
@@ -26,7 +26,7 @@ pub struct ObstacleRewardParams {
     pub surge_weight: f64,
     pub sway_weight: f64,
     pub yaw_rate_weight: f64,
-    /// r_arrival on WAYPOINT_REACHED (default 10).
+    /// r_arrival on WAYPOINT_REACHED (default 50).
     pub arrival_bonus: f64,
     /// r_impatience = -impatience_per_step (default 0.05).
     pub impatience_per_step: f64,
@@ -36,13 +36,13 @@ impl Default for ObstacleRewardParams {
     fn default() -> ObstacleRewardParams {
         ObstacleRewardParams {
             collision_range_m: 0.3,
-            collision_penalty: 10.0,
-            alive_per_m: 0.01,
+            collision_penalty: 20.0,
+            alive_per_m: 0.002,
             target_surge_m_s: 0.5,
             surge_weight: 1.0,
             sway_weight: 1.0,
             yaw_rate_weight: 1.0,
-            arrival_bonus: 10.0,
+            arrival_bonus: 50.0,
             impatience_per_step: 0.05,
         }
     }
@@ -165,13 +165,13 @@ mod tests {
     fn hand_computed_free_step() {
         let p = ObstacleRewardParams::default();
         let t = obstacle_reward(&p, &step(&[2.0, 4.0, 10.0, f64::INFINITY, 3.0])).unwrap();
-        // alive 0.01 * 29 = 0.29; velocity -(0.09 + 0.01 + 0.04) = -0.14;
+        // alive 0.002 * 29 = 0.058; velocity -(0.09 + 0.01 + 0.04) = -0.14;
         // arrival 0; impatience -0.05.
-        assert!((t.get("alive").unwrap() - 0.29).abs() < 1e-12);
+        assert!((t.get("alive").unwrap() - 0.058).abs() < 1e-12);
         assert!((t.get("velocity").unwrap() + 0.14).abs() < 1e-12);
         assert_eq!(t.get("arrival"), Some(0.0));
         assert_eq!(t.get("impatience"), Some(-0.05));
-        assert!((t.total - 0.10).abs() < 1e-12, "{t:?}");
+        assert!((t.total + 0.132).abs() < 1e-12, "{t:?}");
         let names: Vec<&str> = t.terms.iter().map(|t| t.name).collect();
         assert_eq!(names, ["alive", "velocity", "arrival", "impatience"]);
     }
@@ -211,7 +211,7 @@ mod tests {
         ] {
             let t = obstacle_reward(&p, &s).unwrap();
             assert_eq!(t.terms.len(), 1);
-            assert_eq!((t.terms[0].name, t.total), ("collision", -10.0));
+            assert_eq!((t.terms[0].name, t.total), ("collision", -20.0));
         }
         // Exactly at the threshold is not a collision.
         let t = obstacle_reward(&p, &step(&[0.3; 5])).unwrap();

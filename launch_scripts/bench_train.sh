@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Trainer throughput in one run: PPO minibatch updates of the obstacle MLP (burn)
+# beside PyTorch on the CPU with the same shapes, and the rollout throughput of the
+# vectorised environments.
+#
+# usage: launch_scripts/bench_train.sh [--seconds S] [--rounds R]   (default 2 s x 5)
+# Creates the PyTorch venv (about 2.5 GB from PyPI, see setup_torch_venv.sh) if needed;
+# builds in release mode.
+set -euo pipefail
+case "${1:-}" in
+    -h|--help) sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+esac
+repo=$(cd "$(dirname "$0")/.." && pwd)
+cd "$repo"
+source launch_scripts/setup_torch_venv.sh
+exec cargo bench -p auv_train --bench update -- "$@"

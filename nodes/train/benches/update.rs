@@ -1,0 +1,193 @@
+//! Trainer throughput, in one run: PPO minibatch updates per second of the obstacle
+//! MLP (forward + loss + backward + global-norm clip + Adam, minibatch 64) beside
+//! PyTorch on the CPU with the same shapes (tests/python/bench_ppo_torch.py, torch
+//! from launch_scripts/setup_torch_venv.sh), and the rollout throughput of the
+//! vectorised environments (simulator, sonar, reward, encoder and policy forward).
+//!
+//! `launch_scripts/bench_train.sh`, or
+//! `AUV_TORCH_VENV=... cargo bench -p auv_train --bench update [-- --seconds S --rounds R]`.
+
+use auv_train::TrainConfig;
+use auv_train::env::vectorised;
+use auv_train::net::{MlpSizes, ObstacleNet};
+use auv_train::normalize::RunningStats;
+use auv_train::ppo::{LossConfig, LossInputs};
+use auv_train::rollout::{ObsStats, Rollout};
+use auv_train::update::{BurnPolicy, Minibatch, step};
+use burn::module::Module;
+use burn::optim::AdamConfig;
+use burn::prelude::*;
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64Mcg;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+fn arg(name: &str, default: f64) -> f64 {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .map_or(default, |v| v.parse().expect("a number"))
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn gaussian(n: usize, rng: &mut Pcg64Mcg) -> Vec<f32> {
+    (0..n).map(|_| StandardNormal.sample(rng)).collect()
+}
+
+/// Samples/s of obstacle-MLP minibatch updates, one value per round.
+fn burn_updates(seconds: f64, rounds: usize) -> Vec<f64> {
+    let d = Device::flex().autodiff();
+    let sizes = MlpSizes {
+        sensor: 5,
+        motion: 8,
+        hidden: 64,
+        actions: 2,
+    };
+    let mut net = ObstacleNet::new(sizes, -0.5, 0, &d);
+    let mut optim = AdamConfig::new().with_epsilon(1e-5).init();
+    let mut rng = Pcg64Mcg::seed_from_u64(0);
+    let n = 64;
+    let t2 = |v: Vec<f32>, w: usize| Tensor::<2>::from_data(TensorData::new(v, [n, w]), &d);
+    let t1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [n]), &d);
+    let (s, m, a) = (
+        gaussian(n * 5, &mut rng),
+        gaussian(n * 8, &mut rng),
+        gaussian(n * 2, &mut rng),
+    );
+    let (lp, adv, ret, v) = (
+        gaussian(n, &mut rng)
+            .iter()
+            .map(|x| x - 2.0)
+            .collect::<Vec<_>>(),
+        gaussian(n, &mut rng),
+        gaussian(n, &mut rng),
+        gaussian(n, &mut rng),
+    );
+    let c = LossConfig {
+        clip: 0.2,
+        value_coef: 0.5,
+        entropy_coef: 0.0,
+    };
+    let mut one = |net: ObstacleNet| {
+        let batch = Minibatch {
+            sensor: t2(s.clone(), 5),
+            motion: t2(m.clone(), 8),
+            loss: LossInputs {
+                actions: t2(a.clone(), 2),
+                old_log_prob: t1(lp.clone()),
+                advantages: t1(adv.clone()),
+                returns: t1(ret.clone()),
+                old_values: t1(v.clone()),
+            },
+        };
+        step(net, &mut optim, batch, c, 3e-4, 0.5)
+            .expect("finite")
+            .0
+    };
+    for _ in 0..20 {
+        net = one(net);
+    }
+    let mut rates = Vec::with_capacity(rounds);
+    for _ in 0..rounds {
+        let t = Instant::now();
+        let mut k = 0;
+        while t.elapsed().as_secs_f64() < seconds {
+            net = one(net);
+            k += 1;
+        }
+        rates.push((k * n) as f64 / t.elapsed().as_secs_f64());
+    }
+    rates
+}
+
+/// PyTorch's samples/s of the same update (one thread), or why it could not run.
+fn torch_updates(root: &Path, seconds: f64, rounds: usize) -> Result<f64, String> {
+    let venv = std::env::var_os("AUV_TORCH_VENV")
+        .map(PathBuf::from)
+        .ok_or("AUV_TORCH_VENV is not set: run launch_scripts/bench_train.sh")?;
+    let out = std::process::Command::new(venv.join("bin/python"))
+        .arg(root.join("tests/python/bench_ppo_torch.py"))
+        .args(["--case", "obstacle_mlp", "--threads", "1", "--json"])
+        .args([
+            "--seconds",
+            &seconds.to_string(),
+            "--rounds",
+            &rounds.to_string(),
+        ])
+        .output()
+        .map_err(|e| format!("running {}: {e}", venv.display()))?;
+    if !out.status.success() {
+        return Err(String::from_utf8_lossy(&out.stderr).into_owned());
+    }
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).map_err(|e| e.to_string())?;
+    v["cases"][0]["samples_per_s"]
+        .as_f64()
+        .ok_or_else(|| format!("no samples_per_s in {v}"))
+}
+
+/// Env steps/s of rollouts of the shipped config's environments (16 x 256 steps).
+fn rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
+    let config = TrainConfig::load(&root.join("nodes/train/configs/obstacle.yaml")).unwrap();
+    let scenario = auv_sim::Scenario::load(&config.scenario).unwrap();
+    let mut envs = vectorised(&scenario, &config, 0).unwrap();
+    let d = Device::flex();
+    let sizes = MlpSizes {
+        sensor: 5,
+        motion: 8,
+        hidden: 64,
+        actions: 2,
+    };
+    let net = ObstacleNet::new(sizes, -0.5, 0, &d).valid();
+    let policy = BurnPolicy {
+        net: &net,
+        device: &d,
+        sizes,
+    };
+    let mut stats = ObsStats {
+        sensor: RunningStats::new(5),
+        motion: RunningStats::fixed_from(8, 3),
+        clip: 5.0,
+    };
+    let mut rng = Pcg64Mcg::seed_from_u64(1);
+    (0..rounds)
+        .map(|_| {
+            let t = Instant::now();
+            let r = Rollout::collect(
+                &mut envs,
+                config.ppo.steps_per_env,
+                &policy,
+                &mut stats,
+                None,
+                &mut rng,
+            )
+            .unwrap();
+            r.rewards.len() as f64 / t.elapsed().as_secs_f64()
+        })
+        .collect()
+}
+
+fn main() {
+    let seconds = arg("--seconds", 2.0);
+    let rounds = arg("--rounds", 5.0) as usize;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let ours = median(burn_updates(seconds, rounds));
+    println!("PPO update, obstacle MLP, minibatch 64 (forward + loss + backward + clip + Adam):");
+    println!("  burn (flex, this machine's threads)   {ours:>10.0} samples/s");
+    match torch_updates(&root, seconds, rounds) {
+        Ok(torch) => println!(
+            "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
+            ours / torch
+        ),
+        Err(why) => println!("  PyTorch: not run: {why}"),
+    }
+    let steps = median(rollout_steps(&root, rounds));
+    println!(
+        "Rollouts, 16 envs x 256 steps of maze_simple (sim + sonar + reward + encoder + policy forward, all cores): {steps:.0} env steps/s"
+    );
+}
