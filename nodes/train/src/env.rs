@@ -17,13 +17,13 @@ use auv_sim::{Command, Ending, EventKind, Scenario, SimError, Simulator, frames}
 /// Why an environment could not be built or stepped.
 #[derive(Debug, thiserror::Error)]
 pub enum EnvError {
-    #[error("simulator: {0}")]
+    #[error(transparent)]
     Sim(#[from] SimError),
-    #[error("vehicle file, sensors.sonar: {0}")]
+    #[error(transparent)]
     Sonar(#[from] SonarError),
-    #[error("reward: {0}")]
+    #[error(transparent)]
     Reward(#[from] InputError),
-    #[error("observation: {0}")]
+    #[error(transparent)]
     Encode(#[from] EncodeError),
     #[error("scenario {0}: the obstacle task needs a maze or generated maze world")]
     NotAMaze(String),

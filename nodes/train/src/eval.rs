@@ -14,9 +14,9 @@ use std::path::Path;
 
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
-    #[error("{0}")]
+    #[error(transparent)]
     Model(#[from] ModelError),
-    #[error("{0}")]
+    #[error(transparent)]
     Env(#[from] EnvError),
     #[error("episode seed {seed}, step {step}: the policy gave no decision: {error}")]
     Step {

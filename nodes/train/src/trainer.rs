@@ -26,9 +26,9 @@ use std::time::Instant;
 /// Why training stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
-    #[error("scenario: {0}")]
+    #[error(transparent)]
     Scenario(#[from] auv_sim::SimError),
-    #[error("environment: {0}")]
+    #[error(transparent)]
     Env(#[from] EnvError),
     #[error("{path}: {error}")]
     Io {
