@@ -1,6 +1,7 @@
 //! The closed loop over DDS with the shipped obstacle policy: girona_sim (lockstep),
 //! sonar_publisher and policy_node as separate processes in the private network
-//! namespace, one held-out episode of the default maze: every waypoint, no collision.
+//! namespace, one held-out episode of the default maze: every waypoint, no collision,
+//! and the same episode as the trainer's in-process evaluation of the same seed.
 
 use auv_tests::harness::{
     Guard, describe, fresh_domain, repo_root, require_private_netns, ros_command, workspace_binary,
@@ -49,4 +50,27 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
     assert_eq!(count("WaypointReached"), 3, "{log}");
     assert_eq!(count("Done"), 1, "{log}");
     assert_eq!(count("Collision"), 0, "{log}");
+    // The same seed in-process (auv_train's evaluation: the same simulator, sonar
+    // noise, encoder and ONNX file) finishes within one control period (0.1 s) of the
+    // graph: the graph's only difference is policy_node holding zero thrust until its
+    // first twist and imu arrive.
+    let done_s: f64 = log
+        .lines()
+        .find(|l| l.contains(": Done ("))
+        .and_then(|l| l.split(" at ").nth(1))
+        .and_then(|t| t.split(" s:").next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no Done time in {log}"));
+    let scenario = auv_sim::Scenario::load(&scenario).unwrap();
+    let seed: u64 = seed.parse().unwrap();
+    let report =
+        auv_train::eval::evaluate_obstacle(&model, &scenario, &Default::default(), 1, seed)
+            .unwrap();
+    let in_process = &report.per_episode[0];
+    assert_eq!(in_process.ending, "done");
+    assert!(
+        (in_process.time_s - done_s).abs() <= 0.1 + 1e-9,
+        "done at {done_s} s over DDS, {} s in-process",
+        in_process.time_s
+    );
 }
