@@ -147,7 +147,6 @@ fn rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
     let policy = BurnPolicy {
         net: &net,
         device: &d,
-        sizes,
     };
     let mut stats = ObsStats {
         sensor: RunningStats::new(5),

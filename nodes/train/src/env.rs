@@ -144,7 +144,8 @@ pub struct ObstacleEnv {
     episodes: u64,
     /// Ranges of the current observation, m, as a LaserScan carries them (f32).
     ranges: Vec<f32>,
-    scratch: Vec<f64>,
+    /// The same ranges widened back to f64, as reward_node reads them from the scan.
+    ranges_f64: Vec<f64>,
     waypoint: usize,
     ep_return: f64,
     ep_steps: u32,
@@ -168,7 +169,7 @@ impl ObstacleEnv {
         let mut env = ObstacleEnv {
             noise: sonar.noise(first),
             ranges: vec![0.0; sonar.beam_count()],
-            scratch: vec![0.0; sonar.beam_count()],
+            ranges_f64: vec![0.0; sonar.beam_count()],
             sim,
             sonar,
             encoder: ObstacleEncoder::new(meta),
@@ -311,12 +312,11 @@ impl ObstacleEnv {
                 0.0
             });
         }
-        let ranges: Vec<f64> = self.ranges.iter().map(|&r| f64::from(r)).collect();
         let m = self.motion();
         let terms = obstacle_reward(
             p,
             &ObstacleStep {
-                ranges: &ranges,
+                ranges: &self.ranges_f64,
                 max_range_m: self.sonar.config().max_range_m,
                 surge_m_s: m.surge_m_s,
                 sway_m_s: m.sway_m_s,
@@ -335,13 +335,14 @@ impl ObstacleEnv {
         match self.sim.world() {
             World::Obstacles(field) => {
                 self.sonar
-                    .scan(&field.index, p.x, p.y, yaw, &mut self.scratch)
+                    .scan(&field.index, p.x, p.y, yaw, &mut self.ranges_f64)
             }
-            World::Pipeline(_) => self.scratch.fill(self.sonar.config().max_range_m),
+            World::Pipeline(_) => self.ranges_f64.fill(self.sonar.config().max_range_m),
         }
-        self.noise.apply(&mut self.scratch);
-        for (o, &r) in self.ranges.iter_mut().zip(&self.scratch) {
-            *o = r as f32;
+        self.noise.apply(&mut self.ranges_f64);
+        for (o, r) in self.ranges.iter_mut().zip(&mut self.ranges_f64) {
+            *o = *r as f32;
+            *r = f64::from(*o);
         }
     }
 }

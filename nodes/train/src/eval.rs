@@ -75,10 +75,7 @@ fn episode(
     seed: u64,
 ) -> Result<EpisodeStats, EvalError> {
     let model = Model::load(model_path)?;
-    let strategies = Strategies {
-        one_hot_target: true,
-        shaped_reward: true,
-    };
+    let strategies = Strategies::default();
     let mapping = model.meta().action.clone();
     let mut env = ObstacleEnv::new(
         scenario,

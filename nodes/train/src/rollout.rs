@@ -4,8 +4,9 @@
 
 use crate::env::{EnvError, EpisodeStats, Obs, ObstacleEnv};
 use crate::normalize::{RewardScale, RunningStats};
+use auv_policy::contract::NormalizationMeta;
 use auv_policy::decision::gaussian_log_prob;
-use auv_policy::encoder::normalize;
+use auv_policy::encoder::normalize_observation;
 use burn::prelude::*;
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64Mcg;
@@ -20,13 +21,21 @@ pub struct ObsStats {
 }
 
 impl ObsStats {
-    /// Normalises one raw observation into the two rows.
-    pub fn apply(&self, obs: &Obs, sensor: &mut [f32], motion: &mut [f32]) {
-        sensor.copy_from_slice(&obs.sensor);
-        motion.copy_from_slice(&obs.motion);
-        normalize(sensor, &self.sensor.stats(), self.clip);
-        normalize(motion, &self.motion.stats(), self.clip);
+    /// The statistics as the model carries them (`auv.normalization`).
+    pub fn meta(&self) -> NormalizationMeta {
+        NormalizationMeta {
+            clip: self.clip,
+            sensor: self.sensor.stats(),
+            motion: self.motion.stats(),
+        }
     }
+}
+
+/// Normalises one raw observation into the two rows, as the policy node does.
+fn normalise_into(meta: &NormalizationMeta, obs: &Obs, sensor: &mut [f32], motion: &mut [f32]) {
+    sensor.copy_from_slice(&obs.sensor);
+    motion.copy_from_slice(&obs.motion);
+    normalize_observation(meta, sensor, motion);
 }
 
 /// The storage of one rollout.
@@ -54,7 +63,7 @@ pub struct Rollout {
 /// What computes the policy's mean and value for a batch of normalised rows.
 pub trait Policy {
     /// sensor [n, B], motion [n, M] -> (mean [n, A], value [n]).
-    fn evaluate(&self, n: usize, sensor: &[f32], motion: &[f32]) -> (Vec<f32>, Vec<f32>);
+    fn evaluate(&self, sensor: &[f32], motion: &[f32]) -> (Vec<f32>, Vec<f32>);
     fn log_std(&self) -> Vec<f32>;
 }
 
@@ -76,8 +85,8 @@ impl Rollout {
             e.observe(o)?;
         }
         let (b, m) = (raw[0].sensor.len(), raw[0].motion.len());
-        let a = policy.log_std().len();
         let log_std = policy.log_std();
+        let a = log_std.len();
         let total = steps * n;
         let mut r = Rollout {
             envs: n,
@@ -105,16 +114,16 @@ impl Rollout {
             let flat_m: Vec<f32> = raw.iter().flat_map(|o| o.motion.iter().copied()).collect();
             stats.sensor.update(&flat_s);
             stats.motion.update(&flat_m);
+            let meta = stats.meta();
             for (i, o) in raw.iter().enumerate() {
                 let row = t * n + i;
                 let (s, mo) = (
                     &mut r.sensor[row * b..(row + 1) * b],
                     &mut r.motion[row * m..(row + 1) * m],
                 );
-                stats.apply(o, s, mo);
+                normalise_into(&meta, o, s, mo);
             }
             let (mean, value) = policy.evaluate(
-                n,
                 &r.sensor[rows.start * b..rows.end * b],
                 &r.motion[rows.start * m..rows.end * m],
             );
@@ -150,7 +159,7 @@ impl Rollout {
                 if let Some(fin) = fin {
                     let mut s = vec![0.0; b];
                     let mut mo = vec![0.0; m];
-                    stats.apply(&fin, &mut s, &mut mo);
+                    normalise_into(&meta, &fin, &mut s, &mut mo);
                     truncated.push((row, s, mo));
                 }
                 r.episodes.extend(tr.episode);
@@ -168,14 +177,16 @@ impl Rollout {
         // 0 on termination; after the last step, the value of the current observation.
         let mut last_s = vec![0.0; n * b];
         let mut last_m = vec![0.0; n * m];
+        let meta = stats.meta();
         for (i, o) in raw.iter().enumerate() {
-            stats.apply(
+            normalise_into(
+                &meta,
                 o,
                 &mut last_s[i * b..(i + 1) * b],
                 &mut last_m[i * m..(i + 1) * m],
             );
         }
-        let (_, last_v) = policy.evaluate(n, &last_s, &last_m);
+        let (_, last_v) = policy.evaluate(&last_s, &last_m);
         for row in 0..total {
             r.next_values[row] = if terminal[row] {
                 0.0
@@ -188,7 +199,7 @@ impl Rollout {
         if !truncated.is_empty() {
             let s: Vec<f32> = truncated.iter().flat_map(|t| t.1.iter().copied()).collect();
             let mo: Vec<f32> = truncated.iter().flat_map(|t| t.2.iter().copied()).collect();
-            let (_, v) = policy.evaluate(truncated.len(), &s, &mo);
+            let (_, v) = policy.evaluate(&s, &mo);
             for ((row, _, _), v) in truncated.iter().zip(v) {
                 r.next_values[*row] = v;
             }

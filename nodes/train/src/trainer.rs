@@ -10,7 +10,7 @@ use crate::onnx::{ObstacleModelInfo, obstacle_model, to_bytes};
 use crate::ppo::{LossConfig, LossInputs, gae};
 use crate::rollout::{ObsStats, Rollout, column, rows};
 use crate::update::{self, BurnPolicy};
-use auv_policy::contract::{NormalizationMeta, ObstacleEncoderMeta};
+use auv_policy::contract::ObstacleEncoderMeta;
 use auv_sim::{Ending, Scenario};
 use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer};
@@ -19,7 +19,6 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
-use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -187,6 +186,13 @@ pub struct Trainer {
     out: PathBuf,
 }
 
+/// Adam with the config's epsilon (gradients are clipped globally before it).
+fn adam(config: &TrainConfig) -> ModuleOptimizer {
+    AdamConfig::new()
+        .with_epsilon(config.ppo.adam_eps as f32)
+        .init()
+}
+
 /// Files of a run's output folder.
 pub mod files {
     pub const CONFIG: &str = "config.yaml";
@@ -198,6 +204,17 @@ pub mod files {
 impl Trainer {
     /// A new run writing into `out` (created; its metrics.csv is started afresh).
     pub fn new(config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
+        std::fs::create_dir_all(out).map_err(io(out))?;
+        let yaml = serde_yaml_ng::to_string(&config).expect("config serialises");
+        let cfg_path = out.join(files::CONFIG);
+        std::fs::write(&cfg_path, yaml).map_err(io(&cfg_path))?;
+        let metrics = out.join(files::METRICS);
+        std::fs::write(&metrics, format!("{CSV_HEADER}\n")).map_err(io(&metrics))?;
+        Trainer::build(config, out)
+    }
+
+    /// The trainer of `config` at its start, writing into `out` (no files touched).
+    fn build(config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
         let scenario = Scenario::load(&config.scenario)?;
         let encoder = encoder_meta(&scenario, &config.strategies)?;
         let device = Device::flex().autodiff();
@@ -208,20 +225,12 @@ impl Trainer {
             actions: config.action.names.len(),
         };
         let net = ObstacleNet::new(sizes, config.network.init_log_std, config.seed, &device);
-        let optim = AdamConfig::new()
-            .with_epsilon(config.ppo.adam_eps as f32)
-            .init();
+        let optim = adam(&config);
         let n = config.ppo.envs;
         // Training seeds: env i's episode k is seed * 2^20 + k * envs + i, below 2^40.
         let base = (config.seed % (1 << 19)) << 20;
         let envs = vectorised(&scenario, &config, base)?;
         debug_assert!(base + (1 << 20) <= EVAL_SEED_FLOOR);
-        std::fs::create_dir_all(out).map_err(io(out))?;
-        let yaml = serde_yaml_ng::to_string(&config).expect("config serialises");
-        let cfg_path = out.join(files::CONFIG);
-        std::fs::write(&cfg_path, yaml).map_err(io(&cfg_path))?;
-        let metrics = out.join(files::METRICS);
-        std::fs::write(&metrics, format!("{CSV_HEADER}\n")).map_err(io(&metrics))?;
         let progress = Progress {
             iteration: 0,
             env_steps: 0,
@@ -258,10 +267,7 @@ impl Trainer {
                 path: cfg_path.clone(),
                 reason: e.to_string(),
             })?;
-        let metrics_path = out.join(files::METRICS);
-        let metrics = std::fs::read_to_string(&metrics_path).map_err(io(&metrics_path))?;
-        let mut t = Trainer::new(config, out)?;
-        std::fs::write(&metrics_path, &metrics).map_err(io(&metrics_path))?;
+        let mut t = Trainer::build(config, out)?;
         let dir = out.join(files::CHECKPOINT);
         let ck = |reason: String| TrainError::Checkpoint {
             path: dir.clone(),
@@ -275,10 +281,7 @@ impl Trainer {
             .clone()
             .try_load_file(dir.join("net.bpk"))
             .map_err(|e| ck(format!("net.bpk: {e:?}")))?;
-        let optim = AdamConfig::new()
-            .with_epsilon(t.config.ppo.adam_eps as f32)
-            .init();
-        t.optim = optim
+        t.optim = adam(&t.config)
             .load(dir.join("optim.bpk"))
             .map_err(|e| ck(format!("optim.bpk: {e:?}")))?;
         // Environments continue on fresh episodes past those already used.
@@ -307,14 +310,12 @@ impl Trainer {
         let frac = iteration as f64 / c.iterations() as f64;
         let inner = self.net.valid();
         let inner_device = Device::flex();
-        let sizes = self.net.sizes();
         let rollout = Rollout::collect(
             &mut self.envs,
             p.steps_per_env,
             &BurnPolicy {
                 net: &inner,
                 device: &inner_device,
-                sizes,
             },
             &mut self.progress.stats,
             p.norm_reward.then_some(&mut self.progress.reward_scale),
@@ -405,7 +406,7 @@ impl Trainer {
         pr.recent.drain(..keep);
         let elapsed = start.elapsed().as_secs_f64();
         pr.wall_s += elapsed;
-        let recent: VecDeque<_> = pr.recent.iter().collect();
+        let recent = &pr.recent;
         let k = recent.len().max(1) as f64;
         let rate = |e: Ending| recent.iter().filter(|r| r.0 == e.into()).count() as f64 / k;
         let m = Metrics {
@@ -459,17 +460,12 @@ impl Trainer {
 
     /// The ONNX model of the current network and statistics.
     pub fn export(&self, path: &Path) -> Result<(), TrainError> {
-        let s = &self.progress.stats;
         let model = obstacle_model(
             &self.net.valid(),
             &ObstacleModelInfo {
                 version: &self.config.model_version,
                 encoder: &self.encoder,
-                normalization: &NormalizationMeta {
-                    clip: s.clip,
-                    sensor: s.sensor.stats(),
-                    motion: s.motion.stats(),
-                },
+                normalization: &self.progress.stats.meta(),
                 action: &self.config.action,
             },
         );

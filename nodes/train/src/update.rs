@@ -2,7 +2,7 @@
 //! and the network as the rollouts' policy: what the trainer runs and its benchmark
 //! times.
 
-use crate::net::{MlpSizes, ObstacleNet};
+use crate::net::ObstacleNet;
 use crate::ppo::{LossConfig, LossInputs, ppo_loss, scalar};
 use crate::rollout::{Policy, rows};
 use burn::module::{Module, ModuleVisitor, Param};
@@ -13,14 +13,14 @@ use burn::prelude::*;
 pub struct BurnPolicy<'a> {
     pub net: &'a ObstacleNet,
     pub device: &'a Device,
-    pub sizes: MlpSizes,
 }
 
 impl Policy for BurnPolicy<'_> {
-    fn evaluate(&self, _n: usize, sensor: &[f32], motion: &[f32]) -> (Vec<f32>, Vec<f32>) {
+    fn evaluate(&self, sensor: &[f32], motion: &[f32]) -> (Vec<f32>, Vec<f32>) {
+        let sizes = self.net.sizes();
         let h = self.net.forward(
-            rows(sensor, self.sizes.sensor, self.device),
-            rows(motion, self.sizes.motion, self.device),
+            rows(sensor, sizes.sensor, self.device),
+            rows(motion, sizes.motion, self.device),
         );
         let f = |t: Tensor<1>| t.into_data().try_to_vec::<f32>().expect("f32");
         (f(h.mean.flatten(0, 1)), f(h.value))
