@@ -6,15 +6,18 @@
 # event as it happens and a summary; exits non-zero if a node dies.
 #
 # usage: launch_scripts/obstacle_avoidance.sh [--episodes N] [--seed S]
-#            [--scenario FILE] [--model FILE] [--realtime] [--domain ID] [--record DIR]
+#            [--scenario FILE] [--model FILE] [--stochastic] [--realtime] [--domain ID]
+#            [--record DIR]
 #   --episodes N   episodes to run (default 3)
 #   --seed S       episode k is seeded S + k (default 2^40: seeds training never used)
 #   --scenario F   scenario file (default scenarios/maze_simple.yaml)
 #   --model F      policy model (default nodes/policy/models/obstacle.onnx)
+#   --stochastic   sample actions from the policy (seeded by --seed), as training
+#                  data needs, instead of taking its mean
 #   --realtime     run at wall-clock speed instead of lockstep
 #   --domain ID    ROS_DOMAIN_ID (default 42)
 #   --record DIR   record every topic (sonar, twist, rewards, policy/step, ...) into a
-#                  rosbag2 MCAP bag at DIR with bag_record
+#                  rosbag2 MCAP bag at DIR with bag_record (zstd chunks)
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 cd "$repo"
@@ -23,6 +26,7 @@ seed=1099511627776
 scenario=scenarios/maze_simple.yaml
 model=nodes/policy/models/obstacle.onnx
 mode=lockstep
+policy_mode=deterministic
 domain=42
 record=
 args=("$@")
@@ -32,10 +36,11 @@ while [[ $# -gt 0 ]]; do
         --seed) seed=$2; shift ;;
         --scenario) scenario=$2; shift ;;
         --model) model=$2; shift ;;
+        --stochastic) policy_mode=stochastic ;;
         --realtime) mode=realtime ;;
         --domain) domain=$2; shift ;;
         --record) record=$2; shift ;;
-        -h|--help) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "obstacle_avoidance.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
@@ -64,13 +69,13 @@ model=$(realpath "$model")
 "$bin/sonar_publisher" --ros-args -p scenario:="$scenario" -p seed:="$seed" \
     > "$logs/sonar_publisher.log" 2>&1 &
 pids+=($!)
-"$bin/policy_node" --ros-args -p model:="$model" > "$logs/policy_node.log" 2>&1 &
+"$bin/policy_node" --ros-args -p model:="$model" -p mode:=$policy_mode -p seed:="$seed" > "$logs/policy_node.log" 2>&1 &
 pids+=($!)
 "$bin/reward_node" --ros-args -p mode:=obstacle > "$logs/reward_node.log" 2>&1 &
 pids+=($!)
 recorder=
 if [[ -n $record ]]; then
-    "$bin/bag_record" -a -o "$record" --stats-period 0 > "$logs/bag_record.log" 2>&1 &
+    "$bin/bag_record" -a -o "$record" --compression zstd --stats-period 0 > "$logs/bag_record.log" 2>&1 &
     recorder=$!
 fi
 sleep 1
@@ -78,7 +83,7 @@ sleep 1
     -p max_episodes:="$episodes" > "$logs/girona_sim.log" 2>&1 &
 sim=$!
 pids+=($sim)
-echo "running $episodes episode(s) of $(basename "$scenario") with $(basename "$model"), $mode, logs in $logs" >&2
+echo "running $episodes episode(s) of $(basename "$scenario") with $(basename "$model") ($policy_mode), $mode, logs in $logs" >&2
 tail -n +1 -f "$logs/girona_sim.log" --pid "$sim" | grep --line-buffered -o "episode [0-9]* at .*" &
 start=$(date +%s)
 while kill -0 "$sim" 2>/dev/null; do

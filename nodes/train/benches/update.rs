@@ -73,6 +73,7 @@ fn burn_updates(seconds: f64, rounds: usize) -> Vec<f64> {
         clip: 0.2,
         value_coef: 0.5,
         entropy_coef: 0.0,
+        cloning: false,
     };
     let mut one = |net: ObstacleNet| {
         let batch = Minibatch {

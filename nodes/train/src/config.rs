@@ -151,6 +151,25 @@ impl Default for EvalConfig {
     }
 }
 
+/// Training from recorded bags (see [`crate::offline`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OfflineConfig {
+    /// Bag directories (or .mcap files), relative to the config file; recorded with
+    /// the `init` model or one with the same observation normalisation.
+    pub bags: Vec<PathBuf>,
+    /// Updates over all of the bags' transitions (each `ppo.epochs` passes).
+    pub iterations: u64,
+    /// Also collect `ppo.envs x ppo.steps_per_env` online steps each iteration and
+    /// update on both together.
+    #[serde(default)]
+    pub online: bool,
+    /// Fit the recorded actions by maximum likelihood (demonstrations from any
+    /// controller, deterministic runs included) instead of PPO's clipped surrogate.
+    #[serde(default)]
+    pub behaviour_cloning: bool,
+}
+
 /// A training configuration file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -175,6 +194,13 @@ pub struct TrainConfig {
     pub strategies: Strategies,
     #[serde(default)]
     pub eval: EvalConfig,
+    /// Start from this model (relative to the config file) instead of fresh weights:
+    /// its weights, and its observation normalisation, which then stays fixed (the
+    /// observations it recorded are normalised with it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init: Option<PathBuf>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offline: Option<OfflineConfig>,
 }
 
 fn default_version() -> String {
@@ -201,12 +227,19 @@ impl TrainConfig {
                 path: path.to_owned(),
                 message: e.to_string(),
             })?;
-        if config.scenario.is_relative() {
-            let dir = path.parent().unwrap_or(Path::new("."));
-            let joined = dir.join(&config.scenario);
-            // Absolute, so the copy in a run's folder (read on --resume) still points
-            // at it.
-            config.scenario = std::fs::canonicalize(&joined).unwrap_or(joined);
+        let dir = path.parent().unwrap_or(Path::new("."));
+        // Absolute, so the copy in a run's folder (read on --resume) still points at
+        // them.
+        let resolve = |p: &mut PathBuf| {
+            if p.is_relative() {
+                let joined = dir.join(&*p);
+                *p = std::fs::canonicalize(&joined).unwrap_or(joined);
+            }
+        };
+        resolve(&mut config.scenario);
+        config.init.iter_mut().for_each(resolve);
+        if let Some(o) = &mut config.offline {
+            o.bags.iter_mut().for_each(resolve);
         }
         config.validate()?;
         Ok(config)
@@ -292,9 +325,36 @@ impl TrainConfig {
                 "must be at least 2^40 (training seeds stay below)",
             ));
         }
+        if let Some(o) = &self.offline {
+            if o.bags.is_empty() {
+                return Err(invalid("offline.bags", "[]", "needs at least one bag"));
+            }
+            if o.iterations == 0 {
+                return Err(invalid("offline.iterations", 0, "must be at least 1"));
+            }
+            if self.init.is_none() {
+                return Err(invalid(
+                    "init",
+                    "none",
+                    "offline training needs the model that recorded the bags (its normalisation is their observations')",
+                ));
+            }
+            if o.behaviour_cloning && o.online {
+                return Err(invalid(
+                    "offline.online",
+                    true,
+                    "behaviour cloning runs on the bags alone; fine-tune its model online in a second run",
+                ));
+            }
+        }
         self.reward
             .validate()
             .map_err(|e| invalid("reward", e, "see the reward weights"))
+    }
+
+    /// Whether iterations collect online rollouts.
+    pub fn online(&self) -> bool {
+        self.offline.as_ref().is_none_or(|o| o.online)
     }
 
     /// Samples per batch.
@@ -302,8 +362,12 @@ impl TrainConfig {
         self.ppo.envs * self.ppo.steps_per_env
     }
 
-    /// Batches in the whole run (at least one).
+    /// Batches in the whole run (at least one): `offline.iterations` when training
+    /// from bags, else `ppo.total_steps` online steps.
     pub fn iterations(&self) -> u64 {
-        (self.ppo.total_steps / self.batch() as u64).max(1)
+        match &self.offline {
+            Some(o) => o.iterations,
+            None => (self.ppo.total_steps / self.batch() as u64).max(1),
+        }
     }
 }

@@ -6,8 +6,10 @@
 pub mod config;
 pub mod env;
 pub mod eval;
+pub mod import;
 pub mod net;
 pub mod normalize;
+pub mod offline;
 pub mod onnx;
 pub mod plot;
 pub mod ppo;

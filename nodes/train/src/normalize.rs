@@ -17,6 +17,9 @@ pub struct RunningStats {
     pub var: Vec<f64>,
     pub count: f64,
     pub fixed: Vec<bool>,
+    /// Statistics taken from a model: updates leave them as they are.
+    #[serde(default)]
+    pub frozen: bool,
 }
 
 impl RunningStats {
@@ -27,6 +30,23 @@ impl RunningStats {
             var: vec![1.0; len],
             count: 1e-4,
             fixed: vec![false; len],
+            frozen: false,
+        }
+    }
+
+    /// A model's statistics, kept as they are: [`RunningStats::stats`] gives them back.
+    pub fn frozen(stats: &Stats) -> RunningStats {
+        let len = stats.mean.len();
+        RunningStats {
+            mean: stats.mean.iter().map(|&m| f64::from(m)).collect(),
+            var: stats
+                .std
+                .iter()
+                .map(|&s| f64::from(s).powi(2) - 1e-8)
+                .collect(),
+            count: 1.0,
+            fixed: vec![false; len],
+            frozen: true,
         }
     }
 
@@ -48,7 +68,7 @@ impl RunningStats {
     /// Folds in a batch of rows, each `len()` long, stored one after another.
     pub fn update(&mut self, rows: &[f32]) {
         let n = self.len();
-        if n == 0 || rows.is_empty() {
+        if n == 0 || rows.is_empty() || self.frozen {
             return;
         }
         let k = (rows.len() / n) as f64;

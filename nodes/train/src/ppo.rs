@@ -42,6 +42,9 @@ pub struct LossConfig {
     pub clip: f32,
     pub value_coef: f32,
     pub entropy_coef: f32,
+    /// Behaviour cloning: the policy term is the negative log-likelihood of the
+    /// batch's actions instead of the clipped surrogate.
+    pub cloning: bool,
 }
 
 /// A minibatch's inputs to the loss (all [N] but `actions`, [N, A]).
@@ -86,12 +89,16 @@ pub fn ppo_loss(
     c: LossConfig,
 ) -> Loss {
     let new_log_prob = log_prob(inputs.actions, mean, log_std.clone());
-    let log_ratio = new_log_prob - inputs.old_log_prob;
+    let log_ratio = new_log_prob.clone() - inputs.old_log_prob;
     let ratio = log_ratio.clone().exp();
-    let adv = inputs.advantages;
-    let unclipped = -adv.clone() * ratio.clone();
-    let clipped = -adv * ratio.clone().clamp(1.0 - c.clip, 1.0 + c.clip);
-    let policy = unclipped.max_pair(clipped).mean();
+    let policy = if c.cloning {
+        -new_log_prob.mean()
+    } else {
+        let adv = inputs.advantages;
+        let unclipped = -adv.clone() * ratio.clone();
+        let clipped = -adv * ratio.clone().clamp(1.0 - c.clip, 1.0 + c.clip);
+        unclipped.max_pair(clipped).mean()
+    };
     let v_clipped =
         inputs.old_values.clone() + (value.clone() - inputs.old_values).clamp(-c.clip, c.clip);
     let err = (value - inputs.returns.clone()).powi_scalar(2);
@@ -165,6 +172,7 @@ mod tests {
             clip: 0.2,
             value_coef: 0.5,
             entropy_coef: 0.01,
+            cloning: false,
         };
         // One action, two samples, std 1: log N(a; m, 1) = -(a-m)^2/2 - ln sqrt(2 pi).
         let mean = Tensor::<2>::from_data(TensorData::new(vec![0.0f32, 1.0], [2, 1]), &d);
@@ -177,19 +185,22 @@ mod tests {
         let old_v = [0.0f32, 1.0];
         let value = [0.5f32, 0.5];
         let ret = [1.0f32, 2.0];
-        let loss = ppo_loss(
-            mean,
-            t1(&[0.0], &d),
-            t1(&value, &d),
-            LossInputs {
-                actions,
-                old_log_prob: t1(&old_lp, &d),
-                advantages: t1(&adv, &d),
-                returns: t1(&ret, &d),
-                old_values: t1(&old_v, &d),
-            },
-            c,
-        );
+        let loss_of = |c: LossConfig| {
+            ppo_loss(
+                mean.clone(),
+                t1(&[0.0], &d),
+                t1(&value, &d),
+                LossInputs {
+                    actions: actions.clone(),
+                    old_log_prob: t1(&old_lp, &d),
+                    advantages: t1(&adv, &d),
+                    returns: t1(&ret, &d),
+                    old_values: t1(&old_v, &d),
+                },
+                c,
+            )
+        };
+        let loss = loss_of(c);
         // Policy: sample 0 max(-1.5, -1.2) = -1.2; sample 1 max(1.8, 2*0.9=1.8) = 1.8.
         let policy = (-1.2 + 1.8) / 2.0;
         // Value: sample 0 v clipped to 0.2: max(0.25, 0.64) = 0.64; sample 1 clipped to
@@ -205,5 +216,14 @@ mod tests {
         close(scalar(loss.clip_fraction), 0.5);
         let kl = ((1.5f32 - 1.0) - 1.5f32.ln() + (0.9 - 1.0) - 0.9f32.ln()) / 2.0;
         close(scalar(loss.approx_kl), kl);
+        // Behaviour cloning: the mean negative log-likelihood of the actions, with the
+        // same value and entropy terms.
+        let cloned = loss_of(LossConfig { cloning: true, ..c });
+        let nll = -(new_lp[0] + new_lp[1]) / 2.0;
+        close(scalar(cloned.policy), nll);
+        close(
+            scalar(cloned.total),
+            nll + 0.5 * value_loss - 0.01 * entropy,
+        );
     }
 }

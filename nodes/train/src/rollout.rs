@@ -220,3 +220,35 @@ pub fn rows(data: &[f32], len: usize, device: &Device) -> Tensor<2> {
 pub fn column(data: &[f32], device: &Device) -> Tensor<1> {
     Tensor::from_data(TensorData::new(data.to_vec(), [data.len()]), device)
 }
+
+/// Rollouts with their advantages and value targets, as one set of rows to draw
+/// minibatches from (online rollouts and bag data side by side).
+#[derive(Debug, Clone, Default)]
+pub struct Batch {
+    pub sensor_len: usize,
+    pub motion_len: usize,
+    pub actions_len: usize,
+    pub sensor: Vec<f32>,
+    pub motion: Vec<f32>,
+    pub actions: Vec<f32>,
+    pub log_probs: Vec<f32>,
+    pub values: Vec<f32>,
+    pub advantages: Vec<f32>,
+    pub returns: Vec<f32>,
+}
+
+impl Batch {
+    /// Appends a rollout's rows with their advantages and returns.
+    pub fn push(&mut self, r: &Rollout, advantages: &[f32], returns: &[f32]) {
+        self.sensor_len = r.sensor_len;
+        self.motion_len = r.motion_len;
+        self.actions_len = r.actions_len;
+        self.sensor.extend_from_slice(&r.sensor);
+        self.motion.extend_from_slice(&r.motion);
+        self.actions.extend_from_slice(&r.actions);
+        self.log_probs.extend_from_slice(&r.log_probs);
+        self.values.extend_from_slice(&r.values);
+        self.advantages.extend_from_slice(advantages);
+        self.returns.extend_from_slice(returns);
+    }
+}

@@ -4,13 +4,16 @@
 
 use crate::config::{EVAL_SEED_FLOOR, TrainConfig};
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, encoder_meta, vectorised};
+use crate::import::{self, ImportError};
 use crate::net::{MlpSizes, ObstacleNet};
 use crate::normalize::{RewardScale, RunningStats};
+use crate::offline::{BagSummary, OfflineData, OfflineError, Shapes};
 use crate::onnx::{ObstacleModelInfo, obstacle_model, to_bytes};
 use crate::ppo::{LossConfig, LossInputs, gae};
-use crate::rollout::{ObsStats, Rollout, column, rows};
+use crate::rollout::{Batch, ObsStats, Policy, Rollout, column, rows};
 use crate::update::{self, BurnPolicy};
-use auv_policy::contract::ObstacleEncoderMeta;
+use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta};
+use auv_policy::decision::gaussian_log_prob;
 use auv_sim::{Ending, Scenario};
 use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer};
@@ -29,6 +32,12 @@ pub enum TrainError {
     Scenario(#[from] auv_sim::SimError),
     #[error(transparent)]
     Env(#[from] EnvError),
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    #[error(transparent)]
+    Offline(#[from] OfflineError),
+    #[error("init model {path}: {reason}")]
+    Init { path: PathBuf, reason: String },
     #[error("{path}: {error}")]
     Io {
         path: PathBuf,
@@ -182,8 +191,27 @@ pub struct Trainer {
     net: ObstacleNet,
     optim: ModuleOptimizer,
     envs: Vec<ObstacleEnv>,
+    offline: Option<Offline>,
     progress: Progress,
     out: PathBuf,
+}
+
+/// The bags' transitions and their rewards as the trainer scales them.
+struct Offline {
+    data: OfflineData,
+    rewards: Vec<f32>,
+}
+
+/// What was found in the bags, for the user before training starts.
+#[derive(Debug, Clone)]
+pub struct OfflineReport {
+    pub summary: BagSummary,
+    /// Decisions per model id.
+    pub model_ids: Vec<(String, usize)>,
+    pub problems: Vec<String>,
+    /// Mean |recorded log-prob - log-prob under the starting network| of the recorded
+    /// actions: about 0 when the bags were recorded by the `init` model.
+    pub log_prob_gap: f64,
 }
 
 /// Adam with the config's epsilon (gradients are clipped globally before it).
@@ -224,7 +252,79 @@ impl Trainer {
             hidden: config.network.hidden,
             actions: config.action.names.len(),
         };
-        let net = ObstacleNet::new(sizes, config.network.init_log_std, config.seed, &device);
+        let (net, stats) = match &config.init {
+            None => (
+                ObstacleNet::new(sizes, config.network.init_log_std, config.seed, &device),
+                ObsStats {
+                    sensor: RunningStats::new(sizes.sensor),
+                    // u, v, r are normalised; cos, sin of the heading and the one-hot
+                    // code pass through.
+                    motion: RunningStats::fixed_from(sizes.motion, 3),
+                    clip: config.ppo.obs_clip as f32,
+                },
+            ),
+            Some(path) => {
+                let (net, meta) = import::obstacle_net(path, &device)?;
+                let mismatch = |what: &str, model: String, config: String| TrainError::Init {
+                    path: path.clone(),
+                    reason: format!("its {what} {model} differs from the config's {config}"),
+                };
+                if meta.encoder != EncoderMeta::Obstacle(encoder.clone()) {
+                    return Err(mismatch(
+                        "encoder",
+                        format!("{:?}", meta.encoder),
+                        format!("{encoder:?} (scenario and strategies)"),
+                    ));
+                }
+                if meta.action != config.action {
+                    return Err(mismatch(
+                        "action mapping",
+                        format!("{:?}", meta.action),
+                        format!("{:?}", config.action),
+                    ));
+                }
+                let n = &meta.normalization;
+                let stats = ObsStats {
+                    sensor: RunningStats::frozen(&n.sensor),
+                    motion: RunningStats::frozen(&n.motion),
+                    clip: n.clip,
+                };
+                (net, stats)
+            }
+        };
+        let offline = match &config.offline {
+            None => None,
+            Some(o) => {
+                let data = OfflineData::read(
+                    &o.bags,
+                    Shapes {
+                        sensor: sizes.sensor,
+                        motion: sizes.motion,
+                        actions: sizes.actions,
+                    },
+                )?;
+                if !o.behaviour_cloning && data.deterministic() {
+                    return Err(TrainError::Init {
+                        path: o.bags[0].clone(),
+                        reason: "every recorded log-probability is 0: the bags were recorded \
+                                 in policy_node's deterministic mode, and PPO needs the \
+                                 stochastic mode's; use offline.behaviour_cloning"
+                            .into(),
+                    });
+                }
+                let mut rewards = data.rewards.clone();
+                if config.ppo.norm_reward {
+                    let ended: Vec<bool> = (0..data.len())
+                        .map(|i| data.terminal[i] || data.truncated[i])
+                        .collect();
+                    let mut scale = RewardScale::new(1, config.ppo.gamma, 10.0);
+                    for (r, e) in rewards.chunks_mut(1).zip(ended.chunks(1)) {
+                        scale.apply(r, e);
+                    }
+                }
+                Some(Offline { data, rewards })
+            }
+        };
         let optim = adam(&config);
         let n = config.ppo.envs;
         // Training seeds: env i's episode k is seed * 2^20 + k * envs + i, below 2^40.
@@ -236,13 +336,7 @@ impl Trainer {
             env_steps: 0,
             episodes: 0,
             wall_s: 0.0,
-            stats: ObsStats {
-                sensor: RunningStats::new(sizes.sensor),
-                // u, v, r are normalised; cos, sin of the heading and the one-hot
-                // code pass through.
-                motion: RunningStats::fixed_from(sizes.motion, 3),
-                clip: config.ppo.obs_clip as f32,
-            },
+            stats,
             reward_scale: RewardScale::new(n, config.ppo.gamma, 10.0),
             recent: Vec::new(),
         };
@@ -254,8 +348,41 @@ impl Trainer {
             net,
             optim,
             envs,
+            offline,
             progress,
             out: out.to_owned(),
+        })
+    }
+
+    /// What the bags of an offline run hold, checked against the starting network.
+    pub fn offline_report(&self) -> Option<OfflineReport> {
+        let o = self.offline.as_ref()?;
+        let d = &o.data;
+        let inner = self.net.valid();
+        let device = Device::flex();
+        let policy = BurnPolicy {
+            net: &inner,
+            device: &device,
+        };
+        let (mean, _) = policy.evaluate(&d.sensor, &d.motion);
+        let log_std = policy.log_std();
+        let a = d.actions_len;
+        let gap = (0..d.len())
+            .map(|i| {
+                let lp = gaussian_log_prob(
+                    &d.actions[i * a..(i + 1) * a],
+                    &mean[i * a..(i + 1) * a],
+                    &log_std,
+                );
+                f64::from((lp - d.log_probs[i]).abs())
+            })
+            .sum::<f64>()
+            / d.len().max(1) as f64;
+        Some(OfflineReport {
+            summary: d.summary(),
+            model_ids: d.model_ids.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+            problems: d.problems.clone(),
+            log_prob_gap: gap,
         })
     }
 
@@ -310,44 +437,58 @@ impl Trainer {
         let frac = iteration as f64 / c.iterations() as f64;
         let inner = self.net.valid();
         let inner_device = Device::flex();
-        let rollout = Rollout::collect(
-            &mut self.envs,
-            p.steps_per_env,
-            &BurnPolicy {
-                net: &inner,
-                device: &inner_device,
-            },
-            &mut self.progress.stats,
-            p.norm_reward.then_some(&mut self.progress.reward_scale),
-            &mut rng,
-        )?;
-        let (adv, ret) = gae(
-            &rollout.rewards,
-            &rollout.values,
-            &rollout.next_values,
-            &rollout.ended,
-            rollout.envs,
-            p.gamma as f32,
-            p.gae_lambda as f32,
-        );
+        let policy = BurnPolicy {
+            net: &inner,
+            device: &inner_device,
+        };
+        let mut parts: Vec<Rollout> = Vec::new();
+        if c.online() {
+            parts.push(Rollout::collect(
+                &mut self.envs,
+                p.steps_per_env,
+                &policy,
+                &mut self.progress.stats,
+                p.norm_reward.then_some(&mut self.progress.reward_scale),
+                &mut rng,
+            )?);
+        }
+        let online_steps = parts.first().map_or(0, |r| r.log_probs.len());
+        if let Some(o) = &self.offline {
+            parts.push(o.data.rollout(&policy, &o.rewards));
+        }
+        let mut all = Batch::default();
+        for r in &parts {
+            let (adv, ret) = gae(
+                &r.rewards,
+                &r.values,
+                &r.next_values,
+                &r.ended,
+                r.envs,
+                p.gamma as f32,
+                p.gae_lambda as f32,
+            );
+            all.push(r, &adv, &ret);
+        }
         let lr = if p.lr_decay {
             p.learning_rate * (1.0 - frac)
         } else {
             p.learning_rate
         };
         let d = &self.device;
-        let all_s = rows(&rollout.sensor, rollout.sensor_len, d);
-        let all_m = rows(&rollout.motion, rollout.motion_len, d);
-        let all_a = rows(&rollout.actions, rollout.actions_len, d);
-        let all_lp = column(&rollout.log_probs, d);
-        let all_v = column(&rollout.values, d);
-        let all_ret = column(&ret, d);
-        let batch = rollout.log_probs.len();
+        let all_s = rows(&all.sensor, all.sensor_len, d);
+        let all_m = rows(&all.motion, all.motion_len, d);
+        let all_a = rows(&all.actions, all.actions_len, d);
+        let all_lp = column(&all.log_probs, d);
+        let all_v = column(&all.values, d);
+        let all_ret = column(&all.returns, d);
+        let adv = &all.advantages;
+        let batch = all.log_probs.len();
         let mut order: Vec<usize> = (0..batch).collect();
         let loss_config = LossConfig {
             clip: p.clip as f32,
             value_coef: p.value_coef as f32,
             entropy_coef: p.entropy_coef as f32,
+            cloning: c.offline.as_ref().is_some_and(|o| o.behaviour_cloning),
         };
         let mut sums = [0.0f64; 5];
         let mut count = 0.0;
@@ -394,11 +535,14 @@ impl Trainer {
         }
         let pr = &mut self.progress;
         pr.iteration += 1;
-        pr.env_steps += batch as u64;
-        pr.episodes += rollout.episodes.len() as u64;
+        pr.env_steps += online_steps as u64;
+        let episodes: &[EpisodeStats] = match c.online() {
+            true => &parts[0].episodes,
+            false => &[],
+        };
+        pr.episodes += episodes.len() as u64;
         pr.recent.extend(
-            rollout
-                .episodes
+            episodes
                 .iter()
                 .map(|e: &EpisodeStats| (e.ending.into(), e.return_, e.steps, e.waypoints_reached)),
         );
@@ -413,14 +557,14 @@ impl Trainer {
             iteration: pr.iteration,
             env_steps: pr.env_steps,
             wall_s: pr.wall_s,
-            steps_per_s: batch as f64 / elapsed,
+            steps_per_s: online_steps as f64 / elapsed,
             episodes: pr.episodes,
             mean_return: recent.iter().map(|r| r.1).sum::<f64>() / k,
             success_rate: rate(Ending::Done),
             collision_rate: rate(Ending::Collision),
             mean_length: recent.iter().map(|r| f64::from(r.2)).sum::<f64>() / k,
             mean_waypoints: recent.iter().map(|r| f64::from(r.3)).sum::<f64>() / k,
-            mean_reward: rollout.mean_reward,
+            mean_reward: parts[0].mean_reward,
             policy_loss: sums[0] / count,
             value_loss: sums[1] / count,
             entropy: sums[2] / count,

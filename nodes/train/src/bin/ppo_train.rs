@@ -21,7 +21,12 @@ fn cli() -> clap::Command {
         .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("override seed"))
         .arg(Arg::new("no-one-hot").long("no-one-hot").action(ArgAction::SetTrue).help("ablation: no one-hot waypoint code in the motion input"))
         .arg(Arg::new("sparse-reward").long("sparse-reward").action(ArgAction::SetTrue).help("ablation: arrival bonus and collision penalty only, no shaping"))
-        .arg(Arg::new("no-eval").long("no-eval").action(ArgAction::SetTrue).help("skip the held-out evaluation at the end"));
+        .arg(Arg::new("no-eval").long("no-eval").action(ArgAction::SetTrue).help("skip the held-out evaluation at the end"))
+        .arg(Arg::new("init").long("init").value_parser(value_parser!(PathBuf)).help("start from this ONNX model (its weights and fixed normalisation) instead of fresh weights"))
+        .arg(Arg::new("bag").long("bag").action(ArgAction::Append).value_parser(value_parser!(PathBuf)).help("train offline on this bag (policy/step, reward, episode/events; repeatable); needs --init, the model that recorded it"))
+        .arg(Arg::new("iterations").long("iterations").value_parser(value_parser!(u64)).help("offline: updates over the bags (default 10)"))
+        .arg(Arg::new("online").long("online").action(ArgAction::SetTrue).help("offline: also collect online rollouts each iteration and update on both"))
+        .arg(Arg::new("behaviour-cloning").long("behaviour-cloning").action(ArgAction::SetTrue).help("offline: fit the recorded actions (maximum likelihood) instead of PPO"));
     let eval = clap::Command::new("eval")
         .about("Evaluate an ONNX model on held-out episodes (mean actions, as policy_node's deterministic mode)")
         .arg(Arg::new("model").required(true).value_parser(value_parser!(PathBuf)))
@@ -42,7 +47,18 @@ fn cli() -> clap::Command {
         .subcommand(export)
 }
 
-fn progress_line(m: &Metrics, iterations: u64) -> String {
+fn progress_line(m: &Metrics, iterations: u64, online: bool) -> String {
+    if !online {
+        return format!(
+            "iter {}/{} | offline | policy loss {:.4} | value loss {:.4} | kl {:.4} | clipped {:.0}%",
+            m.iteration,
+            iterations,
+            m.policy_loss,
+            m.value_loss,
+            m.approx_kl,
+            100.0 * m.clip_fraction
+        );
+    }
     format!(
         "iter {}/{} | {} steps | {:.0} steps/s | return {:.1} | success {:.0}% | collision {:.0}% | waypoints {:.2} | len {:.0} | kl {:.4}",
         m.iteration,
@@ -84,9 +100,39 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
             config.strategies.shaped_reward = false;
             config.model_version.push_str("-sparse-reward");
         }
+        offline_args(args, &mut config)?;
         config.validate()?;
         Trainer::new(config, out)?
     };
+    if let Some(r) = trainer.offline_report() {
+        let s = &r.summary;
+        eprintln!(
+            "bags: {} transitions, {} whole episodes: success {:.0}%, collisions {:.0}%, timeouts {:.0}%, mean return {:.1}, mean waypoints {:.2}",
+            s.transitions,
+            s.episodes,
+            100.0 * s.success_rate,
+            100.0 * s.collision_rate,
+            100.0 * s.timeout_rate,
+            s.mean_return,
+            s.mean_waypoints
+        );
+        for (id, n) in &r.model_ids {
+            eprintln!("bags: {n} decisions by {id}");
+        }
+        for p in &r.problems {
+            eprintln!("warning: {p}");
+        }
+        eprintln!(
+            "bags: recorded log-probabilities are {:.2e} from the starting model's on average{}",
+            r.log_prob_gap,
+            if r.log_prob_gap > 1e-3 {
+                " (recorded by another model: PPO's ratio corrects for it, but its observation normalisation must be the same)"
+            } else {
+                ""
+            }
+        );
+    }
+    let online = trainer.config.online();
     let iterations = trainer.config.iterations();
     let tty = std::io::stderr().is_terminal();
     eprintln!(
@@ -100,7 +146,7 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
     );
     while !trainer.done() {
         let m = trainer.iterate()?;
-        let line = progress_line(&m, iterations);
+        let line = progress_line(&m, iterations, online);
         if tty {
             eprint!("\r{line}\x1b[K");
         } else if m.iteration % 10 == 0 || m.iteration == iterations {
@@ -127,6 +173,45 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         let path = out.join("eval.json");
         std::fs::write(&path, serde_json::to_string_pretty(&report)?)?;
         print_summary(&report);
+    }
+    Ok(())
+}
+
+/// --init, --bag and the offline switches into the config.
+fn offline_args(args: &clap::ArgMatches, config: &mut TrainConfig) -> Result<()> {
+    let absolute = |p: &PathBuf| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+    if let Some(p) = args.get_one::<PathBuf>("init") {
+        config.init = Some(absolute(p));
+    }
+    let bags: Vec<PathBuf> = args
+        .get_many::<PathBuf>("bag")
+        .map(|b| b.map(absolute).collect())
+        .unwrap_or_default();
+    let switches = ["iterations", "online", "behaviour-cloning"];
+    let used = switches
+        .iter()
+        .find(|s| args.value_source(s) == Some(clap::parser::ValueSource::CommandLine));
+    if bags.is_empty() {
+        if let (Some(s), None) = (used, &config.offline) {
+            bail!("--{s} is for offline training: give the bags with --bag DIR");
+        }
+    } else {
+        let o = config
+            .offline
+            .get_or_insert(auv_train::config::OfflineConfig {
+                bags: Vec::new(),
+                iterations: 10,
+                online: false,
+                behaviour_cloning: false,
+            });
+        o.bags = bags;
+    }
+    if let Some(o) = &mut config.offline {
+        if let Some(&n) = args.get_one::<u64>("iterations") {
+            o.iterations = n;
+        }
+        o.online |= args.get_flag("online");
+        o.behaviour_cloning |= args.get_flag("behaviour-cloning");
     }
     Ok(())
 }

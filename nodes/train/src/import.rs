@@ -1,0 +1,166 @@
+//! The inverse of [`crate::onnx`]: an obstacle model file back into a trainable
+//! network, so a deployed policy (or one recorded in a bag) is where training starts.
+//! Only files of our writer's layout are read: the initialisers are looked up by the
+//! names it gives them, after the contract check.
+
+use crate::net::{MlpSizes, ObstacleNet};
+use auv_policy::contract::{self, ContractError, EncoderMeta, ModelMeta, Task};
+use burn::module::Param;
+use burn::nn::Linear;
+use burn::prelude::*;
+use prost::Message;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use tract_onnx::pb;
+
+/// A model file that cannot be trained from.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    #[error("{path}: {error}")]
+    Io {
+        path: PathBuf,
+        error: std::io::Error,
+    },
+    #[error("{path}: not an ONNX model: {reason}")]
+    Decode { path: PathBuf, reason: String },
+    #[error("{path}: {source}")]
+    Contract {
+        path: PathBuf,
+        source: ContractError,
+    },
+    #[error("{path}: a {task} model; only obstacle models can be trained from a file yet")]
+    Task { path: PathBuf, task: &'static str },
+    #[error(
+        "{path}: initialiser {name}: {reason} (expected the layout auv_train writes: \
+         sensor_encoder, motion_encoder, policy_hidden, policy_mean, value_hidden, \
+         value_out .weight/.bias and log_std)"
+    )]
+    Layout {
+        path: PathBuf,
+        name: String,
+        reason: String,
+    },
+}
+
+/// The network and contract of an obstacle model written by [`crate::onnx`].
+pub fn obstacle_net(path: &Path, device: &Device) -> Result<(ObstacleNet, ModelMeta), ImportError> {
+    let bytes = std::fs::read(path).map_err(|error| ImportError::Io {
+        path: path.to_owned(),
+        error,
+    })?;
+    let proto = pb::ModelProto::decode(&bytes[..]).map_err(|e| ImportError::Decode {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    })?;
+    let meta = contract::check(&proto).map_err(|source| ImportError::Contract {
+        path: path.to_owned(),
+        source,
+    })?;
+    let EncoderMeta::Obstacle(_) = &meta.encoder else {
+        return Err(ImportError::Task {
+            path: path.to_owned(),
+            task: Task::Pipeline.name(),
+        });
+    };
+    let initializers: BTreeMap<&str, &pb::TensorProto> = proto
+        .graph
+        .iter()
+        .flat_map(|g| &g.initializer)
+        .map(|t| (t.name.as_str(), t))
+        .collect();
+    let tensors = Tensors {
+        path,
+        initializers,
+        device,
+    };
+    let sizes = MlpSizes {
+        sensor: meta.sensor_len(),
+        motion: meta.motion_len(),
+        hidden: tensors
+            .dims("sensor_encoder.weight")?
+            .get(1)
+            .copied()
+            .unwrap_or(0),
+        actions: meta.actions(),
+    };
+    let h = sizes.hidden;
+    let net = ObstacleNet {
+        sensor_encoder: tensors.linear("sensor_encoder", sizes.sensor, h)?,
+        motion_encoder: tensors.linear("motion_encoder", sizes.motion, h)?,
+        policy_hidden: tensors.linear("policy_hidden", 2 * h, h)?,
+        policy_mean: tensors.linear("policy_mean", h, sizes.actions)?,
+        value_hidden: tensors.linear("value_hidden", 2 * h, h)?,
+        value_out: tensors.linear("value_out", h, 1)?,
+        log_std: Param::from_tensor(
+            tensors
+                .get("log_std", &[1, sizes.actions])?
+                .reshape([sizes.actions]),
+        ),
+    };
+    Ok((net, meta))
+}
+
+struct Tensors<'a> {
+    path: &'a Path,
+    initializers: BTreeMap<&'a str, &'a pb::TensorProto>,
+    device: &'a Device,
+}
+
+impl Tensors<'_> {
+    fn error(&self, name: &str, reason: String) -> ImportError {
+        ImportError::Layout {
+            path: self.path.to_owned(),
+            name: name.to_owned(),
+            reason,
+        }
+    }
+
+    fn find(&self, name: &str) -> Result<&pb::TensorProto, ImportError> {
+        self.initializers
+            .get(name)
+            .copied()
+            .ok_or_else(|| self.error(name, "missing".into()))
+    }
+
+    fn dims(&self, name: &str) -> Result<Vec<usize>, ImportError> {
+        Ok(self.find(name)?.dims.iter().map(|&d| d as usize).collect())
+    }
+
+    /// The float32 initialiser `name`, which must have shape `dims`.
+    fn get<const D: usize>(&self, name: &str, dims: &[usize; D]) -> Result<Tensor<D>, ImportError> {
+        let t = self.find(name)?;
+        let found = self.dims(name)?;
+        if found != dims {
+            return Err(self.error(name, format!("shape {found:?}, expected {dims:?}")));
+        }
+        if t.data_type != pb::tensor_proto::DataType::Float as i32 {
+            return Err(self.error(name, format!("data type {}, expected float", t.data_type)));
+        }
+        let n: usize = dims.iter().product();
+        let data: Vec<f32> = if !t.float_data.is_empty() {
+            t.float_data.clone()
+        } else {
+            t.raw_data
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                .collect()
+        };
+        if data.len() != n {
+            return Err(self.error(name, format!("{} values for shape {dims:?}", data.len())));
+        }
+        if let Some(bad) = data.iter().find(|v| !v.is_finite()) {
+            return Err(self.error(name, format!("holds {bad}")));
+        }
+        Ok(Tensor::from_data(TensorData::new(data, *dims), self.device))
+    }
+
+    /// Gemm's B [input, output] and C [output], which is burn's own layout.
+    fn linear(&self, name: &str, input: usize, output: usize) -> Result<Linear, ImportError> {
+        Ok(Linear {
+            weight: Param::from_tensor(self.get(&format!("{name}.weight"), &[input, output])?),
+            bias: Some(Param::from_tensor(
+                self.get(&format!("{name}.bias"), &[output])?,
+            )),
+        })
+    }
+}

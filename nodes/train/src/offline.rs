@@ -1,0 +1,482 @@
+//! Training data from recorded bags: the decisions policy_node published on
+//! policy/step (normalised observation, action, log-probability), each paired with the
+//! reward of the step it led to and cut into episodes by episode/events, in the
+//! layout of an online rollout of one environment.
+//!
+//! Pairing, as the graph stamps things: a decision carries the stamp of its
+//! observation t_k; the reward of the step it caused is the first reward stamped after
+//! t_k (stamped with the next observation, t_{k+1}); the events stamped in
+//! (t_k, t_{k+1}] say how that step ended. A decision with no reward before the next
+//! one (a dropped message, a recorder started late) is left out and the data is cut
+//! there as a time limit would cut it, so no advantage flows across the gap. A time
+//! limit bootstraps from the value of its own observation (the final one is the
+//! decision girona_sim's held step gets, which belongs to no episode and is left out).
+
+use crate::rollout::{Policy, Rollout};
+use auv_bag::BagReader;
+use auv_msgs::RosMessage;
+use auv_msgs::auv::{EpisodeEvent, PolicyStep, Reward};
+use auv_msgs::cdr;
+use auv_sim::Ending;
+use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet};
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+
+/// Bags that cannot be trained from.
+#[derive(Debug, thiserror::Error)]
+pub enum OfflineError {
+    #[error("{path}: {source}")]
+    Bag {
+        path: PathBuf,
+        source: auv_bag::BagError,
+    },
+    #[error("{path}: no {type_name} topic{hint}; found: {found}")]
+    MissingTopic {
+        path: PathBuf,
+        type_name: &'static str,
+        hint: &'static str,
+        found: String,
+    },
+    #[error(
+        "{path}: {type_name} is recorded on several topics ({topics}); record one vehicle per bag"
+    )]
+    SeveralTopics {
+        path: PathBuf,
+        type_name: &'static str,
+        topics: String,
+    },
+    #[error("{path}: two decisions stamped {stamp_s:.3} s: record one simulator run per bag")]
+    DuplicateStamp { path: PathBuf, stamp_s: f64 },
+    #[error(
+        "{path}: the decision at {stamp_s:.3} s has {what} of {found} values, the model takes {expected}: \
+         the bag was recorded with another kind of model"
+    )]
+    Shape {
+        path: PathBuf,
+        stamp_s: f64,
+        what: &'static str,
+        found: usize,
+        expected: usize,
+    },
+    #[error("{0}: no decision in the bag could be paired with a reward")]
+    Empty(PathBuf),
+}
+
+/// An episode as the bag shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BagEpisode {
+    pub bag: String,
+    /// How it ended; `None` when the bag stops before it does.
+    pub ending: Option<Ending>,
+    /// Whether its RESET is in the bag (else the bag starts during it).
+    pub started_in_bag: bool,
+    pub steps: u32,
+    /// Sum of the recorded rewards.
+    pub return_: f64,
+    pub waypoints_reached: u32,
+}
+
+/// What the bags held, summed up.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BagSummary {
+    pub transitions: usize,
+    /// Episodes with their start and end in the bags.
+    pub episodes: usize,
+    pub success_rate: f64,
+    pub collision_rate: f64,
+    pub timeout_rate: f64,
+    pub mean_return: f64,
+    pub mean_waypoints: f64,
+}
+
+/// The transitions of a set of bags, in order, one environment.
+#[derive(Debug, Clone, Default)]
+pub struct OfflineData {
+    pub sensor_len: usize,
+    pub motion_len: usize,
+    pub actions_len: usize,
+    /// Normalised observations as recorded, [n, len].
+    pub sensor: Vec<f32>,
+    pub motion: Vec<f32>,
+    pub actions: Vec<f32>,
+    /// Log-probabilities of the recorded actions under the policy that chose them.
+    pub log_probs: Vec<f32>,
+    /// Rewards as recorded (unscaled).
+    pub rewards: Vec<f32>,
+    /// A collision or the last waypoint ended the episode here.
+    pub terminal: Vec<bool>,
+    /// The data is cut here (time limit, gap, end of a bag): bootstrapped.
+    pub truncated: Vec<bool>,
+    pub episodes: Vec<BagEpisode>,
+    /// Decisions per model id.
+    pub model_ids: BTreeMap<String, usize>,
+    /// Damage and gaps found, each once with a count.
+    pub problems: Vec<String>,
+}
+
+/// Sizes the model being trained takes.
+#[derive(Debug, Clone, Copy)]
+pub struct Shapes {
+    pub sensor: usize,
+    pub motion: usize,
+    pub actions: usize,
+}
+
+/// Messages of one bag, sorted by stamp.
+#[derive(Default)]
+struct Recorded {
+    steps: Vec<(i64, PolicyStep)>,
+    rewards: Vec<(i64, f32)>,
+    events: Vec<(i64, EpisodeEvent)>,
+    topics: BTreeMap<String, BTreeSet<String>>,
+    undecodable: BTreeMap<String, (usize, String)>,
+    problems: Vec<String>,
+}
+
+fn read_bag(path: &Path) -> Result<Recorded, OfflineError> {
+    let bag_error = |source| OfflineError::Bag {
+        path: path.to_owned(),
+        source,
+    };
+    let reader = BagReader::open(path).map_err(bag_error)?;
+    let mut r = Recorded::default();
+    let report = reader
+        .read(|m| {
+            r.topics
+                .entry(m.type_name().to_owned())
+                .or_default()
+                .insert(m.topic().to_owned());
+            let mut fail = |e: cdr::CdrError| {
+                let entry = r
+                    .undecodable
+                    .entry(m.topic().to_owned())
+                    .or_insert_with(|| (0, format!("{}: {e}", m.location())));
+                entry.0 += 1;
+            };
+            match m.type_name() {
+                PolicyStep::TYPE_NAME => match cdr::decode::<PolicyStep>(m.data) {
+                    Ok(s) => r.steps.push((s.header.stamp.to_nanos(), s)),
+                    Err(e) => fail(e),
+                },
+                Reward::TYPE_NAME => match cdr::decode::<Reward>(m.data) {
+                    Ok(w) => r.rewards.push((w.header.stamp.to_nanos(), w.total as f32)),
+                    Err(e) => fail(e),
+                },
+                EpisodeEvent::TYPE_NAME => match cdr::decode::<EpisodeEvent>(m.data) {
+                    Ok(e) => r.events.push((e.header.stamp.to_nanos(), e)),
+                    Err(e) => fail(e),
+                },
+                _ => {}
+            }
+            ControlFlow::Continue(())
+        })
+        .map_err(bag_error)?;
+    let found = || {
+        r.topics
+            .iter()
+            .map(|(t, topics)| {
+                format!(
+                    "{} ({t})",
+                    topics.iter().cloned().collect::<Vec<_>>().join(", ")
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    let needed = [
+        (
+            PolicyStep::TYPE_NAME,
+            " (record policy/step: policy_node publishes it)",
+        ),
+        (
+            Reward::TYPE_NAME,
+            " (record reward: reward_node publishes it)",
+        ),
+        (
+            EpisodeEvent::TYPE_NAME,
+            " (record episode/events: girona_sim publishes it)",
+        ),
+    ];
+    for (type_name, hint) in needed {
+        match r.topics.get(type_name) {
+            None => {
+                return Err(OfflineError::MissingTopic {
+                    path: path.to_owned(),
+                    type_name,
+                    hint,
+                    found: found(),
+                });
+            }
+            Some(t) if t.len() > 1 => {
+                return Err(OfflineError::SeveralTopics {
+                    path: path.to_owned(),
+                    type_name,
+                    topics: t.iter().cloned().collect::<Vec<_>>().join(", "),
+                });
+            }
+            Some(_) => {}
+        }
+    }
+    r.steps.sort_by_key(|s| s.0);
+    r.rewards.sort_by_key(|s| s.0);
+    r.events.sort_by_key(|s| s.0);
+    if let Some(w) = r.steps.windows(2).find(|w| w[0].0 == w[1].0) {
+        return Err(OfflineError::DuplicateStamp {
+            path: path.to_owned(),
+            stamp_s: w[0].0 as f64 * 1e-9,
+        });
+    }
+    r.problems = report.problems.iter().map(|p| p.to_string()).collect();
+    for (topic, (count, first)) in std::mem::take(&mut r.undecodable) {
+        r.problems.push(format!(
+            "{topic}: {count} messages could not be decoded (first: {first}); left out"
+        ));
+    }
+    Ok(r)
+}
+
+/// One episode being summed up.
+struct Open {
+    started_in_bag: bool,
+    steps: u32,
+    return_: f64,
+    waypoints: u32,
+}
+
+impl Open {
+    fn new(started_in_bag: bool) -> Open {
+        Open {
+            started_in_bag,
+            steps: 0,
+            return_: 0.0,
+            waypoints: 0,
+        }
+    }
+
+    fn close(self, bag: &str, ending: Option<Ending>) -> BagEpisode {
+        BagEpisode {
+            bag: bag.to_owned(),
+            ending,
+            started_in_bag: self.started_in_bag,
+            steps: self.steps,
+            return_: self.return_,
+            waypoints_reached: self.waypoints,
+        }
+    }
+}
+
+impl OfflineData {
+    /// Reads the bags in order; every decision must fit `shapes`.
+    pub fn read(bags: &[PathBuf], shapes: Shapes) -> Result<OfflineData, OfflineError> {
+        let mut d = OfflineData {
+            sensor_len: shapes.sensor,
+            motion_len: shapes.motion,
+            actions_len: shapes.actions,
+            ..Default::default()
+        };
+        for path in bags {
+            let before = d.rewards.len();
+            d.add_bag(path, read_bag(path)?)?;
+            if d.rewards.len() == before {
+                return Err(OfflineError::Empty(path.clone()));
+            }
+        }
+        Ok(d)
+    }
+
+    pub fn len(&self) -> usize {
+        self.rewards.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.rewards.is_empty()
+    }
+
+    fn add_bag(&mut self, path: &Path, r: Recorded) -> Result<(), OfflineError> {
+        let bag = path.display().to_string();
+        let mut problems = r.problems.clone();
+        let (b, m, a) = (self.sensor_len, self.motion_len, self.actions_len);
+        // The first episode starts in the bag if its RESET is there, or if the first
+        // decision is at simulation time 0 (a recorder that discovered the event topic
+        // after the first RESET went out).
+        let first_stamp = r.steps.first().map_or(i64::MAX, |s| s.0);
+        let mut open = Open::new(
+            first_stamp == 0
+                || r.events
+                    .iter()
+                    .any(|(t, e)| *t <= first_stamp && e.kind == EpisodeEvent::RESET),
+        );
+        // An episode ended and its RESET has not come yet: girona_sim holds the final
+        // state for one step, and the decision made on it belongs to no episode.
+        let mut between = false;
+        let (mut unpaired, mut non_finite) = (0usize, 0usize);
+        // Cuts the data before a left-out decision.
+        let cut = |d: &mut OfflineData| {
+            if let (Some(tr), Some(&te)) = (d.truncated.last_mut(), d.terminal.last()) {
+                *tr |= !te;
+            }
+        };
+        for k in 0..r.steps.len() {
+            let (t, step) = &r.steps[k];
+            let next = r.steps.get(k + 1).map(|s| s.0);
+            let stamp_s = *t as f64 * 1e-9;
+            let shape = |what, found, expected| OfflineError::Shape {
+                path: path.to_owned(),
+                stamp_s,
+                what,
+                found,
+                expected,
+            };
+            if step.observation.len() != b + m {
+                return Err(shape("an observation", step.observation.len(), b + m));
+            }
+            if step.action.len() != a {
+                return Err(shape("an action", step.action.len(), a));
+            }
+            let i = r.rewards.partition_point(|w| w.0 <= *t);
+            let Some(&(end, reward)) = r.rewards.get(i).filter(|w| next.is_none_or(|n| w.0 <= n))
+            else {
+                // The last decision's reward is past the end of the recording.
+                unpaired += usize::from(next.is_some());
+                cut(self);
+                continue;
+            };
+            let lo = r.events.partition_point(|e| e.0 <= *t);
+            let hi = r.events.partition_point(|e| e.0 <= end);
+            let mut ending = None;
+            let mut reset = false;
+            let mut reached = 0;
+            for (_, e) in &r.events[lo..hi] {
+                match e.kind {
+                    EpisodeEvent::WAYPOINT_REACHED => reached += 1,
+                    EpisodeEvent::COLLISION => ending = Some(Ending::Collision),
+                    EpisodeEvent::DONE => ending = ending.or(Some(Ending::Done)),
+                    EpisodeEvent::TIMEOUT => ending = ending.or(Some(Ending::Timeout)),
+                    EpisodeEvent::RESET => reset = true,
+                    _ => {}
+                }
+            }
+            if between && reset && ending.is_none() {
+                between = false;
+                open = Open::new(true);
+                continue;
+            }
+            let finite = step
+                .observation
+                .iter()
+                .chain(&step.action)
+                .chain([&step.log_prob, &reward])
+                .all(|v| v.is_finite());
+            if !finite {
+                non_finite += 1;
+                cut(self);
+                continue;
+            }
+            self.sensor.extend_from_slice(&step.observation[..b]);
+            self.motion.extend_from_slice(&step.observation[b..]);
+            self.actions.extend_from_slice(&step.action);
+            self.log_probs.push(step.log_prob);
+            self.rewards.push(reward);
+            self.terminal
+                .push(matches!(ending, Some(Ending::Collision | Ending::Done)));
+            // A RESET with no ending (the simulator restarted) also ends the episode.
+            self.truncated
+                .push(ending == Some(Ending::Timeout) || (reset && ending.is_none()));
+            *self.model_ids.entry(step.model_id.clone()).or_default() += 1;
+            open.steps += 1;
+            open.return_ += f64::from(reward);
+            open.waypoints += reached;
+            if ending.is_some() || reset {
+                between = !reset;
+                let done = std::mem::replace(&mut open, Open::new(reset));
+                self.episodes.push(done.close(&bag, ending));
+            }
+        }
+        cut(self);
+        if open.steps > 0 {
+            self.episodes.push(open.close(&bag, None));
+        }
+        if unpaired > 0 {
+            problems.push(format!(
+                "{unpaired} decisions had no reward before the next decision; left out, the data is cut there"
+            ));
+        }
+        if non_finite > 0 {
+            problems.push(format!(
+                "{non_finite} decisions held NaN or infinite values; left out, the data is cut there"
+            ));
+        }
+        self.problems
+            .extend(problems.into_iter().map(|p| format!("{bag}: {p}")));
+        Ok(())
+    }
+
+    /// Success, collisions and return over the episodes that start and end in the bags.
+    pub fn summary(&self) -> BagSummary {
+        let whole: Vec<&BagEpisode> = self
+            .episodes
+            .iter()
+            .filter(|e| e.started_in_bag && e.ending.is_some())
+            .collect();
+        let k = whole.len().max(1) as f64;
+        let rate = |end: Ending| whole.iter().filter(|e| e.ending == Some(end)).count() as f64 / k;
+        BagSummary {
+            transitions: self.len(),
+            episodes: whole.len(),
+            success_rate: rate(Ending::Done),
+            collision_rate: rate(Ending::Collision),
+            timeout_rate: rate(Ending::Timeout),
+            mean_return: whole.iter().map(|e| e.return_).sum::<f64>() / k,
+            mean_waypoints: whole
+                .iter()
+                .map(|e| f64::from(e.waypoints_reached))
+                .sum::<f64>()
+                / k,
+        }
+    }
+
+    /// Every decision of the model that already ran on the vehicle: deterministic mode
+    /// records a log-probability of exactly 0.
+    pub fn deterministic(&self) -> bool {
+        self.log_probs.iter().all(|&l| l == 0.0)
+    }
+
+    /// The data as a rollout valued by `policy` now, with `rewards` (scaled as the
+    /// trainer scales them): a cut bootstraps from the value of its own observation
+    /// (the next one was not recorded), a terminal step from 0.
+    pub fn rollout(&self, policy: &impl Policy, rewards: &[f32]) -> Rollout {
+        let (_, values) = policy.evaluate(&self.sensor, &self.motion);
+        let n = self.len();
+        let next_values = (0..n)
+            .map(|i| {
+                if self.terminal[i] {
+                    0.0
+                } else if self.truncated[i] {
+                    values[i]
+                } else {
+                    values[i + 1]
+                }
+            })
+            .collect();
+        Rollout {
+            envs: 1,
+            steps: n,
+            sensor_len: self.sensor_len,
+            motion_len: self.motion_len,
+            actions_len: self.actions_len,
+            sensor: self.sensor.clone(),
+            motion: self.motion.clone(),
+            actions: self.actions.clone(),
+            log_probs: self.log_probs.clone(),
+            values,
+            rewards: rewards.to_vec(),
+            ended: (0..n)
+                .map(|i| self.terminal[i] || self.truncated[i])
+                .collect(),
+            next_values,
+            episodes: Vec::new(),
+            mean_reward: self.rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / n.max(1) as f64,
+        }
+    }
+}
