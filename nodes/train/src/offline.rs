@@ -17,6 +17,7 @@ use auv_bag::BagReader;
 use auv_msgs::RosMessage;
 use auv_msgs::auv::{EpisodeEvent, PolicyStep, Reward};
 use auv_msgs::cdr;
+use auv_policy::decision::gaussian_log_prob;
 use auv_sim::Ending;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
@@ -88,6 +89,34 @@ pub struct BagSummary {
     pub timeout_rate: f64,
     pub mean_return: f64,
     pub mean_waypoints: f64,
+}
+
+/// What was found in the bags, for the user before training starts.
+#[derive(Debug, Clone, Serialize)]
+pub struct OfflineReport {
+    pub summary: BagSummary,
+    /// Decisions per model id.
+    pub model_ids: Vec<(String, usize)>,
+    pub problems: Vec<String>,
+    /// Mean |recorded log-prob - log-prob under the starting network| of the recorded
+    /// actions: about 0 when the bags were recorded by the `init` model.
+    pub log_prob_gap: f64,
+}
+
+impl OfflineReport {
+    /// The report of `data` checked against `policy`.
+    pub fn of(data: &OfflineData, policy: &impl Policy) -> OfflineReport {
+        OfflineReport {
+            summary: data.summary(),
+            model_ids: data
+                .model_ids
+                .iter()
+                .map(|(k, v)| (k.clone(), *v))
+                .collect(),
+            problems: data.problems.clone(),
+            log_prob_gap: data.log_prob_gap(policy),
+        }
+    }
 }
 
 /// The transitions of a set of bags, in order, one environment.
@@ -440,6 +469,22 @@ impl OfflineData {
     /// records a log-probability of exactly 0.
     pub fn deterministic(&self) -> bool {
         self.log_probs.iter().all(|&l| l == 0.0)
+    }
+
+    /// Mean |recorded log-prob - log-prob under `policy`| of the recorded actions:
+    /// about 0 when `policy` is the one that recorded them.
+    pub fn log_prob_gap(&self, policy: &impl Policy) -> f64 {
+        let (mean, _) = policy.evaluate(&self.sensor, &self.motion);
+        let log_std = policy.log_std();
+        let a = self.actions_len;
+        let sum: f64 = (0..self.len())
+            .map(|i| {
+                let row = i * a..(i + 1) * a;
+                let lp = gaussian_log_prob(&self.actions[row.clone()], &mean[row], &log_std);
+                f64::from((lp - self.log_probs[i]).abs())
+            })
+            .sum();
+        sum / self.len().max(1) as f64
     }
 
     /// The data as a rollout valued by `policy` now, with `rewards` (scaled as the

@@ -7,13 +7,12 @@ use crate::env::{EnvError, EpisodeStats, ObstacleEnv, encoder_meta, vectorised};
 use crate::import::{self, ImportError};
 use crate::net::{MlpSizes, ObstacleNet};
 use crate::normalize::{RewardScale, RunningStats};
-use crate::offline::{BagSummary, OfflineData, OfflineError, Shapes};
+use crate::offline::{OfflineData, OfflineError, OfflineReport, Shapes};
 use crate::onnx::{ObstacleModelInfo, obstacle_model, to_bytes};
 use crate::ppo::{LossConfig, LossInputs, gae};
-use crate::rollout::{Batch, ObsStats, Policy, Rollout, column, rows};
+use crate::rollout::{Batch, ObsStats, Rollout, column, rows};
 use crate::update::{self, BurnPolicy};
 use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta};
-use auv_policy::decision::gaussian_log_prob;
 use auv_sim::{Ending, Scenario};
 use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer};
@@ -202,18 +201,6 @@ struct Offline {
     rewards: Vec<f32>,
 }
 
-/// What was found in the bags, for the user before training starts.
-#[derive(Debug, Clone)]
-pub struct OfflineReport {
-    pub summary: BagSummary,
-    /// Decisions per model id.
-    pub model_ids: Vec<(String, usize)>,
-    pub problems: Vec<String>,
-    /// Mean |recorded log-prob - log-prob under the starting network| of the recorded
-    /// actions: about 0 when the bags were recorded by the `init` model.
-    pub log_prob_gap: f64,
-}
-
 /// Adam with the config's epsilon (gradients are clipped globally before it).
 fn adam(config: &TrainConfig) -> ModuleOptimizer {
     AdamConfig::new()
@@ -357,33 +344,15 @@ impl Trainer {
     /// What the bags of an offline run hold, checked against the starting network.
     pub fn offline_report(&self) -> Option<OfflineReport> {
         let o = self.offline.as_ref()?;
-        let d = &o.data;
         let inner = self.net.valid();
         let device = Device::flex();
-        let policy = BurnPolicy {
-            net: &inner,
-            device: &device,
-        };
-        let (mean, _) = policy.evaluate(&d.sensor, &d.motion);
-        let log_std = policy.log_std();
-        let a = d.actions_len;
-        let gap = (0..d.len())
-            .map(|i| {
-                let lp = gaussian_log_prob(
-                    &d.actions[i * a..(i + 1) * a],
-                    &mean[i * a..(i + 1) * a],
-                    &log_std,
-                );
-                f64::from((lp - d.log_probs[i]).abs())
-            })
-            .sum::<f64>()
-            / d.len().max(1) as f64;
-        Some(OfflineReport {
-            summary: d.summary(),
-            model_ids: d.model_ids.iter().map(|(k, v)| (k.clone(), *v)).collect(),
-            problems: d.problems.clone(),
-            log_prob_gap: gap,
-        })
+        Some(OfflineReport::of(
+            &o.data,
+            &BurnPolicy {
+                net: &inner,
+                device: &device,
+            },
+        ))
     }
 
     /// Resumes the run in `out` from its last checkpoint, with its own config.

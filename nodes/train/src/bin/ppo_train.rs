@@ -4,8 +4,10 @@
 use anyhow::{Context, Result, bail};
 use auv_train::config::EVAL_SEED_FLOOR;
 use auv_train::eval::evaluate_obstacle;
+use auv_train::offline::{OfflineData, OfflineReport, Shapes};
 use auv_train::plot::learning_curve;
 use auv_train::trainer::files;
+use auv_train::update::BurnPolicy;
 use auv_train::{Metrics, TrainConfig, Trainer};
 use clap::{Arg, ArgAction, value_parser};
 use std::io::{IsTerminal, Write};
@@ -19,6 +21,8 @@ fn cli() -> clap::Command {
         .arg(Arg::new("resume").long("resume").action(ArgAction::SetTrue).help("continue the run in --out from its checkpoint"))
         .arg(Arg::new("total-steps").long("total-steps").value_parser(value_parser!(u64)).help("override ppo.total_steps"))
         .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("override seed"))
+        .arg(Arg::new("stop-at-steps").long("stop-at-steps").value_parser(value_parser!(u64)).help("stop (checkpoint, export, evaluate) once this many env steps are done, keeping the learning-rate schedule of ppo.total_steps; --resume goes on from there"))
+        .arg(Arg::new("model-version").long("model-version").help("override model_version (the model's auv.model_version, part of policy/step's model id)"))
         .arg(Arg::new("no-one-hot").long("no-one-hot").action(ArgAction::SetTrue).help("ablation: no one-hot waypoint code in the motion input"))
         .arg(Arg::new("sparse-reward").long("sparse-reward").action(ArgAction::SetTrue).help("ablation: arrival bonus and collision penalty only, no shaping"))
         .arg(Arg::new("no-eval").long("no-eval").action(ArgAction::SetTrue).help("skip the held-out evaluation at the end"))
@@ -36,6 +40,11 @@ fn cli() -> clap::Command {
         .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("first episode seed (default 2^40; training seeds stay below)"))
         .arg(Arg::new("config").long("config").value_parser(value_parser!(PathBuf)).help("take the reward weights from this training config"))
         .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print the whole report as JSON"));
+    let bags = clap::Command::new("bags")
+        .about("What bags hold for offline training: transitions, episodes, success, return, model ids, damage, and the gap to MODEL's log-probabilities")
+        .arg(Arg::new("init").long("init").required(true).value_parser(value_parser!(PathBuf)).help("the model that recorded them"))
+        .arg(Arg::new("bag").long("bag").required(true).action(ArgAction::Append).value_parser(value_parser!(PathBuf)))
+        .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print the report as JSON"));
     let export = clap::Command::new("export")
         .about("Write model.onnx (and curve.png) from the last checkpoint of a run, e.g. one stopped early")
         .arg(Arg::new("out").long("out").required(true).value_parser(value_parser!(PathBuf)).help("the run's output folder"));
@@ -44,6 +53,7 @@ fn cli() -> clap::Command {
         .subcommand_required(true)
         .subcommand(train)
         .subcommand(eval)
+        .subcommand(bags)
         .subcommand(export)
 }
 
@@ -92,6 +102,9 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         if let Some(&s) = args.get_one::<u64>("seed") {
             config.seed = s;
         }
+        if let Some(v) = args.get_one::<String>("model-version") {
+            config.model_version = v.clone();
+        }
         if args.get_flag("no-one-hot") {
             config.strategies.one_hot_target = false;
             config.model_version.push_str("-no-one-hot");
@@ -105,32 +118,7 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         Trainer::new(config, out)?
     };
     if let Some(r) = trainer.offline_report() {
-        let s = &r.summary;
-        eprintln!(
-            "bags: {} transitions, {} whole episodes: success {:.0}%, collisions {:.0}%, timeouts {:.0}%, mean return {:.1}, mean waypoints {:.2}",
-            s.transitions,
-            s.episodes,
-            100.0 * s.success_rate,
-            100.0 * s.collision_rate,
-            100.0 * s.timeout_rate,
-            s.mean_return,
-            s.mean_waypoints
-        );
-        for (id, n) in &r.model_ids {
-            eprintln!("bags: {n} decisions by {id}");
-        }
-        for p in &r.problems {
-            eprintln!("warning: {p}");
-        }
-        eprintln!(
-            "bags: recorded log-probabilities are {:.2e} from the starting model's on average{}",
-            r.log_prob_gap,
-            if r.log_prob_gap > 1e-3 {
-                " (recorded by another model: PPO's ratio corrects for it, but its observation normalisation must be the same)"
-            } else {
-                ""
-            }
-        );
+        print_offline_report(&r);
     }
     let online = trainer.config.online();
     let iterations = trainer.config.iterations();
@@ -144,8 +132,14 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         iterations,
         out.display()
     );
-    while !trainer.done() {
+    let stop = args
+        .get_one::<u64>("stop-at-steps")
+        .copied()
+        .unwrap_or(u64::MAX);
+    let mut steps = 0;
+    while !trainer.done() && steps < stop {
         let m = trainer.iterate()?;
+        steps = m.env_steps;
         let line = progress_line(&m, iterations, online);
         if tty {
             eprint!("\r{line}\x1b[K");
@@ -173,6 +167,69 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         let path = out.join("eval.json");
         std::fs::write(&path, serde_json::to_string_pretty(&report)?)?;
         print_summary(&report);
+    }
+    Ok(())
+}
+
+fn print_offline_report(r: &OfflineReport) {
+    let s = &r.summary;
+    eprintln!(
+        "bags: {} transitions, {} whole episodes: success {:.0}%, collisions {:.0}%, timeouts {:.0}%, mean return {:.1}, mean waypoints {:.2}",
+        s.transitions,
+        s.episodes,
+        100.0 * s.success_rate,
+        100.0 * s.collision_rate,
+        100.0 * s.timeout_rate,
+        s.mean_return,
+        s.mean_waypoints
+    );
+    for (id, n) in &r.model_ids {
+        eprintln!("bags: {n} decisions by {id}");
+    }
+    for p in &r.problems {
+        eprintln!("warning: {p}");
+    }
+    eprintln!(
+        "bags: recorded log-probabilities are {:.2e} from the starting model's on average{}",
+        r.log_prob_gap,
+        if r.log_prob_gap > 1e-3 {
+            " (recorded by another model: PPO's ratio corrects for it, but its observation normalisation must be the same)"
+        } else {
+            ""
+        }
+    );
+}
+
+fn bags(args: &clap::ArgMatches) -> Result<()> {
+    let model = args.get_one::<PathBuf>("init").expect("required");
+    let bags: Vec<PathBuf> = args
+        .get_many::<PathBuf>("bag")
+        .expect("required")
+        .cloned()
+        .collect();
+    let device = burn::prelude::Device::flex();
+    let (net, meta) = auv_train::import::obstacle_net(model, &device)?;
+    let data = OfflineData::read(
+        &bags,
+        Shapes {
+            sensor: meta.sensor_len(),
+            motion: meta.motion_len(),
+            actions: meta.actions(),
+        },
+    )?;
+    let report = OfflineReport::of(
+        &data,
+        &BurnPolicy {
+            net: &net,
+            device: &device,
+        },
+    );
+    if args.get_flag("json") {
+        let mut out = std::io::stdout().lock();
+        serde_json::to_writer_pretty(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        print_offline_report(&report);
     }
     Ok(())
 }
@@ -242,7 +299,7 @@ fn export(args: &clap::ArgMatches) -> Result<()> {
 
 fn print_summary(r: &auv_train::eval::ObstacleReport) {
     println!(
-        "{} on {}: {} episodes from seed {}: success {:.1}%, collisions {:.1}%, timeouts {:.1}%, mean time to finish {}, mean waypoints reached {:.2}",
+        "{} on {}: {} episodes from seed {}: success {:.1}%, collisions {:.1}%, timeouts {:.1}%, mean time to finish {}, mean waypoints reached {:.2}, mean return {:.1}",
         r.model,
         r.scenario,
         r.episodes,
@@ -252,7 +309,8 @@ fn print_summary(r: &auv_train::eval::ObstacleReport) {
         100.0 * r.timeout_rate,
         r.mean_time_to_finish_s
             .map_or("-".into(), |t| format!("{t:.1} s")),
-        r.mean_waypoints_reached
+        r.mean_waypoints_reached,
+        r.mean_return
     );
 }
 
@@ -288,6 +346,7 @@ fn main() -> Result<()> {
     match args.subcommand() {
         Some(("train", a)) => train(a),
         Some(("eval", a)) => eval(a),
+        Some(("bags", a)) => bags(a),
         Some(("export", a)) => export(a),
         _ => unreachable!("subcommand_required"),
     }

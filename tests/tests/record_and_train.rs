@@ -1,0 +1,69 @@
+//! The record-and-train loop end to end (launch_scripts/record_and_train.sh on this
+//! build's binaries, in the private network namespace): policy_node samples a weak
+//! policy (20480 env steps of training: it collides before any waypoint) through the
+//! graph while bag_record records, ppo_train trains on each bag alone (PPO against the
+//! recorded log-probabilities), policy_node hot-reloads each new model, and the final
+//! model does better than the start on held-out seeds.
+
+use auv_tests::harness::{
+    Guard, describe, fresh_domain, repo_root, require_private_netns, workspace_binary,
+};
+use std::process::Command;
+use std::time::Duration;
+
+/// The held-out mean return of a summary line "NAME held-out: ..., mean return R".
+fn held_out_return(summary: &str, name: &str) -> f64 {
+    let line = summary
+        .lines()
+        .find(|l| l.starts_with(name))
+        .unwrap_or_else(|| panic!("no {name} line in\n{summary}"));
+    line.rsplit("mean return ")
+        .next()
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no mean return in {line}"))
+}
+
+#[test]
+fn the_record_and_train_loop_improves_a_weak_policy() {
+    require_private_netns();
+    let root = repo_root();
+    let out = std::env::temp_dir().join(format!("auv_record_and_train_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let bin_dir = workspace_binary("ppo_train")
+        .parent()
+        .expect("binary folder")
+        .to_owned();
+    let mut cmd = Command::new(root.join("launch_scripts/record_and_train.sh"));
+    cmd.env("AUV_BIN_DIR", &bin_dir)
+        .env("AUV_IN_NETNS", "1")
+        .args(["--rounds", "3", "--episodes", "6", "--updates", "10"])
+        .args(["--eval-episodes", "20", "--domain"])
+        .arg(fresh_domain().to_string())
+        .arg("--out")
+        .arg(&out);
+    let run = Guard::spawn("record_and_train.sh", &mut cmd).wait(Duration::from_secs(600));
+    assert!(
+        run.status.success(),
+        "{}",
+        describe("record_and_train.sh", &run)
+    );
+    let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
+    // Every round was recorded by the model trained in the round before, hot-reloaded.
+    for round in [
+        "round 0, the start model",
+        "round 1, round-1",
+        "round 2, round-2",
+        "round 3, round-3",
+    ] {
+        assert!(summary.contains(round), "{round} missing:\n{summary}");
+    }
+    // Measured here: -473 -> -85 (the start crashes at full speed; the trained models
+    // slow down and turn away from the walls, though none reaches a waypoint yet).
+    let start = held_out_return(&summary, "start model");
+    let last = held_out_return(&summary, "final model");
+    assert!(
+        last > start + 100.0,
+        "held-out return {start} -> {last}:\n{summary}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
