@@ -116,6 +116,41 @@ pub fn setpoints(mapping: &ActionMeta, action: &[f32]) -> [f64; THRUSTERS] {
     out
 }
 
+/// The action whose mapping comes nearest to `setpoints` (least squares: the normal
+/// equations of the thruster matrix), for learning from commands a policy did not
+/// make (teleop, another controller). Exact for setpoints the mapping can produce
+/// unclipped; `None` when the mapping leaves an action without effect (singular).
+pub fn action_for(mapping: &ActionMeta, setpoints: &[f64]) -> Option<Vec<f32>> {
+    let a = mapping.names.len();
+    // [T^T T | T^T s], solved by Gauss-Jordan with partial pivoting.
+    let mut m = vec![vec![0.0f64; a + 1]; a];
+    for (row, &s) in mapping.thrusters.iter().zip(setpoints) {
+        for i in 0..a {
+            for j in 0..a {
+                m[i][j] += row[i] * row[j];
+            }
+            m[i][a] += row[i] * s;
+        }
+    }
+    for c in 0..a {
+        let p = (c..a).max_by(|&x, &y| m[x][c].abs().total_cmp(&m[y][c].abs()))?;
+        if m[p][c].abs() < 1e-12 {
+            return None;
+        }
+        m.swap(c, p);
+        let pivot = m[c].clone();
+        for (r, row) in m.iter_mut().enumerate() {
+            if r != c {
+                let f = row[c] / pivot[c];
+                for (x, p) in row[c..].iter_mut().zip(&pivot[c..]) {
+                    *x -= f * p;
+                }
+            }
+        }
+    }
+    Some((0..a).map(|i| (m[i][a] / m[i][i]) as f32).collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -184,6 +219,25 @@ mod tests {
         // The density peaks at the mean: log N(m; m, s) = -log s - log sqrt(2 pi).
         let at_mean = gaussian_log_prob(&[0.0], &[0.0], &[0.0]);
         assert!((at_mean + 0.918_938_5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_least_squares_action_maps_back_to_the_setpoints() {
+        let m = mapping();
+        let s = setpoints(&m, &[0.8, -0.4]);
+        let a = action_for(&m, &s).unwrap();
+        assert!(
+            (a[0] - 0.8).abs() < 1e-6 && (a[1] + 0.4).abs() < 1e-6,
+            "{a:?}"
+        );
+        // Clipped setpoints give the action of the clipped ones.
+        let a = action_for(&m, &setpoints(&m, &[4.0, 0.0])).unwrap();
+        assert!((a[0] - 2.0).abs() < 1e-6 && a[1].abs() < 1e-6, "{a:?}");
+        let dead = ActionMeta {
+            names: vec!["surge".into(), "heave".into()],
+            thrusters: vec![vec![1.0, 0.0]; 5],
+        };
+        assert_eq!(action_for(&dead, &[0.5; 5]), None);
     }
 
     #[test]

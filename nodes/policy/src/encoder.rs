@@ -4,7 +4,9 @@
 //! running mean/std normalisation that travels with the model.
 
 use crate::contract::{NormalizationMeta, ObstacleEncoderMeta, PipelineEncoderMeta, Stats};
+use auv_msgs::geometry_msgs::TwistStamped;
 use auv_msgs::image::{GreyWeights, ImageError, ImageView};
+use auv_msgs::sensor_msgs::Imu;
 use thiserror::Error;
 
 /// An observation the model cannot be fed.
@@ -39,6 +41,18 @@ pub struct Motion {
 }
 
 impl Motion {
+    /// From dvl/twist (body FLU) and imu/data (the heading is the yaw of its
+    /// orientation), as policy_node reads them.
+    pub fn from_messages(twist: &TwistStamped, imu: &Imu) -> Motion {
+        let q = &imu.orientation;
+        Motion {
+            surge_m_s: twist.twist.linear.x,
+            sway_m_s: twist.twist.linear.y,
+            yaw_rate_rad_s: twist.twist.angular.z,
+            heading_rad: (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z)),
+        }
+    }
+
     /// [u, v, r, cos heading, sin heading] into `out`.
     fn encode(&self, out: &mut Vec<f32>) -> Result<(), EncodeError> {
         let h = finite("heading", self.heading_rad)?;

@@ -16,8 +16,15 @@ use crate::rollout::{Policy, Rollout};
 use auv_bag::BagReader;
 use auv_msgs::RosMessage;
 use auv_msgs::auv::{EpisodeEvent, PolicyStep, Reward};
+use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::cdr;
-use auv_policy::decision::gaussian_log_prob;
+use auv_msgs::geometry_msgs::TwistStamped;
+use auv_msgs::sensor_msgs::{Imu, LaserScan};
+use auv_msgs::setpoints::Setpoints;
+use auv_msgs::std_msgs::{Float64MultiArray, Header};
+use auv_policy::contract::{EncoderMeta, ModelMeta};
+use auv_policy::decision::{action_for, gaussian_log_prob};
+use auv_policy::encoder::{Motion, ObstacleEncoder, normalize_observation, tracked_after};
 use auv_sim::Ending;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
@@ -62,6 +69,12 @@ pub enum OfflineError {
     },
     #[error("{0}: no decision in the bag could be paired with a reward")]
     Empty(PathBuf),
+    #[error("decisions can only be rebuilt from sensors for obstacle models")]
+    Task,
+    #[error(
+        "the model's action mapping leaves an action without effect: commands cannot be turned back into actions"
+    )]
+    SingularMapping,
 }
 
 /// An episode as the bag shows it.
@@ -152,18 +165,32 @@ pub struct Shapes {
     pub actions: usize,
 }
 
-/// Messages of one bag, sorted by stamp.
+/// Messages of one bag, sorted by stamp (setpoints by receive time: they may carry no
+/// stamp).
 #[derive(Default)]
 struct Recorded {
     steps: Vec<(i64, PolicyStep)>,
     rewards: Vec<(i64, f32)>,
     events: Vec<(i64, EpisodeEvent)>,
+    /// (stamp, receive time, ranges) of sonar/scan.
+    scans: Vec<(i64, u64, Vec<f32>)>,
+    twists: Vec<(i64, TwistStamped)>,
+    imus: Vec<(i64, Imu)>,
+    setpoints: Vec<(u64, Setpoints)>,
     topics: BTreeMap<String, BTreeSet<String>>,
     undecodable: BTreeMap<String, (usize, String)>,
     problems: Vec<String>,
 }
 
-fn read_bag(path: &Path) -> Result<Recorded, OfflineError> {
+/// Topic name endings of the raw inputs a decision is rebuilt from.
+const SONAR: &str = "sonar/scan";
+const TWIST: &str = "dvl/twist";
+const IMU: &str = "imu/data";
+const SETPOINTS: &str = "thrusters/setpoints";
+
+/// Reads a bag; `sensors`: a bag without policy/step may instead have the raw
+/// inputs and commands its decisions are rebuilt from.
+fn read_bag(path: &Path, sensors: bool) -> Result<Recorded, OfflineError> {
     let bag_error = |source| OfflineError::Bag {
         path: path.to_owned(),
         source,
@@ -196,6 +223,30 @@ fn read_bag(path: &Path) -> Result<Recorded, OfflineError> {
                     Ok(e) => r.events.push((e.header.stamp.to_nanos(), e)),
                     Err(e) => fail(e),
                 },
+                LaserScan::TYPE_NAME if m.topic().ends_with(SONAR) => {
+                    match cdr::decode::<LaserScan>(m.data) {
+                        Ok(s) => r
+                            .scans
+                            .push((s.header.stamp.to_nanos(), m.log_time_ns, s.ranges)),
+                        Err(e) => fail(e),
+                    }
+                }
+                TwistStamped::TYPE_NAME if m.topic().ends_with(TWIST) => {
+                    match cdr::decode::<TwistStamped>(m.data) {
+                        Ok(t) => r.twists.push((t.header.stamp.to_nanos(), t)),
+                        Err(e) => fail(e),
+                    }
+                }
+                Imu::TYPE_NAME if m.topic().ends_with(IMU) => match cdr::decode::<Imu>(m.data) {
+                    Ok(i) => r.imus.push((i.header.stamp.to_nanos(), i)),
+                    Err(e) => fail(e),
+                },
+                Float64MultiArray::TYPE_NAME if m.topic().ends_with(SETPOINTS) => {
+                    match cdr::decode::<Float64MultiArray>(m.data) {
+                        Ok(a) => r.setpoints.push((m.log_time_ns, Setpoints::from_msg(&a))),
+                        Err(e) => fail(e),
+                    }
+                }
                 _ => {}
             }
             ControlFlow::Continue(())
@@ -213,11 +264,8 @@ fn read_bag(path: &Path) -> Result<Recorded, OfflineError> {
             .collect::<Vec<_>>()
             .join("; ")
     };
-    let needed = [
-        (
-            PolicyStep::TYPE_NAME,
-            " (record policy/step: policy_node publishes it)",
-        ),
+    let rebuilt = sensors && !r.topics.contains_key(PolicyStep::TYPE_NAME);
+    let mut needed = vec![
         (
             Reward::TYPE_NAME,
             " (record reward: reward_node publishes it)",
@@ -227,16 +275,24 @@ fn read_bag(path: &Path) -> Result<Recorded, OfflineError> {
             " (record episode/events: girona_sim publishes it)",
         ),
     ];
+    if !rebuilt {
+        needed.insert(
+            0,
+            (
+                PolicyStep::TYPE_NAME,
+                " (record policy/step: policy_node publishes it)",
+            ),
+        );
+    }
+    let missing = |type_name, hint| OfflineError::MissingTopic {
+        path: path.to_owned(),
+        type_name,
+        hint,
+        found: found(),
+    };
     for (type_name, hint) in needed {
         match r.topics.get(type_name) {
-            None => {
-                return Err(OfflineError::MissingTopic {
-                    path: path.to_owned(),
-                    type_name,
-                    hint,
-                    found: found(),
-                });
-            }
+            None => return Err(missing(type_name, hint)),
             Some(t) if t.len() > 1 => {
                 return Err(OfflineError::SeveralTopics {
                     path: path.to_owned(),
@@ -247,9 +303,34 @@ fn read_bag(path: &Path) -> Result<Recorded, OfflineError> {
             Some(_) => {}
         }
     }
+    if rebuilt {
+        let raw = " (without policy/step, decisions are rebuilt from sonar/scan, dvl/twist, imu/data and thrusters/setpoints)";
+        let inputs = [
+            (
+                "sensor_msgs/msg/LaserScan on .../sonar/scan",
+                r.scans.is_empty(),
+            ),
+            (
+                "geometry_msgs/msg/TwistStamped on .../dvl/twist",
+                r.twists.is_empty(),
+            ),
+            ("sensor_msgs/msg/Imu on .../imu/data", r.imus.is_empty()),
+            (
+                "std_msgs/msg/Float64MultiArray on .../thrusters/setpoints",
+                r.setpoints.is_empty(),
+            ),
+        ];
+        if let Some((type_name, _)) = inputs.into_iter().find(|i| i.1) {
+            return Err(missing(type_name, raw));
+        }
+    }
     r.steps.sort_by_key(|s| s.0);
     r.rewards.sort_by_key(|s| s.0);
     r.events.sort_by_key(|s| s.0);
+    r.scans.sort_by_key(|s| s.0);
+    r.twists.sort_by_key(|s| s.0);
+    r.imus.sort_by_key(|s| s.0);
+    r.setpoints.sort_by_key(|s| s.0);
     if let Some(w) = r.steps.windows(2).find(|w| w[0].0 == w[1].0) {
         return Err(OfflineError::DuplicateStamp {
             path: path.to_owned(),
@@ -264,6 +345,102 @@ fn read_bag(path: &Path) -> Result<Recorded, OfflineError> {
     }
     Ok(r)
 }
+
+/// The newest message stamped at most `within` before `t` (or at `t`).
+fn at_or_before<T>(list: &[(i64, T)], t: i64, within: i64) -> Option<&T> {
+    let i = list.partition_point(|x| x.0 <= t);
+    list[..i].last().filter(|x| t - x.0 <= within).map(|x| &x.1)
+}
+
+/// The decisions of a bag without policy/step, rebuilt as policy_node would have seen
+/// them: each scan with the twist and IMU of its stamp, encoded and normalised for
+/// `model`, the waypoint tracked from the events, and as action the least-squares
+/// preimage of the commands that answered it (stamped with the scan in lockstep, else
+/// the last received before the next scan). Log-probabilities are unknown (0).
+fn rebuild_decisions(
+    r: &mut Recorded,
+    model: &ModelMeta,
+    problems: &mut Vec<String>,
+) -> Result<(), OfflineError> {
+    let EncoderMeta::Obstacle(meta) = &model.encoder else {
+        return Err(OfflineError::Task);
+    };
+    let encoder = ObstacleEncoder::new(meta.clone());
+    let stamped: BTreeMap<i64, &[f64]> = r
+        .setpoints
+        .iter()
+        .filter_map(|(_, s)| Some((s.stamp?.to_nanos(), s.values.as_slice())))
+        .collect();
+    const WITHIN_NS: i64 = 100_000_000;
+    let (mut waypoint, mut next_event) = (0usize, 0usize);
+    let (mut missing, mut unencodable) = (0usize, 0usize);
+    let (mut sensor, mut motion) = (Vec::new(), Vec::new());
+    for (k, (t, log, ranges)) in r.scans.iter().enumerate() {
+        while let Some((_, e)) = r.events.get(next_event).filter(|e| e.0 <= *t) {
+            match e.kind {
+                EpisodeEvent::RESET => waypoint = e.waypoint_index as usize,
+                EpisodeEvent::WAYPOINT_REACHED => {
+                    waypoint = tracked_after(e.waypoint_index as usize, meta.waypoints)
+                }
+                _ => {}
+            }
+            next_event += 1;
+        }
+        let next_log = r.scans.get(k + 1).map_or(u64::MAX, |s| s.1);
+        let command = stamped.get(t).copied().or_else(|| {
+            let lo = r.setpoints.partition_point(|s| s.0 < *log);
+            let hi = r.setpoints.partition_point(|s| s.0 < next_log);
+            r.setpoints[lo..hi]
+                .iter()
+                .rev()
+                .find(|s| s.1.stamp.is_none())
+                .map(|s| s.1.values.as_slice())
+        });
+        let twist = at_or_before(&r.twists, *t, WITHIN_NS);
+        let imu = at_or_before(&r.imus, *t, WITHIN_NS);
+        let (Some(command), Some(twist), Some(imu)) = (command, twist, imu) else {
+            missing += 1;
+            continue;
+        };
+        let m = Motion::from_messages(twist, imu);
+        if encoder
+            .encode(ranges, &m, waypoint, &mut sensor, &mut motion)
+            .is_err()
+        {
+            unencodable += 1;
+            continue;
+        }
+        normalize_observation(&model.normalization, &mut sensor, &mut motion);
+        let action = action_for(&model.action, command).ok_or(OfflineError::SingularMapping)?;
+        let mut observation = sensor.clone();
+        observation.extend_from_slice(&motion);
+        r.steps.push((
+            *t,
+            PolicyStep {
+                header: Header::new(Time::from_nanos(*t), ""),
+                observation,
+                action,
+                log_prob: 0.0,
+                value: 0.0,
+                model_id: REBUILT.into(),
+            },
+        ));
+    }
+    if missing > 0 {
+        problems.push(format!(
+            "{missing} scans without a twist, IMU message or command to pair with; left out"
+        ));
+    }
+    if unencodable > 0 {
+        problems.push(format!(
+            "{unencodable} scans or motions could not be encoded (beam count, NaN); left out"
+        ));
+    }
+    Ok(())
+}
+
+/// The model id of decisions rebuilt from raw topics.
+pub const REBUILT: &str = "rebuilt from sensors and commands";
 
 /// One episode being summed up.
 struct Open {
@@ -296,8 +473,32 @@ impl Open {
 }
 
 impl OfflineData {
-    /// Reads the bags in order; every decision must fit `shapes`.
+    /// Reads the policy/step decisions of the bags in order; each must fit `shapes`.
     pub fn read(bags: &[PathBuf], shapes: Shapes) -> Result<OfflineData, OfflineError> {
+        Self::read_inner(bags, shapes, None)
+    }
+
+    /// As [`OfflineData::read`] for `model`; a bag without policy/step has its
+    /// decisions rebuilt from its raw inputs and commands (see `rebuild_decisions`),
+    /// and so does every bag when `rebuild` is set.
+    pub fn read_for(
+        bags: &[PathBuf],
+        model: &ModelMeta,
+        rebuild: bool,
+    ) -> Result<OfflineData, OfflineError> {
+        let shapes = Shapes {
+            sensor: model.sensor_len(),
+            motion: model.motion_len(),
+            actions: model.actions(),
+        };
+        Self::read_inner(bags, shapes, Some((model, rebuild)))
+    }
+
+    fn read_inner(
+        bags: &[PathBuf],
+        shapes: Shapes,
+        model: Option<(&ModelMeta, bool)>,
+    ) -> Result<OfflineData, OfflineError> {
         let mut d = OfflineData {
             sensor_len: shapes.sensor,
             motion_len: shapes.motion,
@@ -306,7 +507,16 @@ impl OfflineData {
         };
         for path in bags {
             let before = d.rewards.len();
-            d.add_bag(path, read_bag(path)?)?;
+            let mut r = read_bag(path, model.is_some())?;
+            if let Some((meta, rebuild)) = model
+                && (rebuild || r.steps.is_empty())
+            {
+                r.steps.clear();
+                let mut problems = std::mem::take(&mut r.problems);
+                rebuild_decisions(&mut r, meta, &mut problems)?;
+                r.problems = problems;
+            }
+            d.add_bag(path, r)?;
             if d.rewards.len() == before {
                 return Err(OfflineError::Empty(path.clone()));
             }

@@ -7,7 +7,7 @@ use crate::env::{EnvError, EpisodeStats, ObstacleEnv, encoder_meta, vectorised};
 use crate::import::{self, ImportError};
 use crate::net::{MlpSizes, ObstacleNet};
 use crate::normalize::{RewardScale, RunningStats};
-use crate::offline::{OfflineData, OfflineError, OfflineReport, Shapes};
+use crate::offline::{OfflineData, OfflineError, OfflineReport};
 use crate::onnx::{ObstacleModelInfo, obstacle_model, to_bytes};
 use crate::ppo::{LossConfig, LossInputs, gae};
 use crate::rollout::{Batch, ObsStats, Rollout, column, rows};
@@ -239,7 +239,7 @@ impl Trainer {
             hidden: config.network.hidden,
             actions: config.action.names.len(),
         };
-        let (net, stats) = match &config.init {
+        let (net, stats, model) = match &config.init {
             None => (
                 ObstacleNet::new(sizes, config.network.init_log_std, config.seed, &device),
                 ObsStats {
@@ -249,6 +249,7 @@ impl Trainer {
                     motion: RunningStats::fixed_from(sizes.motion, 3),
                     clip: config.ppo.obs_clip as f32,
                 },
+                None,
             ),
             Some(path) => {
                 let (net, meta) = import::obstacle_net(path, &device)?;
@@ -276,26 +277,26 @@ impl Trainer {
                     motion: RunningStats::frozen(&n.motion),
                     clip: n.clip,
                 };
-                (net, stats)
+                (net, stats, Some(meta))
             }
         };
-        let offline = match &config.offline {
-            None => None,
-            Some(o) => {
-                let data = OfflineData::read(
-                    &o.bags,
-                    Shapes {
-                        sensor: sizes.sensor,
-                        motion: sizes.motion,
-                        actions: sizes.actions,
-                    },
-                )?;
+        let offline = match (&config.offline, &model) {
+            (None, _) => None,
+            (Some(o), None) => {
+                return Err(TrainError::Init {
+                    path: o.bags.first().cloned().unwrap_or_default(),
+                    reason: "offline training needs init: the model that recorded the bags".into(),
+                });
+            }
+            (Some(o), Some(meta)) => {
+                let data = OfflineData::read_for(&o.bags, meta, false)?;
                 if !o.behaviour_cloning && data.deterministic() {
                     return Err(TrainError::Init {
                         path: o.bags[0].clone(),
-                        reason: "every recorded log-probability is 0: the bags were recorded \
-                                 in policy_node's deterministic mode, and PPO needs the \
-                                 stochastic mode's; use offline.behaviour_cloning"
+                        reason: "every log-probability is 0: the bags were recorded in \
+                                 policy_node's deterministic mode or have no policy/step \
+                                 (decisions rebuilt from sensors and commands), and PPO \
+                                 needs the stochastic mode's; use offline.behaviour_cloning"
                             .into(),
                     });
                 }

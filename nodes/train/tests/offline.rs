@@ -418,3 +418,51 @@ fn the_shipped_model_reads_back_into_burn_as_tract_runs_it() {
     );
     std::fs::remove_dir_all(&bad).unwrap();
 }
+
+#[test]
+fn decisions_rebuilt_from_sensors_and_commands_match_the_recorded_ones() {
+    // The sample bag has both: policy/step, and the scans, twists, IMU messages, events
+    // and setpoints the decisions were made from and gave.
+    let model = Model::load(&shipped_model()).unwrap();
+    let meta = model.meta();
+    let recorded = OfflineData::read_for(&[sample_bag()], meta, false).unwrap();
+    let rebuilt = OfflineData::read_for(&[sample_bag()], meta, true).unwrap();
+    assert!(rebuilt.problems.is_empty(), "{:?}", rebuilt.problems);
+    assert_eq!(rebuilt.len(), recorded.len());
+    assert_eq!(rebuilt.terminal, recorded.terminal);
+    assert_eq!(rebuilt.rewards, recorded.rewards);
+    let worst = |a: &[f32], b: &[f32]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f32::max)
+    };
+    // The same encoder, waypoint tracking and normalisation as policy_node.
+    assert!(worst(&rebuilt.sensor, &recorded.sensor) < 1e-6);
+    assert!(worst(&rebuilt.motion, &recorded.motion) < 1e-6);
+    // The rebuilt action gives the commands the recorded one gave (clipping loses the
+    // rest of a sampled action), and equals it where nothing was clipped.
+    let mapping = &meta.action;
+    let mut exact = 0;
+    for (a, b) in rebuilt.actions.chunks(2).zip(recorded.actions.chunks(2)) {
+        let (sa, sb) = (
+            auv_policy::decision::setpoints(mapping, a),
+            auv_policy::decision::setpoints(mapping, b),
+        );
+        assert!(
+            sa.iter().zip(&sb).all(|(x, y)| (x - y).abs() < 1e-5),
+            "{a:?} vs {b:?}"
+        );
+        exact += usize::from(worst(a, b) < 1e-5);
+    }
+    assert!(
+        exact > rebuilt.len() / 4,
+        "{exact} of {} unclipped",
+        rebuilt.len()
+    );
+    assert!(rebuilt.deterministic());
+    assert_eq!(
+        rebuilt.model_ids.keys().collect::<Vec<_>>(),
+        [auv_train::offline::REBUILT]
+    );
+}

@@ -4,7 +4,7 @@
 use anyhow::{Context, Result, bail};
 use auv_train::config::EVAL_SEED_FLOOR;
 use auv_train::eval::evaluate_obstacle;
-use auv_train::offline::{OfflineData, OfflineReport, Shapes};
+use auv_train::offline::{OfflineData, OfflineReport};
 use auv_train::plot::learning_curve;
 use auv_train::trainer::files;
 use auv_train::update::BurnPolicy;
@@ -209,14 +209,7 @@ fn bags(args: &clap::ArgMatches) -> Result<()> {
         .collect();
     let device = burn::prelude::Device::flex();
     let (net, meta) = auv_train::import::obstacle_net(model, &device)?;
-    let data = OfflineData::read(
-        &bags,
-        Shapes {
-            sensor: meta.sensor_len(),
-            motion: meta.motion_len(),
-            actions: meta.actions(),
-        },
-    )?;
+    let data = OfflineData::read_for(&bags, &meta, false)?;
     let report = OfflineReport::of(
         &data,
         &BurnPolicy {

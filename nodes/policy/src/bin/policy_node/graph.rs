@@ -117,11 +117,6 @@ impl Primary {
 }
 
 /// Yaw of an ENU/FLU orientation, rad.
-fn yaw(imu: &Imu) -> f64 {
-    let q = &imu.orientation;
-    (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-}
-
 struct Control {
     runner: Runner,
     primary: Primary,
@@ -251,12 +246,7 @@ impl Control {
                 self.hold(&why, Some(stamp))?;
                 continue;
             };
-            let motion = Motion {
-                surge_m_s: twist.twist.linear.x,
-                sway_m_s: twist.twist.linear.y,
-                yaw_rate_rad_s: twist.twist.angular.z,
-                heading_rad: yaw(imu),
-            };
+            let motion = Motion::from_messages(twist, imu);
             let result = match &received {
                 Received::Scan(scan) => self.runner.step(Observation::Obstacle {
                     ranges: &scan.ranges,
