@@ -141,6 +141,19 @@ impl Guard {
         }
     }
 
+    /// What the child has written to stderr so far (node logs go there).
+    pub fn log(&self) -> String {
+        String::from_utf8_lossy(&std::fs::read(&self.stderr).unwrap_or_default()).into_owned()
+    }
+
+    /// SIGKILL: no chance to clean up, as a crash or the OOM killer; its output.
+    pub fn kill(mut self) -> Output {
+        let mut child = self.child.take().expect("child present until waited");
+        let _ = child.kill();
+        let status = child.wait().expect("wait for a killed child");
+        self.collect(status)
+    }
+
     /// Sends SIGINT (the way Ctrl-C stops a node) and waits for the exit.
     pub fn interrupt(self, timeout: Duration) -> Output {
         if let Some(child) = &self.child {

@@ -85,4 +85,10 @@ pub enum Problem {
     },
     #[error("{file}: no end magic: the writer did not finish (killed?); read up to the damage")]
     Unfinished { file: String },
+    #[error(
+        "{file}: the chunk at offset {offset} was still being written when the writer \
+         stopped (its length is the placeholder of an open chunk): its messages are lost, \
+         everything before it was read"
+    )]
+    OpenChunk { file: String, offset: u64 },
 }

@@ -187,6 +187,9 @@ pub fn graph_topics(context: &ros2_client::Context) -> Vec<GraphTopic> {
             None => out.push(topic),
         }
     }
+    // A /clock seen only as that phantom has no publisher yet: recording it now would
+    // subscribe, and record, the wrong type for good.
+    out.retain(|g| g.type_name != PHANTOM_CLOCK_TYPE || g.name != "/clock");
     out
 }
 

@@ -13,6 +13,8 @@ use std::sync::Arc;
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 /// Opcode (1) and record length (8).
 const RECORD_PREFIX_BYTES: usize = 9;
+/// Op code of a Chunk record (MCAP spec).
+const CHUNK_OP: u8 = 0x06;
 
 /// A channel with its schema resolved.
 #[derive(Debug, Clone, PartialEq)]
@@ -100,11 +102,18 @@ impl Walk<'_> {
             let len = u64::from_le_bytes(len_bytes);
             let available = (rest.len() - RECORD_PREFIX_BYTES) as u64;
             if len > available {
-                self.problem(Problem::Truncated {
-                    file: self.file.clone(),
-                    offset: pos as u64,
-                    needed: len,
-                    available,
+                // Writers put u64::MAX where a chunk's length goes until it is closed.
+                self.problem(match (op, len) {
+                    (CHUNK_OP, u64::MAX) => Problem::OpenChunk {
+                        file: self.file.clone(),
+                        offset: pos as u64,
+                    },
+                    _ => Problem::Truncated {
+                        file: self.file.clone(),
+                        offset: pos as u64,
+                        needed: len,
+                        available,
+                    },
                 })?;
                 return self.problem(Problem::Unfinished {
                     file: self.file.clone(),

@@ -265,6 +265,19 @@ impl BagWriter {
         Ok(())
     }
 
+    /// Closes the open chunk and writes it through to the file, so a recorder killed
+    /// after this loses nothing written before it (a chunk is only readable once
+    /// closed). Chunks get smaller, and compress less, the more often this is called.
+    pub fn flush(&mut self) -> Result<(), BagError> {
+        let Some(file) = self.file.as_mut() else {
+            return Ok(());
+        };
+        file.writer.flush().map_err(|source| BagError::Mcap {
+            path: self.dir.join(&file.name),
+            source,
+        })
+    }
+
     /// Messages written so far.
     pub fn message_count(&self) -> u64 {
         self.total.count

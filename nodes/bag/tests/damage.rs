@@ -230,4 +230,15 @@ fn garbage_is_not_a_bag_and_does_not_panic() {
         matches!(problems[0], Problem::Truncated { offset: 8, .. }),
         "{problems:?}"
     );
+    // A chunk whose length is still the placeholder writers put there until they close
+    // it: the writer was killed while the chunk was open.
+    data[8] = 0x06;
+    data.extend_from_slice(&[0u8; 40]);
+    std::fs::write(&path, &data).unwrap();
+    let (_, problems) = messages(&path);
+    assert!(
+        matches!(problems[0], Problem::OpenChunk { offset: 8, .. }),
+        "{problems:?}"
+    );
+    assert!(problems[0].to_string().contains("still being written"));
 }

@@ -4,7 +4,8 @@
 //! what its publishers offer. Topics that appear later are picked up while recording.
 //! Log times follow the node clock, so `use_sim_time:=true` stamps with /clock.
 //! SIGINT/SIGTERM finish the bag cleanly; a SIGKILL leaves files that
-//! `bag_info --reindex` and `bag_play` recover up to the last complete chunk.
+//! `bag_info --reindex` and `bag_play` recover up to the last complete chunk, and a
+//! chunk is closed at least every `--flush-period` (1 s), so a crash loses at most that.
 
 use anyhow::{Context, bail};
 use auv_bag::ros::{self, GraphTopic, RawSubscriber};
@@ -80,6 +81,13 @@ fn cli() -> clap::Command {
                 .help("seconds between stats lines on stderr (0: none)"),
         )
         .arg(
+            Arg::new("flush-period")
+                .long("flush-period")
+                .value_parser(value_parser!(f64))
+                .default_value("1")
+                .help("close the open chunk at least this often, so a crash (SIGKILL, power) loses at most this much [s] (0: only when full)"),
+        )
+        .arg(
             Arg::new("duration")
                 .long("duration")
                 .value_parser(value_parser!(f64))
@@ -140,6 +148,10 @@ fn main() -> anyhow::Result<()> {
     };
     let depth = args.get_one::<usize>("depth").copied().unwrap_or(100);
     let stats_period = args.get_one::<f64>("stats-period").copied().unwrap_or(5.0);
+    let flush_period = args.get_one::<f64>("flush-period").copied().unwrap_or(1.0);
+    if !(flush_period.is_finite() && flush_period >= 0.0) {
+        bail!("--flush-period {flush_period}: must be 0 or more seconds");
+    }
     let stop_after = args.get_one::<f64>("duration").copied();
 
     let env = RosEnv::from_env()?;
@@ -177,6 +189,7 @@ fn main() -> anyhow::Result<()> {
         let mut pending = FuturesUnordered::new();
         let mut last_discovery = Instant::now() - Duration::from_secs(10);
         let mut last_stats = Instant::now();
+        let mut last_flush = (Instant::now(), 0);
         loop {
             if shutdown.is_requested()
                 || stop_after.is_some_and(|s| started.elapsed().as_secs_f64() >= s)
@@ -203,6 +216,14 @@ fn main() -> anyhow::Result<()> {
                     rec.gaps.missed(),
                     rec.errors
                 );
+            }
+            let written = rec.writer.message_count();
+            if flush_period > 0.0
+                && written > last_flush.1
+                && last_flush.0.elapsed().as_secs_f64() >= flush_period
+            {
+                rec.writer.flush()?;
+                last_flush = (Instant::now(), written);
             }
             let tick = smol::Timer::after(Duration::from_millis(100));
             let next_message = pending.next();
