@@ -7,7 +7,7 @@
 #
 # usage: launch_scripts/obstacle_avoidance.sh [--episodes N] [--seed S]
 #            [--scenario FILE] [--model FILE] [--stochastic] [--realtime] [--domain ID]
-#            [--record DIR]
+#            [--record DIR] [--loss PERCENT]
 #   --episodes N   episodes to run (default 3)
 #   --seed S       episode k is seeded S + k (default 2^40: seeds training never used)
 #   --scenario F   scenario file (default scenarios/maze_simple.yaml)
@@ -18,6 +18,10 @@
 #   --domain ID    ROS_DOMAIN_ID (default 42)
 #   --record DIR   record every topic (sonar, twist, rewards, policy/step, ...) into a
 #                  rosbag2 MCAP bag at DIR with bag_record (zstd chunks)
+#   --loss P       drop P % of the DDS data packets (samples, heartbeats, acknacks of
+#                  every topic) in the private namespace with nftables, to see the graph
+#                  on a lossy link; discovery traffic is spared (RTPS puts it on even
+#                  ports, data on odd ones)
 set -euo pipefail
 script=obstacle_avoidance.sh
 source "$(dirname "$0")/graph_lib.sh"
@@ -30,6 +34,7 @@ mode=lockstep
 policy_mode=deterministic
 domain=42
 record=
+loss=0
 args=("$@")
 while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -41,7 +46,8 @@ while [[ $# -gt 0 ]]; do
         --realtime) mode=realtime ;;
         --domain) domain=$2; shift ;;
         --record) record=$2; shift ;;
-        -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        --loss) loss=$2; shift ;;
+        -h|--help) sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
@@ -54,11 +60,24 @@ if [[ ${AUV_IN_NETNS:-} != 1 ]]; then
     AUV_IN_NETNS=1 exec launch_scripts/netns.sh "$0" "${args[@]}"
 fi
 graph_init
+if [[ $loss != 0 ]]; then
+    [[ $loss =~ ^[0-9]+$ && $loss -le 100 ]] || { echo "$script: --loss $loss: a whole percentage 0..100" >&2; exit 2; }
+    command -v nft > /dev/null || { echo "$script: --loss needs nftables (apt-get install nftables)" >&2; exit 2; }
+    nft add table inet auv_loss
+    nft add chain inet auv_loss out '{ type filter hook output priority 0; policy accept; }'
+    nft add rule inet auv_loss out udp dport and 1 == 1 numgen random mod 100 "<" "$loss" drop
+    echo "$script: dropping $loss % of the DDS data packets on loopback" >&2
+fi
 export ROS_DOMAIN_ID=$domain ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 scenario=$(realpath "$scenario")
 model=$(realpath "$model")
 graph_start sonar_publisher sonar_publisher --ros-args -p scenario:="$scenario" -p seed:="$seed"
-graph_start policy_node policy_node --ros-args -p model:="$model" -p mode:=$policy_mode -p seed:="$seed"
+# In lockstep the decision waits for the twist and IMU of its scan as long as the
+# simulator waits for the decision, so a late message cannot change the run.
+sync_wait=0.05
+[[ $mode == lockstep ]] && sync_wait=2.0
+graph_start policy_node policy_node --ros-args -p model:="$model" -p mode:=$policy_mode -p seed:="$seed" \
+    -p sync_wait_s:=$sync_wait
 graph_start reward_node reward_node --ros-args -p mode:=obstacle
 if [[ -n $record ]]; then
     graph_start bag_record bag_record -a -o "$record" --compression zstd --stats-period 0
@@ -74,7 +93,7 @@ graph_wait girona_sim sonar_publisher policy_node reward_node
 sleep 0.2
 if [[ -n $record ]]; then
     graph_stop bag_record
-    tail -n 1 "$graph_logs/bag_record.log"
+    grep "^bag_record: " "$graph_logs/bag_record.log" | tail -n 1
 fi
 count() { grep -c ": $1 (" "$graph_logs/girona_sim.log" || true; }
 echo "summary: $episodes episode(s) in $(( $(date +%s) - start )) s wall: $(count Done) done (all waypoints), $(count Collision) collisions, $(count Timeout) timeouts; $(count WaypointReached) waypoints reached"

@@ -93,7 +93,7 @@ cp "$out/start.onnx" "$deployed"
 summary=$out/summary.txt
 : > "$summary"
 graph_start policy_node policy_node --ros-args -p model:="$deployed" -p mode:=stochastic \
-    -p seed:="$seed" -p reload_check_s:=0.2
+    -p seed:="$seed" -p reload_check_s:=0.2 -p sync_wait_s:=2.0
 echo "logs in $graph_logs; bags, models and runs in $out" >&2
 
 # The held-out evaluation of a model: "success X%, collisions Y%, ... waypoints Z".

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs every test of the project on a fresh machine: installs what is missing (the
-# Python test venv, iproute2), checks formatting and lints, builds, checks the CDR
+# Python test venv, iproute2, nftables), checks formatting and lints, builds, checks the CDR
 # goldens and type hashes against the installed rclpy, then runs all tests inside a private
 # loopback-only network namespace (see DESIGN.md's network rule).
 set -euo pipefail
@@ -10,9 +10,9 @@ export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$HOME/.cache/auv/target}
 start=$(date +%s)
 step() { echo "== test.sh [$(( $(date +%s) - start ))s] $*" >&2; }
 
-if ! command -v ip >/dev/null || ! command -v unshare >/dev/null; then
-    step "installing iproute2 and util-linux"
-    apt-get update -qq && apt-get install -y -qq iproute2 util-linux >/dev/null
+if ! command -v ip >/dev/null || ! command -v unshare >/dev/null || ! command -v nft >/dev/null; then
+    step "installing iproute2, util-linux and nftables (the lossy-link test)"
+    apt-get update -qq && apt-get install -y -qq iproute2 util-linux nftables >/dev/null
 fi
 step "python venv"
 source launch_scripts/setup_venv.sh

@@ -32,7 +32,13 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
             format!("seed:={seed}"),
         ],
     );
-    let _policy = node("policy_node", &[format!("model:={}", model.display())]);
+    let _policy = node(
+        "policy_node",
+        &[
+            format!("model:={}", model.display()),
+            "sync_wait_s:=2.0".into(),
+        ],
+    );
     std::thread::sleep(Duration::from_millis(500));
     let sim = node(
         "girona_sim",

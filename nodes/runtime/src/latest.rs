@@ -73,6 +73,17 @@ impl<M: RosMessage + Stamped> Latest<M> {
             .map(|(m, _)| m)
     }
 
+    /// The newest message if it is stamped at or after `stamp` (it belongs to that
+    /// step, however long ago it arrived: lockstep runs wait as long as they need) or
+    /// arrived within `timeout`.
+    pub fn fresh_for(&self, stamp: Time, timeout: Duration) -> Option<&M> {
+        let target = stamp.to_nanos();
+        self.value
+            .as_ref()
+            .filter(|(m, at)| m.stamp().to_nanos() >= target || at.elapsed() <= timeout)
+            .map(|(m, _)| m)
+    }
+
     /// Why the input is not fresh, for a watchdog's warning.
     pub fn why_stale(&self) -> String {
         match &self.value {

@@ -22,9 +22,6 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 const WARN_PERIOD: Duration = Duration::from_secs(5);
-/// How long a decision waits for the twist and IMU of its observation's stamp (wall
-/// time; lockstep publishes them within milliseconds of each other).
-const SAME_STEP_WAIT: Duration = Duration::from_millis(50);
 
 fn params() -> Vec<ParamSpec> {
     vec![
@@ -45,6 +42,14 @@ fn params() -> Vec<ParamSpec> {
             "an input older than this (wall clock) means zero thrust, s",
         )
         .range(0.01, 3600.0),
+        ParamSpec::double(
+            "sync_wait_s",
+            0.05,
+            "how long a decision waits for the twist and IMU stamped like its observation \
+             before using older ones (wall clock); lockstep runs can wait as long as the \
+             simulator does (its lockstep_timeout_s), so a late message never changes the run, s",
+        )
+        .range(0.0, 3600.0),
         ParamSpec::double(
             "rate_hz",
             10.0,
@@ -127,11 +132,13 @@ struct Control {
     steps: Publisher<PolicyStep>,
     reloader: Reloader,
     timeout: Duration,
+    sync_wait: Duration,
     period: Duration,
     frame: String,
     /// Rate limit of the fail-safe warning; active while thrust is held at zero.
     failsafe: Throttle,
     bad_message: Throttle,
+    late: Throttle,
     /// When the last primary observation arrived (wall clock).
     last_primary: std::time::Instant,
 }
@@ -181,10 +188,12 @@ pub fn run() -> Result<()> {
             Duration::from_secs_f64(node.param_f64("reload_check_s")?),
         ),
         timeout: Duration::from_secs_f64(node.param_f64("input_timeout_s")?),
+        sync_wait: Duration::from_secs_f64(node.param_f64("sync_wait_s")?),
         period: Duration::from_secs_f64(1.0 / node.param_f64("rate_hz")?),
         frame: format!("{}/base_link", node.param_string("robot_name")?),
         failsafe: Throttle::new(WARN_PERIOD),
         bad_message: Throttle::new(WARN_PERIOD),
+        late: Throttle::new(WARN_PERIOD),
         last_primary: std::time::Instant::now(),
     };
     log::info!(
@@ -229,16 +238,17 @@ impl Control {
             };
             self.last_primary = std::time::Instant::now();
             let stamp = received.stamp();
-            let mut errors = self.twist.reach(stamp, SAME_STEP_WAIT).await;
-            errors.extend(self.imu.reach(stamp, SAME_STEP_WAIT).await);
+            let mut errors = self.twist.reach(stamp, self.sync_wait).await;
+            errors.extend(self.imu.reach(stamp, self.sync_wait).await);
             for e in errors {
                 self.bad(&e);
             }
             self.drain_events();
-            let (Some(twist), Some(imu)) =
-                (self.twist.fresh(self.timeout), self.imu.fresh(self.timeout))
-            else {
-                let why = if self.twist.fresh(self.timeout).is_none() {
+            let (Some(twist), Some(imu)) = (
+                self.twist.fresh_for(stamp, self.timeout),
+                self.imu.fresh_for(stamp, self.timeout),
+            ) else {
+                let why = if self.twist.fresh_for(stamp, self.timeout).is_none() {
                     self.twist.why_stale()
                 } else {
                     self.imu.why_stale()
@@ -246,6 +256,19 @@ impl Control {
                 self.hold(&why, Some(stamp))?;
                 continue;
             };
+            let oldest = twist.header.stamp.min(imu.header.stamp);
+            if oldest < stamp
+                && let Some(n) = self.late.hit()
+            {
+                log::warn!(
+                    "no twist and IMU stamped {:.3} s within {:.3} s: deciding with those of {:.3} s \
+                     (raise sync_wait_s for lockstep runs){}",
+                    stamp.as_secs_f64(),
+                    self.sync_wait.as_secs_f64(),
+                    oldest.as_secs_f64(),
+                    held_back(n)
+                );
+            }
             let motion = Motion::from_messages(twist, imu);
             let result = match &received {
                 Received::Scan(scan) => self.runner.step(Observation::Obstacle {

@@ -245,7 +245,9 @@ pub fn run() -> Result<()> {
     state.outputs.event(&reset_event, &state.frames)?;
     state.outputs.state(&state.sim, &state.frames)?;
     let result = node.run_until_stopped(state.run(&node));
-    node.shutdown(Duration::from_millis(300));
+    // Long enough for one of rustdds's slow heartbeats (1 s): on a lossy link the last
+    // states are only repaired while the writer is alive.
+    node.shutdown(Duration::from_millis(1200));
     match result {
         Some(r) => r,
         None => Ok(()),
