@@ -13,6 +13,8 @@ use std::sync::Arc;
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 /// Opcode (1) and record length (8).
 const RECORD_PREFIX_BYTES: usize = 9;
+/// Largest uncompressed chunk believed (rosbag2 writes 768 KiB by default), bytes.
+const MAX_CHUNK_BYTES: u64 = 1 << 30;
 /// Op code of a Chunk record (MCAP spec).
 const CHUNK_OP: u8 = 0x06;
 
@@ -149,22 +151,42 @@ impl Walk<'_> {
         header: mcap::records::ChunkHeader,
         data: &[u8],
     ) -> ControlFlow<()> {
-        let records: Result<Vec<Record>, mcap::McapError> =
-            mcap::read::ChunkReader::new(header, data).and_then(|r| r.collect());
-        match records {
-            Ok(records) => {
-                for (index, record) in records.into_iter().enumerate() {
-                    self.record(record, offset, index)?;
+        let corrupt = |file: &str, reason: String| Problem::CorruptChunk {
+            file: file.to_owned(),
+            offset,
+            topics: "topics unknown".into(),
+            reason,
+        };
+        let records = match decompress(&header, data) {
+            Ok(r) => r,
+            Err(reason) => return self.problem(corrupt(&self.file, reason)),
+        };
+        // The same bounds checks as the file's own records: mcap's ChunkReader would
+        // allocate whatever length a damaged record inside claims.
+        let mut pos = 0;
+        let mut index = 0;
+        while pos < records.len() {
+            let rest = &records[pos..];
+            let len = rest
+                .get(1..RECORD_PREFIX_BYTES)
+                .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")));
+            let Some(len) = len.filter(|&l| l <= (rest.len() - RECORD_PREFIX_BYTES) as u64) else {
+                return self.problem(corrupt(
+                    &self.file,
+                    format!("record {index} at byte {pos} of the chunk runs past its end"),
+                ));
+            };
+            let body = &rest[RECORD_PREFIX_BYTES..RECORD_PREFIX_BYTES + len as usize];
+            match mcap::read::parse_record(rest[0], body) {
+                Ok(record) => self.record(record, offset, index)?,
+                Err(e) => {
+                    return self.problem(corrupt(&self.file, format!("record {index}: {e}")));
                 }
-                ControlFlow::Continue(())
             }
-            Err(e) => self.problem(Problem::CorruptChunk {
-                file: self.file.clone(),
-                offset,
-                topics: "topics unknown".into(),
-                reason: e.to_string(),
-            }),
+            pos += RECORD_PREFIX_BYTES + len as usize;
+            index += 1;
         }
+        ControlFlow::Continue(())
     }
 
     fn record(&mut self, record: Record, offset: u64, index_in_chunk: usize) -> ControlFlow<()> {
@@ -229,4 +251,46 @@ impl Walk<'_> {
         }
         ControlFlow::Continue(())
     }
+}
+
+/// A chunk's records, decompressed, checked against the sizes and CRC its header
+/// gives; the reason when they do not match.
+fn decompress<'a>(
+    header: &mcap::records::ChunkHeader,
+    data: &'a [u8],
+) -> Result<std::borrow::Cow<'a, [u8]>, String> {
+    use std::borrow::Cow;
+    use std::io::Read;
+    let claimed = header.uncompressed_size;
+    if claimed > MAX_CHUNK_BYTES {
+        return Err(format!("claims {claimed} bytes uncompressed"));
+    }
+    let records: Cow<[u8]> = match header.compression.as_str() {
+        "" => Cow::Borrowed(data),
+        "zstd" => Cow::Owned(
+            zstd::bulk::decompress(data, claimed as usize).map_err(|e| format!("zstd: {e}"))?,
+        ),
+        "lz4" => {
+            let mut out = Vec::new();
+            lz4::Decoder::new(data)
+                .and_then(|d| d.take(claimed + 1).read_to_end(&mut out))
+                .map_err(|e| format!("lz4: {e}"))?;
+            Cow::Owned(out)
+        }
+        other => return Err(format!("unknown compression {other:?}")),
+    };
+    if records.len() as u64 != claimed {
+        return Err(format!(
+            "{} bytes of records where the header says {claimed}",
+            records.len()
+        ));
+    }
+    let crc = crc32fast::hash(&records);
+    if header.uncompressed_crc != 0 && crc != header.uncompressed_crc {
+        return Err(format!(
+            "CRC {crc:08x} of the records, the header says {:08x}",
+            header.uncompressed_crc
+        ));
+    }
+    Ok(records)
 }

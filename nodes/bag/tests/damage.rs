@@ -135,6 +135,34 @@ fn a_corrupt_chunk_is_skipped_and_named() {
     assert!(check.bad.is_empty(), "good chunks decode: {:?}", check.bad);
 }
 
+#[test]
+fn a_record_inside_a_chunk_claiming_a_huge_length_is_reported_not_allocated() {
+    // mcap's ChunkReader reserves whatever a record's length field says: a damaged
+    // one aborted the process on a failed allocation of exabytes.
+    let bag = scratch("huge_record").join("bag");
+    sample::write_sample_bag(&bag, small_chunks(), 30).unwrap();
+    let file = only_file(&bag);
+    let mut data = std::fs::read(&file).unwrap();
+    let (chunks, _) = chunk_offsets(&data);
+    let victim = chunks[2];
+    // Uncompressed chunk: header 9 + 8 + 8 + 8, CRC (4, zeroed: not checked), the
+    // empty compression string (4), the records' length (8); then the first record's
+    // opcode and its length.
+    data[victim + 33..victim + 37].fill(0);
+    let first = victim + 49;
+    data[first + 1..first + 9].copy_from_slice(&(u64::MAX / 3).to_le_bytes());
+    std::fs::write(&file, &data).unwrap();
+    let (got, problems) = messages(&file);
+    let corrupt: Vec<String> = problems
+        .iter()
+        .filter(|p| matches!(p, Problem::CorruptChunk { .. }))
+        .map(|p| p.to_string())
+        .collect();
+    assert_eq!(corrupt.len(), 1, "{problems:?}");
+    assert!(corrupt[0].contains("runs past its end"), "{}", corrupt[0]);
+    assert!(got.len() > sample_messages(30).len() / 2);
+}
+
 /// Writes a raw MCAP file: one channel per (topic, schema name, schema encoding),
 /// each with the given payloads.
 /// (topic, schema name, schema encoding, schema text, payloads).
