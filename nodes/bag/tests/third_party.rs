@@ -101,3 +101,29 @@ fn reads_a_bag_written_by_rosbags() {
     assert!(check.is_clean(), "{check:?}");
     assert_eq!(check.decoded, 3 * STEPS);
 }
+
+#[test]
+fn latency_per_node_from_a_recorded_graph() {
+    // The sample bag of the closed loop in lockstep: every hop is under a few ms.
+    let bag = repo_root().join("bags/obstacle_stochastic");
+    let text = python("bag_latency.py", &[bag.to_str().unwrap()]);
+    for hop in [
+        "sonar_publisher",
+        "policy_node",
+        "reward_node",
+        "end to end",
+    ] {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(hop))
+            .unwrap_or_else(|| panic!("no {hop} line in\n{text}"));
+        let median: f64 = line
+            .split("median ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no median in {line}"));
+        assert!(median > 0.0 && median < 20.0, "{line}");
+        assert!(line.contains("over 2221 steps"), "{line}");
+    }
+}
