@@ -271,7 +271,9 @@ fn decompress<'a>(
             zstd::bulk::decompress(data, claimed as usize).map_err(|e| format!("zstd: {e}"))?,
         ),
         "lz4" => {
-            let mut out = Vec::new();
+            // lz4 expands at most about 255 times.
+            let room = claimed.min((data.len() as u64).saturating_mul(255) + 64);
+            let mut out = Vec::with_capacity(room as usize);
             lz4::Decoder::new(data)
                 .and_then(|d| d.take(claimed + 1).read_to_end(&mut out))
                 .map_err(|e| format!("lz4: {e}"))?;
