@@ -357,11 +357,7 @@ fn at_or_before<T>(list: &[(i64, T)], t: i64, within: i64) -> Option<&T> {
 /// `model`, the waypoint tracked from the events, and as action the least-squares
 /// preimage of the commands that answered it (stamped with the scan in lockstep, else
 /// the last received before the next scan). Log-probabilities are unknown (0).
-fn rebuild_decisions(
-    r: &mut Recorded,
-    model: &ModelMeta,
-    problems: &mut Vec<String>,
-) -> Result<(), OfflineError> {
+fn rebuild_decisions(r: &mut Recorded, model: &ModelMeta) -> Result<(), OfflineError> {
     let EncoderMeta::Obstacle(meta) = &model.encoder else {
         return Err(OfflineError::Task);
     };
@@ -426,17 +422,24 @@ fn rebuild_decisions(
             },
         ));
     }
-    if missing > 0 {
-        problems.push(format!(
-            "{missing} scans without a twist, IMU message or command to pair with; left out"
-        ));
-    }
-    if unencodable > 0 {
-        problems.push(format!(
-            "{unencodable} scans or motions could not be encoded (beam count, NaN); left out"
-        ));
-    }
+    counted(
+        &mut r.problems,
+        missing,
+        "scans without a twist, IMU message or command to pair with; left out",
+    );
+    counted(
+        &mut r.problems,
+        unencodable,
+        "scans or motions could not be encoded (beam count, NaN); left out",
+    );
     Ok(())
+}
+
+/// Reports `count` inputs that `what` happened to, when there were any.
+fn counted(problems: &mut Vec<String>, count: usize, what: &str) {
+    if count > 0 {
+        problems.push(format!("{count} {what}"));
+    }
 }
 
 /// The model id of decisions rebuilt from raw topics.
@@ -512,9 +515,7 @@ impl OfflineData {
                 && (rebuild || r.steps.is_empty())
             {
                 r.steps.clear();
-                let mut problems = std::mem::take(&mut r.problems);
-                rebuild_decisions(&mut r, meta, &mut problems)?;
-                r.problems = problems;
+                rebuild_decisions(&mut r, meta)?;
             }
             d.add_bag(path, r)?;
             if d.rewards.len() == before {
@@ -532,9 +533,9 @@ impl OfflineData {
         self.rewards.is_empty()
     }
 
-    fn add_bag(&mut self, path: &Path, r: Recorded) -> Result<(), OfflineError> {
+    fn add_bag(&mut self, path: &Path, mut r: Recorded) -> Result<(), OfflineError> {
         let bag = path.display().to_string();
-        let mut problems = r.problems.clone();
+        let mut problems = std::mem::take(&mut r.problems);
         let (b, m, a) = (self.sensor_len, self.motion_len, self.actions_len);
         // The first episode starts in the bag if its RESET is there, or if the first
         // decision is at simulation time 0 (a recorder that discovered the event topic
@@ -636,16 +637,16 @@ impl OfflineData {
         if open.steps > 0 {
             self.episodes.push(open.close(&bag, None));
         }
-        if unpaired > 0 {
-            problems.push(format!(
-                "{unpaired} decisions had no reward before the next decision; left out, the data is cut there"
-            ));
-        }
-        if non_finite > 0 {
-            problems.push(format!(
-                "{non_finite} decisions held NaN or infinite values; left out, the data is cut there"
-            ));
-        }
+        counted(
+            &mut problems,
+            unpaired,
+            "decisions had no reward before the next decision; left out, the data is cut there",
+        );
+        counted(
+            &mut problems,
+            non_finite,
+            "decisions held NaN or infinite values; left out, the data is cut there",
+        );
         self.problems
             .extend(problems.into_iter().map(|p| format!("{bag}: {p}")));
         Ok(())
@@ -673,6 +674,15 @@ impl OfflineData {
                 .sum::<f64>()
                 / k,
         }
+    }
+
+    /// Where the data is cut, for whatever reason: no return flows across.
+    pub fn ended(&self) -> Vec<bool> {
+        self.terminal
+            .iter()
+            .zip(&self.truncated)
+            .map(|(a, b)| *a || *b)
+            .collect()
     }
 
     /// Every decision of the model that already ran on the vehicle: deterministic mode

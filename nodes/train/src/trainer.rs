@@ -302,9 +302,7 @@ impl Trainer {
                 }
                 let mut rewards = data.rewards.clone();
                 if config.ppo.norm_reward {
-                    let ended: Vec<bool> = (0..data.len())
-                        .map(|i| data.terminal[i] || data.truncated[i])
-                        .collect();
+                    let ended = data.ended();
                     let mut scale = RewardScale::new(1, config.ppo.gamma, 10.0);
                     for (r, e) in rewards.chunks_mut(1).zip(ended.chunks(1)) {
                         scale.apply(r, e);

@@ -35,6 +35,19 @@ fn sample_bag() -> PathBuf {
     root().join("bags/obstacle_stochastic")
 }
 
+/// The sample bag's decisions, for the shipped model's shapes.
+fn sample_data() -> OfflineData {
+    OfflineData::read(
+        &[sample_bag()],
+        Shapes {
+            sensor: 5,
+            motion: 8,
+            actions: 2,
+        },
+    )
+    .unwrap()
+}
+
 /// Stamp of control step k (10 Hz).
 fn at(k: u32) -> Header {
     Header::new(Time::from_nanos(i64::from(k) * 100_000_000), "girona500")
@@ -278,15 +291,7 @@ fn offline_ppo_on_the_sample_bag_changes_the_policy_and_keeps_its_normalisation(
     );
     assert_eq!(new.meta().normalization, old.meta().normalization);
     assert_eq!(new.meta().encoder, old.meta().encoder);
-    let data = OfflineData::read(
-        &[sample_bag()],
-        Shapes {
-            sensor: 5,
-            motion: 8,
-            actions: 2,
-        },
-    )
-    .unwrap();
+    let data = sample_data();
     let (a, b) = (means(&path, &data), means(&shipped_model(), &data));
     let moved = a
         .iter()
@@ -376,15 +381,7 @@ fn the_shipped_model_reads_back_into_burn_as_tract_runs_it() {
     let (net, meta) = auv_train::import::obstacle_net(&shipped_model(), &d).unwrap();
     assert_eq!(meta.version, "obstacle-maze_simple-v1");
     let mut model = Model::load(&shipped_model()).unwrap();
-    let data = OfflineData::read(
-        &[sample_bag()],
-        Shapes {
-            sensor: 5,
-            motion: 8,
-            actions: 2,
-        },
-    )
-    .unwrap();
+    let data = sample_data();
     let mut worst = 0.0f32;
     for i in (0..data.len()).step_by(97) {
         let (s, m) = (
