@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Runs every test of the project on a fresh machine: installs what is missing (the
-# Python test venv, iproute2, nftables), checks formatting and lints, builds, checks the CDR
-# goldens and type hashes against the installed rclpy, then runs all tests inside a private
-# loopback-only network namespace (see DESIGN.md's network rule).
+# Python test venv, iproute2, nftables, cargo-fuzz), checks formatting and lints, builds,
+# checks the CDR goldens and type hashes against the installed rclpy, runs all tests
+# inside a private loopback-only network namespace (see DESIGN.md's network rule), then
+# fuzzes each fuzz target briefly (AUV_FUZZ_SECONDS, default 15).
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 cd "$repo"
@@ -32,4 +33,8 @@ step "RIHS01 type hashes against the venv's rosidl generator"
 
 step "cargo test (private network namespace)"
 launch_scripts/netns.sh cargo test --workspace --offline "$@"
+
+# The corpora were replayed by cargo test (auv_fuzz); here each target is fuzzed.
+step "fuzz each target for ${AUV_FUZZ_SECONDS:=15} s (libFuzzer + AddressSanitizer)"
+launch_scripts/fuzz.sh --seconds "$AUV_FUZZ_SECONDS"
 step "all tests passed"

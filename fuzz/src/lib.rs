@@ -10,12 +10,12 @@
 //! (tests/tests/malformed.rs). Each target's [`Target::seeds`] are valid inputs: the
 //! start of its corpus.
 
-mod bag;
-mod cdr;
-mod image;
-mod model;
-mod params;
-mod world;
+pub mod bag;
+pub mod cdr;
+pub mod image;
+pub mod model;
+pub mod params;
+pub mod world;
 
 use std::path::PathBuf;
 

@@ -11,6 +11,7 @@ use auv_msgs::auv::PolicyStep;
 use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::cdr;
 use auv_msgs::nav_msgs::Odometry;
+use auv_msgs::sensor_msgs::LaserScan;
 use auv_tests::harness::{
     Guard, describe, fresh_domain, repo_root, require_private_netns, workspace_binary,
 };
@@ -39,13 +40,22 @@ fn recorded(bag: &Path) -> (Vec<Odometry>, Vec<PolicyStep>) {
     (odometry, steps)
 }
 
-/// One 6 s episode (60 control steps) of the shipped policy, dropping `loss` %: the
-/// wall time and the number of messages the recorder says it missed.
-fn run(scenario: &Path, loss: u32, bag: &Path) -> (Duration, u64) {
+/// One 6 s episode (60 control steps) of the shipped policy with the script's
+/// `options` (--loss P, --realtime) and `env`: the wall time, the number of messages
+/// the recorder says it missed and the script's output.
+fn run(
+    scenario: &Path,
+    options: &[&str],
+    env: &[(&str, &str)],
+    bag: &Path,
+) -> (Duration, u64, String) {
     let bin_dir: PathBuf = workspace_binary("girona_sim").parent().unwrap().to_owned();
     let mut cmd = Command::new(repo_root().join("launch_scripts/obstacle_avoidance.sh"));
     cmd.env("AUV_BIN_DIR", bin_dir)
-        .args(["--episodes", "1", "--loss", &loss.to_string(), "--domain"])
+        .envs(env.iter().copied())
+        .args(["--episodes", "1"])
+        .args(options)
+        .arg("--domain")
         .arg(fresh_domain().to_string())
         .arg("--scenario")
         .arg(scenario)
@@ -58,8 +68,7 @@ fn run(scenario: &Path, loss: u32, bag: &Path) -> (Duration, u64) {
         "{}",
         describe("obstacle_avoidance.sh", &out)
     );
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("1 timeouts"), "{stdout}");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     // bag_record's last line: "... (N messages in F files, D dropped, E receive errors)".
     let dropped = stdout
         .split(" dropped")
@@ -67,16 +76,11 @@ fn run(scenario: &Path, loss: u32, bag: &Path) -> (Duration, u64) {
         .and_then(|s| s.rsplit(' ').next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no dropped count in {stdout}"));
-    (start.elapsed(), dropped)
+    (start.elapsed(), dropped, stdout)
 }
 
-#[test]
-fn twenty_percent_packet_loss_gives_the_same_lockstep_run() {
-    require_private_netns();
-    let tmp = std::env::temp_dir().join(format!("auv_lossy_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir_all(&tmp).unwrap();
-    // maze_simple with a 6 s time limit.
+/// maze_simple with a 6 s time limit, in `dir`.
+fn short_scenario(dir: &Path) -> PathBuf {
     let root = repo_root();
     let text = std::fs::read_to_string(root.join("scenarios/maze_simple.yaml")).unwrap();
     let vehicles = root.join("vehicles").display().to_string();
@@ -84,10 +88,29 @@ fn twenty_percent_packet_loss_gives_the_same_lockstep_run() {
         .replace("../vehicles", &vehicles)
         .replace("timeout_s: 180.0", "timeout_s: 6.0");
     assert_ne!(short, text);
-    let scenario = tmp.join("short.yaml");
+    let scenario = dir.join("short.yaml");
     std::fs::write(&scenario, short).unwrap();
-    let (clean_time, clean_dropped) = run(&scenario, 0, &tmp.join("clean"));
-    let (lossy_time, lossy_dropped) = run(&scenario, 20, &tmp.join("lossy"));
+    scenario
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let tmp = std::env::temp_dir().join(format!("auv_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).unwrap();
+    tmp
+}
+
+#[test]
+fn twenty_percent_packet_loss_gives_the_same_lockstep_run() {
+    require_private_netns();
+    let tmp = scratch("lossy");
+    let scenario = short_scenario(&tmp);
+    let (clean_time, clean_dropped, clean_out) = run(&scenario, &[], &[], &tmp.join("clean"));
+    let (lossy_time, lossy_dropped, lossy_out) =
+        run(&scenario, &["--loss", "20"], &[], &tmp.join("lossy"));
+    for out in [&clean_out, &lossy_out] {
+        assert!(out.contains("1 timeouts"), "{out}");
+    }
     assert_eq!(clean_dropped, 0);
     let (clean, clean_steps) = recorded(&tmp.join("clean"));
     let (lossy, lossy_steps) = recorded(&tmp.join("lossy"));
@@ -145,6 +168,63 @@ fn twenty_percent_packet_loss_gives_the_same_lockstep_run() {
     assert!(
         unrecorded as u64 <= lossy_dropped,
         "{unrecorded} decisions missing from the lossy bag, {lossy_dropped} reported missed"
+    );
+    std::fs::remove_dir_all(&tmp).unwrap();
+}
+
+/// Sensor messages held back 0-150 ms at random by the runtime's test hook
+/// (AUV_TEST_RECV_DELAY), so at 10 Hz many overtake one another, in a realtime run:
+/// policy_node never decides on an observation older than one it already decided on
+/// (its decisions, in the order it published them, are stamped ever later), it still
+/// decides on most scans, the loop runs to the episode's end, and bag_record (delayed
+/// alike) counts no message missed.
+#[test]
+fn delayed_and_reordered_sensor_messages_never_make_the_policy_decide_on_older_ones() {
+    require_private_netns();
+    let tmp = scratch("delayed");
+    let scenario = short_scenario(&tmp);
+    let bag = tmp.join("bag");
+    let delay = (
+        auv_runtime::recv_delay::ENV,
+        "0-150:sonar/scan,dvl/twist,imu/data",
+    );
+    let (time, dropped, out) = run(&scenario, &["--realtime"], &[delay], &bag);
+    assert!(out.contains("1 episode(s)"), "{out}");
+    // The recorder's topics are reliable: what arrived out of order arrived.
+    assert_eq!(dropped, 0, "{out}");
+    let (mut scans, mut decided) = (0, Vec::new());
+    BagReader::open(&bag)
+        .unwrap()
+        .read(|m| {
+            match m.type_name() {
+                LaserScan::TYPE_NAME => scans += 1,
+                PolicyStep::TYPE_NAME => {
+                    decided.push(cdr::decode::<PolicyStep>(m.data).unwrap().header.stamp)
+                }
+                _ => {}
+            }
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    eprintln!(
+        "6 s realtime episode, sensor messages held 0-150 ms: {scans} scans recorded, \
+         {} decisions, {:.1} s wall",
+        decided.len(),
+        time.as_secs_f64()
+    );
+    for pair in decided.windows(2) {
+        assert!(
+            pair[0] < pair[1],
+            "a decision on {:?} was published after one on {:?}",
+            pair[1],
+            pair[0]
+        );
+    }
+    assert!(scans >= 50, "{scans} scans in a 6 s episode at 10 Hz");
+    assert!(
+        decided.len() * 2 >= scans,
+        "{} decisions for {scans} scans",
+        decided.len()
     );
     std::fs::remove_dir_all(&tmp).unwrap();
 }

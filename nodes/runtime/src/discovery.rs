@@ -15,6 +15,8 @@ pub enum EnvError {
         "ROS_AUTOMATIC_DISCOVERY_RANGE={0:?} is not one of SUBNET, LOCALHOST, OFF, SYSTEM_DEFAULT"
     )]
     Range(String),
+    #[error("{0}")]
+    RecvDelay(String),
 }
 
 /// Where discovery may find peers.

@@ -1,29 +1,65 @@
 //! Messages lost between a writer and this reader, from the writers' sequence
 //! numbers: each writer numbers its messages 1, 2, 3, ...; a jump forward by n + 1 is
 //! n messages this reader never got (dropped by a best-effort link, overwritten in a
-//! full history, or never delivered before the reader matched).
+//! full history, or never delivered before the reader matched), unless one of them
+//! still arrives later (delivered out of order), when it is taken back.
 
 use crate::SampleInfo;
-use std::collections::HashMap;
+use std::collections::{BTreeSet, HashMap};
+
+/// The missing sequence numbers remembered per writer, to recognise late arrivals.
+const REMEMBERED: usize = 1024;
+
+#[derive(Debug, Clone, Default)]
+struct Writer {
+    last: i64,
+    missing: BTreeSet<i64>,
+}
 
 #[derive(Debug, Clone, Default)]
 pub struct SequenceGaps {
-    last: HashMap<[u8; 16], i64>,
+    writers: HashMap<[u8; 16], Writer>,
     missed: u64,
 }
 
 impl SequenceGaps {
     /// Accounts for one received message; returns how many were missed just before
     /// it. A writer's first message counts nothing before it (the reader may have
-    /// joined late), and a sequence number going backwards (a restarted writer
-    /// reusing its GID) starts that writer again.
+    /// joined late); a sequence number counted missed that arrives after all is
+    /// taken back; any other going backwards (a restarted writer reusing its GID)
+    /// starts that writer again.
     pub fn record(&mut self, info: &SampleInfo) -> u64 {
-        let missed = match self.last.insert(info.writer, info.sequence) {
-            Some(prev) if info.sequence > prev => (info.sequence - prev - 1) as u64,
-            _ => 0,
+        let seq = info.sequence;
+        let Some(w) = self.writers.get_mut(&info.writer) else {
+            self.writers.insert(
+                info.writer,
+                Writer {
+                    last: seq,
+                    missing: BTreeSet::new(),
+                },
+            );
+            return 0;
         };
-        self.missed += missed;
-        missed
+        if seq > w.last {
+            let missed = (seq - w.last - 1) as u64;
+            w.missing.extend((w.last + 1..seq).rev().take(REMEMBERED));
+            while w.missing.len() > REMEMBERED {
+                w.missing.pop_first();
+            }
+            w.last = seq;
+            self.missed += missed;
+            missed
+        } else {
+            if w.missing.remove(&seq) {
+                self.missed -= 1;
+            } else {
+                *w = Writer {
+                    last: seq,
+                    missing: BTreeSet::new(),
+                };
+            }
+            0
+        }
     }
 
     /// Messages missed so far, all writers together.
@@ -57,5 +93,18 @@ mod tests {
         // A restarted writer.
         assert_eq!(g.record(&info(2, 1)), 0);
         assert_eq!(g.missed(), 4);
+    }
+
+    #[test]
+    fn a_message_delivered_late_is_not_missed() {
+        let mut g = SequenceGaps::default();
+        for (seq, missed_before) in [(1, 0), (3, 1), (2, 0), (5, 1), (4, 0), (6, 0)] {
+            assert_eq!(g.record(&info(1, seq)), missed_before, "at {seq}");
+        }
+        assert_eq!(g.missed(), 0, "every message arrived");
+        // A repeat of one already received is not a late arrival: a restart.
+        assert_eq!(g.record(&info(1, 3)), 0);
+        assert_eq!(g.record(&info(1, 5)), 1);
+        assert_eq!(g.missed(), 1);
     }
 }

@@ -1,22 +1,57 @@
 //! The newest message of a secondary input, with its wall-clock arrival: a node
 //! that decides on one topic (a scan, a frame) waits briefly for the other inputs of
 //! that message's stamp, so lockstep runs use the state of the same step whatever
-//! order DDS delivers the topics in, and a watchdog can tell a stale input.
+//! order DDS delivers the topics in, and a watchdog can tell a stale input. "Newest"
+//! is by stamp: a message overtaken in transit (stamped before the one held, arriving
+//! within [`OVERTAKEN_WITHIN`] of it) is dropped, so a late message never replaces a
+//! newer state; stamps that go back for longer are a restarted clock and are taken.
 
 use crate::{RuntimeError, Subscriber};
 use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::{RosMessage, Stamped};
 use std::time::{Duration, Instant};
 
+/// How long after a message one stamped earlier counts as overtaken, not as a
+/// restarted clock (a restarted simulator takes longer than this to publish again).
+pub const OVERTAKEN_WITHIN: Duration = Duration::from_secs(1);
+
+/// Whether a message stamped `stamp` arriving at `now` replaces the held one,
+/// stamped `held` and arrived at `held_at`: newer, or older by a restarted clock.
+pub fn supersedes(held: Option<(Time, Instant)>, stamp: Time, now: Instant) -> bool {
+    held.is_none_or(|(held, held_at)| {
+        stamp >= held || now.saturating_duration_since(held_at) > OVERTAKEN_WITHIN
+    })
+}
+
 /// A subscription and its newest message.
 pub struct Latest<M: RosMessage + Stamped> {
     sub: Subscriber<M>,
     value: Option<(M, Instant)>,
+    overtaken: u64,
 }
 
 impl<M: RosMessage + Stamped> Latest<M> {
     pub fn new(sub: Subscriber<M>) -> Latest<M> {
-        Latest { sub, value: None }
+        Latest {
+            sub,
+            value: None,
+            overtaken: 0,
+        }
+    }
+
+    /// Messages dropped because a newer one had already arrived.
+    pub fn overtaken(&self) -> u64 {
+        self.overtaken
+    }
+
+    fn offer(&mut self, m: M) {
+        let now = Instant::now();
+        let held = self.value.as_ref().map(|(h, at)| (h.stamp(), *at));
+        if supersedes(held, m.stamp(), now) {
+            self.value = Some((m, now));
+        } else {
+            self.overtaken += 1;
+        }
     }
 
     pub fn topic(&self) -> &str {
@@ -34,7 +69,7 @@ impl<M: RosMessage + Stamped> Latest<M> {
         let mut errors = Vec::new();
         loop {
             match self.sub.try_recv() {
-                Ok(Some(m)) => self.value = Some((m, Instant::now())),
+                Ok(Some(m)) => self.offer(m),
                 Ok(None) => return errors,
                 Err(e) => errors.push(e),
             }
@@ -57,7 +92,7 @@ impl<M: RosMessage + Stamped> Latest<M> {
                 break;
             }
             match self.sub.recv_timeout(left).await {
-                Ok(Some(m)) => self.value = Some((m, Instant::now())),
+                Ok(Some(m)) => self.offer(m),
                 Ok(None) => break,
                 Err(e) => errors.push(e),
             }
@@ -94,5 +129,35 @@ impl<M: RosMessage + Stamped> Latest<M> {
                 at.elapsed().as_secs_f64()
             ),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_overtaken_message_is_dropped_and_a_restarted_clock_is_taken() {
+        let t = Instant::now();
+        let stamp = |s: i32| Time { sec: s, nanosec: 0 };
+        assert!(supersedes(None, stamp(5), t));
+        let held = Some((stamp(5), t));
+        assert!(supersedes(held, stamp(6), t + Duration::from_millis(1)));
+        assert!(
+            supersedes(held, stamp(5), t),
+            "the same stamp again (a repeat) is taken"
+        );
+        assert!(
+            !supersedes(held, stamp(4), t + Duration::from_millis(50)),
+            "overtaken"
+        );
+        assert!(
+            supersedes(
+                held,
+                stamp(0),
+                t + OVERTAKEN_WITHIN + Duration::from_millis(1)
+            ),
+            "a clock that restarted"
+        );
     }
 }

@@ -7,14 +7,16 @@ use crate::clock::NodeClock;
 use crate::discovery::{RosEnv, create_context};
 use crate::names::{normalize_namespace, resolve, validate_node_name};
 use crate::params::{ParamSpec, Params};
+use crate::recv_delay::{DelaySpec, HoldQueue};
 use crate::shutdown::Shutdown;
 use crate::{RuntimeError, logging, qos};
 use auv_msgs::RosMessage;
 use auv_msgs::rosgraph_msgs::Clock;
 use futures::StreamExt;
 use ros2_client::{MessageTypeName, Name, NodeName, NodeOptions, ParameterValue, QosProfile};
+use std::sync::Mutex;
 use std::thread::JoinHandle;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// What a binary declares about itself; everything else comes from the command line
 /// and environment.
@@ -39,6 +41,8 @@ pub struct RosNode {
     specs: Vec<ParamSpec>,
     clock: NodeClock,
     shutdown: Shutdown,
+    /// The test hook's delay of received messages ([`crate::recv_delay`]).
+    recv_delay: Option<DelaySpec>,
     /// Declared after `node`: dropping the node signals the spinner to stop, then
     /// this joins it.
     _spinner: SpinnerThread,
@@ -111,6 +115,19 @@ impl RosNode {
         }
         let use_sim_time =
             params.values.get("use_sim_time") == Some(&ParameterValue::Boolean(true));
+        let recv_delay = DelaySpec::from_env().map_err(crate::EnvError::RecvDelay)?;
+        if let Some(d) = &recv_delay {
+            log::warn!(
+                "test hook {}: holding back received messages {:?}..={:?} ({})",
+                crate::recv_delay::ENV,
+                d.min,
+                d.max,
+                match d.topics.is_empty() {
+                    true => "every topic".to_owned(),
+                    false => d.topics.join(", "),
+                }
+            );
+        }
 
         let mut options = NodeOptions::new()
             .enable_rosout(args.rosout_logs)
@@ -181,6 +198,7 @@ impl RosNode {
             specs,
             clock,
             shutdown,
+            recv_delay,
             _spinner: SpinnerThread(Some(spinner)),
         })
     }
@@ -248,9 +266,15 @@ impl RosNode {
     ) -> Result<Subscriber<M>, RuntimeError> {
         let topic_name = self.resolve_topic(name)?;
         let inner = Self::subscribe_raw::<M>(&mut self.node, &topic_name, qos)?;
+        let held = self
+            .recv_delay
+            .as_ref()
+            .filter(|d| d.applies_to(&topic_name))
+            .map(|d| Mutex::new(HoldQueue::new(d.clone(), &topic_name)));
         Ok(Subscriber {
             inner,
             topic: topic_name,
+            held,
         })
     }
 
@@ -432,23 +456,53 @@ impl From<&ros2_client::MessageInfo> for SampleInfo {
 pub struct Subscriber<M: RosMessage> {
     inner: ros2_client::Subscription<M>,
     topic: String,
+    /// Messages the test hook holds back ([`crate::recv_delay`]); `None` normally.
+    held: Option<Mutex<HoldQueue<(M, SampleInfo)>>>,
 }
 
 impl<M: RosMessage> Subscriber<M> {
     /// The next message; a payload that does not decode is an error naming the topic
     /// (the subscription stays usable).
     pub async fn recv(&self) -> Result<M, RuntimeError> {
-        self.inner
-            .async_take()
-            .await
-            .map(|(m, _)| m)
-            .map_err(|e| self.read_error(e))
+        self.recv_with_info().await.map(|(m, _)| m)
     }
 
     /// The next message with where it came from: the writer and its sequence number
     /// (for counting what was lost, see [`crate::SequenceGaps`]) and the writer's
     /// source timestamp.
     pub async fn recv_with_info(&self) -> Result<(M, SampleInfo), RuntimeError> {
+        let Some(held) = &self.held else {
+            return self.take_next().await;
+        };
+        loop {
+            if let Some(sample) = self.release(held)? {
+                return Ok(sample);
+            }
+            let next = held.lock().expect("hold queue").next_release();
+            let arrival = std::pin::pin!(self.take_next());
+            let timer = match next {
+                Some(at) => smol::Timer::at(at),
+                None => smol::Timer::never(),
+            };
+            if let futures::future::Either::Left((sample, _)) =
+                futures::future::select(arrival, timer).await
+            {
+                held.lock()
+                    .expect("hold queue")
+                    .hold(sample?, Instant::now());
+            }
+        }
+    }
+
+    /// The next message if one is waiting.
+    pub fn try_recv(&self) -> Result<Option<M>, RuntimeError> {
+        match &self.held {
+            None => self.take_now().map(|o| o.map(|(m, _)| m)),
+            Some(held) => self.release(held).map(|o| o.map(|(m, _)| m)),
+        }
+    }
+
+    async fn take_next(&self) -> Result<(M, SampleInfo), RuntimeError> {
         self.inner
             .async_take()
             .await
@@ -456,12 +510,23 @@ impl<M: RosMessage> Subscriber<M> {
             .map_err(|e| self.read_error(e))
     }
 
-    /// The next message if one is waiting.
-    pub fn try_recv(&self) -> Result<Option<M>, RuntimeError> {
+    fn take_now(&self) -> Result<Option<(M, SampleInfo)>, RuntimeError> {
         self.inner
             .take()
-            .map(|o| o.map(|(m, _)| m))
+            .map(|o| o.map(|(m, info)| (m, SampleInfo::from(&info))))
             .map_err(|e| self.read_error(e))
+    }
+
+    /// Holds everything waiting, then hands out what is due.
+    fn release(
+        &self,
+        held: &Mutex<HoldQueue<(M, SampleInfo)>>,
+    ) -> Result<Option<(M, SampleInfo)>, RuntimeError> {
+        let mut queue = held.lock().expect("hold queue");
+        while let Some(sample) = self.take_now()? {
+            queue.hold(sample, Instant::now());
+        }
+        Ok(queue.release(Instant::now()))
     }
 
     /// The next message, or `None` after `timeout` of silence.

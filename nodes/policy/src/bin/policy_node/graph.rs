@@ -17,6 +17,7 @@ use auv_msgs::std_msgs::{Float64MultiArray, Header};
 use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler, Task};
 use auv_runtime::{
     Latest, NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Throttle, held_back, qos,
+    supersedes,
 };
 use std::path::PathBuf;
 use std::time::Duration;
@@ -139,8 +140,11 @@ struct Control {
     failsafe: Throttle,
     bad_message: Throttle,
     late: Throttle,
+    overtaken: Throttle,
     /// When the last primary observation arrived (wall clock).
     last_primary: std::time::Instant,
+    /// The stamp decided on last and when it arrived.
+    last_decided: Option<(Time, std::time::Instant)>,
 }
 
 pub fn run() -> Result<()> {
@@ -194,7 +198,9 @@ pub fn run() -> Result<()> {
         failsafe: Throttle::new(WARN_PERIOD),
         bad_message: Throttle::new(WARN_PERIOD),
         late: Throttle::new(WARN_PERIOD),
+        overtaken: Throttle::new(WARN_PERIOD),
         last_primary: std::time::Instant::now(),
+        last_decided: None,
     };
     log::info!(
         "{} + dvl/twist + imu/data -> {}, {}",
@@ -238,6 +244,20 @@ impl Control {
             };
             self.last_primary = std::time::Instant::now();
             let stamp = received.stamp();
+            if !supersedes(self.last_decided, stamp, self.last_primary) {
+                if let (Some(n), Some((last, _))) = (self.overtaken.hit(), self.last_decided) {
+                    log::warn!(
+                        "{} stamped {:.3} s arrived after the one of {:.3} s: skipped, a newer \
+                         observation was already decided on{}",
+                        self.primary.topic(),
+                        stamp.as_secs_f64(),
+                        last.as_secs_f64(),
+                        held_back(n)
+                    );
+                }
+                continue;
+            }
+            self.last_decided = Some((stamp, self.last_primary));
             let mut errors = self.twist.reach(stamp, self.sync_wait).await;
             errors.extend(self.imu.reach(stamp, self.sync_wait).await);
             for e in errors {
