@@ -1,5 +1,7 @@
 //! Decision latency side by side with onnxruntime: tract's encode + infer + map for
-//! the obstacle MLP and the 84x84 CNN-LSTM (from a 320x240 rgb8 frame) against
+//! the shipped obstacle policy (nodes/policy/models/obstacle.onnx, the model the
+//! vehicle runs), the contract tests' obstacle MLP and 84x84 CNN-LSTM (from a 320x240
+//! rgb8 frame) against
 //! onnxruntime (Python, one thread) running the same ONNX files, in one run. Ours
 //! includes the encoding and the action mapping; onnxruntime's is inference alone.
 //!
@@ -98,8 +100,18 @@ fn main() {
         heading_rad: 0.2,
     };
     let frame: Vec<u8> = (0..320 * 240 * 3).map(|i| (i * 7 % 251) as u8).collect();
-    for name in ["obstacle_mlp.onnx", "pipeline_cnn_lstm.onnx"] {
-        let path = models::path(name);
+    let models = [
+        (
+            "obstacle.onnx (shipped)",
+            repo_root().join("nodes/policy/models/obstacle.onnx"),
+        ),
+        ("obstacle_mlp.onnx", models::path("obstacle_mlp.onnx")),
+        (
+            "pipeline_cnn_lstm.onnx",
+            models::path("pipeline_cnn_lstm.onnx"),
+        ),
+    ];
+    for (name, path) in models {
         let mut runner = Runner::new(
             Model::load(&path).unwrap(),
             Sampler::new(Mode::Deterministic, 0),
@@ -165,7 +177,7 @@ fn main() {
             op,
             om / m
         );
-        if name.starts_with("obstacle") {
+        if name == "obstacle_mlp.onnx" {
             println!(
                 "  (onnxruntime's Python call overhead: {:.1} us, included in its times)",
                 overhead

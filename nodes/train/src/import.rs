@@ -1,9 +1,11 @@
 //! The inverse of [`crate::onnx`]: an obstacle model file back into a trainable
 //! network, so a deployed policy (or one recorded in a bag) is where training starts.
 //! Only files of our writer's layout are read: the initialisers are looked up by the
-//! names it gives them, after the contract check.
+//! names it gives them, after the contract check, and each layer is read out of the
+//! block of the fused Gemm the writer put it in (the rest of each Gemm must be zero).
 
 use crate::net::{MlpSizes, ObstacleNet};
+use crate::onnx::{BLOCKS, obstacle_blocks};
 use auv_policy::contract::{self, ContractError, EncoderMeta, ModelMeta, Task};
 use burn::module::Param;
 use burn::nn::Linear;
@@ -32,8 +34,7 @@ pub enum ImportError {
     Task { path: PathBuf, task: &'static str },
     #[error(
         "{path}: initialiser {name}: {reason} (expected the layout auv_train writes: \
-         sensor_encoder, motion_encoder, policy_hidden, policy_mean, value_hidden, \
-         value_out .weight/.bias and log_std)"
+         encoders, hidden, heads .weight/.bias and log_std)"
     )]
     Layout {
         path: PathBuf,
@@ -77,20 +78,37 @@ pub fn obstacle_net(path: &Path, device: &Device) -> Result<(ObstacleNet, ModelM
         sensor: meta.sensor_len(),
         motion: meta.motion_len(),
         hidden: tensors
-            .dims("sensor_encoder.weight")?
+            .dims("encoders.weight")?
             .get(1)
-            .copied()
-            .unwrap_or(0),
+            .map_or(0, |cols| cols / 2),
         actions: meta.actions(),
     };
-    let h = sizes.hidden;
+    // The writer's layout for these sizes, on a network of the same shape, tells
+    // where each layer sits.
+    let template = ObstacleNet::new(sizes, 0.0, 0, device);
+    let mut layers = Vec::new();
+    for (name, (rows, cols, blocks)) in BLOCKS.iter().zip(obstacle_blocks(&template)) {
+        let offsets: Vec<(usize, usize, [usize; 2])> = blocks
+            .iter()
+            .map(|(r0, c0, layer)| (*r0, *c0, layer.weight.dims()))
+            .collect();
+        layers.extend(tensors.blocks(name, rows, cols, &offsets)?);
+    }
+    let [
+        sensor_encoder,
+        motion_encoder,
+        policy_hidden,
+        value_hidden,
+        policy_mean,
+        value_out,
+    ] = <[Linear; 6]>::try_from(layers).expect("six layers in the three Gemms");
     let net = ObstacleNet {
-        sensor_encoder: tensors.linear("sensor_encoder", sizes.sensor, h)?,
-        motion_encoder: tensors.linear("motion_encoder", sizes.motion, h)?,
-        policy_hidden: tensors.linear("policy_hidden", 2 * h, h)?,
-        policy_mean: tensors.linear("policy_mean", h, sizes.actions)?,
-        value_hidden: tensors.linear("value_hidden", 2 * h, h)?,
-        value_out: tensors.linear("value_out", h, 1)?,
+        sensor_encoder,
+        motion_encoder,
+        policy_hidden,
+        policy_mean,
+        value_hidden,
+        value_out,
         log_std: Param::from_tensor(
             tensors
                 .get("log_std", &[1, sizes.actions])?
@@ -128,6 +146,11 @@ impl Tensors<'_> {
 
     /// The float32 initialiser `name`, which must have shape `dims`.
     fn get<const D: usize>(&self, name: &str, dims: &[usize; D]) -> Result<Tensor<D>, ImportError> {
+        let data = self.floats(name, dims)?;
+        Ok(Tensor::from_data(TensorData::new(data, *dims), self.device))
+    }
+
+    fn floats(&self, name: &str, dims: &[usize]) -> Result<Vec<f32>, ImportError> {
         let t = self.find(name)?;
         let found = self.dims(name)?;
         if found != dims {
@@ -151,16 +174,51 @@ impl Tensors<'_> {
         if let Some(bad) = data.iter().find(|v| !v.is_finite()) {
             return Err(self.error(name, format!("holds {bad}")));
         }
-        Ok(Tensor::from_data(TensorData::new(data, *dims), self.device))
+        Ok(data)
     }
 
-    /// Gemm's B [input, output] and C [output], which is burn's own layout.
-    fn linear(&self, name: &str, input: usize, output: usize) -> Result<Linear, ImportError> {
-        Ok(Linear {
-            weight: Param::from_tensor(self.get(&format!("{name}.weight"), &[input, output])?),
-            bias: Some(Param::from_tensor(
-                self.get(&format!("{name}.bias"), &[output])?,
-            )),
-        })
+    /// The layers of Gemm `name` (B [rows, cols], burn's own [input, output] layout,
+    /// and C [cols]), each [input, output] block at its (row, column) offset; every
+    /// weight outside the blocks must be zero, or the file is not our layout.
+    fn blocks(
+        &self,
+        name: &str,
+        rows: usize,
+        cols: usize,
+        blocks: &[(usize, usize, [usize; 2])],
+    ) -> Result<Vec<Linear>, ImportError> {
+        let weight_name = format!("{name}.weight");
+        let mut w = self.floats(&weight_name, &[rows, cols])?;
+        let b = self.floats(&format!("{name}.bias"), &[cols])?;
+        let mut layers = Vec::new();
+        for &(r0, c0, [i, o]) in blocks {
+            let mut weight = Vec::with_capacity(i * o);
+            for r in 0..i {
+                let row = &mut w[(r0 + r) * cols + c0..][..o];
+                weight.extend_from_slice(row);
+                row.fill(0.0);
+            }
+            layers.push(Linear {
+                weight: Param::from_tensor(Tensor::from_data(
+                    TensorData::new(weight, [i, o]),
+                    self.device,
+                )),
+                bias: Some(Param::from_tensor(Tensor::from_data(
+                    TensorData::new(b[c0..c0 + o].to_vec(), [o]),
+                    self.device,
+                ))),
+            });
+        }
+        if let Some(k) = w.iter().position(|&v| v != 0.0) {
+            let (r, c) = (k / cols, k % cols);
+            return Err(self.error(
+                &weight_name,
+                format!(
+                    "weight [{r}, {c}] = {} lies outside every layer's block",
+                    w[k]
+                ),
+            ));
+        }
+        Ok(layers)
     }
 }

@@ -1,8 +1,15 @@
 //! ONNX export of a trained actor-critic, per the policy node's model contract
 //! (docs/policy_contract.md): a small writer on the ONNX protobuf types tract exposes
 //! (`tract_onnx::pb`), opset 17, float32, batch 1, and the contract's metadata.
+//!
+//! The obstacle network's seven layers are written as three Gemms (the layout
+//! [`BLOCKS`] names): the two encoders as one block-diagonal Gemm on the concatenated
+//! inputs, the policy and value hidden layers side by side, and the two heads as one
+//! block-diagonal Gemm whose output is sliced into `action_mean` and `value`. The
+//! function is the same; a runtime pays its per-operator cost 3 times instead of 7
+//! (tract: about half the decision latency at these sizes).
 
-use crate::net::ObstacleNet;
+use crate::net::{MlpSizes, ObstacleNet};
 use auv_policy::contract::{ActionMeta, CONTRACT_VERSION, NormalizationMeta, ObstacleEncoderMeta};
 use burn::module::Param;
 use burn::nn::Linear;
@@ -68,18 +75,43 @@ impl Graph {
         output.into()
     }
 
-    /// y = x W + b, burn's [input, output] weight as Gemm's B (no transpose).
-    fn gemm(&mut self, x: &str, name: &str, layer: &Linear, out: Option<&str>) -> String {
-        let [i, o] = layer.weight.dims();
-        let w = layer.weight.val().reshape([i * o]);
-        let w = self.constant(&format!("{name}.weight"), &[i, o], values(w));
-        let b = match &layer.bias {
-            Some(b) => values(b.val()),
-            None => vec![0.0; o],
-        };
-        let b = self.constant(&format!("{name}.bias"), &[o], b);
-        let y = out.map_or_else(|| format!("{name}.out"), str::to_owned);
-        self.node("Gemm", &[x, &w, &b], &y, vec![])
+    fn int64s(&mut self, name: &str, data: Vec<i64>) -> String {
+        self.initializers.push(pb::TensorProto {
+            name: name.into(),
+            dims: vec![data.len() as i64],
+            data_type: pb::tensor_proto::DataType::Int64 as i32,
+            int64_data: data,
+            ..Default::default()
+        });
+        name.into()
+    }
+
+    /// y = x W + b with W [rows, cols] made of `blocks` (burn's [input, output]
+    /// weights, each at its (row, column) offset; zero elsewhere) as Gemm's B, and b
+    /// their biases at their column offsets.
+    fn gemm(&mut self, x: &str, name: &str, rows: usize, cols: usize, blocks: &[Block]) -> String {
+        let (mut w, mut b) = (vec![0.0; rows * cols], vec![0.0; cols]);
+        for (r0, c0, layer) in blocks {
+            let [i, o] = layer.weight.dims();
+            let weight = values(layer.weight.val().reshape([i * o]));
+            for r in 0..i {
+                w[(r0 + r) * cols + c0..][..o].copy_from_slice(&weight[r * o..][..o]);
+            }
+            if let Some(bias) = &layer.bias {
+                b[*c0..][..o].copy_from_slice(&values(bias.val()));
+            }
+        }
+        let w = self.constant(&format!("{name}.weight"), &[rows, cols], w);
+        let b = self.constant(&format!("{name}.bias"), &[cols], b);
+        self.node("Gemm", &[x, &w, &b], &format!("{name}.out"), vec![])
+    }
+
+    /// Columns `start..end` of a [1, n] tensor.
+    fn slice(&mut self, x: &str, start: usize, end: usize, out: &str) -> String {
+        let starts = self.int64s(&format!("{out}.starts"), vec![start as i64]);
+        let ends = self.int64s(&format!("{out}.ends"), vec![end as i64]);
+        let axes = self.int64s(&format!("{out}.axes"), vec![1]);
+        self.node("Slice", &[x, &starts, &ends, &axes], out, vec![])
     }
 
     fn tanh(&mut self, x: &str) -> String {
@@ -129,22 +161,61 @@ fn json(v: &impl serde::Serialize) -> String {
     serde_json::to_string(v).expect("metadata serialises")
 }
 
+/// A layer and its (row, column) offset in a Gemm's weight.
+type Block<'a> = (usize, usize, &'a Linear);
+
+/// The initialiser prefixes of the obstacle model's three Gemms, in graph order;
+/// [`crate::import`] reads the layers back out of them.
+pub const BLOCKS: [&str; 3] = ["encoders", "hidden", "heads"];
+
+/// The layers of `net` in the three Gemms [`BLOCKS`] names: weight shapes
+/// [S + M, 2H], [2H, 2H], [2H, A + 1].
+pub fn obstacle_blocks(net: &ObstacleNet) -> [(usize, usize, Vec<Block<'_>>); 3] {
+    let MlpSizes {
+        sensor: s,
+        motion: m,
+        hidden: h,
+        actions: a,
+    } = net.sizes();
+    [
+        (
+            s + m,
+            2 * h,
+            vec![(0, 0, &net.sensor_encoder), (s, h, &net.motion_encoder)],
+        ),
+        (
+            2 * h,
+            2 * h,
+            vec![(0, 0, &net.policy_hidden), (0, h, &net.value_hidden)],
+        ),
+        (
+            2 * h,
+            a + 1,
+            vec![(0, 0, &net.policy_mean), (h, a, &net.value_out)],
+        ),
+    ]
+}
+
 /// The ONNX model of an obstacle network.
 pub fn obstacle_model(net: &ObstacleNet, info: &ObstacleModelInfo) -> pb::ModelProto {
     let sizes = net.sizes();
     let mut g = Graph::default();
-    let s = g.gemm("sensor", "sensor_encoder", &net.sensor_encoder, None);
-    let s = g.tanh(&s);
-    let m = g.gemm("motion", "motion_encoder", &net.motion_encoder, None);
-    let m = g.tanh(&m);
-    let shared = g.node("Concat", &[&s, &m], "shared", vec![int_attr("axis", 1)]);
-    let p = g.gemm(&shared, "policy_hidden", &net.policy_hidden, None);
-    let p = g.tanh(&p);
-    g.gemm(&p, "policy_mean", &net.policy_mean, Some("action_mean"));
+    let mut x = g.node(
+        "Concat",
+        &["sensor", "motion"],
+        "inputs",
+        vec![int_attr("axis", 1)],
+    );
+    for (k, (name, (rows, cols, blocks))) in BLOCKS.iter().zip(obstacle_blocks(net)).enumerate() {
+        x = g.gemm(&x, name, rows, cols, &blocks);
+        if k < BLOCKS.len() - 1 {
+            x = g.tanh(&x);
+        }
+    }
+    let a = sizes.actions;
+    g.slice(&x, 0, a, "action_mean");
+    g.slice(&x, a, a + 1, "value");
     g.log_std(&net.log_std);
-    let v = g.gemm(&shared, "value_hidden", &net.value_hidden, None);
-    let v = g.tanh(&v);
-    g.gemm(&v, "value_out", &net.value_out, Some("value"));
     let metadata = [
         ("auv.contract", CONTRACT_VERSION.to_owned()),
         ("auv.task", "obstacle".to_owned()),
@@ -153,7 +224,6 @@ pub fn obstacle_model(net: &ObstacleNet, info: &ObstacleModelInfo) -> pb::ModelP
         ("auv.normalization", json(info.normalization)),
         ("auv.action", json(info.action)),
     ];
-    let a = sizes.actions;
     pb::ModelProto {
         ir_version: IR_VERSION,
         opset_import: vec![pb::OperatorSetIdProto {

@@ -413,6 +413,30 @@ fn the_shipped_model_reads_back_into_burn_as_tract_runs_it() {
         e.contains("x.onnx") && e.contains("not an ONNX model"),
         "{e}"
     );
+    // A weight between the fused Gemm's blocks (sensor row, motion encoder column):
+    // not the layout our writer produces, so not a network it can be read into.
+    use prost::Message;
+    let mut proto =
+        tract_onnx::pb::ModelProto::decode(&std::fs::read(shipped_model()).unwrap()[..]).unwrap();
+    let encoders = proto
+        .graph
+        .as_mut()
+        .unwrap()
+        .initializer
+        .iter_mut()
+        .find(|t| t.name == "encoders.weight")
+        .unwrap();
+    let cols = encoders.dims[1] as usize;
+    encoders.float_data[cols - 1] = 0.5;
+    std::fs::write(&f, proto.encode_to_vec()).unwrap();
+    let e = auv_train::import::obstacle_net(&f, &d)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("encoders.weight") && e.contains(&format!("[0, {}]", cols - 1)),
+        "{e}"
+    );
     std::fs::remove_dir_all(&bad).unwrap();
 }
 
