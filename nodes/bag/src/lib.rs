@@ -8,6 +8,7 @@ mod error;
 pub mod metadata;
 pub mod qos;
 pub mod reader;
+mod record_bounds;
 pub mod reindex;
 pub mod ros;
 pub mod sample;

@@ -4,7 +4,7 @@
 //! and reading goes on at the next record. The summary section is not needed: we read
 //! the data section, which also works for files that never got one.
 
-use crate::Problem;
+use crate::{Problem, record_bounds};
 use mcap::records::{MessageHeader, Record};
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
@@ -125,7 +125,7 @@ impl Walk<'_> {
             let body = &rest[RECORD_PREFIX_BYTES..RECORD_PREFIX_BYTES + len as usize];
             let offset = pos as u64;
             pos += RECORD_PREFIX_BYTES + len as usize;
-            match mcap::read::parse_record(op, body) {
+            match record_bounds::parse(op, body) {
                 Ok(Record::Footer(_)) | Ok(Record::DataEnd(_)) => return ControlFlow::Continue(()),
                 Ok(Record::Chunk { header, data }) => {
                     (self.visit)(Event::Chunk {
@@ -134,10 +134,10 @@ impl Walk<'_> {
                     self.chunk(offset, header, &data)?;
                 }
                 Ok(record) => self.record(record, offset, 0)?,
-                Err(e) => self.problem(Problem::BadRecord {
+                Err(reason) => self.problem(Problem::BadRecord {
                     file: self.file.clone(),
                     offset,
-                    reason: e.to_string(),
+                    reason,
                 })?,
             }
         }
@@ -177,7 +177,7 @@ impl Walk<'_> {
                 ));
             };
             let body = &rest[RECORD_PREFIX_BYTES..RECORD_PREFIX_BYTES + len as usize];
-            match mcap::read::parse_record(rest[0], body) {
+            match record_bounds::parse(rest[0], body) {
                 Ok(record) => self.record(record, offset, index)?,
                 Err(e) => {
                     return self.problem(corrupt(&self.file, format!("record {index}: {e}")));

@@ -163,6 +163,32 @@ fn a_record_inside_a_chunk_claiming_a_huge_length_is_reported_not_allocated() {
     assert!(got.len() > sample_messages(30).len() / 2);
 }
 
+#[test]
+fn a_string_inside_a_record_claiming_gigabytes_is_reported_not_allocated() {
+    // Found by the `mcap` fuzz target: a 78-byte file whose Header record's profile
+    // string claims 2.4 GB, which mcap reserved before reading (out of memory under
+    // the fuzzer's 2 GB limit); the record before it has a damaged library string.
+    let data = [
+        "894d434150300d0a0119000000000000000400000093000000007374645f6d7367732f6d7367",
+        "d5ac740a011900000000000000040069939a9a8dbffbad8e6e300d0a011900000000000020686974",
+    ]
+    .concat();
+    let bytes: Vec<u8> = (0..data.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(&data[i..i + 2], 16).unwrap())
+        .collect();
+    let file = scratch("huge_string").join("x.mcap");
+    std::fs::write(&file, bytes).unwrap();
+    let (got, problems) = messages(&file);
+    assert!(got.is_empty());
+    let bad: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
+    assert!(
+        bad.iter()
+            .any(|p| p.contains("profile claims 2473132036 bytes")),
+        "{bad:?}"
+    );
+}
+
 /// Writes a raw MCAP file: one channel per (topic, schema name, schema encoding),
 /// each with the given payloads.
 /// (topic, schema name, schema encoding, schema text, payloads).
