@@ -3,7 +3,8 @@
 # bags and their YAML, camera images, ONNX models, scenario and vehicle YAML, ROS
 # arguments and parameter files (fuzz/src, one target each). Starts from the committed
 # corpus fuzz/corpus/<target>; prints executions, time and corpus size per target and
-# exits 1 on the first crash, with the input saved and the command that replays it.
+# exits 1 on the first crash (a panic, a sanitizer report, a hang over 10 s, one
+# allocation over 512 MB or 2 GB resident), with the input saved and the replay command.
 #
 # usage: launch_scripts/fuzz.sh [--seconds S] [--grow] [--minimize] [TARGET...]
 #   --seconds S   fuzzing time per target (default 60)
@@ -26,7 +27,7 @@ while [[ $# -gt 0 ]]; do
         --seconds) seconds=$2; shift ;;
         --grow) grow=1 ;;
         --minimize) minimize=1 ;;
-        -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         -*) echo "fuzz.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
         *) targets+=("$1") ;;
     esac
@@ -63,7 +64,7 @@ for t in "${targets[@]}"; do
     log=$scratch/$t.log
     start=$(date +%s)
     if ! cargo_fuzz run "$t" "${dirs[@]}" -- -max_total_time="$seconds" -timeout=10 \
-        -rss_limit_mb=4096 -print_final_stats=1 -artifact_prefix="$artifacts/$t/" >"$log" 2>&1; then
+        -rss_limit_mb=2048 -malloc_limit_mb=512 -print_final_stats=1 -artifact_prefix="$artifacts/$t/" >"$log" 2>&1; then
         tail -40 "$log" >&2
         crash=$(grep -o "Test unit written to .*" "$log" | tail -1 | sed 's/Test unit written to //')
         echo "fuzz.sh: target $t crashed; input ${crash:-(see the log above)}" >&2
