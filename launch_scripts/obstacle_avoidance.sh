@@ -7,7 +7,7 @@
 #
 # usage: launch_scripts/obstacle_avoidance.sh [--episodes N] [--seed S]
 #            [--scenario FILE] [--model FILE] [--stochastic] [--realtime] [--domain ID]
-#            [--record DIR] [--loss PERCENT]
+#            [--record DIR] [--loss PERCENT] [--params FILE]
 #   --episodes N   episodes to run (default 3)
 #   --seed S       episode k is seeded S + k (default 2^40: seeds training never used)
 #   --scenario F   scenario file (default scenarios/maze_simple.yaml)
@@ -22,6 +22,8 @@
 #                  every topic) in the private namespace with nftables, to see the graph
 #                  on a lossy link; discovery traffic is spared (RTPS puts it on even
 #                  ports, data on odd ones)
+#   --params F     node parameters (ROS 2 params-file YAML; default
+#                  launch_scripts/params/obstacle_avoidance.yaml); the options above win
 set -euo pipefail
 script=obstacle_avoidance.sh
 source "$(dirname "$0")/graph_lib.sh"
@@ -35,6 +37,7 @@ policy_mode=deterministic
 domain=42
 record=
 loss=0
+params=launch_scripts/params/obstacle_avoidance.yaml
 args=("$@")
 while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -47,12 +50,13 @@ while [[ $# -gt 0 ]]; do
         --domain) domain=$2; shift ;;
         --record) record=$2; shift ;;
         --loss) loss=$2; shift ;;
-        -h|--help) sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        --params) params=$2; shift ;;
+        -h|--help) sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
 done
-for f in "$scenario" "$model"; do
+for f in "$scenario" "$model" "$params"; do
     [[ -f $f ]] || { echo "$script: no such file: $f" >&2; exit 2; }
 done
 if [[ ${AUV_IN_NETNS:-} != 1 ]]; then
@@ -71,20 +75,22 @@ fi
 export ROS_DOMAIN_ID=$domain ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 scenario=$(realpath "$scenario")
 model=$(realpath "$model")
-graph_start sonar_publisher sonar_publisher --ros-args -p scenario:="$scenario" -p seed:="$seed"
+params=$(realpath "$params")
+graph_start sonar_publisher sonar_publisher --ros-args --params-file "$params" \
+    -p scenario:="$scenario" -p seed:="$seed"
 # In lockstep the decision waits for the twist and IMU of its scan as long as the
 # simulator waits for the decision, so a late message cannot change the run.
 sync_wait=0.05
 [[ $mode == lockstep ]] && sync_wait=2.0
-graph_start policy_node policy_node --ros-args -p model:="$model" -p mode:=$policy_mode -p seed:="$seed" \
-    -p sync_wait_s:=$sync_wait
-graph_start reward_node reward_node --ros-args -p mode:=obstacle
+graph_start policy_node policy_node --ros-args --params-file "$params" -p model:="$model" \
+    -p mode:=$policy_mode -p seed:="$seed" -p sync_wait_s:=$sync_wait
+graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=obstacle
 if [[ -n $record ]]; then
     graph_start bag_record bag_record -a -o "$record" --compression zstd --stats-period 0
 fi
 sleep 1
-graph_start girona_sim girona_sim --ros-args -p scenario:="$scenario" -p seed:="$seed" \
-    -p mode:="$mode" -p max_episodes:="$episodes"
+graph_start girona_sim girona_sim --ros-args --params-file "$params" -p scenario:="$scenario" \
+    -p seed:="$seed" -p mode:="$mode" -p max_episodes:="$episodes"
 echo "running $episodes episode(s) of $(basename "$scenario") with $(basename "$model") ($policy_mode), $mode, logs in $graph_logs" >&2
 tail -n +1 -f "$graph_logs/girona_sim.log" --pid "${graph_pids[girona_sim]}" \
     | grep --line-buffered -o "episode [0-9]* at .*" &
