@@ -57,3 +57,39 @@ fn bad_arguments_and_environment_are_named() {
     );
     fails_with(&["serve"], &[("ROS_DOMAIN_ID", "999")], "ROS_DOMAIN_ID");
 }
+
+/// Every node answers `--help` (before any DDS participant exists, so outside the
+/// private namespace too) with its usage and every parameter it declares.
+#[test]
+fn every_node_lists_its_parameters_on_help() {
+    let nodes: [(&str, &[&str]); 5] = [
+        (
+            "girona_sim",
+            &["scenario", "setpoint_timeout_s", "max_episodes"],
+        ),
+        ("sonar_publisher", &["scenario", "seed", "robot_name"]),
+        ("camera_publisher", &["scenario", "seed", "robot_name"]),
+        ("reward_node", &["mode", "obstacle.arrival_bonus"]),
+        ("policy_node", &["model", "input_timeout_s", "sync_wait_s"]),
+    ];
+    for (node, params) in nodes {
+        let out = Command::new(auv_tests::harness::workspace_binary(node))
+            .arg("--help")
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{node} --help failed: {stdout}");
+        assert!(
+            stdout.contains("usage:") && stdout.contains("parameters:"),
+            "{stdout}"
+        );
+        for p in params {
+            assert!(
+                stdout
+                    .lines()
+                    .any(|l| l.trim_start().starts_with(&format!("{p} "))),
+                "{node} --help does not list {p}:\n{stdout}"
+            );
+        }
+    }
+}

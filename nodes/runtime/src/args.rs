@@ -120,6 +120,15 @@ impl RosArgs {
     }
 }
 
+/// Whether the process was asked for `--help`/`-h` before any `--ros-args`: checked
+/// before a node starts, so help never touches the network.
+pub fn help_requested() -> bool {
+    std::env::args()
+        .skip(1)
+        .take_while(|a| a != "--ros-args")
+        .any(|a| a == "--help" || a == "-h")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

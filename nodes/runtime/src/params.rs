@@ -390,6 +390,16 @@ impl Params {
     }
 }
 
+/// The parameter list `<node> --help` prints: name, default and description, one
+/// per line, names aligned.
+pub fn help_table(specs: &[ParamSpec]) -> String {
+    let width = specs.iter().map(|s| s.name.len()).max().unwrap_or(0);
+    specs
+        .iter()
+        .map(|s| format!("  {:<width$}  {:?}  {}\n", s.name, s.default, s.description))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -33,31 +33,45 @@ fn center_line(truth: &GroundTruth, header: Header, config: &CameraConfig) -> Ce
     }
 }
 
+fn params() -> Vec<ParamSpec> {
+    vec![
+        ParamSpec::string(
+            "scenario",
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../scenarios/pipeline_straight.yaml"
+            ),
+            "scenario file: the same one girona_sim runs",
+        ),
+        ParamSpec::integer(
+            "seed",
+            0,
+            "girona_sim's seed (episode k is seeded seed + k)",
+        )
+        .range(0.0, 9.0e15),
+        ParamSpec::string(
+            "robot_name",
+            "girona500",
+            "frame prefix: <robot>/camera_optical",
+        ),
+    ]
+}
+
 fn main() -> Result<()> {
+    if auv_runtime::args::help_requested() {
+        print!(
+            "camera_publisher: the vehicle file's camera as a ROS 2 node.\n\n\
+             usage: camera_publisher [--ros-args -p name:=value ...]\n\n\
+             topics (in the node namespace, default /girona500):\n\
+             \x20 in: ground_truth/odometry, episode/events\n\x20 out: camera/image_raw (rgb8), camera/camera_info, camera/center_line_truth, /tf_static\n\nparameters:\n{}",
+            auv_runtime::params::help_table(&params())
+        );
+        return Ok(());
+    }
     let mut node = RosNode::from_env(NodeConfig {
         name: "camera_publisher",
         namespace: "/girona500",
-        params: vec![
-            ParamSpec::string(
-                "scenario",
-                concat!(
-                    env!("CARGO_MANIFEST_DIR"),
-                    "/../../scenarios/pipeline_straight.yaml"
-                ),
-                "scenario file: the same one girona_sim runs",
-            ),
-            ParamSpec::integer(
-                "seed",
-                0,
-                "girona_sim's seed (episode k is seeded seed + k)",
-            )
-            .range(0.0, 9.0e15),
-            ParamSpec::string(
-                "robot_name",
-                "girona500",
-                "frame prefix: <robot>/camera_optical",
-            ),
-        ],
+        params: params(),
     })?;
     if let Some(arg) = node.user_args().first() {
         bail!(

@@ -18,27 +18,41 @@ use nalgebra::{UnitQuaternion, Vector3};
 use std::path::PathBuf;
 use std::time::Duration;
 
+fn params() -> Vec<ParamSpec> {
+    vec![
+        ParamSpec::string(
+            "scenario",
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../scenarios/maze_simple.yaml"
+            ),
+            "scenario file: the same one girona_sim runs",
+        ),
+        ParamSpec::integer(
+            "seed",
+            0,
+            "girona_sim's seed (episode k is seeded seed + k)",
+        )
+        .range(0.0, 9.0e15),
+        ParamSpec::string("robot_name", "girona500", "frame prefix: <robot>/sonar"),
+    ]
+}
+
 fn main() -> Result<()> {
+    if auv_runtime::args::help_requested() {
+        print!(
+            "sonar_publisher: the vehicle file's sonar as a ROS 2 node.\n\n\
+             usage: sonar_publisher [--ros-args -p name:=value ...]\n\n\
+             topics (in the node namespace, default /girona500):\n\
+             \x20 in: ground_truth/odometry, episode/events\n\x20 out: sonar/scan (sensor_msgs/LaserScan, stamped like its pose), /tf_static\n\nparameters:\n{}",
+            auv_runtime::params::help_table(&params())
+        );
+        return Ok(());
+    }
     let mut node = RosNode::from_env(NodeConfig {
         name: "sonar_publisher",
         namespace: "/girona500",
-        params: vec![
-            ParamSpec::string(
-                "scenario",
-                concat!(
-                    env!("CARGO_MANIFEST_DIR"),
-                    "/../../scenarios/maze_simple.yaml"
-                ),
-                "scenario file: the same one girona_sim runs",
-            ),
-            ParamSpec::integer(
-                "seed",
-                0,
-                "girona_sim's seed (episode k is seeded seed + k)",
-            )
-            .range(0.0, 9.0e15),
-            ParamSpec::string("robot_name", "girona500", "frame prefix: <robot>/sonar"),
-        ],
+        params: params(),
     })?;
     if let Some(arg) = node.user_args().first() {
         bail!("unexpected argument {arg:?}: sonar_publisher takes ROS parameters (-p name:=value)");

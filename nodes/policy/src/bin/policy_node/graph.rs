@@ -80,9 +80,7 @@ pub fn print_help() {
          \x20      or camera/image_raw (pipeline models)\n\
          \x20 out: thrusters/setpoints (stamped with the observation), policy/step\n\nparameters:"
     );
-    for p in params() {
-        println!("  {:<16} {:?}  {}", p.name, p.default, p.description);
-    }
+    print!("{}", auv_runtime::params::help_table(&params()));
 }
 
 /// The primary observation topic of a task.

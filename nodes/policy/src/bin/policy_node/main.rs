@@ -6,10 +6,7 @@ mod graph;
 mod reload;
 
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().collect();
-    // Before any DDS participant exists: help never touches the network.
-    let before_ros_args = args.iter().take_while(|a| *a != "--ros-args");
-    if before_ros_args.clone().any(|a| a == "--help" || a == "-h") {
+    if auv_runtime::args::help_requested() {
         graph::print_help();
         return Ok(());
     }

@@ -58,9 +58,7 @@ pub fn print_help() {
          \x20 out: reward (auv_msgs/Reward), hough/center_line (auv_msgs/CenterLine),\n\
          \x20      hough/debug_image (with debug_image:=true), episode/events (PIPELINE_LOST)\n\nparameters:"
     );
-    for p in params() {
-        println!("  {:<36} {:?}  {}", p.name, p.default, p.description);
-    }
+    print!("{}", auv_runtime::params::help_table(&params()));
 }
 
 pub fn run() -> Result<()> {

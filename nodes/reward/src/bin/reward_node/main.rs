@@ -11,9 +11,7 @@ fn main() -> anyhow::Result<()> {
     if args.get(1).is_some_and(|a| a == "extract") {
         return extract::run(&args[2..]);
     }
-    // Before any DDS participant exists: help never touches the network.
-    let before_ros_args = args.iter().take_while(|a| *a != "--ros-args");
-    if before_ros_args.clone().any(|a| a == "--help" || a == "-h") {
+    if auv_runtime::args::help_requested() {
         graph::print_help();
         return Ok(());
     }

@@ -448,7 +448,5 @@ pub fn print_help() {
          \x20 out: /clock, ground_truth/odometry, dvl/twist, imu/data, episode/events, /tf\n\
          service: ~/reset (std_srvs/Trigger)\n\nparameters:"
     );
-    for p in params() {
-        println!("  {:<20} {:?}  {}", p.name, p.default, p.description);
-    }
+    print!("{}", auv_runtime::params::help_table(&params()));
 }

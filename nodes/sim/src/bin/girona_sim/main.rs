@@ -6,12 +6,14 @@ mod headless;
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
-    let before_ros_args = args.iter().take_while(|a| *a != "--ros-args");
-    if before_ros_args.clone().any(|a| a == "--headless") {
+    if args
+        .iter()
+        .take_while(|a| *a != "--ros-args")
+        .any(|a| a == "--headless")
+    {
         return headless::run(&args);
     }
-    // Before any DDS participant exists: help never touches the network.
-    if before_ros_args.clone().any(|a| a == "--help" || a == "-h") {
+    if auv_runtime::args::help_requested() {
         graph::print_help();
         return Ok(());
     }
