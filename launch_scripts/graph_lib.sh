@@ -9,6 +9,7 @@
 #   graph_start LABEL BINARY ARGS...  start a node; its log is $graph_logs/LABEL.log
 #   graph_stop LABEL [SIGNAL]         stop it (default INT) and wait for it
 #   graph_check LABEL...              exit 1 with the log's tail if one has died
+#   graph_log_tail LABEL              a log's last lines, backtrace frames left out
 #   graph_wait LABEL WATCH...         wait for LABEL to exit while checking WATCH
 graph_repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 graph_bin=${AUV_BIN_DIR:-${CARGO_TARGET_DIR:-$graph_repo/target}/release}
@@ -16,10 +17,10 @@ declare -A graph_pids=()
 
 graph_build() {
     [[ -z ${AUV_BIN_DIR:-} ]] || return 0
-    echo "$script: building girona_sim, sonar_publisher, policy_node, reward_node, bag_record (release)..." >&2
+    echo "$script: building girona_sim, sonar_publisher, policy_node, reward_node, bag_record, bag_info (release)..." >&2
     (cd "$graph_repo" && cargo build --release -q -p auv_sim -p auv_sensors -p auv_policy \
         -p auv_reward -p auv_bag --bin girona_sim --bin sonar_publisher --bin policy_node \
-        --bin reward_node --bin bag_record)
+        --bin reward_node --bin bag_record --bin bag_info)
 }
 
 graph_init() {
@@ -43,12 +44,16 @@ graph_stop() {
     unset "graph_pids[$label]"
 }
 
+graph_log_tail() {
+    grep -v -E '^ *([0-9]+: | +at )' "$graph_logs/$1.log" | tail -n 5 >&2
+}
+
 graph_check() {
     local label
     for label in "$@"; do
         if ! kill -0 "${graph_pids[$label]}" 2>/dev/null; then
             echo "$script: $label died; its log ($graph_logs/$label.log) ends with:" >&2
-            tail -n 5 "$graph_logs/$label.log" >&2
+            graph_log_tail "$label"
             exit 1
         fi
     done
@@ -63,7 +68,7 @@ graph_wait() {
     done
     if ! wait "${graph_pids[$label]}"; then
         echo "$script: $label failed; its log ($graph_logs/$label.log) ends with:" >&2
-        tail -n 5 "$graph_logs/$label.log" >&2
+        graph_log_tail "$label"
         exit 1
     fi
     unset "graph_pids[$label]"
