@@ -10,10 +10,20 @@ use std::collections::{BTreeSet, HashMap};
 /// The missing sequence numbers remembered per writer, to recognise late arrivals.
 const REMEMBERED: usize = 1024;
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 struct Writer {
     last: i64,
     missing: BTreeSet<i64>,
+}
+
+impl Writer {
+    /// A writer first heard at `seq`.
+    fn at(seq: i64) -> Writer {
+        Writer {
+            last: seq,
+            missing: BTreeSet::new(),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Default)]
@@ -31,13 +41,7 @@ impl SequenceGaps {
     pub fn record(&mut self, info: &SampleInfo) -> u64 {
         let seq = info.sequence;
         let Some(w) = self.writers.get_mut(&info.writer) else {
-            self.writers.insert(
-                info.writer,
-                Writer {
-                    last: seq,
-                    missing: BTreeSet::new(),
-                },
-            );
+            self.writers.insert(info.writer, Writer::at(seq));
             return 0;
         };
         if seq > w.last {
@@ -53,10 +57,7 @@ impl SequenceGaps {
             if w.missing.remove(&seq) {
                 self.missed -= 1;
             } else {
-                *w = Writer {
-                    last: seq,
-                    missing: BTreeSet::new(),
-                };
+                *w = Writer::at(seq);
             }
             0
         }

@@ -27,30 +27,19 @@ pub fn supersedes(held: Option<(Time, Instant)>, stamp: Time, now: Instant) -> b
 pub struct Latest<M: RosMessage + Stamped> {
     sub: Subscriber<M>,
     value: Option<(M, Instant)>,
-    overtaken: u64,
 }
 
 impl<M: RosMessage + Stamped> Latest<M> {
     pub fn new(sub: Subscriber<M>) -> Latest<M> {
-        Latest {
-            sub,
-            value: None,
-            overtaken: 0,
-        }
+        Latest { sub, value: None }
     }
 
-    /// Messages dropped because a newer one had already arrived.
-    pub fn overtaken(&self) -> u64 {
-        self.overtaken
-    }
-
+    /// Keeps `m` unless a newer message is already held.
     fn offer(&mut self, m: M) {
         let now = Instant::now();
         let held = self.value.as_ref().map(|(h, at)| (h.stamp(), *at));
         if supersedes(held, m.stamp(), now) {
             self.value = Some((m, now));
-        } else {
-            self.overtaken += 1;
         }
     }
 

@@ -23,7 +23,7 @@ pub use args::{ArgsError, RosArgs};
 pub use clock::NodeClock;
 pub use discovery::{DiscoveryRange, EnvError, RosEnv};
 pub use gaps::SequenceGaps;
-pub use latest::{Latest, OVERTAKEN_WITHIN, supersedes};
+pub use latest::{Latest, supersedes};
 pub use names::NameError;
 pub use node::{NodeConfig, Publisher, RosNode, SampleInfo, Subscriber};
 pub use params::{ParamError, ParamSpec};

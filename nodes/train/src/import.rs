@@ -5,7 +5,7 @@
 //! block of the fused Gemm the writer put it in (the rest of each Gemm must be zero).
 
 use crate::net::{MlpSizes, ObstacleNet};
-use crate::onnx::{BLOCKS, obstacle_blocks};
+use crate::onnx::{FusedGemm, obstacle_layout};
 use auv_policy::contract::{self, ContractError, EncoderMeta, ModelMeta, Task};
 use burn::module::Param;
 use burn::nn::Linear;
@@ -83,16 +83,10 @@ pub fn obstacle_net(path: &Path, device: &Device) -> Result<(ObstacleNet, ModelM
             .map_or(0, |cols| cols / 2),
         actions: meta.actions(),
     };
-    // The writer's layout for these sizes, on a network of the same shape, tells
-    // where each layer sits.
-    let template = ObstacleNet::new(sizes, 0.0, 0, device);
+    // In obstacle_layers' order.
     let mut layers = Vec::new();
-    for (name, (rows, cols, blocks)) in BLOCKS.iter().zip(obstacle_blocks(&template)) {
-        let offsets: Vec<(usize, usize, [usize; 2])> = blocks
-            .iter()
-            .map(|(r0, c0, layer)| (*r0, *c0, layer.weight.dims()))
-            .collect();
-        layers.extend(tensors.blocks(name, rows, cols, &offsets)?);
+    for gemm in obstacle_layout(sizes) {
+        layers.extend(tensors.blocks(&gemm)?);
     }
     let [
         sensor_encoder,
@@ -101,7 +95,7 @@ pub fn obstacle_net(path: &Path, device: &Device) -> Result<(ObstacleNet, ModelM
         value_hidden,
         policy_mean,
         value_out,
-    ] = <[Linear; 6]>::try_from(layers).expect("six layers in the three Gemms");
+    ] = <[Linear; 6]>::try_from(layers).expect("two layers in each of the three Gemms");
     let net = ObstacleNet {
         sensor_encoder,
         motion_encoder,
@@ -177,21 +171,16 @@ impl Tensors<'_> {
         Ok(data)
     }
 
-    /// The layers of Gemm `name` (B [rows, cols], burn's own [input, output] layout,
-    /// and C [cols]), each [input, output] block at its (row, column) offset; every
-    /// weight outside the blocks must be zero, or the file is not our layout.
-    fn blocks(
-        &self,
-        name: &str,
-        rows: usize,
-        cols: usize,
-        blocks: &[(usize, usize, [usize; 2])],
-    ) -> Result<Vec<Linear>, ImportError> {
-        let weight_name = format!("{name}.weight");
-        let mut w = self.floats(&weight_name, &[rows, cols])?;
-        let b = self.floats(&format!("{name}.bias"), &[cols])?;
+    /// The layers of a fused Gemm (B [rows, cols], burn's own [input, output]
+    /// layout, and C [cols]), each [input, output] block at its (row, column) offset;
+    /// every weight outside the blocks must be zero, or the file is not our layout.
+    fn blocks(&self, gemm: &FusedGemm) -> Result<Vec<Linear>, ImportError> {
+        let cols = gemm.cols;
+        let weight_name = format!("{}.weight", gemm.name);
+        let mut w = self.floats(&weight_name, &[gemm.rows, cols])?;
+        let b = self.floats(&format!("{}.bias", gemm.name), &[cols])?;
         let mut layers = Vec::new();
-        for &(r0, c0, [i, o]) in blocks {
+        for &(r0, c0, [i, o]) in &gemm.blocks {
             let mut weight = Vec::with_capacity(i * o);
             for r in 0..i {
                 let row = &mut w[(r0 + r) * cols + c0..][..o];

@@ -2,8 +2,8 @@
 //! (docs/policy_contract.md): a small writer on the ONNX protobuf types tract exposes
 //! (`tract_onnx::pb`), opset 17, float32, batch 1, and the contract's metadata.
 //!
-//! The obstacle network's seven layers are written as three Gemms (the layout
-//! [`BLOCKS`] names): the two encoders as one block-diagonal Gemm on the concatenated
+//! The obstacle network's seven layers are written as three Gemms
+//! ([`obstacle_layout`]): the two encoders as one block-diagonal Gemm on the concatenated
 //! inputs, the policy and value hidden layers side by side, and the two heads as one
 //! block-diagonal Gemm whose output is sliced into `action_mean` and `value`. The
 //! function is the same; a runtime pays its per-operator cost 3 times instead of 7
@@ -86,22 +86,24 @@ impl Graph {
         name.into()
     }
 
-    /// y = x W + b with W [rows, cols] made of `blocks` (burn's [input, output]
-    /// weights, each at its (row, column) offset; zero elsewhere) as Gemm's B, and b
-    /// their biases at their column offsets.
-    fn gemm(&mut self, x: &str, name: &str, rows: usize, cols: usize, blocks: &[Block]) -> String {
-        let (mut w, mut b) = (vec![0.0; rows * cols], vec![0.0; cols]);
-        for (r0, c0, layer) in blocks {
-            let [i, o] = layer.weight.dims();
+    /// y = x W + b, W [rows, cols] holding the `layers` (burn's [input, output]
+    /// weights) at their places in `gemm` and zero elsewhere, as Gemm's B; b their
+    /// biases at their column offsets.
+    fn gemm(&mut self, x: &str, gemm: &FusedGemm, layers: [&Linear; 2]) -> String {
+        let cols = gemm.cols;
+        let (mut w, mut b) = (vec![0.0; gemm.rows * cols], vec![0.0; cols]);
+        for (&(r0, c0, [i, o]), layer) in gemm.blocks.iter().zip(layers) {
+            assert_eq!(layer.weight.dims(), [i, o], "{} layout", gemm.name);
             let weight = values(layer.weight.val().reshape([i * o]));
             for r in 0..i {
                 w[(r0 + r) * cols + c0..][..o].copy_from_slice(&weight[r * o..][..o]);
             }
             if let Some(bias) = &layer.bias {
-                b[*c0..][..o].copy_from_slice(&values(bias.val()));
+                b[c0..][..o].copy_from_slice(&values(bias.val()));
             }
         }
-        let w = self.constant(&format!("{name}.weight"), &[rows, cols], w);
+        let name = gemm.name;
+        let w = self.constant(&format!("{name}.weight"), &[gemm.rows, cols], w);
         let b = self.constant(&format!("{name}.bias"), &[cols], b);
         self.node("Gemm", &[x, &w, &b], &format!("{name}.out"), vec![])
     }
@@ -161,38 +163,57 @@ fn json(v: &impl serde::Serialize) -> String {
     serde_json::to_string(v).expect("metadata serialises")
 }
 
-/// A layer and its (row, column) offset in a Gemm's weight.
-type Block<'a> = (usize, usize, &'a Linear);
+/// One of the obstacle model's fused Gemms: its initialiser prefix, weight shape
+/// [rows, cols], and where its two layers' [input, output] weights sit in it (row and
+/// column offset).
+pub struct FusedGemm {
+    pub name: &'static str,
+    pub rows: usize,
+    pub cols: usize,
+    pub blocks: [(usize, usize, [usize; 2]); 2],
+}
 
-/// The initialiser prefixes of the obstacle model's three Gemms, in graph order;
-/// [`crate::import`] reads the layers back out of them.
-pub const BLOCKS: [&str; 3] = ["encoders", "hidden", "heads"];
-
-/// The layers of `net` in the three Gemms [`BLOCKS`] names: weight shapes
-/// [S + M, 2H], [2H, 2H], [2H, A + 1].
-pub fn obstacle_blocks(net: &ObstacleNet) -> [(usize, usize, Vec<Block<'_>>); 3] {
+/// The obstacle model's three Gemms in graph order, for a network of `sizes`: weight
+/// shapes [S + M, 2H], [2H, 2H], [2H, A + 1]; their layers are [`obstacle_layers`]
+/// in that order. Shared with [`crate::import`], which reads the layers back out.
+pub fn obstacle_layout(sizes: MlpSizes) -> [FusedGemm; 3] {
     let MlpSizes {
         sensor: s,
         motion: m,
         hidden: h,
         actions: a,
-    } = net.sizes();
+    } = sizes;
     [
-        (
-            s + m,
-            2 * h,
-            vec![(0, 0, &net.sensor_encoder), (s, h, &net.motion_encoder)],
-        ),
-        (
-            2 * h,
-            2 * h,
-            vec![(0, 0, &net.policy_hidden), (0, h, &net.value_hidden)],
-        ),
-        (
-            2 * h,
-            a + 1,
-            vec![(0, 0, &net.policy_mean), (h, a, &net.value_out)],
-        ),
+        FusedGemm {
+            name: "encoders",
+            rows: s + m,
+            cols: 2 * h,
+            blocks: [(0, 0, [s, h]), (s, h, [m, h])],
+        },
+        FusedGemm {
+            name: "hidden",
+            rows: 2 * h,
+            cols: 2 * h,
+            blocks: [(0, 0, [2 * h, h]), (0, h, [2 * h, h])],
+        },
+        FusedGemm {
+            name: "heads",
+            rows: 2 * h,
+            cols: a + 1,
+            blocks: [(0, 0, [h, a]), (h, a, [h, 1])],
+        },
+    ]
+}
+
+/// The network's layers in the order [`obstacle_layout`] places them.
+pub fn obstacle_layers(net: &ObstacleNet) -> [&Linear; 6] {
+    [
+        &net.sensor_encoder,
+        &net.motion_encoder,
+        &net.policy_hidden,
+        &net.value_hidden,
+        &net.policy_mean,
+        &net.value_out,
     ]
 }
 
@@ -206,9 +227,12 @@ pub fn obstacle_model(net: &ObstacleNet, info: &ObstacleModelInfo) -> pb::ModelP
         "inputs",
         vec![int_attr("axis", 1)],
     );
-    for (k, (name, (rows, cols, blocks))) in BLOCKS.iter().zip(obstacle_blocks(net)).enumerate() {
-        x = g.gemm(&x, name, rows, cols, &blocks);
-        if k < BLOCKS.len() - 1 {
+    let layout = obstacle_layout(sizes);
+    let layers = obstacle_layers(net);
+    for (k, (gemm, pair)) in layout.iter().zip(layers.chunks(2)).enumerate() {
+        x = g.gemm(&x, gemm, [pair[0], pair[1]]);
+        // Tanh after every Gemm but the heads.
+        if k + 1 < layout.len() {
             x = g.tanh(&x);
         }
     }
