@@ -138,6 +138,20 @@ impl<'a> ImageView<'a> {
         &self.data[start..start + self.width * self.encoding.channels()]
     }
 
+    /// Packed RGB (width * height * 3 bytes, row-major), for display; grey is
+    /// repeated in all three channels and alpha dropped.
+    pub fn to_rgb(&self) -> Vec<u8> {
+        let channels = self.encoding.channels();
+        let offsets = self.encoding.rgb_offsets();
+        let mut out = Vec::with_capacity(self.width * self.height * 3);
+        for y in 0..self.height {
+            for px in self.row(y).chunks_exact(channels) {
+                out.extend(offsets.iter().map(|&o| px[o]));
+            }
+        }
+        out
+    }
+
     /// Converts to 8-bit grey into `out` (resized to width * height, row-major) as
     /// the weighted sum of red, green and blue (mono8 is copied as it is).
     pub fn to_grey(&self, weights: &GreyWeights, out: &mut Vec<u8>) {
@@ -368,6 +382,7 @@ mod tests {
             // One channel alone is copied: blue of the two pixels.
             view.to_grey(&GreyWeights::new([0.0, 0.0, 1.0]).unwrap(), &mut out);
             assert_eq!(out, [0, 200], "{name}");
+            assert_eq!(view.to_rgb(), [255, 0, 0, 10, 120, 200], "{name}");
         }
         // Whole SIMD blocks and a scalar tail give the scalar formula's bytes.
         let (w, h) = (37, 3);

@@ -42,7 +42,7 @@ impl EpisodeTracker {
     }
 
     pub fn episode_seed(&self, episode_id: u32) -> u64 {
-        self.seed.wrapping_add(u64::from(episode_id))
+        auv_sim::world::episode_seed(self.seed, episode_id)
     }
 
     pub fn episode_id(&self) -> u32 {

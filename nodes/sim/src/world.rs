@@ -75,6 +75,13 @@ impl PipelineField {
     }
 }
 
+/// The seed of episode `episode_id` of a simulator started with `seed` (the
+/// `seed` parameter of girona_sim): what sensor nodes and reports rebuild the
+/// episode's world from.
+pub fn episode_seed(seed: u64, episode_id: u32) -> u64 {
+    seed.wrapping_add(u64::from(episode_id))
+}
+
 /// The seeds an episode seed expands to, one stream per random part.
 #[derive(Debug, Clone, Copy)]
 pub struct EpisodeSeeds {

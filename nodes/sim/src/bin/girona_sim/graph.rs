@@ -313,7 +313,11 @@ impl SimNode {
 
     /// The seed of the next episode: `seed` + its index.
     fn next_seed(&self, node: &RosNode) -> Result<u64> {
-        Ok(node.param_i64("seed")? as u64 + u64::from(self.sim.episode().id) + 1)
+        let next_id = self.sim.episode().id.wrapping_add(1);
+        Ok(auv_sim::world::episode_seed(
+            node.param_i64("seed")? as u64,
+            next_id,
+        ))
     }
 
     /// Spends one control period on the reset: time advances, then the new episode's

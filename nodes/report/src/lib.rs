@@ -1,0 +1,8 @@
+//! Pictures of runs: learning curves for the trainer and, from any bag, a report of
+//! one episode (track over the world, reward over time, camera frames with the
+//! detected centre line). Bin `bag_report` is the shell over it.
+
+pub mod canvas;
+pub mod chart;
+pub mod figure;
+pub mod recording;
