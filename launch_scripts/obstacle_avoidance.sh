@@ -3,11 +3,12 @@
 # (eq. 5-6) and policy_node running the shipped policy (nodes/policy/models/obstacle.onnx) through the default
 # maze over DDS, in lockstep (each sim step waits for the setpoints stamped with its
 # state), inside a private network namespace with only loopback. Prints every episode
-# event as it happens and a summary; exits non-zero if a node dies.
+# event as it happens, a progress line (sim time, return, waypoints, collisions) every
+# few seconds, and a summary; exits non-zero if a node dies.
 #
 # usage: launch_scripts/obstacle_avoidance.sh [--episodes N] [--seed S]
 #            [--scenario FILE] [--model FILE] [--stochastic] [--realtime] [--domain ID]
-#            [--record DIR] [--loss PERCENT] [--params FILE]
+#            [--record DIR] [--loss PERCENT] [--params FILE] [--progress S]
 #   --episodes N   episodes to run (default 3)
 #   --seed S       episode k is seeded S + k (default 2^40: seeds training never used)
 #   --scenario F   scenario file (default scenarios/maze_simple.yaml)
@@ -24,6 +25,7 @@
 #                  ports, data on odd ones)
 #   --params F     node parameters (ROS 2 params-file YAML; default
 #                  launch_scripts/params/obstacle_avoidance.yaml); the options above win
+#   --progress S   wall seconds between progress lines (default 2; 0: none)
 set -euo pipefail
 script=obstacle_avoidance.sh
 source "$(dirname "$0")/graph_lib.sh"
@@ -38,6 +40,7 @@ domain=42
 record=
 loss=0
 params=launch_scripts/params/obstacle_avoidance.yaml
+progress=2
 args=("$@")
 while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -51,7 +54,8 @@ while [[ $# -gt 0 ]]; do
         --record) record=$2; shift ;;
         --loss) loss=$2; shift ;;
         --params) params=$2; shift ;;
-        -h|--help) sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        --progress) progress=$2; shift ;;
+        -h|--help) sed -n '2,28p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
@@ -84,7 +88,8 @@ sync_wait=0.05
 [[ $mode == lockstep ]] && sync_wait=2.0
 graph_start policy_node policy_node --ros-args --params-file "$params" -p model:="$model" \
     -p mode:=$policy_mode -p seed:="$seed" -p sync_wait_s:=$sync_wait
-graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=obstacle
+graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=obstacle \
+    -p progress_period_s:="$progress"
 if [[ -n $record ]]; then
     graph_start bag_record bag_record -a -o "$record" --compression zstd --stats-period 0
 fi
@@ -94,6 +99,8 @@ graph_start girona_sim girona_sim --ros-args --params-file "$params" -p scenario
 echo "running $episodes episode(s) of $(basename "$scenario") with $(basename "$model") ($policy_mode), $mode, logs in $graph_logs" >&2
 tail -n +1 -f "$graph_logs/girona_sim.log" --pid "${graph_pids[girona_sim]}" \
     | grep --line-buffered -o "episode [0-9]* at .*" &
+tail -n +1 -f "$graph_logs/reward_node.log" --pid "${graph_pids[girona_sim]}" \
+    | grep --line-buffered -o "progress: .*" &
 start=$(date +%s)
 graph_wait girona_sim sonar_publisher policy_node reward_node
 sleep 0.2

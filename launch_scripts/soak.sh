@@ -8,12 +8,13 @@
 # lost messages.
 #
 # usage: launch_scripts/soak.sh [--minutes M] [--warmup S] [--period S] [--out DIR]
-#            [--domain ID]
+#            [--domain ID] [--depth N]
 #   --minutes M   how long to run (default 30)
 #   --warmup S    seconds before the reference sample (default 30)
 #   --period S    seconds between samples (default 10)
 #   --out DIR     samples.csv, the bag and the logs (default runs/soak; emptied first)
 #   --domain ID   ROS_DOMAIN_ID (default 46)
+#   --depth N     the recorder's subscription queue depth (default: bag_record's)
 set -euo pipefail
 script=soak.sh
 source "$(dirname "$0")/graph_lib.sh"
@@ -23,6 +24,7 @@ warmup=30
 period=10
 out=runs/soak
 domain=46
+depth=()
 args=("$@")
 while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -31,7 +33,8 @@ while [[ $# -gt 0 ]]; do
         --period) period=$2; shift ;;
         --out) out=$2; shift ;;
         --domain) domain=$2; shift ;;
-        -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        --depth) depth=(--depth "$2"); shift ;;
+        -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
@@ -53,7 +56,8 @@ scenario=$(realpath scenarios/maze_simple.yaml)
 model=$(realpath nodes/policy/models/obstacle.onnx)
 seed=1099511627776
 topics=(/girona500/thrusters/setpoints /girona500/policy/step /girona500/episode/events /girona500/reward)
-graph_start bag_record bag_record "${topics[@]}" -o "$out/bag" --compression zstd --stats-period 60
+graph_start bag_record bag_record "${topics[@]}" -o "$out/bag" --compression zstd --stats-period 60 \
+    "${depth[@]}"
 graph_start sonar_publisher sonar_publisher --ros-args -p scenario:="$scenario" -p seed:="$seed"
 graph_start policy_node policy_node --ros-args -p model:="$model" -p sync_wait_s:=2.0
 graph_start reward_node reward_node --ros-args -p mode:=obstacle
@@ -61,6 +65,10 @@ sleep 1
 graph_start girona_sim girona_sim --ros-args -p scenario:="$scenario" -p seed:="$seed" \
     -p mode:=lockstep
 nodes=(girona_sim sonar_publisher policy_node reward_node bag_record)
+# UDP datagrams the kernel dropped for a full socket receive buffer, in this
+# namespace: tells loss on the wire (loopback) from loss inside the middleware.
+rcvbuf_errors() { awk '$1 == "Udp:" && $2 ~ /^[0-9]/ {print $6}' /proc/net/snmp; }
+rcvbuf_start=$(rcvbuf_errors)
 echo "soaking for $minutes min, samples every $period s in $out/samples.csv, logs in $graph_logs" >&2
 echo "t_s,node,rss_kib,threads,fds" > "$out/samples.csv"
 sample() {
@@ -95,6 +103,7 @@ graph_stop sonar_publisher
 graph_stop reward_node
 recorder=$(grep "^bag_record: wrote" "$graph_logs/bag_record.log" | tail -n 1)
 echo "$recorder"
+echo "UDP receive-buffer overflows during the run: $(( $(rcvbuf_errors) - rcvbuf_start )) datagrams"
 status=0
 # First (after the warm-up) and last sample, peak, per node; growth limits.
 awk -F, -v status_file="$out/status" '

@@ -9,6 +9,7 @@
 use crate::{RuntimeError, Subscriber};
 use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::{RosMessage, Stamped};
+use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
 /// How long after a message one stamped earlier counts as overtaken, not as a
@@ -23,24 +24,81 @@ pub fn supersedes(held: Option<(Time, Instant)>, stamp: Time, now: Instant) -> b
     })
 }
 
-/// A subscription and its newest message.
+/// The newest messages of a topic by stamp, oldest first, and when the newest came.
+struct Recent<M> {
+    messages: VecDeque<M>,
+    keep: usize,
+    arrived: Option<Instant>,
+}
+
+impl<M: Stamped> Recent<M> {
+    fn new(keep: usize) -> Recent<M> {
+        let keep = keep.max(1);
+        Recent {
+            messages: VecDeque::with_capacity(keep),
+            keep,
+            arrived: None,
+        }
+    }
+
+    /// Keeps `m` unless a newer message is already held; a restarted clock forgets
+    /// the messages of the old one.
+    fn offer(&mut self, m: M, now: Instant) {
+        let held = self
+            .messages
+            .back()
+            .zip(self.arrived)
+            .map(|(h, at)| (h.stamp(), at));
+        if !supersedes(held, m.stamp(), now) {
+            return;
+        }
+        if held.is_some_and(|(stamp, _)| m.stamp() < stamp) {
+            self.messages.clear();
+        }
+        if self.messages.len() == self.keep {
+            self.messages.pop_front();
+        }
+        self.messages.push_back(m);
+        self.arrived = Some(now);
+    }
+
+    fn newest(&self) -> Option<&M> {
+        self.messages.back()
+    }
+
+    fn closest(&self, stamp: Time, tolerance: Duration) -> Option<&M> {
+        let target = stamp.to_nanos();
+        let dt = |m: &M| (m.stamp().to_nanos() - target).unsigned_abs();
+        self.messages
+            .iter()
+            .min_by_key(|m| dt(m))
+            .filter(|m| dt(m) <= tolerance.as_nanos() as u64)
+    }
+}
+
+/// A subscription, its newest message, and the few before it (for a consumer that
+/// may fall behind, such as the reward node, whose sensor queue can lag the state).
 pub struct Latest<M: RosMessage + Stamped> {
     sub: Subscriber<M>,
-    value: Option<(M, Instant)>,
+    recent: Recent<M>,
 }
 
 impl<M: RosMessage + Stamped> Latest<M> {
+    /// Holds only the newest message.
     pub fn new(sub: Subscriber<M>) -> Latest<M> {
-        Latest { sub, value: None }
+        Latest::with_history(sub, 1)
     }
 
-    /// Keeps `m` unless a newer message is already held.
-    fn offer(&mut self, m: M) {
-        let now = Instant::now();
-        let held = self.value.as_ref().map(|(h, at)| (h.stamp(), *at));
-        if supersedes(held, m.stamp(), now) {
-            self.value = Some((m, now));
+    /// Holds the newest `keep` messages (at least 1), for [`Self::closest`].
+    pub fn with_history(sub: Subscriber<M>, keep: usize) -> Latest<M> {
+        Latest {
+            sub,
+            recent: Recent::new(keep),
         }
+    }
+
+    fn offer(&mut self, m: M) {
+        self.recent.offer(m, Instant::now());
     }
 
     pub fn topic(&self) -> &str {
@@ -49,7 +107,13 @@ impl<M: RosMessage + Stamped> Latest<M> {
 
     /// The newest message received, however old.
     pub fn newest(&self) -> Option<&M> {
-        self.value.as_ref().map(|(m, _)| m)
+        self.recent.newest()
+    }
+
+    /// The held message stamped closest to `stamp` (the earlier of two equally
+    /// close), within `tolerance`.
+    pub fn closest(&self, stamp: Time, tolerance: Duration) -> Option<&M> {
+        self.recent.closest(stamp, tolerance)
     }
 
     /// Takes every waiting message; undecodable ones are returned as errors to warn
@@ -71,11 +135,7 @@ impl<M: RosMessage + Stamped> Latest<M> {
         let target = stamp.to_nanos();
         let mut errors = self.drain();
         let deadline = Instant::now() + wait;
-        while self
-            .value
-            .as_ref()
-            .is_none_or(|(m, _)| m.stamp().to_nanos() < target)
-        {
+        while self.newest().is_none_or(|m| m.stamp().to_nanos() < target) {
             let left = deadline.saturating_duration_since(Instant::now());
             if left.is_zero() {
                 break;
@@ -91,10 +151,11 @@ impl<M: RosMessage + Stamped> Latest<M> {
 
     /// The newest message if it arrived within `timeout`.
     pub fn fresh(&self, timeout: Duration) -> Option<&M> {
-        self.value
-            .as_ref()
-            .filter(|(_, at)| at.elapsed() <= timeout)
-            .map(|(m, _)| m)
+        self.newest().filter(|_| {
+            self.recent
+                .arrived
+                .is_some_and(|at| at.elapsed() <= timeout)
+        })
     }
 
     /// The newest message if it is stamped at or after `stamp` (it belongs to that
@@ -102,17 +163,19 @@ impl<M: RosMessage + Stamped> Latest<M> {
     /// arrived within `timeout`.
     pub fn fresh_for(&self, stamp: Time, timeout: Duration) -> Option<&M> {
         let target = stamp.to_nanos();
-        self.value
-            .as_ref()
-            .filter(|(m, at)| m.stamp().to_nanos() >= target || at.elapsed() <= timeout)
-            .map(|(m, _)| m)
+        let recent = self
+            .recent
+            .arrived
+            .is_some_and(|at| at.elapsed() <= timeout);
+        self.newest()
+            .filter(|m| m.stamp().to_nanos() >= target || recent)
     }
 
     /// Why the input is not fresh, for a watchdog's warning.
     pub fn why_stale(&self) -> String {
-        match &self.value {
+        match self.recent.arrived {
             None => format!("{}: nothing received yet", self.sub.topic()),
-            Some((_, at)) => format!(
+            Some(at) => format!(
                 "{}: last message {:.2} s ago",
                 self.sub.topic(),
                 at.elapsed().as_secs_f64()
@@ -124,6 +187,42 @@ impl<M: RosMessage + Stamped> Latest<M> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    struct At(Time);
+
+    impl Stamped for At {
+        fn stamp(&self) -> Time {
+            self.0
+        }
+    }
+
+    #[test]
+    fn a_consumer_behind_the_state_finds_the_message_of_its_stamp() {
+        let t = Instant::now();
+        let ms = |m: i64| Time::from_nanos(m * 1_000_000);
+        let mut r = Recent::new(4);
+        for k in 0..6 {
+            r.offer(At(ms(100 * k)), t);
+        }
+        // 0.0 and 0.1 s fell out; 0.2 .. 0.5 s are held.
+        assert_eq!(r.newest().map(|m| m.0), Some(ms(500)));
+        let tol = Duration::from_millis(30);
+        assert_eq!(r.closest(ms(300), tol).map(|m| m.0), Some(ms(300)));
+        assert_eq!(r.closest(ms(220), tol).map(|m| m.0), Some(ms(200)));
+        assert!(
+            r.closest(ms(100), tol).is_none(),
+            "older than anything held"
+        );
+        assert_eq!(
+            r.closest(ms(250), Duration::from_millis(50)).map(|m| m.0),
+            Some(ms(200)),
+            "a tie goes to the earlier"
+        );
+        // A restarted clock forgets the old one's messages.
+        r.offer(At(ms(0)), t + OVERTAKEN_WITHIN * 2);
+        assert_eq!(r.messages.len(), 1);
+        assert!(r.closest(ms(300), tol).is_none());
+    }
 
     #[test]
     fn an_overtaken_message_is_dropped_and_a_restarted_clock_is_taken() {

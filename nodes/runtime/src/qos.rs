@@ -12,6 +12,11 @@ pub fn sensor_data() -> QosProfile {
         .history(History::KeepLast { depth: 5 })
 }
 
+/// History depth for reliable topics kept for training (policy/step, reward): 10 s
+/// at the 10 Hz control rate, 75 ms at the fastest lockstep, where the control
+/// topics' 10 would leave a stalled recorder 7 ms.
+pub const RECORDED_DEPTH: usize = 100;
+
 /// Reliable, volatile, keep last `depth`: the rclpy default with depth 10. Never
 /// KeepAll: RustDDS readers with KeepAll silently drop past 64 samples.
 pub fn reliable(depth: usize) -> QosProfile {

@@ -101,10 +101,34 @@ struct Recording {
     has_header: Vec<bool>,
     subs: Vec<Rc<dyn RawSubscriber>>,
     names: BTreeSet<String>,
+    /// Topic names in the order of `subs`.
+    topics: Vec<String>,
     warned: BTreeSet<String>,
     errors: u64,
-    /// Messages the publishers sent that never reached the recorder.
-    gaps: SequenceGaps,
+    /// Per topic (as `subs`): messages the publishers sent that never reached the
+    /// recorder.
+    gaps: Vec<SequenceGaps>,
+}
+
+impl Recording {
+    fn dropped(&self) -> u64 {
+        self.gaps.iter().map(SequenceGaps::missed).sum()
+    }
+
+    /// "N dropped", and on which topics.
+    fn dropped_text(&self) -> String {
+        let per_topic: Vec<String> = self
+            .topics
+            .iter()
+            .zip(&self.gaps)
+            .filter(|(_, g)| g.missed() > 0)
+            .map(|(name, g)| format!("{name} {}", g.missed()))
+            .collect();
+        match per_topic.is_empty() {
+            true => format!("{} dropped", self.dropped()),
+            false => format!("{} dropped: {}", self.dropped(), per_topic.join(", ")),
+        }
+    }
 }
 
 fn main() -> anyhow::Result<()> {
@@ -178,9 +202,10 @@ fn main() -> anyhow::Result<()> {
         has_header: Vec::new(),
         subs: Vec::new(),
         names: BTreeSet::new(),
+        topics: Vec::new(),
         warned: BTreeSet::new(),
         errors: 0,
-        gaps: SequenceGaps::default(),
+        gaps: Vec::new(),
     };
     let started = Instant::now();
     let clock = node.clock().clone();
@@ -209,11 +234,11 @@ fn main() -> anyhow::Result<()> {
             if stats_period > 0.0 && last_stats.elapsed().as_secs_f64() >= stats_period {
                 last_stats = Instant::now();
                 eprintln!(
-                    "bag_record: {} topics, {} messages, {:.1} MB, {} dropped, {} receive errors",
+                    "bag_record: {} topics, {} messages, {:.1} MB, {}, {} receive errors",
                     rec.subs.len(),
                     rec.writer.message_count(),
                     rec.writer.payload_bytes() as f64 / 1e6,
-                    rec.gaps.missed(),
+                    rec.dropped_text(),
                     rec.errors
                 );
             }
@@ -232,7 +257,7 @@ fn main() -> anyhow::Result<()> {
                     pending.push(next(index, rec.subs[index].clone()));
                     match result {
                         Ok((data, info)) => {
-                            rec.gaps.record(&info);
+                            rec.gaps[index].record(&info);
                             let log_ns = u64::try_from(clock.now_nanos()).unwrap_or(0);
                             let publish_ns = match rec.has_header[index] {
                                 true => types::header_stamp_nanos(&data).unwrap_or(log_ns),
@@ -253,14 +278,15 @@ fn main() -> anyhow::Result<()> {
         Ok(())
     });
     let messages = rec.writer.message_count();
+    let dropped = rec.dropped_text();
     let finished = rec.writer.finish();
     match (&result, finished) {
         (_, Ok(meta)) => eprintln!(
-            "bag_record: wrote {} ({} messages in {} files, {} dropped, {} receive errors)",
+            "bag_record: wrote {} ({} messages in {} files, {}, {} receive errors)",
             output.display(),
             meta.message_count,
             meta.files.len(),
-            rec.gaps.missed(),
+            dropped,
             rec.errors
         ),
         (_, Err(e)) => eprintln!(
@@ -318,6 +344,8 @@ fn add_topic(
     })?;
     log::info!("recording {} ({})", topic.name, topic.type_name);
     rec.names.insert(topic.name.clone());
+    rec.topics.push(topic.name.clone());
+    rec.gaps.push(SequenceGaps::default());
     rec.ids.push(id);
     rec.has_header
         .push(types::starts_with_header(&topic.type_name));

@@ -184,7 +184,9 @@ pub fn run() -> Result<()> {
         imu: Latest::new(node.subscriber("imu/data", qos::reliable(10))?),
         events: node.subscriber("episode/events", qos::reliable(100))?,
         setpoints: node.publisher("thrusters/setpoints", qos::reliable(10))?,
-        steps: node.publisher("policy/step", qos::reliable(10))?,
+        // Deeper than the control topics: only recorders read it, and a recorder
+        // that stalls (a chunk written, a busy core) must not lose training data.
+        steps: node.publisher("policy/step", qos::reliable(qos::RECORDED_DEPTH))?,
         reloader: Reloader::new(
             path,
             Duration::from_secs_f64(node.param_f64("reload_check_s")?),

@@ -3,6 +3,7 @@
 //! same stamp. Inputs that cannot be used (a bad image, no fresh twist) are warned
 //! about, rate limited per topic, and give no reward rather than a wrong one.
 
+use super::progress::Progress;
 use super::settings;
 use anyhow::{Result, bail};
 use auv_msgs::auv::{CenterLine, EpisodeEvent, Reward};
@@ -24,6 +25,9 @@ const WARN_PERIOD: Duration = Duration::from_secs(5);
 /// How long to wait for the twist of a sensor message's stamp before using the
 /// latest one (wall time; lockstep publishes both within milliseconds).
 const TWIST_WAIT: Duration = Duration::from_millis(50);
+/// Twists held for sensor messages that arrive behind the state (the simulator does
+/// not wait for this node, so its queue can lag): 10 s at the 10 Hz control rate.
+const TWIST_HISTORY: usize = 100;
 
 fn params() -> Vec<ParamSpec> {
     let mut p = vec![
@@ -41,6 +45,12 @@ fn params() -> Vec<ParamSpec> {
             "twist_timeout_s",
             0.5,
             "a twist further than this from a sensor stamp is stale: no reward, s",
+        )
+        .range(0.0, 3600.0),
+        ParamSpec::double(
+            "progress_period_s",
+            0.0,
+            "log a progress line (sim time, return, waypoints, collisions, heading error) this often; 0: never, wall s",
         )
         .range(0.0, 3600.0),
     ];
@@ -79,14 +89,20 @@ pub fn run() -> Result<()> {
     }
     let common = Common {
         twist: TwistSource {
-            latest: Latest::new(node.subscriber("dvl/twist", qos::reliable(10))?),
-            timeout_ns: (node.param_f64("twist_timeout_s")? * 1e9) as i64,
+            latest: Latest::with_history(
+                node.subscriber("dvl/twist", qos::reliable(10))?,
+                TWIST_HISTORY,
+            ),
+            timeout: Duration::from_secs_f64(node.param_f64("twist_timeout_s")?),
             stale: Throttle::new(WARN_PERIOD),
             bad: Throttle::new(WARN_PERIOD),
         },
         events: node.subscriber("episode/events", qos::reliable(100))?,
-        rewards: node.publisher("reward", qos::reliable(10))?,
+        // Deeper than the control topics: recorders and trainers read it, and one
+        // that stalls must not lose rewards.
+        rewards: node.publisher("reward", qos::reliable(qos::RECORDED_DEPTH))?,
         bad_input: Throttle::new(WARN_PERIOD),
+        progress: Progress::new(node.param_f64("progress_period_s")?),
     };
     let result = match mode.as_str() {
         "pipeline" => {
@@ -109,6 +125,7 @@ struct Common {
     events: Subscriber<EpisodeEvent>,
     rewards: Publisher<Reward>,
     bad_input: Throttle,
+    progress: Progress,
 }
 
 impl Common {
@@ -133,6 +150,13 @@ impl Common {
         }
     }
 
+    /// Publishes a reward and counts it in the progress line.
+    fn publish(&mut self, reward: Reward) -> Result<()> {
+        self.progress.reward(reward.header.stamp, reward.total);
+        self.rewards.publish(reward)?;
+        Ok(())
+    }
+
     fn accept(&mut self, topic: &str) {
         if self.bad_input.clear() {
             log::info!("{topic}: usable input again");
@@ -143,7 +167,8 @@ impl Common {
 /// The body velocities of dvl/twist, matched to sensor stamps.
 struct TwistSource {
     latest: Latest<TwistStamped>,
-    timeout_ns: i64,
+    /// How far a twist's stamp may be from the sensor stamp it is used for.
+    timeout: Duration,
     stale: Throttle,
     bad: Throttle,
 }
@@ -153,18 +178,14 @@ type Velocities = (f64, f64, f64);
 
 impl TwistSource {
     /// The velocities at `stamp`: waits briefly for a twist at least that recent,
-    /// then takes the newest if it is within the timeout of the stamp.
+    /// then takes the held twist stamped closest to it, if within the timeout.
     async fn at(&mut self, stamp: Time) -> Option<Velocities> {
         for e in self.latest.reach(stamp, TWIST_WAIT).await {
             if let Some(n) = self.bad.hit() {
                 log::warn!("{e}; message skipped{}", held_back(n));
             }
         }
-        let target = stamp.to_nanos();
-        let fresh = self
-            .latest
-            .newest()
-            .filter(|t| (t.header.stamp.to_nanos() - target).abs() <= self.timeout_ns);
+        let fresh = self.latest.closest(stamp, self.timeout);
         match fresh {
             Some(t) => {
                 if self.stale.clear() {
@@ -181,7 +202,7 @@ impl TwistSource {
                     log::warn!(
                         "{}: no twist within {} ms of stamp {stamp:?} ({last}); no reward{}",
                         self.latest.topic(),
-                        self.timeout_ns / 1_000_000,
+                        self.timeout.as_millis(),
                         held_back(n)
                     );
                 }
@@ -236,6 +257,7 @@ impl Pipeline {
         loop {
             let image = self.common.next(&self.images).await?;
             while let Ok(Some(e)) = self.common.events.try_recv() {
+                self.common.progress.event(&e);
                 if e.kind == EpisodeEvent::RESET {
                     self.reward.reset();
                     self.episode_id = e.episode_id;
@@ -283,7 +305,9 @@ impl Pipeline {
                 }
             };
             self.common
-                .rewards
+                .progress
+                .frame(out.centre.detected.then_some(out.centre.heading));
+            self.common
                 .publish(outcome.terms.to_msg(image.header.clone()))?;
             if outcome.lost {
                 log::warn!("pipeline lost at {stamp:?} (episode {})", self.episode_id);
@@ -331,6 +355,7 @@ impl Obstacle {
     /// them belonged to an episode whose scans are gone.
     fn flags_until(&mut self, stamp: Time) -> (bool, bool) {
         while let Ok(Some(e)) = self.common.events.try_recv() {
+            self.common.progress.event(&e);
             self.pending.push(e);
         }
         let t = stamp.to_nanos();
@@ -375,9 +400,7 @@ impl Obstacle {
             match obstacle_reward(&self.params, &step) {
                 Ok(terms) => {
                     self.common.accept(self.scans.topic());
-                    self.common
-                        .rewards
-                        .publish(terms.to_msg(scan.header.clone()))?;
+                    self.common.publish(terms.to_msg(scan.header.clone()))?;
                 }
                 Err(e) => self.common.reject(self.scans.topic(), &e),
             }

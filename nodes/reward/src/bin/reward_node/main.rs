@@ -4,6 +4,7 @@
 
 mod extract;
 mod graph;
+mod progress;
 mod settings;
 
 fn main() -> anyhow::Result<()> {
