@@ -11,6 +11,8 @@
 #   graph_check LABEL...              exit 1 with the log's tail if one has died
 #   graph_log_tail LABEL              a log's last lines, backtrace frames left out
 #   graph_wait LABEL WATCH...         wait for LABEL to exit while checking WATCH
+#   graph_fresh_out DIR MARKER        empty DIR for a new output, refusing a DIR that
+#                                     is not empty and holds no MARKER (not ours)
 graph_repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 graph_bin=${AUV_BIN_DIR:-${CARGO_TARGET_DIR:-$graph_repo/target}/release}
 declare -A graph_pids=()
@@ -72,6 +74,16 @@ graph_wait() {
         exit 1
     fi
     unset "graph_pids[$label]"
+}
+
+graph_fresh_out() {
+    local dir=$1 marker=$2
+    if [[ -d $dir && -n $(ls -A "$dir") && ! -f $dir/$marker ]]; then
+        echo "$script: $dir exists and is not an earlier ${script%.sh} output; choose another --out" >&2
+        exit 2
+    fi
+    rm -rf "$dir"
+    mkdir -p "$dir"
 }
 
 graph_cleanup() {

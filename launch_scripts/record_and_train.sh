@@ -10,7 +10,7 @@
 #
 # usage: launch_scripts/record_and_train.sh [--rounds K] [--episodes E] [--start MODEL]
 #            [--updates N] [--online] [--seed S] [--eval-episodes N] [--out DIR]
-#            [--config FILE] [--domain ID]
+#            [--config FILE] [--domain ID] [--params FILE]
 #   --rounds K        record-and-train rounds (default 4)
 #   --episodes E      episodes recorded per round (default 8)
 #   --start MODEL     the policy to improve (default: a weak one, trained here on
@@ -24,6 +24,9 @@
 #                     runs/record_and_train; emptied first)
 #   --config FILE     training config (default nodes/train/configs/obstacle.yaml)
 #   --domain ID       ROS_DOMAIN_ID (default 44)
+#   --params FILE     node parameters (ROS 2 params-file YAML; default
+#                     launch_scripts/params/obstacle_avoidance.yaml); the loop's own
+#                     settings (model, stochastic mode, seeds, lockstep) win over it
 set -euo pipefail
 script=record_and_train.sh
 source "$(dirname "$0")/graph_lib.sh"
@@ -38,6 +41,7 @@ eval_episodes=20
 out=runs/record_and_train
 config=nodes/train/configs/obstacle.yaml
 domain=44
+params=launch_scripts/params/obstacle_avoidance.yaml
 args=("$@")
 while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -51,12 +55,13 @@ while [[ $# -gt 0 ]]; do
         --out) out=$2; shift ;;
         --config) config=$2; shift ;;
         --domain) domain=$2; shift ;;
-        -h|--help) sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        --params) params=$2; shift ;;
+        -h|--help) sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
 done
-for f in "$config" ${start_model:+"$start_model"}; do
+for f in "$config" "$params" ${start_model:+"$start_model"}; do
     [[ -f $f ]] || { echo "$script: no such file: $f" >&2; exit 2; }
 done
 train_bin=$graph_bin/ppo_train
@@ -69,12 +74,7 @@ if [[ ${AUV_IN_NETNS:-} != 1 ]]; then
     AUV_IN_NETNS=1 exec launch_scripts/netns.sh "$0" "${args[@]}"
 fi
 graph_init
-if [[ -d $out && -n $(ls -A "$out") && ! -f $out/summary.txt ]]; then
-    echo "$script: $out exists and is not an earlier record_and_train output; choose another --out" >&2
-    exit 2
-fi
-rm -rf "$out"
-mkdir -p "$out"
+graph_fresh_out "$out" summary.txt
 if [[ -z $start_model ]]; then
     echo "$script: training the weak starting policy (20480 env steps)..." >&2
     "$train_bin" train --config "$config" --total-steps 20480 --no-eval \
@@ -86,13 +86,14 @@ cp "$start_model" "$out/start.onnx"
 export ROS_DOMAIN_ID=$domain ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 out=$(realpath "$out")
 config=$(realpath "$config")
+params=$(realpath "$params")
 scenario=$(sed -n 's/^scenario: *//p' "$config")
 scenario=$(cd "$(dirname "$config")" && realpath "$scenario")
 deployed=$out/deployed.onnx
 cp "$out/start.onnx" "$deployed"
 summary=$out/summary.txt
 : > "$summary"
-graph_start policy_node policy_node --ros-args -p model:="$deployed" -p mode:=stochastic \
+graph_start policy_node policy_node --ros-args --params-file "$params" -p model:="$deployed" -p mode:=stochastic \
     -p seed:="$seed" -p reload_check_s:=0.2 -p sync_wait_s:=2.0
 echo "logs in $graph_logs; bags, models and runs in $out" >&2
 
@@ -105,11 +106,13 @@ evaluate() {
 # Records round $1's episodes with the deployed policy into $out/bags/round_$1.
 record() {
     local k=$1 first=$((seed + $1 * episodes))
-    graph_start sonar_publisher sonar_publisher --ros-args -p scenario:="$scenario" -p seed:="$first"
-    graph_start reward_node reward_node --ros-args -p mode:=obstacle
+    graph_start sonar_publisher sonar_publisher --ros-args --params-file "$params" \
+        -p scenario:="$scenario" -p seed:="$first"
+    graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=obstacle
     graph_start bag_record bag_record -a -o "$out/bags/round_$k" --compression zstd --stats-period 0
     sleep 1
-    graph_start girona_sim girona_sim --ros-args -p scenario:="$scenario" -p seed:="$first" \
+    graph_start girona_sim girona_sim --ros-args --params-file "$params" \
+        -p scenario:="$scenario" -p seed:="$first" \
         -p mode:=lockstep -p max_episodes:="$episodes"
     graph_wait girona_sim sonar_publisher reward_node bag_record policy_node
     sleep 0.2

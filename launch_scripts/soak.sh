@@ -8,13 +8,15 @@
 # lost messages.
 #
 # usage: launch_scripts/soak.sh [--minutes M] [--warmup S] [--period S] [--out DIR]
-#            [--domain ID] [--depth N]
+#            [--domain ID] [--depth N] [--params FILE]
 #   --minutes M   how long to run (default 30)
 #   --warmup S    seconds before the reference sample (default 30)
 #   --period S    seconds between samples (default 10)
 #   --out DIR     samples.csv, the bag and the logs (default runs/soak; emptied first)
 #   --domain ID   ROS_DOMAIN_ID (default 46)
 #   --depth N     the recorder's subscription queue depth (default: bag_record's)
+#   --params F    node parameters (ROS 2 params-file YAML; default
+#                 launch_scripts/params/obstacle_avoidance.yaml)
 set -euo pipefail
 script=soak.sh
 source "$(dirname "$0")/graph_lib.sh"
@@ -25,6 +27,7 @@ period=10
 out=runs/soak
 domain=46
 depth=()
+params=launch_scripts/params/obstacle_avoidance.yaml
 args=("$@")
 while [[ $# -gt 0 ]]; do
     case "$1" in
@@ -34,35 +37,36 @@ while [[ $# -gt 0 ]]; do
         --out) out=$2; shift ;;
         --domain) domain=$2; shift ;;
         --depth) depth=(--depth "$2"); shift ;;
-        -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        --params) params=$2; shift ;;
+        -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
 done
+[[ -f $params ]] || { echo "$script: no such file: $params" >&2; exit 2; }
 if [[ ${AUV_IN_NETNS:-} != 1 ]]; then
     graph_build
     AUV_IN_NETNS=1 exec launch_scripts/netns.sh "$0" "${args[@]}"
 fi
 graph_init
-if [[ -d $out && -n $(ls -A "$out") && ! -f $out/samples.csv ]]; then
-    echo "$script: $out exists and is not an earlier soak output; choose another --out" >&2
-    exit 2
-fi
-rm -rf "$out"
-mkdir -p "$out"
+graph_fresh_out "$out" samples.csv
 out=$(realpath "$out")
 export ROS_DOMAIN_ID=$domain ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 scenario=$(realpath scenarios/maze_simple.yaml)
 model=$(realpath nodes/policy/models/obstacle.onnx)
+params=$(realpath "$params")
 seed=1099511627776
 topics=(/girona500/thrusters/setpoints /girona500/policy/step /girona500/episode/events /girona500/reward)
 graph_start bag_record bag_record "${topics[@]}" -o "$out/bag" --compression zstd --stats-period 60 \
     "${depth[@]}"
-graph_start sonar_publisher sonar_publisher --ros-args -p scenario:="$scenario" -p seed:="$seed"
-graph_start policy_node policy_node --ros-args -p model:="$model" -p sync_wait_s:=2.0
-graph_start reward_node reward_node --ros-args -p mode:=obstacle
+graph_start sonar_publisher sonar_publisher --ros-args --params-file "$params" \
+    -p scenario:="$scenario" -p seed:="$seed"
+graph_start policy_node policy_node --ros-args --params-file "$params" -p model:="$model" \
+    -p sync_wait_s:=2.0
+graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=obstacle
 sleep 1
-graph_start girona_sim girona_sim --ros-args -p scenario:="$scenario" -p seed:="$seed" \
+graph_start girona_sim girona_sim --ros-args --params-file "$params" \
+    -p scenario:="$scenario" -p seed:="$seed" \
     -p mode:=lockstep
 nodes=(girona_sim sonar_publisher policy_node reward_node bag_record)
 # UDP datagrams the kernel dropped for a full socket receive buffer, in this

@@ -1,12 +1,43 @@
 //! The closed loop over DDS with the shipped obstacle policy: girona_sim (lockstep),
 //! sonar_publisher and policy_node as separate processes in the private network
 //! namespace, one held-out episode of the default maze: every waypoint, no collision,
-//! and the same episode as the trainer's in-process evaluation of the same seed.
+//! and the same trajectory as the trainer's in-process evaluation of the same seed.
 
+use auv_bag::BagReader;
+use auv_msgs::RosMessage;
+use auv_msgs::cdr;
+use auv_msgs::nav_msgs::Odometry;
 use auv_tests::harness::{
     Guard, describe, fresh_domain, repo_root, require_private_netns, ros_command, workspace_binary,
 };
+use std::collections::BTreeMap;
+use std::ops::ControlFlow;
+use std::path::Path;
 use std::time::Duration;
+
+/// How far the graph's track may stray from the in-process one of the same seed, m.
+/// Both run the same simulator, sonar model and noise streams, encoder and ONNX file,
+/// and lockstep makes the graph's timing irrelevant, so the tracks are the same to
+/// the last bit (measured: 0 m over all 1248 steps); the tolerance only allows for a
+/// different floating-point summation order should one appear.
+const TRACK_TOLERANCE_M: f64 = 1e-9;
+
+/// Odometry positions of a bag by stamp: ns -> (x, y), m.
+fn odometry_track(bag: &Path) -> BTreeMap<i64, (f64, f64)> {
+    let mut track = BTreeMap::new();
+    BagReader::open(bag)
+        .unwrap()
+        .read(|m| {
+            if m.type_name() == Odometry::TYPE_NAME {
+                let o = cdr::decode::<Odometry>(m.data).unwrap();
+                let p = o.pose.pose.position;
+                track.insert(o.header.stamp.to_nanos(), (p.x, p.y));
+            }
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    track
+}
 
 #[test]
 fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
@@ -39,6 +70,16 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
             "sync_wait_s:=2.0".into(),
         ],
     );
+    let bag = std::env::temp_dir().join(format!("auv_closed_loop_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&bag);
+    let recorder = Guard::spawn(
+        "bag_record",
+        ros_command(workspace_binary("bag_record"), domain)
+            .arg("/girona500/ground_truth/odometry")
+            .arg("-o")
+            .arg(&bag)
+            .args(["--stats-period", "0"]),
+    );
     std::thread::sleep(Duration::from_millis(500));
     let sim = node(
         "girona_sim",
@@ -57,9 +98,8 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
     assert_eq!(count("Done"), 1, "{log}");
     assert_eq!(count("Collision"), 0, "{log}");
     // The same seed in-process (auv_train's evaluation: the same simulator, sonar
-    // noise, encoder and ONNX file) finishes within one control period (0.1 s) of the
-    // graph: the graph's only difference is policy_node holding zero thrust until its
-    // first twist and imu arrive.
+    // noise, encoder and ONNX file) reports its episode time within one control
+    // period (0.1 s) of the graph's DONE stamp.
     let done_s: f64 = log
         .lines()
         .find(|l| l.contains(": Done ("))
@@ -79,4 +119,40 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
         "done at {done_s} s over DDS, {} s in-process",
         in_process.time_s
     );
+    // Position by position, stamp by stamp.
+    let recorded = recorder.interrupt(Duration::from_secs(20));
+    assert!(
+        recorded.status.success(),
+        "{}",
+        describe("bag_record", &recorded)
+    );
+    let graph = odometry_track(&bag);
+    let track =
+        auv_train::eval::obstacle_track(&model, &scenario, &Default::default(), seed).unwrap();
+    let mut errors = Vec::new();
+    for &(t, x, y) in &track {
+        let stamp = (t * 1e9).round() as i64;
+        let &(gx, gy) = graph
+            .get(&stamp)
+            .unwrap_or_else(|| panic!("no odometry stamped {stamp} ns in the graph's bag"));
+        errors.push((t, (gx - x).hypot(gy - y)));
+    }
+    let worst = errors
+        .iter()
+        .copied()
+        .fold((0.0, 0.0), |w, e| if e.1 > w.1 { e } else { w });
+    let mean = errors.iter().map(|e| e.1).sum::<f64>() / errors.len() as f64;
+    eprintln!(
+        "graph vs in-process over {} steps: mean {mean:.3e} m, worst {:.3e} m at {:.1} s",
+        errors.len(),
+        worst.1,
+        worst.0
+    );
+    assert!(
+        worst.1 <= TRACK_TOLERANCE_M,
+        "the graph strayed {:.3e} m from the in-process track at {:.1} s (tolerance {TRACK_TOLERANCE_M} m)",
+        worst.1,
+        worst.0
+    );
+    let _ = std::fs::remove_dir_all(&bag);
 }

@@ -240,8 +240,9 @@ fn draw_frame(c: &mut Canvas, f: &Frame, (x, y): (i64, i64), (bw, bh): (usize, u
     c.text(x, y + bh as i64 + 4, &caption, 2, BLACK);
 }
 
-/// One-line account of the episode: outcome, duration, return, waypoints.
-fn summary(rec: &Recording) -> String {
+/// One-line account of the episode: outcome, duration, return, waypoints (upper
+/// case, for the built-in font).
+pub fn summary(rec: &Recording) -> String {
     let outcome = rec
         .events
         .iter()
@@ -255,10 +256,15 @@ fn summary(rec: &Recording) -> String {
         .iter()
         .filter(|(_, e)| e.kind == EpisodeEvent::WAYPOINT_REACHED)
         .count();
-    let duration = match (rec.track.first(), rec.track.last()) {
-        (Some(a), Some(b)) => b.0 - a.0,
-        _ => 0.0,
-    };
+    let times = rec
+        .track
+        .iter()
+        .map(|p| p.0)
+        .chain(rec.rewards.iter().map(|p| p.0));
+    let (first, last) = times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
+        (lo.min(t), hi.max(t))
+    });
+    let duration = if first.is_finite() { last - first } else { 0.0 };
     let ret: f64 = rec.rewards.iter().map(|r| r.1).sum();
     let episode = rec
         .episode

@@ -55,7 +55,7 @@ pub struct Recording {
 
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
-    #[error("{0}")]
+    #[error(transparent)]
     Bag(#[from] BagError),
     #[error("episode {wanted} is not in the bag (it has events of episodes {have:?})")]
     NoSuchEpisode { wanted: u32, have: Vec<u32> },

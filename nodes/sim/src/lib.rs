@@ -12,6 +12,7 @@ pub mod episode;
 pub mod frames;
 pub mod geometry;
 pub mod maze;
+pub mod perturb;
 pub mod ros;
 pub mod scenario;
 pub mod simulator;

@@ -7,6 +7,7 @@ use crate::SimError;
 use crate::current::CurrentSpec;
 use crate::geometry::Obstacle;
 use crate::maze::MazeGenConfig;
+use crate::perturb::VehicleRandomization;
 use crate::vehicle::Vehicle;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -112,6 +113,9 @@ pub struct ScenarioSpec {
     pub current: CurrentSpec,
     #[serde(default)]
     pub depth_hold: Option<DepthHoldSpec>,
+    /// Per-episode scaling of the vehicle's added mass, damping and thrusters.
+    #[serde(default)]
+    pub vehicle_randomization: VehicleRandomization,
     pub episode: EpisodeSpec,
     pub world: WorldSpec,
     /// How the world looks to a camera (water attenuation, haze, light, marine snow,
@@ -175,6 +179,9 @@ impl Scenario {
         }
         to_ns(spec.episode.timeout_s, "episode.timeout_s")?;
         spec.current.validate().map_err(SimError::Scenario)?;
+        spec.vehicle_randomization
+            .validate()
+            .map_err(SimError::Scenario)?;
         let s = &spec.start;
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if !finite(&[s.depth_m, s.position_jitter_m, s.heading_jitter_rad])

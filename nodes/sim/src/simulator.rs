@@ -116,6 +116,12 @@ impl Simulator {
         );
         self.world = layout.world;
         self.current = OceanCurrent::new(&self.scenario.spec.current, seeds.current);
+        let randomization = &self.scenario.spec.vehicle_randomization;
+        if randomization.is_active() {
+            let vehicle = randomization.apply(&self.scenario.vehicle, seeds.vehicle)?;
+            self.thrusters = ThrusterBank::new(&vehicle.thrusters);
+            self.dynamics = Dynamics::new(vehicle);
+        }
         self.thrusters.reset();
         self.applied.fill(0.0);
         self.wrench = Vector6::zeros();

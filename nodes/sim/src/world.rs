@@ -89,6 +89,9 @@ pub struct EpisodeSeeds {
     pub current: u64,
     /// Start-pose jitter, sensor noise and appearance draw from here onwards.
     pub rest: u64,
+    /// Vehicle parameter randomisation (drawn after the others, so adding it changed
+    /// none of them).
+    pub vehicle: u64,
 }
 
 impl EpisodeSeeds {
@@ -99,6 +102,7 @@ impl EpisodeSeeds {
             world: rng.random(),
             current: rng.random(),
             rest: rng.random(),
+            vehicle: rng.random(),
         }
     }
 }

@@ -74,6 +74,36 @@ fn episode(
     reward: &ObstacleRewardParams,
     seed: u64,
 ) -> Result<EpisodeStats, EvalError> {
+    episode_with(model_path, scenario, reward, seed, &mut |_| {})
+}
+
+/// Where the vehicle was after each control step of the episode seeded `seed` as
+/// the evaluation flies it: (sim time s, x m, y m) in world ENU, the step that ends
+/// the episode left out (the environment has reset by then). What a graph run of
+/// the same seed is compared with.
+pub fn obstacle_track(
+    model_path: &Path,
+    scenario: &Scenario,
+    reward: &ObstacleRewardParams,
+    seed: u64,
+) -> Result<Vec<(f64, f64, f64)>, EvalError> {
+    let mut track = Vec::new();
+    episode_with(model_path, scenario, reward, seed, &mut |sim| {
+        let p = sim.position_enu();
+        track.push((sim.time_ns() as f64 * 1e-9, p.x, p.y));
+    })?;
+    Ok(track)
+}
+
+/// [`episode`], calling `after_step` with the simulator after every step but the
+/// last.
+fn episode_with(
+    model_path: &Path,
+    scenario: &Scenario,
+    reward: &ObstacleRewardParams,
+    seed: u64,
+    after_step: &mut dyn FnMut(&auv_sim::Simulator),
+) -> Result<EpisodeStats, EvalError> {
     let model = Model::load(model_path)?;
     let strategies = Strategies::default();
     let mapping = model.meta().action.clone();
@@ -102,6 +132,7 @@ fn episode(
         if let Some(stats) = t.episode {
             return Ok(stats);
         }
+        after_step(env.simulator());
         if env.waypoint() != before {
             runner.waypoint_reached(before);
         }

@@ -97,10 +97,8 @@ fn main() -> anyhow::Result<()> {
         eprintln!("bag_report: {n} messages on {topic} could not be decoded (first: {first})");
     }
     println!(
-        "bag_report: wrote {} ({}: {} track points, {} rewards, {} events, {} of {} camera frames; episodes in bag: {:?})",
+        "bag_report: wrote {} ({} track points, {} rewards, {} events, {} of {} camera frames; episodes in bag: {:?})",
         output.display(),
-        rec.episode
-            .map_or("whole bag".to_owned(), |e| format!("episode {e}")),
         rec.track.len(),
         rec.rewards.len(),
         rec.events.len(),
@@ -108,5 +106,6 @@ fn main() -> anyhow::Result<()> {
         rec.frame_count,
         rec.episodes
     );
+    println!("{}", figure::summary(&rec).to_lowercase());
     Ok(())
 }

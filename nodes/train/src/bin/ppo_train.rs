@@ -39,6 +39,7 @@ fn cli() -> clap::Command {
         .arg(Arg::new("episodes").long("episodes").default_value("100").value_parser(value_parser!(usize)))
         .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("first episode seed (default 2^40; training seeds stay below)"))
         .arg(Arg::new("config").long("config").value_parser(value_parser!(PathBuf)).help("take the reward weights from this training config"))
+        .arg(Arg::new("perturb-vehicle").long("perturb-vehicle").value_parser(value_parser!(f64)).help("scale the vehicle's added mass, damping, thrust and propeller lag by factors in [1 - F, 1 + F] drawn per episode (overrides the scenario's vehicle_randomization)"))
         .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print the whole report as JSON"));
     let bags = clap::Command::new("bags")
         .about("What bags hold for offline training: transitions, episodes, success, return, model ids, damage, and the gap to MODEL's log-probabilities")
@@ -310,7 +311,18 @@ fn print_summary(r: &auv_train::eval::ObstacleReport) {
 fn eval(args: &clap::ArgMatches) -> Result<()> {
     let model = args.get_one::<PathBuf>("model").expect("required");
     let scenario_path = args.get_one::<PathBuf>("scenario").expect("required");
-    let scenario = auv_sim::Scenario::load(scenario_path)?;
+    let mut scenario = auv_sim::Scenario::load(scenario_path)?;
+    if let Some(&f) = args.get_one::<f64>("perturb-vehicle") {
+        let r = auv_sim::perturb::VehicleRandomization {
+            added_mass_fraction: f,
+            damping_fraction: f,
+            thrust_fraction: f,
+            time_constant_fraction: f,
+        };
+        r.validate()
+            .map_err(|e| anyhow::anyhow!("--perturb-vehicle {f}: {e}"))?;
+        scenario.spec.vehicle_randomization = r;
+    }
     let reward = match args.get_one::<PathBuf>("config") {
         Some(p) => TrainConfig::load(p)?.reward,
         None => Default::default(),
