@@ -126,6 +126,37 @@ mod tests {
     }
 
     #[test]
+    fn each_episode_of_the_simulator_flies_its_own_vehicle() {
+        use crate::{Command, Scenario, Simulator};
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let base = Scenario::load(&root.join("scenarios/maze_simple.yaml")).unwrap();
+        let fly = |damping_fraction: f64, seed: u64| {
+            let mut scenario = base.clone();
+            scenario.spec.vehicle_randomization = VehicleRandomization {
+                damping_fraction,
+                ..Default::default()
+            };
+            let (mut sim, _) = Simulator::new(scenario, seed).unwrap();
+            for _ in 0..50 {
+                sim.step(Command::Setpoints(&[1.0, 0.6, 0.0, 0.0, 0.0]))
+                    .unwrap();
+            }
+            sim.position_enu()
+        };
+        let plain = fly(0.0, 11);
+        let a = fly(0.3, 11);
+        assert_eq!(a, fly(0.3, 11), "the seed decides the vehicle");
+        assert!(
+            (a - plain).norm() > 0.01,
+            "randomised damping changes the path"
+        );
+        assert!(
+            (a - fly(0.3, 12)).norm() > 0.01,
+            "another episode, another vehicle"
+        );
+    }
+
+    #[test]
     fn nothing_randomised_is_the_vehicle_itself_and_bad_fractions_are_named() {
         let v = girona();
         let none = VehicleRandomization::default();
