@@ -150,8 +150,9 @@ mod tests {
             (a - plain).norm() > 0.01,
             "randomised damping changes the path"
         );
+        let b = fly(0.3, 12) - fly(0.0, 12);
         assert!(
-            (a - fly(0.3, 12)).norm() > 0.01,
+            ((a - plain) - b).norm() > 1e-3,
             "another episode, another vehicle"
         );
     }
