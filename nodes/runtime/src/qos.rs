@@ -14,7 +14,8 @@ pub fn sensor_data() -> QosProfile {
 
 /// History depth for reliable topics kept for training (policy/step, reward): 10 s
 /// at the 10 Hz control rate, 75 ms at the fastest lockstep, where the control
-/// topics' 10 would leave a stalled recorder 7 ms.
+/// topics' 10 leave a stalled recorder 7 ms. (It did not stop the rare runs of 10-14
+/// messages the soak loses on these topics: that loss lies elsewhere.)
 pub const RECORDED_DEPTH: usize = 100;
 
 /// Reliable, volatile, keep last `depth`: the rclpy default with depth 10. Never

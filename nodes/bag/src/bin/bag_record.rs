@@ -10,7 +10,9 @@
 use anyhow::{Context, bail};
 use auv_bag::ros::{self, GraphTopic, RawSubscriber};
 use auv_bag::{BagWriter, Compression, TopicId, TopicSpec, WriterOptions, types};
-use auv_runtime::{NodeConfig, RosArgs, RosEnv, RosNode, SampleInfo, SequenceGaps, Shutdown};
+use auv_runtime::{
+    NodeConfig, RosArgs, RosEnv, RosNode, SampleInfo, SequenceGaps, Shutdown, Throttle, held_back,
+};
 use clap::{Arg, ArgAction, value_parser};
 use futures::StreamExt;
 use futures::stream::FuturesUnordered;
@@ -108,6 +110,8 @@ struct Recording {
     /// Per topic (as `subs`): messages the publishers sent that never reached the
     /// recorder.
     gaps: Vec<SequenceGaps>,
+    /// Rate limit of the warning a loss gives as it happens.
+    loss_warning: Throttle,
 }
 
 impl Recording {
@@ -206,6 +210,7 @@ fn main() -> anyhow::Result<()> {
         warned: BTreeSet::new(),
         errors: 0,
         gaps: Vec::new(),
+        loss_warning: Throttle::new(Duration::from_secs(5)),
     };
     let started = Instant::now();
     let clock = node.clock().clone();
@@ -257,7 +262,17 @@ fn main() -> anyhow::Result<()> {
                     pending.push(next(index, rec.subs[index].clone()));
                     match result {
                         Ok((data, info)) => {
-                            rec.gaps[index].record(&info);
+                            let missed = rec.gaps[index].record(&info);
+                            if missed > 0
+                                && let Some(n) = rec.loss_warning.hit()
+                            {
+                                log::warn!(
+                                    "{}: {missed} messages before sequence number {} never reached the recorder{}",
+                                    rec.topics[index],
+                                    info.sequence,
+                                    held_back(n)
+                                );
+                            }
                             let log_ns = u64::try_from(clock.now_nanos()).unwrap_or(0);
                             let publish_ns = match rec.has_header[index] {
                                 true => types::header_stamp_nanos(&data).unwrap_or(log_ns),
