@@ -26,20 +26,27 @@ pub struct Panel {
     pub markers: Vec<(f64, Rgb)>,
 }
 
+/// The (min, max) of the finite `values`, if there is one.
+pub fn min_max(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
+    values
+        .into_iter()
+        .filter(|v| v.is_finite())
+        .fold(None, |range, v| match range {
+            None => Some((v, v)),
+            Some((lo, hi)) => Some((v.min(lo), v.max(hi))),
+        })
+}
+
 /// The finite (min, max) of the panel's y values, widened when flat.
 fn y_range(panel: &Panel) -> (f64, f64) {
     let ys = panel
         .series
         .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
-        .filter(|y| y.is_finite());
-    let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), y| {
-        (lo.min(y), hi.max(y))
-    });
-    match (lo.is_finite(), hi - lo < 1e-9) {
-        (false, _) => (0.0, 1.0),
-        (true, true) => (lo - 0.5, lo + 0.5),
-        (true, false) => (lo, hi),
+        .flat_map(|s| s.points.iter().map(|p| p.1));
+    match min_max(ys) {
+        None => (0.0, 1.0),
+        Some((lo, hi)) if hi - lo < 1e-9 => (lo - 0.5, lo + 0.5),
+        Some(range) => range,
     }
 }
 

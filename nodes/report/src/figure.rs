@@ -4,7 +4,7 @@
 //! camera frames with the detected (red) and true (green) centre lines.
 
 use crate::canvas::{BLACK, Canvas, Rgb};
-use crate::chart::{Area, Panel, Series, draw_panel, x_axis};
+use crate::chart::{Area, Panel, Series, draw_panel, min_max, x_axis};
 use crate::recording::{Frame, Recording};
 use auv_msgs::auv::{CenterLine, EpisodeEvent};
 use auv_sim::geometry::Obstacle;
@@ -261,10 +261,7 @@ pub fn summary(rec: &Recording) -> String {
         .iter()
         .map(|p| p.0)
         .chain(rec.rewards.iter().map(|p| p.0));
-    let (first, last) = times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
-        (lo.min(t), hi.max(t))
-    });
-    let duration = if first.is_finite() { last - first } else { 0.0 };
+    let duration = min_max(times).map_or(0.0, |(first, last)| last - first);
     let ret: f64 = rec.rewards.iter().map(|r| r.1).sum();
     let episode = rec
         .episode
@@ -295,10 +292,7 @@ pub fn draw(title: &str, world: Option<&World>, rec: &Recording) -> Canvas {
         .map(|p| p.0)
         .chain(rec.rewards.iter().map(|p| p.0))
         .chain(rec.lines.iter().map(|p| p.0));
-    let (lo, hi) = times.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), t| {
-        (lo.min(t), hi.max(t))
-    });
-    let x_range = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let x_range = min_max(times).unwrap_or((0.0, 1.0));
     let markers: Vec<(f64, Rgb)> = rec
         .events
         .iter()

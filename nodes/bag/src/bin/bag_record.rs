@@ -102,8 +102,7 @@ struct Recording {
     ids: Vec<TopicId>,
     has_header: Vec<bool>,
     subs: Vec<Rc<dyn RawSubscriber>>,
-    names: BTreeSet<String>,
-    /// Topic names in the order of `subs`.
+    /// Topic names recorded, in the order of `subs`.
     topics: Vec<String>,
     warned: BTreeSet<String>,
     errors: u64,
@@ -205,7 +204,6 @@ fn main() -> anyhow::Result<()> {
         ids: Vec::new(),
         has_header: Vec::new(),
         subs: Vec::new(),
-        names: BTreeSet::new(),
         topics: Vec::new(),
         warned: BTreeSet::new(),
         errors: 0,
@@ -333,7 +331,7 @@ fn add_topic(
     all: bool,
     depth: usize,
 ) -> anyhow::Result<()> {
-    if rec.names.contains(&topic.name) || !(all || wanted.contains(&topic.name)) {
+    if rec.topics.contains(&topic.name) || !(all || wanted.contains(&topic.name)) {
         return Ok(());
     }
     if !types::is_known(&topic.type_name) {
@@ -358,7 +356,6 @@ fn add_topic(
         schema_text: None,
     })?;
     log::info!("recording {} ({})", topic.name, topic.type_name);
-    rec.names.insert(topic.name.clone());
     rec.topics.push(topic.name.clone());
     rec.gaps.push(SequenceGaps::default());
     rec.ids.push(id);
