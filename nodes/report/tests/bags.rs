@@ -99,7 +99,7 @@ fn bad_requests_are_named() {
         "scenarios/maze_generated.yaml",
     ]);
     assert!(
-        e.contains("generates a new maze every episode: give --seed"),
+        e.contains("generates a new world every episode: give --seed"),
         "{e}"
     );
     let e = run(&["bags/nope", "-o", png]);

@@ -11,6 +11,8 @@ pub enum EventKind {
     Timeout,
     /// Every waypoint reached, or the end of the pipeline passed.
     Done,
+    /// The camera lost the pipe (the reward extraction decides it, not the simulator).
+    PipelineLost,
 }
 
 /// One event, stamped with the sim time it happened at.
@@ -29,6 +31,9 @@ pub enum Ending {
     Collision,
     Timeout,
     Done,
+    /// The camera lost the pipe (the reward's PIPELINE_LOST): decided outside the
+    /// simulator, by whoever extracts the centre line.
+    PipelineLost,
 }
 
 impl Ending {
@@ -37,6 +42,7 @@ impl Ending {
             Ending::Collision => EventKind::Collision,
             Ending::Timeout => EventKind::Timeout,
             Ending::Done => EventKind::Done,
+            Ending::PipelineLost => EventKind::PipelineLost,
         }
     }
 }

@@ -13,6 +13,7 @@ pub mod frames;
 pub mod geometry;
 pub mod maze;
 pub mod perturb;
+pub mod pipe_gen;
 pub mod ros;
 pub mod scenario;
 pub mod simulator;

@@ -145,6 +145,7 @@ pub fn event(e: &Event, frames: &Frames) -> EpisodeEvent {
             EventKind::Collision => EpisodeEvent::COLLISION,
             EventKind::Timeout => EpisodeEvent::TIMEOUT,
             EventKind::Done => EpisodeEvent::DONE,
+            EventKind::PipelineLost => EpisodeEvent::PIPELINE_LOST,
         },
         waypoint_index: e.waypoint_index,
         episode_id: e.episode_id,

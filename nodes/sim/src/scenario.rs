@@ -85,6 +85,11 @@ pub enum WorldSpec {
     },
     /// A seabed with a pipeline to follow; the episode is done past its end.
     Pipeline { seabed_depth_m: f64, pipe: PipeSpec },
+    /// A new seeded pipeline every episode, from (0, 0) heading east.
+    GeneratedPipeline {
+        seabed_depth_m: f64,
+        generator: crate::pipe_gen::PipeGenConfig,
+    },
 }
 
 /// Episode limits.
@@ -199,6 +204,19 @@ impl Scenario {
         {
             return bad("depth_hold: finite depth, gains >= 0".into());
         }
+        let check_seabed = |seabed_depth_m: f64| -> Result<(), SimError> {
+            if !(seabed_depth_m.is_finite() && seabed_depth_m > s.depth_m) {
+                return Err(SimError::Scenario(
+                    "world.seabed_depth_m must be below start.depth_m".into(),
+                ));
+            }
+            if s.position_m.is_none() || s.heading_rad.is_none() {
+                return Err(SimError::Scenario(
+                    "start: a pipeline field needs position_m and heading_rad".into(),
+                ));
+            }
+            Ok(())
+        };
         match &spec.world {
             WorldSpec::Maze {
                 obstacles,
@@ -246,12 +264,16 @@ impl Scenario {
                             .into(),
                     );
                 }
-                if !(seabed_depth_m.is_finite() && *seabed_depth_m > s.depth_m) {
-                    return bad("world.seabed_depth_m must be below start.depth_m".into());
-                }
-                if s.position_m.is_none() || s.heading_rad.is_none() {
-                    return bad("start: a pipeline field needs position_m and heading_rad".into());
-                }
+                check_seabed(*seabed_depth_m)?;
+            }
+            WorldSpec::GeneratedPipeline {
+                seabed_depth_m,
+                generator,
+            } => {
+                generator
+                    .validate()
+                    .map_err(|e| SimError::Scenario(format!("world.generator: {e}")))?;
+                check_seabed(*seabed_depth_m)?;
             }
         }
         Ok(Scenario {

@@ -33,6 +33,9 @@ pub struct PipeRelation {
     pub distance_m: f64,
     /// Distance beyond the last point along the last segment (0 before it), m.
     pub past_end_m: f64,
+    /// Direction of the closest segment, from its first point to its second (ENU yaw,
+    /// rad): the heading that follows the pipe.
+    pub direction_rad: f64,
 }
 
 impl PipelineField {
@@ -48,7 +51,7 @@ impl PipelineField {
     /// The point (x, y) relative to the centre line.
     pub fn relate(&self, p: [f64; 2]) -> PipeRelation {
         let p = Vector2::from(p);
-        let mut best = (f64::INFINITY, 0.0);
+        let mut best = (f64::INFINITY, 0.0, 0.0);
         let mut start_along = 0.0;
         let mut past_end_m = 0.0;
         let n = self.pipe.points_m.len();
@@ -60,7 +63,7 @@ impl PipelineField {
             let closest = a + ab * t.clamp(0.0, 1.0);
             let d = (p - closest).norm();
             if d < best.0 {
-                best = (d, start_along + len * t.clamp(0.0, 1.0));
+                best = (d, start_along + len * t.clamp(0.0, 1.0), ab.y.atan2(ab.x));
             }
             if k + 2 == n {
                 past_end_m = ((t - 1.0) * len).max(0.0);
@@ -71,6 +74,7 @@ impl PipelineField {
             along_m: best.1,
             distance_m: best.0,
             past_end_m,
+            direction_rad: best.2,
         }
     }
 }
@@ -166,6 +170,16 @@ impl World {
                 world: World::Pipeline(PipelineField {
                     seabed_depth_m: *seabed_depth_m,
                     pipe: pipe.clone(),
+                }),
+                start: None,
+            },
+            WorldSpec::GeneratedPipeline {
+                seabed_depth_m,
+                generator,
+            } => Layout {
+                world: World::Pipeline(PipelineField {
+                    seabed_depth_m: *seabed_depth_m,
+                    pipe: crate::pipe_gen::generate(generator, seed),
                 }),
                 start: None,
             },

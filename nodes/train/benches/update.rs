@@ -8,12 +8,13 @@
 //! `AUV_TORCH_VENV=... cargo bench -p auv_train --bench update [-- --seconds S --rounds R]`.
 
 use auv_train::TrainConfig;
+use auv_train::cnn_lstm::{CnnLstmSizes, LstmState, PipelineNet};
 use auv_train::env::vectorised;
 use auv_train::net::{MlpSizes, ObstacleNet};
 use auv_train::normalize::RunningStats;
-use auv_train::ppo::{LossConfig, LossInputs};
-use auv_train::rollout::{ObsStats, Rollout};
-use auv_train::update::{BurnPolicy, Minibatch, step};
+use auv_train::ppo::{LossConfig, LossInputs, ppo_loss};
+use auv_train::rollout::{Carry, ObsStats, Rollout};
+use auv_train::update::{BurnPolicy, Minibatch, apply, step};
 use burn::module::Module;
 use burn::optim::AdamConfig;
 use burn::prelude::*;
@@ -107,14 +108,91 @@ fn burn_updates(seconds: f64, rounds: usize) -> Vec<f64> {
     rates
 }
 
+/// Samples/s of CNN-LSTM minibatch updates (8 sequences x 8 steps of 84 x 84
+/// frames, backpropagation through the 8 steps), one value per round.
+fn burn_pipeline_updates(seconds: f64, rounds: usize) -> Vec<f64> {
+    let d = Device::flex().autodiff();
+    let sizes = CnnLstmSizes {
+        width: 84,
+        height: 84,
+        motion: 5,
+        lstm: 64,
+        hidden: 64,
+        actions: 2,
+    };
+    let mut net = PipelineNet::new(sizes, -0.5, 0, &d);
+    let mut optim = AdamConfig::new().with_epsilon(1e-5).init();
+    let mut rng = Pcg64Mcg::seed_from_u64(0);
+    let (seqs, steps) = (8, 8);
+    let n = seqs * steps;
+    let image: Vec<f32> = (0..n * 84 * 84)
+        .map(|i| ((i * 7919) % 251) as f32 / 250.0)
+        .collect();
+    let (m, a) = (gaussian(n * 5, &mut rng), gaussian(n * 2, &mut rng));
+    let (lp, adv, ret, v) = (
+        gaussian(n, &mut rng)
+            .iter()
+            .map(|x| x - 2.0)
+            .collect::<Vec<_>>(),
+        gaussian(n, &mut rng),
+        gaussian(n, &mut rng),
+        gaussian(n, &mut rng),
+    );
+    let c = LossConfig {
+        clip: 0.2,
+        value_coef: 0.5,
+        entropy_coef: 0.0,
+        cloning: false,
+    };
+    let starts = vec![false; n];
+    let t1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [n]), &d);
+    let t2 = |v: Vec<f32>, w: usize| Tensor::<2>::from_data(TensorData::new(v, [n, w]), &d);
+    let mut one = |net: PipelineNet| {
+        let (heads, _) = net.forward_sequences(
+            Tensor::from_data(TensorData::new(image.clone(), [n, 1, 84, 84]), &d),
+            t2(m.clone(), 5),
+            LstmState::zeros(seqs, 64, &d),
+            &starts,
+        );
+        let loss = ppo_loss(
+            heads.mean,
+            net.log_std.val(),
+            heads.value,
+            LossInputs {
+                actions: t2(a.clone(), 2),
+                old_log_prob: t1(lp.clone()),
+                advantages: t1(adv.clone()),
+                returns: t1(ret.clone()),
+                old_values: t1(v.clone()),
+            },
+            c,
+        );
+        apply(net, &mut optim, loss, 3e-4, 0.5).expect("finite").0
+    };
+    for _ in 0..3 {
+        net = one(net);
+    }
+    let mut rates = Vec::with_capacity(rounds);
+    for _ in 0..rounds {
+        let t = Instant::now();
+        let mut k = 0;
+        while t.elapsed().as_secs_f64() < seconds {
+            net = one(net);
+            k += 1;
+        }
+        rates.push((k * n) as f64 / t.elapsed().as_secs_f64());
+    }
+    rates
+}
+
 /// PyTorch's samples/s of the same update (one thread), or why it could not run.
-fn torch_updates(root: &Path, seconds: f64, rounds: usize) -> Result<f64, String> {
+fn torch_updates(root: &Path, case: &str, seconds: f64, rounds: usize) -> Result<f64, String> {
     let venv = std::env::var_os("AUV_TORCH_VENV")
         .map(PathBuf::from)
         .ok_or("AUV_TORCH_VENV is not set: run launch_scripts/bench_train.sh")?;
     let out = std::process::Command::new(venv.join("bin/python"))
         .arg(root.join("tests/python/bench_ppo_torch.py"))
-        .args(["--case", "obstacle_mlp", "--threads", "1", "--json"])
+        .args(["--case", case, "--threads", "1", "--json"])
         .args([
             "--seconds",
             &seconds.to_string(),
@@ -161,7 +239,12 @@ fn rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
             let r = Rollout::collect(
                 &mut envs,
                 config.ppo.steps_per_env,
+                config.ppo.steps_per_env,
                 &policy,
+                &mut Carry {
+                    state: (),
+                    starts: vec![false; envs.len()],
+                },
                 &mut stats,
                 None,
                 &mut rng,
@@ -179,10 +262,22 @@ fn main() {
     let ours = median(burn_updates(seconds, rounds));
     println!("PPO update, obstacle MLP, minibatch 64 (forward + loss + backward + clip + Adam):");
     println!("  burn (flex, this machine's threads)   {ours:>10.0} samples/s");
-    match torch_updates(&root, seconds, rounds) {
+    match torch_updates(&root, "obstacle_mlp", seconds, rounds) {
         Ok(torch) => println!(
             "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
             ours / torch
+        ),
+        Err(why) => println!("  PyTorch: not run: {why}"),
+    }
+    let cnn = median(burn_pipeline_updates(seconds, rounds));
+    println!(
+        "PPO update, pipeline CNN-LSTM, 8 sequences x 8 steps of 84x84 (BPTT through the 8 steps):"
+    );
+    println!("  burn (flex, this machine's threads)   {cnn:>10.0} samples/s");
+    match torch_updates(&root, "pipeline_cnn_lstm", seconds, rounds) {
+        Ok(torch) => println!(
+            "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
+            cnn / torch
         ),
         Err(why) => println!("  PyTorch: not run: {why}"),
     }

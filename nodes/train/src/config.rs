@@ -5,6 +5,7 @@
 
 use auv_policy::contract::ActionMeta;
 use auv_reward::reward::obstacle::ObstacleRewardParams;
+use auv_reward::reward::pipeline::PipelineRewardParams;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -31,6 +32,8 @@ pub enum ConfigError {
 #[serde(rename_all = "lowercase")]
 pub enum TaskKind {
     Obstacle,
+    /// Pipeline following from the camera with the CNN-LSTM (recurrent PPO).
+    Pipeline,
 }
 
 /// PPO's hyperparameters (paper eq. 2-4).
@@ -66,6 +69,9 @@ pub struct PpoConfig {
     /// Rewards divided by the running std of the discounted return (clipped to
     /// +/- 10), as the authors' VecNormalize.
     pub norm_reward: bool,
+    /// Recurrent policies: steps per sequence of truncated backpropagation through
+    /// time; divides `steps_per_env` and `minibatch`.
+    pub sequence: usize,
 }
 
 impl Default for PpoConfig {
@@ -88,6 +94,7 @@ impl Default for PpoConfig {
             obs_clip: 5.0,
             norm_adv: true,
             norm_reward: true,
+            sequence: 8,
         }
     }
 }
@@ -100,6 +107,8 @@ pub struct NetworkConfig {
     pub hidden: usize,
     /// The Gaussian's state-independent log standard deviation at the start.
     pub init_log_std: f64,
+    /// LSTM state size of the pipeline network (the authors' code: 64).
+    pub lstm: usize,
 }
 
 impl Default for NetworkConfig {
@@ -107,6 +116,7 @@ impl Default for NetworkConfig {
         NetworkConfig {
             hidden: 64,
             init_log_std: -0.5,
+            lstm: 64,
         }
     }
 }
@@ -188,8 +198,12 @@ pub struct TrainConfig {
     pub network: NetworkConfig,
     /// Actions and the thruster mapping the model carries.
     pub action: ActionMeta,
+    /// The obstacle task's reward weights (eq. 5-6).
     #[serde(default)]
     pub reward: ObstacleRewardParams,
+    /// The pipeline task's reward (eq. 7): the lost-pipe penalty and patience.
+    #[serde(default)]
+    pub pipeline_reward: PipelineRewardParams,
     #[serde(default)]
     pub strategies: Strategies,
     #[serde(default)]
@@ -254,6 +268,8 @@ impl TrainConfig {
             ("ppo.epochs", p.epochs),
             ("ppo.minibatch", p.minibatch),
             ("network.hidden", self.network.hidden),
+            ("network.lstm", self.network.lstm),
+            ("ppo.sequence", p.sequence),
             ("eval.episodes", self.eval.episodes),
         ];
         for (field, v) in positive {
@@ -324,6 +340,25 @@ impl TrainConfig {
                 self.eval.seed,
                 "must be at least 2^40 (training seeds stay below)",
             ));
+        }
+        if self.task == TaskKind::Pipeline {
+            if p.steps_per_env % p.sequence != 0 || p.minibatch % p.sequence != 0 {
+                return Err(invalid(
+                    "ppo.sequence",
+                    p.sequence,
+                    "must divide ppo.steps_per_env and ppo.minibatch (whole sequences)",
+                ));
+            }
+            if self.offline.is_some() || self.init.is_some() {
+                return Err(invalid(
+                    "offline/init",
+                    "set",
+                    "training from bags and from an earlier model are for the obstacle task; the pipeline task trains online from fresh weights",
+                ));
+            }
+            self.pipeline_reward
+                .validate()
+                .map_err(|e| invalid("pipeline_reward", e, "see the reward weights"))?;
         }
         if let Some(o) = &self.offline {
             if o.bags.is_empty() {

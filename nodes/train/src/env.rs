@@ -27,6 +27,12 @@ pub enum EnvError {
     Encode(#[from] EncodeError),
     #[error("scenario {0}: the obstacle task needs a maze or generated maze world")]
     NotAMaze(String),
+    #[error("scenario {0}: the pipeline task needs a pipeline world")]
+    NotAPipeline(String),
+    #[error(transparent)]
+    Camera(#[from] auv_sensors::camera::CameraError),
+    #[error("pipeline reward: {0}")]
+    Extractor(String),
 }
 
 /// Episode seeds of one environment: `first + k * stride` for its k-th episode, so
@@ -92,7 +98,8 @@ pub fn encoder_meta(
     let waypoints = match &scenario.spec.world {
         auv_sim::scenario::WorldSpec::Maze { waypoints_m, .. } => waypoints_m.len(),
         auv_sim::scenario::WorldSpec::GeneratedMaze { generator, .. } => generator.waypoint_count,
-        auv_sim::scenario::WorldSpec::Pipeline { .. } => {
+        auv_sim::scenario::WorldSpec::Pipeline { .. }
+        | auv_sim::scenario::WorldSpec::GeneratedPipeline { .. } => {
             return Err(EnvError::NotAMaze(scenario.spec.name.clone()));
         }
     };

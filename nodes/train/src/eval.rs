@@ -64,6 +64,7 @@ fn ending_name(e: Ending) -> &'static str {
         Ending::Done => "done",
         Ending::Collision => "collision",
         Ending::Timeout => "timeout",
+        Ending::PipelineLost => "pipeline_lost",
     }
 }
 

@@ -3,6 +3,7 @@
 //! on all cores; ONNX export per the policy node's contract; evaluation of the
 //! exported file the way the vehicle runs it.
 
+pub mod cnn_lstm;
 pub mod config;
 pub mod env;
 pub mod eval;
@@ -11,8 +12,10 @@ pub mod net;
 pub mod normalize;
 pub mod offline;
 pub mod onnx;
+pub mod pipeline_env;
 pub mod plot;
 pub mod ppo;
+pub mod recurrent;
 pub mod rollout;
 pub mod trainer;
 pub mod update;

@@ -740,6 +740,11 @@ impl OfflineData {
                 .map(|i| self.terminal[i] || self.truncated[i])
                 .collect(),
             next_values,
+            starts: (0..n)
+                .map(|i| i == 0 || self.terminal[i - 1] || self.truncated[i - 1])
+                .collect(),
+            states: Vec::new(),
+            sequence: n.max(1),
             episodes: Vec::new(),
             mean_reward: self.rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / n.max(1) as f64,
         }

@@ -9,10 +9,14 @@
 //! function is the same; a runtime pays its per-operator cost 3 times instead of 7
 //! (tract: about half the decision latency at these sizes).
 
+use crate::cnn_lstm::{CNN_FEATURES, PipelineNet};
 use crate::net::{MlpSizes, ObstacleNet};
-use auv_policy::contract::{ActionMeta, CONTRACT_VERSION, NormalizationMeta, ObstacleEncoderMeta};
+use auv_policy::contract::{
+    ActionMeta, CONTRACT_VERSION, NormalizationMeta, ObstacleEncoderMeta, PipelineEncoderMeta,
+};
 use burn::module::Param;
 use burn::nn::Linear;
+use burn::nn::conv::Conv2d;
 use burn::prelude::*;
 use prost::Message;
 use tract_onnx::pb;
@@ -114,6 +118,52 @@ impl Graph {
         let ends = self.int64s(&format!("{out}.ends"), vec![end as i64]);
         let axes = self.int64s(&format!("{out}.axes"), vec![1]);
         self.node("Slice", &[x, &starts, &ends, &axes], out, vec![])
+    }
+
+    /// y = x W + b of one burn Linear (its [input, output] weight is Gemm's B).
+    fn linear(&mut self, x: &str, name: &str, layer: &Linear) -> String {
+        let [i, o] = layer.weight.dims();
+        let w = self.constant(
+            &format!("{name}.weight"),
+            &[i, o],
+            values(layer.weight.val().reshape([i * o])),
+        );
+        let mut inputs = vec![x.to_owned(), w];
+        if let Some(bias) = &layer.bias {
+            inputs.push(self.constant(&format!("{name}.bias"), &[o], values(bias.val())));
+        }
+        let inputs: Vec<&str> = inputs.iter().map(String::as_str).collect();
+        self.node("Gemm", &inputs, &format!("{name}.out"), vec![])
+    }
+
+    /// A valid-padding convolution with burn's [out, in, k, k] weight (ONNX's).
+    fn conv(&mut self, x: &str, name: &str, conv: &Conv2d) -> String {
+        let dims = conv.weight.dims();
+        let w = self.constant(
+            &format!("{name}.weight"),
+            &dims,
+            values(conv.weight.val().reshape([dims.iter().product::<usize>()])),
+        );
+        let b = self.constant(
+            &format!("{name}.bias"),
+            &[dims[0]],
+            values(conv.bias.as_ref().expect("conv bias").val()),
+        );
+        let ints = |name: &str, v: [usize; 2]| pb::AttributeProto {
+            name: name.into(),
+            r#type: pb::attribute_proto::AttributeType::Ints as i32,
+            ints: v.iter().map(|&x| x as i64).collect(),
+            ..Default::default()
+        };
+        self.node(
+            "Conv",
+            &[x, &w, &b],
+            &format!("{name}.out"),
+            vec![
+                ints("kernel_shape", conv.kernel_size),
+                ints("strides", conv.stride),
+            ],
+        )
     }
 
     fn tanh(&mut self, x: &str) -> String {
@@ -240,14 +290,38 @@ pub fn obstacle_model(net: &ObstacleNet, info: &ObstacleModelInfo) -> pb::ModelP
     g.slice(&x, 0, a, "action_mean");
     g.slice(&x, a, a + 1, "value");
     g.log_std(&net.log_std);
-    let metadata = [
-        ("auv.contract", CONTRACT_VERSION.to_owned()),
-        ("auv.task", "obstacle".to_owned()),
-        ("auv.model_version", info.version.to_owned()),
-        ("auv.encoder", json(info.encoder)),
-        ("auv.normalization", json(info.normalization)),
-        ("auv.action", json(info.action)),
-    ];
+    finish(
+        g,
+        "obstacle_mlp",
+        &[
+            ("sensor", vec![1, sizes.sensor]),
+            ("motion", vec![1, sizes.motion]),
+        ],
+        &[
+            ("action_mean", vec![1, a]),
+            ("action_log_std", vec![1, a]),
+            ("value", vec![1, 1]),
+        ],
+        [
+            ("auv.task", "obstacle".to_owned()),
+            ("auv.model_version", info.version.to_owned()),
+            ("auv.encoder", json(info.encoder)),
+            ("auv.normalization", json(info.normalization)),
+            ("auv.action", json(info.action)),
+        ],
+    )
+}
+
+/// The model proto of a finished graph: its inputs and outputs (float32, these
+/// shapes), the contract version and `metadata`.
+fn finish(
+    g: Graph,
+    name: &str,
+    inputs: &[(&str, Vec<usize>)],
+    outputs: &[(&str, Vec<usize>)],
+    metadata: [(&str, String); 5],
+) -> pb::ModelProto {
+    let info = |v: &[(&str, Vec<usize>)]| v.iter().map(|(n, d)| tensor_info(n, d)).collect();
     pb::ModelProto {
         ir_version: IR_VERSION,
         opset_import: vec![pb::OperatorSetIdProto {
@@ -257,22 +331,15 @@ pub fn obstacle_model(net: &ObstacleNet, info: &ObstacleModelInfo) -> pb::ModelP
         producer_name: "auv_train".into(),
         producer_version: env!("CARGO_PKG_VERSION").into(),
         graph: Some(pb::GraphProto {
-            name: "obstacle_mlp".into(),
+            name: name.into(),
             node: g.nodes,
             initializer: g.initializers,
-            input: vec![
-                tensor_info("sensor", &[1, sizes.sensor]),
-                tensor_info("motion", &[1, sizes.motion]),
-            ],
-            output: vec![
-                tensor_info("action_mean", &[1, a]),
-                tensor_info("action_log_std", &[1, a]),
-                tensor_info("value", &[1, 1]),
-            ],
+            input: info(inputs),
+            output: info(outputs),
             ..Default::default()
         }),
-        metadata_props: metadata
-            .into_iter()
+        metadata_props: std::iter::once(("auv.contract", CONTRACT_VERSION.to_owned()))
+            .chain(metadata)
             .map(|(key, value)| pb::StringStringEntryProto {
                 key: key.into(),
                 value,
@@ -280,6 +347,114 @@ pub fn obstacle_model(net: &ObstacleNet, info: &ObstacleModelInfo) -> pb::ModelP
             .collect(),
         ..Default::default()
     }
+}
+
+/// What a pipeline model's metadata says besides its weights.
+pub struct PipelineModelInfo<'a> {
+    pub version: &'a str,
+    pub encoder: &'a PipelineEncoderMeta,
+    pub normalization: &'a NormalizationMeta,
+    pub action: &'a ActionMeta,
+}
+
+/// A [rows, cols] matrix transposed, row-major.
+fn transposed(m: &[f32], rows: usize, cols: usize) -> Vec<f32> {
+    let mut t = vec![0.0; m.len()];
+    for r in 0..rows {
+        for c in 0..cols {
+            t[c * rows + r] = m[r * cols + c];
+        }
+    }
+    t
+}
+
+/// The ONNX model of a pipeline network (paper Fig. 7): Conv/Relu x 3, Flatten,
+/// Gemm/Relu, one LSTM step from `h_in`/`c_in` (its gates already in ONNX's i, o,
+/// f, c order), the motion encoder, Concat and the shared layer, then the heads.
+pub fn pipeline_model(net: &PipelineNet, info: &PipelineModelInfo) -> pb::ModelProto {
+    let sizes = net.sizes();
+    let l = sizes.lstm;
+    let mut g = Graph::default();
+    let mut x = "sensor".to_owned();
+    for (k, conv) in [&net.conv1, &net.conv2, &net.conv3].into_iter().enumerate() {
+        x = g.conv(&x, &format!("conv{}", k + 1), conv);
+        x = g.node("Relu", &[&x], &format!("{x}.relu"), vec![]);
+    }
+    let flat = g.node("Flatten", &[&x], "cnn.flat", vec![int_attr("axis", 1)]);
+    let fc = g.linear(&flat, "cnn_fc", &net.cnn_fc);
+    let features = g.node("Relu", &[&fc], "features", vec![]);
+    let shape = g.int64s("lstm.in_shape", vec![1, 1, CNN_FEATURES as i64]);
+    let seq = g.node("Reshape", &[&features, &shape], "lstm.x", vec![]);
+    let w = transposed(
+        &values(net.lstm_input.weight.val().reshape([CNN_FEATURES * 4 * l])),
+        CNN_FEATURES,
+        4 * l,
+    );
+    let r = transposed(
+        &values(net.lstm_hidden.weight.val().reshape([l * 4 * l])),
+        l,
+        4 * l,
+    );
+    let bias = |layer: &Linear| values(layer.bias.as_ref().expect("LSTM biases").val());
+    let w = g.constant("lstm.W", &[1, 4 * l, CNN_FEATURES], w);
+    let r = g.constant("lstm.R", &[1, 4 * l, l], r);
+    let b = g.constant(
+        "lstm.B",
+        &[1, 8 * l],
+        [bias(&net.lstm_input), bias(&net.lstm_hidden)].concat(),
+    );
+    g.nodes.push(pb::NodeProto {
+        name: "lstm".into(),
+        op_type: "LSTM".into(),
+        input: [seq.as_str(), &w, &r, &b, "", "h_in", "c_in"]
+            .map(String::from)
+            .to_vec(),
+        output: ["", "h_out", "c_out"].map(String::from).to_vec(),
+        attribute: vec![int_attr("hidden_size", l as i64)],
+        ..Default::default()
+    });
+    let shape = g.int64s("lstm.out_shape", vec![1, l as i64]);
+    let memory = g.node("Reshape", &["h_out", &shape], "lstm.feature", vec![]);
+    let m = g.linear("motion", "motion_encoder", &net.motion_encoder);
+    let m = g.tanh(&m);
+    let cat = g.node(
+        "Concat",
+        &[&features, &memory, &m],
+        "shared.in",
+        vec![int_attr("axis", 1)],
+    );
+    let shared = g.linear(&cat, "shared", &net.shared);
+    let shared = g.node("Relu", &[&shared], "shared.relu", vec![]);
+    let mean = g.linear(&shared, "policy_mean", &net.policy_mean);
+    g.node("Identity", &[&mean], "action_mean", vec![]);
+    let value = g.linear(&shared, "value_out", &net.value_out);
+    g.node("Identity", &[&value], "value", vec![]);
+    g.log_std(&net.log_std);
+    let a = sizes.actions;
+    finish(
+        g,
+        "pipeline_cnn_lstm",
+        &[
+            ("sensor", vec![1, 1, sizes.height, sizes.width]),
+            ("motion", vec![1, sizes.motion]),
+            ("h_in", vec![1, 1, l]),
+            ("c_in", vec![1, 1, l]),
+        ],
+        &[
+            ("action_mean", vec![1, a]),
+            ("action_log_std", vec![1, a]),
+            ("value", vec![1, 1]),
+            ("h_out", vec![1, 1, l]),
+            ("c_out", vec![1, 1, l]),
+        ],
+        [
+            ("auv.task", "pipeline".to_owned()),
+            ("auv.model_version", info.version.to_owned()),
+            ("auv.encoder", json(info.encoder)),
+            ("auv.normalization", json(info.normalization)),
+            ("auv.action", json(info.action)),
+        ],
+    )
 }
 
 /// The model's file bytes.

@@ -36,6 +36,18 @@ pub fn gae(
     (adv, returns)
 }
 
+/// A minibatch's advantages to zero mean and unit (sample) standard deviation, as
+/// the authors' code does; a single advantage stays as it is.
+pub fn normalise_advantages(adv: &mut [f32]) {
+    if adv.len() < 2 {
+        return;
+    }
+    let mean = adv.iter().sum::<f32>() / adv.len() as f32;
+    let var = adv.iter().map(|a| (a - mean).powi(2)).sum::<f32>() / (adv.len() - 1) as f32;
+    let sd = var.sqrt() + 1e-8;
+    adv.iter_mut().for_each(|a| *a = (*a - mean) / sd);
+}
+
 /// The loss's coefficients.
 #[derive(Debug, Clone, Copy)]
 pub struct LossConfig {

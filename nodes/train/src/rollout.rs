@@ -2,8 +2,9 @@
 //! row-major the way GAE and the minibatches read it, with the bootstrap value of each
 //! step (see [`crate::ppo::gae`]).
 
-use crate::env::{EnvError, EpisodeStats, Obs, ObstacleEnv};
+use crate::env::{EnvError, EpisodeStats, Obs, ObstacleEnv, Transition};
 use crate::normalize::{RewardScale, RunningStats};
+use crate::pipeline_env::PipelineEnv;
 use auv_policy::contract::NormalizationMeta;
 use auv_policy::decision::gaussian_log_prob;
 use auv_policy::encoder::normalize_observation;
@@ -54,6 +55,13 @@ pub struct Rollout {
     pub rewards: Vec<f32>,
     pub ended: Vec<bool>,
     pub next_values: Vec<f32>,
+    /// An episode starts at this row (a recurrent policy's state is zeroed before it).
+    pub starts: Vec<bool>,
+    /// A recurrent policy's state before every `sequence`-th step, per environment:
+    /// entry `k * envs + i` is environment i's before step `k * sequence`.
+    pub states: Vec<Vec<f32>>,
+    /// Steps between two stored states (the whole rollout when there are none).
+    pub sequence: usize,
     /// Episodes that ended during the rollout.
     pub episodes: Vec<EpisodeStats>,
     /// Mean reward per step before scaling.
@@ -67,21 +75,119 @@ pub trait Policy {
     fn log_std(&self) -> Vec<f32>;
 }
 
+/// What samples a rollout: a policy with a state per environment that it carries
+/// from step to step (none for a feed-forward one).
+pub trait RolloutPolicy {
+    type State;
+    /// The state of `envs` environments at their episodes' start.
+    fn initial(&self, envs: usize) -> Self::State;
+    /// One step of every environment: (mean [n, A], value [n]); the state advances,
+    /// zeroed first where `starts` says an episode begins.
+    fn act(
+        &self,
+        sensor: &[f32],
+        motion: &[f32],
+        state: &mut Self::State,
+        starts: &[bool],
+    ) -> (Vec<f32>, Vec<f32>);
+    /// The values of observations of environments `envs` (in that order) after
+    /// their current state (zero where `starts`), without advancing it.
+    fn values(
+        &self,
+        sensor: &[f32],
+        motion: &[f32],
+        state: &Self::State,
+        envs: &[usize],
+        starts: &[bool],
+    ) -> Vec<f32>;
+    /// Each environment's state as floats (empty for a feed-forward policy).
+    fn snapshot(&self, state: &Self::State) -> Vec<Vec<f32>>;
+    fn log_std(&self) -> Vec<f32>;
+}
+
+impl<P: Policy> RolloutPolicy for P {
+    type State = ();
+
+    fn initial(&self, _envs: usize) {}
+
+    fn act(&self, sensor: &[f32], motion: &[f32], _: &mut (), _: &[bool]) -> (Vec<f32>, Vec<f32>) {
+        self.evaluate(sensor, motion)
+    }
+
+    fn values(&self, sensor: &[f32], motion: &[f32], _: &(), _: &[usize], _: &[bool]) -> Vec<f32> {
+        self.evaluate(sensor, motion).1
+    }
+
+    fn snapshot(&self, _: &()) -> Vec<Vec<f32>> {
+        Vec::new()
+    }
+
+    fn log_std(&self) -> Vec<f32> {
+        Policy::log_std(self)
+    }
+}
+
+/// An environment a rollout steps: the obstacle or the pipeline task.
+pub trait Environment: Send {
+    /// The current observation, encoded.
+    fn observe(&mut self, obs: &mut Obs) -> Result<(), EnvError>;
+    /// Steps one control period with the model's action; resets when the episode ends.
+    fn step_action(&mut self, action: &[f32]) -> Result<Transition, EnvError>;
+    /// The observation the last finished episode ended in.
+    fn final_obs(&self) -> &Obs;
+}
+
+impl Environment for ObstacleEnv {
+    fn observe(&mut self, obs: &mut Obs) -> Result<(), EnvError> {
+        ObstacleEnv::observe(self, obs)
+    }
+    fn step_action(&mut self, action: &[f32]) -> Result<Transition, EnvError> {
+        ObstacleEnv::step_action(self, action)
+    }
+    fn final_obs(&self) -> &Obs {
+        ObstacleEnv::final_obs(self)
+    }
+}
+
+impl Environment for PipelineEnv {
+    fn observe(&mut self, obs: &mut Obs) -> Result<(), EnvError> {
+        PipelineEnv::observe(self, obs)
+    }
+    fn step_action(&mut self, action: &[f32]) -> Result<Transition, EnvError> {
+        PipelineEnv::step_action(self, action)
+    }
+    fn final_obs(&self) -> &Obs {
+        PipelineEnv::final_obs(self)
+    }
+}
+
+/// Where a rollout's environments stand between rollouts: a recurrent policy's
+/// state and which environments start a new episode at their next step.
+pub struct Carry<S> {
+    pub state: S,
+    pub starts: Vec<bool>,
+}
+
 impl Rollout {
     /// Steps every environment `steps` times with actions sampled from `policy`,
     /// folding each step's raw observations into `stats` before normalising them, and
-    /// scaling the stored rewards with `scale` (episode returns stay unscaled).
-    pub fn collect(
-        envs: &mut [ObstacleEnv],
+    /// scaling the stored rewards with `scale` (episode returns stay unscaled). A
+    /// recurrent policy's state is kept in `carry` and stored before every
+    /// `sequence`-th step.
+    #[allow(clippy::too_many_arguments)]
+    pub fn collect<E: Environment, P: RolloutPolicy>(
+        envs: &mut [E],
         steps: usize,
-        policy: &impl Policy,
+        sequence: usize,
+        policy: &P,
+        carry: &mut Carry<P::State>,
         stats: &mut ObsStats,
         mut scale: Option<&mut RewardScale>,
         rng: &mut Pcg64Mcg,
     ) -> Result<Rollout, EnvError> {
         let n = envs.len();
         let mut raw = vec![Obs::default(); n];
-        for (e, o) in envs.iter().zip(&mut raw) {
+        for (e, o) in envs.iter_mut().zip(&mut raw) {
             e.observe(o)?;
         }
         let (b, m) = (raw[0].sensor.len(), raw[0].motion.len());
@@ -102,14 +208,19 @@ impl Rollout {
             rewards: vec![0.0; total],
             ended: vec![false; total],
             next_values: vec![0.0; total],
+            starts: vec![false; total],
+            states: Vec::new(),
+            sequence,
             episodes: Vec::new(),
             mean_reward: 0.0,
         };
-        // Truncated steps: (row, normalised final observation), valued at the end.
-        let mut truncated: Vec<(usize, Vec<f32>, Vec<f32>)> = Vec::new();
         let mut terminal = vec![false; total];
         for t in 0..steps {
             let rows = t * n..(t + 1) * n;
+            if t % sequence == 0 {
+                r.states.extend(policy.snapshot(&carry.state));
+            }
+            r.starts[rows.clone()].copy_from_slice(&carry.starts);
             let flat_s: Vec<f32> = raw.iter().flat_map(|o| o.sensor.iter().copied()).collect();
             let flat_m: Vec<f32> = raw.iter().flat_map(|o| o.motion.iter().copied()).collect();
             stats.sensor.update(&flat_s);
@@ -123,9 +234,11 @@ impl Rollout {
                 );
                 normalise_into(&meta, o, s, mo);
             }
-            let (mean, value) = policy.evaluate(
+            let (mean, value) = policy.act(
                 &r.sensor[rows.start * b..rows.end * b],
                 &r.motion[rows.start * m..rows.end * m],
+                &mut carry.state,
+                &carry.starts,
             );
             for i in 0..n {
                 let row = t * n + i;
@@ -150,19 +263,32 @@ impl Rollout {
                     Ok::<_, EnvError>((tr, fin))
                 })
                 .collect();
+            // Truncated episodes bootstrap from their final observation, valued
+            // after the state this step left (before the next step zeroes it).
+            let (mut fin_envs, mut fin_s, mut fin_m) = (Vec::new(), Vec::new(), Vec::new());
             for (i, res) in results.into_iter().enumerate() {
                 let (tr, fin) = res?;
                 let row = t * n + i;
                 r.rewards[row] = tr.reward;
                 r.ended[row] = tr.terminated || tr.truncated;
+                carry.starts[i] = r.ended[row];
                 terminal[row] = tr.terminated;
                 if let Some(fin) = fin {
                     let mut s = vec![0.0; b];
                     let mut mo = vec![0.0; m];
                     normalise_into(&meta, &fin, &mut s, &mut mo);
-                    truncated.push((row, s, mo));
+                    fin_envs.push(i);
+                    fin_s.extend(s);
+                    fin_m.extend(mo);
                 }
                 r.episodes.extend(tr.episode);
+            }
+            if !fin_envs.is_empty() {
+                let no_starts = vec![false; fin_envs.len()];
+                let v = policy.values(&fin_s, &fin_m, &carry.state, &fin_envs, &no_starts);
+                for (&i, v) in fin_envs.iter().zip(v) {
+                    r.next_values[t * n + i] = v;
+                }
             }
             r.mean_reward += r.rewards[rows.clone()]
                 .iter()
@@ -173,8 +299,9 @@ impl Rollout {
                 scale.apply(&mut r.rewards[rows.clone()], &r.ended[rows.clone()]);
             }
         }
-        // Bootstraps: the next row's value, the final observation's on truncation,
-        // 0 on termination; after the last step, the value of the current observation.
+        // Bootstraps: the next row's value, the final observation's on truncation
+        // (set above), 0 on termination; after the last step, the value of the
+        // current observation.
         let mut last_s = vec![0.0; n * b];
         let mut last_m = vec![0.0; n * m];
         let meta = stats.meta();
@@ -186,8 +313,13 @@ impl Rollout {
                 &mut last_m[i * m..(i + 1) * m],
             );
         }
-        let (_, last_v) = policy.evaluate(&last_s, &last_m);
+        let all: Vec<usize> = (0..n).collect();
+        let last_v = policy.values(&last_s, &last_m, &carry.state, &all, &carry.starts);
         for row in 0..total {
+            let truncated = r.ended[row] && !terminal[row];
+            if truncated {
+                continue;
+            }
             r.next_values[row] = if terminal[row] {
                 0.0
             } else if row + n < total {
@@ -195,14 +327,6 @@ impl Rollout {
             } else {
                 last_v[row % n]
             };
-        }
-        if !truncated.is_empty() {
-            let s: Vec<f32> = truncated.iter().flat_map(|t| t.1.iter().copied()).collect();
-            let mo: Vec<f32> = truncated.iter().flat_map(|t| t.2.iter().copied()).collect();
-            let (_, v) = policy.evaluate(&s, &mo);
-            for ((row, _, _), v) in truncated.iter().zip(v) {
-                r.next_values[*row] = v;
-            }
         }
         Ok(r)
     }

@@ -2,17 +2,22 @@
 //! GAE, epochs x shuffled minibatches, metrics; with checkpoints that resume and the
 //! ONNX export of the result.
 
+use crate::cnn_lstm::{CnnLstmSizes, LstmState, PipelineNet};
+use crate::config::TaskKind;
 use crate::config::{EVAL_SEED_FLOOR, TrainConfig};
+use crate::env::Seeds;
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, encoder_meta, vectorised};
 use crate::import::{self, ImportError};
 use crate::net::{MlpSizes, ObstacleNet};
 use crate::normalize::{RewardScale, RunningStats};
 use crate::offline::{OfflineData, OfflineError, OfflineReport};
-use crate::onnx::{ObstacleModelInfo, obstacle_model, to_bytes};
-use crate::ppo::{LossConfig, LossInputs, gae};
-use crate::rollout::{Batch, ObsStats, Rollout, column, rows};
+use crate::onnx::{ObstacleModelInfo, PipelineModelInfo, obstacle_model, pipeline_model, to_bytes};
+use crate::pipeline_env::{PipelineEnv, pipeline_encoder_meta};
+use crate::ppo::{LossConfig, LossInputs, gae, normalise_advantages};
+use crate::recurrent::{self, RecurrentPolicy};
+use crate::rollout::{Batch, Carry, ObsStats, Rollout, column, rows};
 use crate::update::{self, BurnPolicy};
-use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta};
+use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta, PipelineEncoderMeta, Stats};
 use auv_sim::{Ending, Scenario};
 use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer};
@@ -164,11 +169,12 @@ struct Progress {
 
 /// An episode ending as checkpoints store it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 enum EndingCode {
     Done,
     Collision,
     Timeout,
+    PipelineLost,
 }
 
 impl From<Ending> for EndingCode {
@@ -177,6 +183,7 @@ impl From<Ending> for EndingCode {
             Ending::Done => EndingCode::Done,
             Ending::Collision => EndingCode::Collision,
             Ending::Timeout => EndingCode::Timeout,
+            Ending::PipelineLost => EndingCode::PipelineLost,
         }
     }
 }
@@ -185,14 +192,28 @@ impl From<Ending> for EndingCode {
 pub struct Trainer {
     pub config: TrainConfig,
     scenario: Scenario,
-    encoder: ObstacleEncoderMeta,
     device: Device,
-    net: ObstacleNet,
+    learner: Learner,
     optim: ModuleOptimizer,
-    envs: Vec<ObstacleEnv>,
-    offline: Option<Offline>,
     progress: Progress,
     out: PathBuf,
+}
+
+/// The network and environments of a task.
+enum Learner {
+    Obstacle {
+        encoder: ObstacleEncoderMeta,
+        net: ObstacleNet,
+        envs: Vec<ObstacleEnv>,
+        offline: Option<Offline>,
+    },
+    Pipeline {
+        encoder: PipelineEncoderMeta,
+        net: PipelineNet,
+        envs: Vec<PipelineEnv>,
+        /// The environments' LSTM states and episode starts between rollouts.
+        carry: Carry<LstmState>,
+    },
 }
 
 /// The bags' transitions and their rewards as the trainer scales them.
@@ -216,6 +237,160 @@ pub mod files {
     pub const CHECKPOINT: &str = "checkpoint";
 }
 
+/// The obstacle task's network (fresh or from `init`), environments and bags.
+fn obstacle_learner(
+    config: &TrainConfig,
+    scenario: &Scenario,
+    base: u64,
+    device: &Device,
+) -> Result<(Learner, ObsStats), TrainError> {
+    let encoder = encoder_meta(scenario, &config.strategies)?;
+    let sizes = MlpSizes {
+        sensor: encoder.beams,
+        motion: 5 + encoder.waypoints,
+        hidden: config.network.hidden,
+        actions: config.action.names.len(),
+    };
+    let (net, stats, model) = match &config.init {
+        None => (
+            ObstacleNet::new(sizes, config.network.init_log_std, config.seed, device),
+            ObsStats {
+                sensor: RunningStats::new(sizes.sensor),
+                // u, v, r are normalised; cos, sin of the heading and the one-hot
+                // code pass through.
+                motion: RunningStats::fixed_from(sizes.motion, 3),
+                clip: config.ppo.obs_clip as f32,
+            },
+            None,
+        ),
+        Some(path) => {
+            let (net, meta) = import::obstacle_net(path, device)?;
+            let mismatch = |what: &str, model: String, config: String| TrainError::Init {
+                path: path.clone(),
+                reason: format!("its {what} {model} differs from the config's {config}"),
+            };
+            if meta.encoder != EncoderMeta::Obstacle(encoder.clone()) {
+                return Err(mismatch(
+                    "encoder",
+                    format!("{:?}", meta.encoder),
+                    format!("{encoder:?} (scenario and strategies)"),
+                ));
+            }
+            if meta.action != config.action {
+                return Err(mismatch(
+                    "action mapping",
+                    format!("{:?}", meta.action),
+                    format!("{:?}", config.action),
+                ));
+            }
+            let n = &meta.normalization;
+            let stats = ObsStats {
+                sensor: RunningStats::frozen(&n.sensor),
+                motion: RunningStats::frozen(&n.motion),
+                clip: n.clip,
+            };
+            (net, stats, Some(meta))
+        }
+    };
+    let offline = match (&config.offline, &model) {
+        (None, _) => None,
+        (Some(o), None) => {
+            return Err(TrainError::Init {
+                path: o.bags.first().cloned().unwrap_or_default(),
+                reason: "offline training needs init: the model that recorded the bags".into(),
+            });
+        }
+        (Some(o), Some(meta)) => {
+            let data = OfflineData::read_for(&o.bags, meta, false)?;
+            if !o.behaviour_cloning && data.deterministic() {
+                return Err(TrainError::Init {
+                    path: o.bags[0].clone(),
+                    reason: "every log-probability is 0: the bags were recorded in \
+                                 policy_node's deterministic mode or have no policy/step \
+                                 (decisions rebuilt from sensors and commands), and PPO \
+                                 needs the stochastic mode's; use offline.behaviour_cloning"
+                        .into(),
+                });
+            }
+            let mut rewards = data.rewards.clone();
+            if config.ppo.norm_reward {
+                let ended = data.ended();
+                let mut scale = RewardScale::new(1, config.ppo.gamma, 10.0);
+                for (r, e) in rewards.chunks_mut(1).zip(ended.chunks(1)) {
+                    scale.apply(r, e);
+                }
+            }
+            Some(Offline { data, rewards })
+        }
+    };
+    let envs = vectorised(scenario, config, base)?;
+    Ok((
+        Learner::Obstacle {
+            encoder,
+            net,
+            envs,
+            offline,
+        },
+        stats,
+    ))
+}
+
+/// The pipeline task's fresh network and environments: frames pass through as the
+/// encoder scales them ([0, 1]); u, v, r are normalised, the heading's cos and sin
+/// pass through.
+fn pipeline_learner(
+    config: &TrainConfig,
+    scenario: &Scenario,
+    base: u64,
+    device: &Device,
+) -> Result<(Learner, ObsStats), TrainError> {
+    let encoder = pipeline_encoder_meta(&Default::default());
+    let sizes = CnnLstmSizes {
+        width: encoder.width,
+        height: encoder.height,
+        motion: 5,
+        lstm: config.network.lstm,
+        hidden: config.network.hidden,
+        actions: config.action.names.len(),
+    };
+    let net = PipelineNet::new(sizes, config.network.init_log_std, config.seed, device);
+    let n = config.ppo.envs as u64;
+    let envs = (0..n)
+        .map(|i| {
+            PipelineEnv::new(
+                scenario,
+                config.pipeline_reward.clone(),
+                config.action.clone(),
+                Seeds {
+                    first: base + i,
+                    stride: n,
+                },
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let carry = Carry {
+        state: LstmState::zeros(envs.len(), sizes.lstm, &Device::flex()),
+        starts: vec![true; envs.len()],
+    };
+    let stats = ObsStats {
+        sensor: RunningStats::frozen(&Stats {
+            mean: vec![0.0],
+            std: vec![1.0],
+        }),
+        motion: RunningStats::fixed_from(5, 3),
+        clip: config.ppo.obs_clip as f32,
+    };
+    Ok((
+        Learner::Pipeline {
+            encoder,
+            net,
+            envs,
+            carry,
+        },
+        stats,
+    ))
+}
+
 impl Trainer {
     /// A new run writing into `out` (created; its metrics.csv is started afresh).
     pub fn new(config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
@@ -231,110 +406,30 @@ impl Trainer {
     /// The trainer of `config` at its start, writing into `out` (no files touched).
     fn build(config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
         let scenario = Scenario::load(&config.scenario)?;
-        let encoder = encoder_meta(&scenario, &config.strategies)?;
         let device = Device::flex().autodiff();
-        let sizes = MlpSizes {
-            sensor: encoder.beams,
-            motion: 5 + encoder.waypoints,
-            hidden: config.network.hidden,
-            actions: config.action.names.len(),
-        };
-        let (net, stats, model) = match &config.init {
-            None => (
-                ObstacleNet::new(sizes, config.network.init_log_std, config.seed, &device),
-                ObsStats {
-                    sensor: RunningStats::new(sizes.sensor),
-                    // u, v, r are normalised; cos, sin of the heading and the one-hot
-                    // code pass through.
-                    motion: RunningStats::fixed_from(sizes.motion, 3),
-                    clip: config.ppo.obs_clip as f32,
-                },
-                None,
-            ),
-            Some(path) => {
-                let (net, meta) = import::obstacle_net(path, &device)?;
-                let mismatch = |what: &str, model: String, config: String| TrainError::Init {
-                    path: path.clone(),
-                    reason: format!("its {what} {model} differs from the config's {config}"),
-                };
-                if meta.encoder != EncoderMeta::Obstacle(encoder.clone()) {
-                    return Err(mismatch(
-                        "encoder",
-                        format!("{:?}", meta.encoder),
-                        format!("{encoder:?} (scenario and strategies)"),
-                    ));
-                }
-                if meta.action != config.action {
-                    return Err(mismatch(
-                        "action mapping",
-                        format!("{:?}", meta.action),
-                        format!("{:?}", config.action),
-                    ));
-                }
-                let n = &meta.normalization;
-                let stats = ObsStats {
-                    sensor: RunningStats::frozen(&n.sensor),
-                    motion: RunningStats::frozen(&n.motion),
-                    clip: n.clip,
-                };
-                (net, stats, Some(meta))
-            }
-        };
-        let offline = match (&config.offline, &model) {
-            (None, _) => None,
-            (Some(o), None) => {
-                return Err(TrainError::Init {
-                    path: o.bags.first().cloned().unwrap_or_default(),
-                    reason: "offline training needs init: the model that recorded the bags".into(),
-                });
-            }
-            (Some(o), Some(meta)) => {
-                let data = OfflineData::read_for(&o.bags, meta, false)?;
-                if !o.behaviour_cloning && data.deterministic() {
-                    return Err(TrainError::Init {
-                        path: o.bags[0].clone(),
-                        reason: "every log-probability is 0: the bags were recorded in \
-                                 policy_node's deterministic mode or have no policy/step \
-                                 (decisions rebuilt from sensors and commands), and PPO \
-                                 needs the stochastic mode's; use offline.behaviour_cloning"
-                            .into(),
-                    });
-                }
-                let mut rewards = data.rewards.clone();
-                if config.ppo.norm_reward {
-                    let ended = data.ended();
-                    let mut scale = RewardScale::new(1, config.ppo.gamma, 10.0);
-                    for (r, e) in rewards.chunks_mut(1).zip(ended.chunks(1)) {
-                        scale.apply(r, e);
-                    }
-                }
-                Some(Offline { data, rewards })
-            }
-        };
-        let optim = adam(&config);
-        let n = config.ppo.envs;
         // Training seeds: env i's episode k is seed * 2^20 + k * envs + i, below 2^40.
         let base = (config.seed % (1 << 19)) << 20;
-        let envs = vectorised(&scenario, &config, base)?;
         debug_assert!(base + (1 << 20) <= EVAL_SEED_FLOOR);
+        let (learner, stats) = match config.task {
+            TaskKind::Obstacle => obstacle_learner(&config, &scenario, base, &device)?,
+            TaskKind::Pipeline => pipeline_learner(&config, &scenario, base, &device)?,
+        };
+        let optim = adam(&config);
         let progress = Progress {
             iteration: 0,
             env_steps: 0,
             episodes: 0,
             wall_s: 0.0,
             stats,
-            reward_scale: RewardScale::new(n, config.ppo.gamma, 10.0),
+            reward_scale: RewardScale::new(config.ppo.envs, config.ppo.gamma, 10.0),
             recent: Vec::new(),
         };
         Ok(Trainer {
             config,
             scenario,
-            encoder,
             device,
-            net,
+            learner,
             optim,
-            envs,
-            offline,
             progress,
             out: out.to_owned(),
         })
@@ -342,8 +437,15 @@ impl Trainer {
 
     /// What the bags of an offline run hold, checked against the starting network.
     pub fn offline_report(&self) -> Option<OfflineReport> {
-        let o = self.offline.as_ref()?;
-        let inner = self.net.valid();
+        let Learner::Obstacle {
+            net,
+            offline: Some(o),
+            ..
+        } = &self.learner
+        else {
+            return None;
+        };
+        let inner = net.valid();
         let device = Device::flex();
         Some(OfflineReport::of(
             &o.data,
@@ -371,18 +473,27 @@ impl Trainer {
         let state_path = dir.join("progress.json");
         let text = std::fs::read_to_string(&state_path).map_err(io(&state_path))?;
         t.progress = serde_json::from_str(&text).map_err(|e| ck(e.to_string()))?;
-        t.net = t
-            .net
-            .clone()
-            .try_load_file(dir.join("net.bpk"))
-            .map_err(|e| ck(format!("net.bpk: {e:?}")))?;
+        let net_path = dir.join("net.bpk");
+        let bad_net = |e| ck(format!("net.bpk: {e:?}"));
+        // Environments continue on fresh episodes past those already used.
+        let first = t.progress.episodes + 1;
+        match &mut t.learner {
+            Learner::Obstacle { net, envs, .. } => {
+                *net = net.clone().try_load_file(&net_path).map_err(bad_net)?;
+                for env in envs {
+                    env.start_at_episode(first)?;
+                }
+            }
+            Learner::Pipeline { net, envs, .. } => {
+                *net = net.clone().try_load_file(&net_path).map_err(bad_net)?;
+                for env in envs {
+                    env.start_at_episode(first)?;
+                }
+            }
+        }
         t.optim = adam(&t.config)
             .load(dir.join("optim.bpk"))
             .map_err(|e| ck(format!("optim.bpk: {e:?}")))?;
-        // Environments continue on fresh episodes past those already used.
-        for env in &mut t.envs {
-            env.start_at_episode(t.progress.episodes + 1)?;
-        }
         Ok(t)
     }
 
@@ -403,104 +514,108 @@ impl Trainer {
         let mut rng =
             Pcg64Mcg::seed_from_u64(c.seed ^ (iteration.wrapping_mul(0x9E37_79B9_7F4A_7C15)));
         let frac = iteration as f64 / c.iterations() as f64;
-        let inner = self.net.valid();
-        let inner_device = Device::flex();
-        let policy = BurnPolicy {
-            net: &inner,
-            device: &inner_device,
-        };
-        let mut parts: Vec<Rollout> = Vec::new();
-        if c.online() {
-            parts.push(Rollout::collect(
-                &mut self.envs,
-                p.steps_per_env,
-                &policy,
-                &mut self.progress.stats,
-                p.norm_reward.then_some(&mut self.progress.reward_scale),
-                &mut rng,
-            )?);
-        }
-        let online_steps = parts.first().map_or(0, |r| r.log_probs.len());
-        if let Some(o) = &self.offline {
-            parts.push(o.data.rollout(&policy, &o.rewards));
-        }
-        let mut all = Batch::default();
-        for r in &parts {
-            let (adv, ret) = gae(
-                &r.rewards,
-                &r.values,
-                &r.next_values,
-                &r.ended,
-                r.envs,
-                p.gamma as f32,
-                p.gae_lambda as f32,
-            );
-            all.push(r, &adv, &ret);
-        }
         let lr = if p.lr_decay {
             p.learning_rate * (1.0 - frac)
         } else {
             p.learning_rate
         };
-        let d = &self.device;
-        let all_s = rows(&all.sensor, all.sensor_len, d);
-        let all_m = rows(&all.motion, all.motion_len, d);
-        let all_a = rows(&all.actions, all.actions_len, d);
-        let all_lp = column(&all.log_probs, d);
-        let all_v = column(&all.values, d);
-        let all_ret = column(&all.returns, d);
-        let adv = &all.advantages;
-        let batch = all.log_probs.len();
-        let mut order: Vec<usize> = (0..batch).collect();
         let loss_config = LossConfig {
             clip: p.clip as f32,
             value_coef: p.value_coef as f32,
             entropy_coef: p.entropy_coef as f32,
             cloning: c.offline.as_ref().is_some_and(|o| o.behaviour_cloning),
         };
-        let mut sums = [0.0f64; 5];
-        let mut count = 0.0;
-        for _ in 0..p.epochs {
-            order.shuffle(&mut rng);
-            for mb in order.chunks(p.minibatch) {
-                let idx = Tensor::<1, Int>::from_data(
-                    TensorData::new(mb.iter().map(|&i| i as i64).collect(), [mb.len()]),
-                    d,
-                );
-                let mut mb_adv: Vec<f32> = mb.iter().map(|&i| adv[i]).collect();
-                if p.norm_adv && mb_adv.len() > 1 {
-                    let mean = mb_adv.iter().sum::<f32>() / mb_adv.len() as f32;
-                    let var = mb_adv.iter().map(|a| (a - mean).powi(2)).sum::<f32>()
-                        / (mb_adv.len() - 1) as f32;
-                    let sd = var.sqrt() + 1e-8;
-                    mb_adv.iter_mut().for_each(|a| *a = (*a - mean) / sd);
-                }
-                let (net, parts) = update::step(
-                    self.net.clone(),
-                    &mut self.optim,
-                    update::Minibatch {
-                        sensor: all_s.clone().select(0, idx.clone()),
-                        motion: all_m.clone().select(0, idx.clone()),
-                        loss: LossInputs {
-                            actions: all_a.clone().select(0, idx.clone()),
-                            old_log_prob: all_lp.clone().select(0, idx.clone()),
-                            advantages: column(&mb_adv, d),
-                            returns: all_ret.clone().select(0, idx.clone()),
-                            old_values: all_v.clone().select(0, idx),
+        let inner_device = Device::flex();
+        let scale = p.norm_reward.then_some(&mut self.progress.reward_scale);
+        let stats = &mut self.progress.stats;
+        let d = &self.device;
+        let (parts, sums) = match &mut self.learner {
+            Learner::Obstacle {
+                net, envs, offline, ..
+            } => {
+                let inner = net.valid();
+                let policy = BurnPolicy {
+                    net: &inner,
+                    device: &inner_device,
+                };
+                let mut parts: Vec<Rollout> = Vec::new();
+                if c.online() {
+                    parts.push(Rollout::collect(
+                        envs,
+                        p.steps_per_env,
+                        p.steps_per_env,
+                        &policy,
+                        &mut Carry {
+                            state: (),
+                            starts: vec![false; p.envs],
                         },
-                    },
+                        stats,
+                        scale,
+                        &mut rng,
+                    )?);
+                }
+                if let Some(o) = offline {
+                    parts.push(o.data.rollout(&policy, &o.rewards));
+                }
+                let (next, sums) = update_rows(
+                    net.clone(),
+                    &mut self.optim,
+                    &parts,
+                    &c,
                     loss_config,
                     lr,
-                    p.max_grad_norm,
+                    &mut rng,
+                    d,
                 )
                 .map_err(|total| TrainError::Diverged(total, iteration))?;
-                self.net = net;
-                for (s, t) in sums.iter_mut().zip(parts) {
-                    *s += f64::from(t);
-                }
-                count += 1.0;
+                *net = next;
+                (parts, sums)
             }
-        }
+            Learner::Pipeline {
+                net, envs, carry, ..
+            } => {
+                let inner = net.valid();
+                let policy = RecurrentPolicy {
+                    net: &inner,
+                    device: &inner_device,
+                };
+                let r = Rollout::collect(
+                    envs,
+                    p.steps_per_env,
+                    p.sequence,
+                    &policy,
+                    carry,
+                    stats,
+                    scale,
+                    &mut rng,
+                )?;
+                let (adv, ret) = advantages(&r, &c);
+                let (next, sums) = recurrent::update(
+                    net.clone(),
+                    &mut self.optim,
+                    &r,
+                    &adv,
+                    &ret,
+                    &recurrent::UpdateConfig {
+                        epochs: p.epochs,
+                        sequences_per_minibatch: p.minibatch / p.sequence,
+                        loss: loss_config,
+                        lr,
+                        max_grad_norm: p.max_grad_norm,
+                        norm_adv: p.norm_adv,
+                    },
+                    &mut rng,
+                    d,
+                )
+                .map_err(|total| TrainError::Diverged(total, iteration))?;
+                *net = next;
+                (vec![r], sums)
+            }
+        };
+        let online_steps = match c.online() {
+            true => parts[0].log_probs.len(),
+            false => 0,
+        };
         let pr = &mut self.progress;
         pr.iteration += 1;
         pr.env_steps += online_steps as u64;
@@ -533,11 +648,11 @@ impl Trainer {
             mean_length: recent.iter().map(|r| f64::from(r.2)).sum::<f64>() / k,
             mean_waypoints: recent.iter().map(|r| f64::from(r.3)).sum::<f64>() / k,
             mean_reward: parts[0].mean_reward,
-            policy_loss: sums[0] / count,
-            value_loss: sums[1] / count,
-            entropy: sums[2] / count,
-            approx_kl: sums[3] / count,
-            clip_fraction: sums[4] / count,
+            policy_loss: sums[0],
+            value_loss: sums[1],
+            entropy: sums[2],
+            approx_kl: sums[3],
+            clip_fraction: sums[4],
             learning_rate: lr,
         };
         let path = self.out.join(files::METRICS);
@@ -558,10 +673,12 @@ impl Trainer {
             path: dir.clone(),
             reason,
         };
-        self.net
-            .clone()
-            .save_file(dir.join("net.bpk"))
-            .map_err(|e| ck(format!("{e:?}")))?;
+        let net_path = dir.join("net.bpk");
+        match &self.learner {
+            Learner::Obstacle { net, .. } => net.clone().save_file(&net_path),
+            Learner::Pipeline { net, .. } => net.clone().save_file(&net_path),
+        }
+        .map_err(|e| ck(format!("{e:?}")))?;
         self.optim
             .save(dir.join("optim.bpk"))
             .map_err(|e| ck(format!("{e:?}")))?;
@@ -572,15 +689,29 @@ impl Trainer {
 
     /// The ONNX model of the current network and statistics.
     pub fn export(&self, path: &Path) -> Result<(), TrainError> {
-        let model = obstacle_model(
-            &self.net.valid(),
-            &ObstacleModelInfo {
-                version: &self.config.model_version,
-                encoder: &self.encoder,
-                normalization: &self.progress.stats.meta(),
-                action: &self.config.action,
-            },
-        );
+        let version = &self.config.model_version;
+        let normalization = &self.progress.stats.meta();
+        let action = &self.config.action;
+        let model = match &self.learner {
+            Learner::Obstacle { encoder, net, .. } => obstacle_model(
+                &net.valid(),
+                &ObstacleModelInfo {
+                    version,
+                    encoder,
+                    normalization,
+                    action,
+                },
+            ),
+            Learner::Pipeline { encoder, net, .. } => pipeline_model(
+                &net.valid(),
+                &PipelineModelInfo {
+                    version,
+                    encoder,
+                    normalization,
+                    action,
+                },
+            ),
+        };
         std::fs::write(path, to_bytes(&model)).map_err(io(path))
     }
 
@@ -588,8 +719,101 @@ impl Trainer {
         &self.scenario
     }
 
-    /// The network (for tests comparing it with its export).
-    pub fn net(&self) -> &ObstacleNet {
-        &self.net
+    /// The obstacle network (for tests comparing it with its export).
+    pub fn obstacle_net(&self) -> Option<&ObstacleNet> {
+        match &self.learner {
+            Learner::Obstacle { net, .. } => Some(net),
+            Learner::Pipeline { .. } => None,
+        }
     }
+
+    /// The pipeline network (for tests comparing it with its export).
+    pub fn pipeline_net(&self) -> Option<&PipelineNet> {
+        match &self.learner {
+            Learner::Pipeline { net, .. } => Some(net),
+            Learner::Obstacle { .. } => None,
+        }
+    }
+}
+
+/// Advantages and value targets of a rollout (GAE with the config's gamma, lambda).
+fn advantages(r: &Rollout, c: &TrainConfig) -> (Vec<f32>, Vec<f32>) {
+    gae(
+        &r.rewards,
+        &r.values,
+        &r.next_values,
+        &r.ended,
+        r.envs,
+        c.ppo.gamma as f32,
+        c.ppo.gae_lambda as f32,
+    )
+}
+
+/// `epochs` passes of shuffled row minibatches over the rollouts (online and bags
+/// side by side); returns the network and the mean loss parts, or the non-finite
+/// loss that stopped it.
+#[allow(clippy::too_many_arguments)]
+fn update_rows(
+    mut net: ObstacleNet,
+    optim: &mut ModuleOptimizer,
+    parts: &[Rollout],
+    c: &TrainConfig,
+    loss_config: LossConfig,
+    lr: f64,
+    rng: &mut Pcg64Mcg,
+    d: &Device,
+) -> Result<(ObstacleNet, [f64; 5]), f32> {
+    let p = &c.ppo;
+    let mut all = Batch::default();
+    for r in parts {
+        let (adv, ret) = advantages(r, c);
+        all.push(r, &adv, &ret);
+    }
+    let all_s = rows(&all.sensor, all.sensor_len, d);
+    let all_m = rows(&all.motion, all.motion_len, d);
+    let all_a = rows(&all.actions, all.actions_len, d);
+    let all_lp = column(&all.log_probs, d);
+    let all_v = column(&all.values, d);
+    let all_ret = column(&all.returns, d);
+    let adv = &all.advantages;
+    let mut order: Vec<usize> = (0..all.log_probs.len()).collect();
+    let mut sums = [0.0f64; 5];
+    let mut count = 0.0;
+    for _ in 0..p.epochs {
+        order.shuffle(rng);
+        for mb in order.chunks(p.minibatch) {
+            let idx = Tensor::<1, Int>::from_data(
+                TensorData::new(mb.iter().map(|&i| i as i64).collect(), [mb.len()]),
+                d,
+            );
+            let mut mb_adv: Vec<f32> = mb.iter().map(|&i| adv[i]).collect();
+            if p.norm_adv {
+                normalise_advantages(&mut mb_adv);
+            }
+            let (next, parts) = update::step(
+                net,
+                optim,
+                update::Minibatch {
+                    sensor: all_s.clone().select(0, idx.clone()),
+                    motion: all_m.clone().select(0, idx.clone()),
+                    loss: LossInputs {
+                        actions: all_a.clone().select(0, idx.clone()),
+                        old_log_prob: all_lp.clone().select(0, idx.clone()),
+                        advantages: column(&mb_adv, d),
+                        returns: all_ret.clone().select(0, idx.clone()),
+                        old_values: all_v.clone().select(0, idx),
+                    },
+                },
+                loss_config,
+                lr,
+                p.max_grad_norm,
+            )?;
+            net = next;
+            for (s, t) in sums.iter_mut().zip(parts) {
+                *s += f64::from(t);
+            }
+            count += 1.0;
+        }
+    }
+    Ok((net, sums.map(|s| s / f64::max(count, 1.0))))
 }

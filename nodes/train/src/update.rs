@@ -3,7 +3,7 @@
 //! times.
 
 use crate::net::ObstacleNet;
-use crate::ppo::{LossConfig, LossInputs, ppo_loss, scalar};
+use crate::ppo::{Loss, LossConfig, LossInputs, ppo_loss, scalar};
 use crate::rollout::{Policy, rows};
 use burn::module::{Module, ModuleVisitor, Param};
 use burn::optim::{GradientsParams, ModuleOptimizer};
@@ -97,6 +97,18 @@ pub fn step(
 ) -> Result<(ObstacleNet, [f32; 5]), f32> {
     let heads = net.forward(batch.sensor, batch.motion);
     let loss = ppo_loss(heads.mean, net.log_std.val(), heads.value, batch.loss, c);
+    apply(net, optim, loss, lr, max_grad_norm)
+}
+
+/// Backpropagates a loss through `net`, clips the gradients to a global norm and
+/// takes one Adam step (the part every network's minibatch step shares).
+pub fn apply<M: Module>(
+    net: M,
+    optim: &mut ModuleOptimizer,
+    loss: Loss,
+    lr: f64,
+    max_grad_norm: f64,
+) -> Result<(M, [f32; 5]), f32> {
     let grads = loss.total.clone().backward();
     let total = scalar(loss.total);
     if !total.is_finite() {

@@ -63,7 +63,7 @@ fn export_equals_the_burn_network_in_tract() {
     t.export(&path).unwrap();
     let mut model = Model::load(&path).unwrap();
     assert_eq!(model.meta().version, "test");
-    let net = t.net().valid();
+    let net = t.obstacle_net().unwrap().valid();
     let sizes = net.sizes();
     let d = Device::flex();
     let mut worst = 0.0f32;

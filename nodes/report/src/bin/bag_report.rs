@@ -75,10 +75,12 @@ fn main() -> anyhow::Result<()> {
                 Scenario::load(path).with_context(|| format!("scenario {}", path.display()))?;
             let seed = match (args.get_one::<u64>("seed"), &scenario.spec.world) {
                 (Some(&s), _) => s,
-                (None, WorldSpec::GeneratedMaze { .. }) => bail!(
-                    "{} generates a new maze every episode: give --seed (girona_sim's seed parameter)",
-                    path.display()
-                ),
+                (None, WorldSpec::GeneratedMaze { .. } | WorldSpec::GeneratedPipeline { .. }) => {
+                    bail!(
+                        "{} generates a new world every episode: give --seed (girona_sim's seed parameter)",
+                        path.display()
+                    )
+                }
                 (None, _) => 0,
             };
             let episode = episode_seed(seed, rec.episode.unwrap_or(0));

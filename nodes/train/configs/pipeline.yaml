@@ -1,0 +1,38 @@
+# The shipped pipeline policy (nodes/policy/models/pipeline.onnx): recurrent PPO of
+# the paper's CNN-LSTM (Fig. 7) on a new generated pipe and water every episode, from
+# the camera alone (84x84 grey frame) plus u v r and the heading, with the reward of
+# eq. 7 extracted from the image by blur, Canny, Hough and the angle histogram.
+task: pipeline
+scenario: ../../../scenarios/pipeline_generated.yaml
+seed: 1
+model_version: pipeline-generated-v1
+ppo:
+  envs: 8
+  steps_per_env: 128
+  total_steps: 300000
+  epochs: 4
+  minibatch: 64
+  sequence: 8
+  learning_rate: 3.0e-4
+  lr_decay: true
+  adam_eps: 1.0e-5
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip: 0.2
+  value_coef: 0.5
+  entropy_coef: 0.0
+  max_grad_norm: 0.5
+  obs_clip: 5.0
+network:
+  hidden: 64
+  lstm: 64
+  init_log_std: -1.0
+action:
+  names: [surge, yaw]
+  thrusters: [[1.0, -1.0], [1.0, 1.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]
+pipeline_reward:
+  lost_penalty: 1.0
+  lost_frames: 10
+eval:
+  episodes: 20
+  seed: 1099511627776

@@ -1,0 +1,262 @@
+//! The pipeline task's visuomotor actor-critic (paper Fig. 7): the DQN convolutions
+//! and a 512-wide layer encode the grey frame, an LSTM carries what earlier frames
+//! showed, a motion encoder reads u, v, r and the heading, and the three are
+//! concatenated into one shared layer read by the policy head (Gaussian mean,
+//! state-independent log-std) and the value head. The LSTM's gates are stored in
+//! ONNX's order (input, output, forget, cell), so the export copies them as they are.
+
+use crate::net::orthogonal;
+use burn::module::{Module, Param};
+use burn::nn::conv::Conv2d;
+use burn::nn::{Linear, PaddingConfig2d};
+use burn::prelude::*;
+use burn::tensor::activation::{relu, sigmoid};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+
+/// The convolutions: (output channels, kernel, stride), as DQN's.
+pub const CONVS: [(usize, usize, usize); 3] = [(32, 8, 4), (64, 4, 2), (64, 3, 1)];
+/// Width of the image encoder's fully connected layer.
+pub const CNN_FEATURES: usize = 512;
+
+/// Input and layer sizes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CnnLstmSizes {
+    /// Input frame, px.
+    pub width: usize,
+    pub height: usize,
+    pub motion: usize,
+    /// LSTM state size.
+    pub lstm: usize,
+    /// Width of the motion encoder and of the shared layer.
+    pub hidden: usize,
+    pub actions: usize,
+}
+
+impl CnnLstmSizes {
+    /// Output size (height, width) of each convolution, or None when the frame is too
+    /// small for them.
+    pub fn conv_outputs(&self) -> Option<[(usize, usize); 3]> {
+        let mut hw = (self.height, self.width);
+        let mut out = [(0, 0); 3];
+        for (o, &(_, k, s)) in out.iter_mut().zip(&CONVS) {
+            if hw.0 < k || hw.1 < k {
+                return None;
+            }
+            hw = ((hw.0 - k) / s + 1, (hw.1 - k) / s + 1);
+            *o = hw;
+        }
+        Some(out)
+    }
+
+    /// Length of the flattened last convolution's output.
+    pub fn flat(&self) -> usize {
+        let (h, w) = self.conv_outputs().expect("frame checked")[2];
+        CONVS[2].0 * h * w
+    }
+}
+
+/// The LSTM's hidden and cell state, [N, lstm] each.
+#[derive(Debug, Clone)]
+pub struct LstmState {
+    pub h: Tensor<2>,
+    pub c: Tensor<2>,
+}
+
+impl LstmState {
+    pub fn zeros(n: usize, size: usize, device: &Device) -> LstmState {
+        LstmState {
+            h: Tensor::zeros([n, size], device),
+            c: Tensor::zeros([n, size], device),
+        }
+    }
+}
+
+/// The pipeline actor-critic.
+#[derive(Module, Debug)]
+pub struct PipelineNet {
+    pub conv1: Conv2d,
+    pub conv2: Conv2d,
+    pub conv3: Conv2d,
+    pub cnn_fc: Linear,
+    /// x W + b of the four gates, [512, 4 lstm] (ONNX's W transposed, bias Wb).
+    pub lstm_input: Linear,
+    /// h R + b of the four gates, [lstm, 4 lstm] (ONNX's R transposed, bias Rb).
+    pub lstm_hidden: Linear,
+    pub motion_encoder: Linear,
+    pub shared: Linear,
+    pub policy_mean: Linear,
+    pub value_out: Linear,
+    pub log_std: Param<Tensor<1>>,
+    /// The input frame, px (not learned).
+    pub frame_width: usize,
+    pub frame_height: usize,
+}
+
+/// One forward pass over a batch of steps.
+pub struct RecurrentHeads {
+    /// [N, A]
+    pub mean: Tensor<2>,
+    /// [N]
+    pub value: Tensor<1>,
+}
+
+fn tensor<const D: usize>(data: Vec<f64>, shape: [usize; D], device: &Device) -> Tensor<D> {
+    let data: Vec<f32> = data.into_iter().map(|v| v as f32).collect();
+    Tensor::from_data(TensorData::new(data, shape), device)
+}
+
+/// A linear layer y = x W + b, W [input, output] orthogonal (gain), b = `bias`.
+fn linear(
+    input: usize,
+    output: usize,
+    gain: f64,
+    bias: Vec<f64>,
+    rng: &mut Pcg64Mcg,
+    device: &Device,
+) -> Linear {
+    let w = orthogonal(output, input, gain, rng);
+    let mut t = vec![0.0; input * output];
+    for o in 0..output {
+        for i in 0..input {
+            t[i * output + o] = w[o * input + i];
+        }
+    }
+    Linear {
+        weight: Param::from_tensor(tensor(t, [input, output], device)),
+        bias: Some(Param::from_tensor(tensor(bias, [output], device))),
+    }
+}
+
+/// A valid-padding convolution, weights [out, in, k, k] orthogonal over the
+/// flattened [in, k, k] (as PyTorch's orthogonal_), zero bias.
+fn conv(
+    input: usize,
+    (out, k, s): (usize, usize, usize),
+    rng: &mut Pcg64Mcg,
+    device: &Device,
+) -> Conv2d {
+    let w = orthogonal(out, input * k * k, std::f64::consts::SQRT_2, rng);
+    Conv2d {
+        weight: Param::from_tensor(tensor(w, [out, input, k, k], device)),
+        bias: Some(Param::from_tensor(Tensor::zeros([out], device))),
+        stride: [s, s],
+        kernel_size: [k, k],
+        dilation: [1, 1],
+        groups: 1,
+        padding: PaddingConfig2d::Valid,
+    }
+}
+
+impl PipelineNet {
+    /// A new network, seeded: convolutions and hidden layers gain sqrt(2), the LSTM
+    /// gain 1 with forget-gate bias 1, the mean head 0.01, the value head 1. Panics
+    /// on a frame too small for the convolutions (the config check refuses it).
+    pub fn new(sizes: CnnLstmSizes, init_log_std: f64, seed: u64, device: &Device) -> PipelineNet {
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        let g = std::f64::consts::SQRT_2;
+        let (l, h) = (sizes.lstm, sizes.hidden);
+        let zeros = |n: usize| vec![0.0; n];
+        let mut gate_bias = zeros(4 * l);
+        gate_bias[2 * l..3 * l].fill(1.0);
+        PipelineNet {
+            conv1: conv(1, CONVS[0], &mut rng, device),
+            conv2: conv(CONVS[0].0, CONVS[1], &mut rng, device),
+            conv3: conv(CONVS[1].0, CONVS[2], &mut rng, device),
+            cnn_fc: linear(
+                sizes.flat(),
+                CNN_FEATURES,
+                g,
+                zeros(CNN_FEATURES),
+                &mut rng,
+                device,
+            ),
+            lstm_input: linear(CNN_FEATURES, 4 * l, 1.0, gate_bias, &mut rng, device),
+            lstm_hidden: linear(l, 4 * l, 1.0, zeros(4 * l), &mut rng, device),
+            motion_encoder: linear(sizes.motion, h, g, zeros(h), &mut rng, device),
+            shared: linear(CNN_FEATURES + l + h, h, g, zeros(h), &mut rng, device),
+            policy_mean: linear(
+                h,
+                sizes.actions,
+                0.01,
+                zeros(sizes.actions),
+                &mut rng,
+                device,
+            ),
+            value_out: linear(h, 1, 1.0, zeros(1), &mut rng, device),
+            log_std: Param::from_tensor(Tensor::full([sizes.actions], init_log_std, device)),
+            frame_width: sizes.width,
+            frame_height: sizes.height,
+        }
+    }
+
+    pub fn sizes(&self) -> CnnLstmSizes {
+        let [lstm, _] = self.lstm_hidden.weight.dims();
+        let [motion, hidden] = self.motion_encoder.weight.dims();
+        let [_, actions] = self.policy_mean.weight.dims();
+        CnnLstmSizes {
+            width: self.frame_width,
+            height: self.frame_height,
+            motion,
+            lstm,
+            hidden,
+            actions,
+        }
+    }
+
+    /// sensor [T*N, 1, H, W] and motion [T*N, M] (normalised, step-major: row t*N + i
+    /// is step t of sequence i), `state` the sequences' state before step 0, `starts`
+    /// [T*N] true where an episode starts (the state is zeroed before that step) ->
+    /// heads over every row and the state after step T-1.
+    pub fn forward_sequences(
+        &self,
+        sensor: Tensor<4>,
+        motion: Tensor<2>,
+        state: LstmState,
+        starts: &[bool],
+    ) -> (RecurrentHeads, LstmState) {
+        let n = state.h.dims()[0];
+        let rows = starts.len();
+        assert_eq!(rows % n, 0, "rows are whole steps of every sequence");
+        let device = sensor.device();
+        let x = relu(self.conv1.forward(sensor));
+        let x = relu(self.conv2.forward(x));
+        let x = relu(self.conv3.forward(x));
+        let features = relu(self.cnn_fc.forward(x.flatten(1, 3)));
+        let gates_x = self.lstm_input.forward(features.clone());
+        let l = state.h.dims()[1];
+        let LstmState { mut h, mut c } = state;
+        let mut outputs = Vec::with_capacity(rows / n);
+        for t in 0..rows / n {
+            let step_starts = &starts[t * n..(t + 1) * n];
+            if step_starts.iter().any(|&s| s) {
+                let keep: Vec<f32> = step_starts
+                    .iter()
+                    .map(|&s| if s { 0.0 } else { 1.0 })
+                    .collect();
+                let keep = Tensor::<2>::from_data(TensorData::new(keep, [n, 1]), &device);
+                h = h * keep.clone();
+                c = c * keep;
+            }
+            let g = gates_x.clone().narrow(0, t * n, n) + self.lstm_hidden.forward(h);
+            let i = sigmoid(g.clone().narrow(1, 0, l));
+            let o = sigmoid(g.clone().narrow(1, l, l));
+            let f = sigmoid(g.clone().narrow(1, 2 * l, l));
+            let cell = g.narrow(1, 3 * l, l).tanh();
+            c = f * c + i * cell;
+            h = o * c.clone().tanh();
+            outputs.push(h.clone());
+        }
+        let lstm_out = Tensor::cat(outputs, 0);
+        let m = self.motion_encoder.forward(motion).tanh();
+        let shared = relu(
+            self.shared
+                .forward(Tensor::cat(vec![features, lstm_out, m], 1)),
+        );
+        let heads = RecurrentHeads {
+            mean: self.policy_mean.forward(shared.clone()),
+            value: self.value_out.forward(shared).squeeze_dim(1),
+        };
+        (heads, LstmState { h, c })
+    }
+}

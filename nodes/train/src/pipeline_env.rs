@@ -1,0 +1,260 @@
+//! One pipeline-following environment in-process: the simulator, the camera renderer
+//! with the episode's randomised look, the reward's Hough extraction and eq. 7, and
+//! the policy's image encoder, each from its own crate, composed as the node graph
+//! composes them (the frame is rendered at the pose the step ends in, seeded as
+//! camera_publisher seeds it). An episode ends when the pipeline is lost
+//! (`lost_frames` frames in a row without a centre line), passes the pipe's end, or
+//! hits its time limit.
+
+use crate::env::{EnvError, EpisodeStats, Obs, Seeds, Transition};
+use auv_msgs::image::ImageView;
+use auv_policy::contract::{ActionMeta, PipelineEncoderMeta};
+use auv_policy::decision::setpoints;
+use auv_policy::encoder::{Motion, PipelineEncoder};
+use auv_reward::extractor::{Extraction, Extractor, ExtractorParams};
+use auv_reward::reward::pipeline::{PipelineReward, PipelineRewardParams};
+use auv_sensors::camera::{Appearance, CameraConfig, ENCODING_RGB8, GroundTruth, Renderer};
+use auv_sim::world::{PipeRelation, World};
+use auv_sim::{Command, Ending, Scenario, Simulator, frames};
+
+/// The model input the shipped pipeline policy uses: DQN's 84 x 84 grey frame.
+pub const FRAME_PX: usize = 84;
+
+/// The pipe relative to the vehicle after a step, from the world's geometry (what the
+/// evaluation measures; the policy never sees it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PipeTruth {
+    pub relation: PipeRelation,
+    /// Vehicle heading minus the pipe's direction, wrapped to [-pi, pi), rad.
+    pub heading_error_rad: f64,
+    /// Whether the pipe's axis is in the camera's view.
+    pub in_view: bool,
+}
+
+/// The pipeline-following environment.
+pub struct PipelineEnv {
+    sim: Simulator,
+    renderer: Renderer,
+    appearance: Appearance,
+    extractor: Extractor,
+    extraction: Extraction,
+    reward: PipelineReward,
+    encoder: PipelineEncoder,
+    mapping: ActionMeta,
+    seeds: Seeds,
+    episodes: u64,
+    /// The current frame, rgb8.
+    frame: Vec<u8>,
+    truth: GroundTruth,
+    ep_return: f64,
+    ep_steps: u32,
+    final_obs: Obs,
+}
+
+/// The camera of a scenario's vehicle and the scenario's look.
+fn camera(scenario: &Scenario) -> Result<(CameraConfig, Appearance), EnvError> {
+    let config = CameraConfig::from_sensors(&scenario.vehicle.sensors)?;
+    let appearance = Appearance::from_mapping(&scenario.spec.appearance)?;
+    Ok((config, appearance))
+}
+
+/// A rendered rgb8 frame as the reward and the encoder read it.
+fn view<'a>(config: &CameraConfig, frame: &'a [u8]) -> ImageView<'a> {
+    ImageView::new(
+        ENCODING_RGB8,
+        config.width,
+        config.height,
+        3 * config.width,
+        frame,
+    )
+    .expect("the renderer's own frame")
+}
+
+/// The encoder a pipeline model trained on a scenario needs.
+pub fn pipeline_encoder_meta(params: &ExtractorParams) -> PipelineEncoderMeta {
+    PipelineEncoderMeta {
+        width: FRAME_PX,
+        height: FRAME_PX,
+        grey_weights: params.grey_weights,
+    }
+}
+
+impl PipelineEnv {
+    pub fn new(
+        scenario: &Scenario,
+        reward: PipelineRewardParams,
+        mapping: ActionMeta,
+        seeds: Seeds,
+    ) -> Result<PipelineEnv, EnvError> {
+        let first = seeds.episode(0);
+        let (sim, _) = Simulator::new(scenario.clone(), first)?;
+        if !matches!(sim.world(), World::Pipeline(_)) {
+            return Err(EnvError::NotAPipeline(scenario.spec.name.clone()));
+        }
+        let (config, appearance) = camera(scenario)?;
+        let renderer = Renderer::new(&config, &appearance.for_episode(first))?;
+        let params = ExtractorParams::default();
+        let encoder = PipelineEncoder::new(pipeline_encoder_meta(&params));
+        let mut env = PipelineEnv {
+            sim,
+            renderer,
+            appearance,
+            extractor: Extractor::new(params).map_err(|e| EnvError::Extractor(e.to_string()))?,
+            extraction: Extraction::default(),
+            reward: PipelineReward::new(reward).map_err(|e| EnvError::Extractor(e.to_string()))?,
+            encoder,
+            mapping,
+            seeds,
+            episodes: 0,
+            frame: Vec::new(),
+            truth: GroundTruth::NOT_VISIBLE,
+            ep_return: 0.0,
+            ep_steps: 0,
+            final_obs: Obs::default(),
+        };
+        env.render();
+        Ok(env)
+    }
+
+    pub fn simulator(&self) -> &Simulator {
+        &self.sim
+    }
+
+    /// The current camera frame.
+    pub fn image(&self) -> ImageView<'_> {
+        view(self.renderer.config(), &self.frame)
+    }
+
+    /// The current body velocities and heading, as dvl/twist and imu/data give them.
+    pub fn motion(&self) -> Motion {
+        let t = self.sim.twist_flu();
+        Motion {
+            surge_m_s: t[0],
+            sway_m_s: t[1],
+            yaw_rate_rad_s: t[5],
+            heading_rad: frames::yaw_of(&self.sim.attitude_enu()),
+        }
+    }
+
+    /// Where the pipe is, from the world's geometry.
+    pub fn truth(&self) -> PipeTruth {
+        let World::Pipeline(field) = self.sim.world() else {
+            unreachable!("checked at construction");
+        };
+        let p = self.sim.position_enu();
+        let relation = field.relate([p.x, p.y]);
+        let yaw = frames::yaw_of(&self.sim.attitude_enu());
+        let d = yaw - relation.direction_rad;
+        let heading_error_rad =
+            (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        PipeTruth {
+            relation,
+            heading_error_rad,
+            in_view: self.truth.visible,
+        }
+    }
+
+    /// The current observation, encoded.
+    pub fn observe(&mut self, obs: &mut Obs) -> Result<(), EnvError> {
+        let image = view(self.renderer.config(), &self.frame);
+        let motion = self.motion();
+        self.encoder
+            .encode(&image, &motion, &mut obs.sensor, &mut obs.motion)?;
+        Ok(())
+    }
+
+    /// The observation the last finished episode ended in.
+    pub fn final_obs(&self) -> &Obs {
+        &self.final_obs
+    }
+
+    /// Maps `action` through the model's thruster mapping and steps one control period.
+    pub fn step_action(&mut self, action: &[f32]) -> Result<Transition, EnvError> {
+        let s = setpoints(&self.mapping, action);
+        self.step(&s)
+    }
+
+    /// Steps one control period with these thruster setpoints; resets when the
+    /// episode ends.
+    pub fn step(&mut self, setpoints: &[f64]) -> Result<Transition, EnvError> {
+        self.sim.step(Command::Setpoints(setpoints))?;
+        self.render();
+        let image = view(self.renderer.config(), &self.frame);
+        let (w, h) = (image.width, image.height);
+        self.extractor.extract(&image, &mut self.extraction);
+        let outcome = self
+            .reward
+            .step(&self.extraction.centre, w, h, self.motion().surge_m_s)?;
+        let r = outcome.terms.total;
+        self.ep_return += r;
+        self.ep_steps += 1;
+        let ending = if outcome.lost {
+            Some(Ending::PipelineLost)
+        } else {
+            self.sim.episode().ended
+        };
+        let Some(ending) = ending else {
+            return Ok(Transition {
+                reward: r as f32,
+                terminated: false,
+                truncated: false,
+                episode: None,
+            });
+        };
+        let mut final_obs = std::mem::take(&mut self.final_obs);
+        self.observe(&mut final_obs)?;
+        self.final_obs = final_obs;
+        let stats = EpisodeStats {
+            seed: self.sim.episode().seed,
+            ending,
+            steps: self.ep_steps,
+            return_: self.ep_return,
+            waypoints_reached: 0,
+            time_s: (self.sim.time_ns() - self.sim.episode().start_ns) as f64 * 1e-9,
+        };
+        self.reset()?;
+        Ok(Transition {
+            reward: r as f32,
+            terminated: ending != Ending::Timeout,
+            truncated: ending == Ending::Timeout,
+            episode: Some(stats),
+        })
+    }
+
+    /// Jumps to this environment's episode `k` (a resumed run goes on past the seeds
+    /// it has used).
+    pub fn start_at_episode(&mut self, k: u64) -> Result<(), EnvError> {
+        self.episodes = k.saturating_sub(1);
+        self.reset()
+    }
+
+    /// Starts this environment's next episode, with its own look of the water.
+    pub fn reset(&mut self) -> Result<(), EnvError> {
+        self.episodes += 1;
+        let seed = self.seeds.episode(self.episodes);
+        self.sim.reset(seed)?;
+        self.renderer
+            .set_appearance(&self.appearance.for_episode(seed))?;
+        self.reward.reset();
+        self.ep_return = 0.0;
+        self.ep_steps = 0;
+        self.render();
+        Ok(())
+    }
+
+    /// Renders the frame at the current pose, seeded as camera_publisher seeds it.
+    fn render(&mut self) {
+        let World::Pipeline(field) = self.sim.world() else {
+            unreachable!("checked at construction");
+        };
+        let seed = self.sim.episode().seed;
+        let frame_seed = self.sim.time_ns() ^ seed.rotate_left(32);
+        self.truth = self.renderer.render(
+            field,
+            self.sim.position_enu(),
+            self.sim.attitude_enu(),
+            frame_seed,
+            &mut self.frame,
+        );
+    }
+}

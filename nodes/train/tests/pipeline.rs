@@ -1,0 +1,167 @@
+//! The pipeline task end to end on small budgets: the environment composes the
+//! camera, the Hough reward and the encoder; recurrent PPO runs and resumes; the
+//! exported CNN-LSTM equals the burn network in tract step by step, the LSTM state
+//! carried through the model's h/c inputs and outputs.
+
+use auv_policy::{Model, Recurrent};
+use auv_sim::{Ending, Scenario};
+use auv_train::cnn_lstm::LstmState;
+use auv_train::config::TrainConfig;
+use auv_train::env::Seeds;
+use auv_train::pipeline_env::PipelineEnv;
+use auv_train::trainer::files;
+use auv_train::{Metrics, Trainer};
+use burn::prelude::*;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("auv_pipeline_{name}_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// The shipped config, shrunk: 2 envs x 16 steps per batch, 2 sequences of 8 per
+/// minibatch.
+fn small(iterations: u64) -> TrainConfig {
+    let mut c = TrainConfig::load(&root().join("nodes/train/configs/pipeline.yaml")).unwrap();
+    c.ppo.envs = 2;
+    c.ppo.steps_per_env = 16;
+    c.ppo.minibatch = 16;
+    c.ppo.epochs = 1;
+    c.ppo.total_steps = 32 * iterations;
+    c.eval.episodes = 1;
+    c.model_version = "test".into();
+    c
+}
+
+fn env(scenario: &str, seed: u64) -> PipelineEnv {
+    let c = small(1);
+    let s = Scenario::load(&root().join(scenario)).unwrap();
+    PipelineEnv::new(
+        &s,
+        c.pipeline_reward.clone(),
+        c.action.clone(),
+        Seeds {
+            first: seed,
+            stride: 1,
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn surging_along_a_straight_pipe_is_rewarded_and_turning_away_loses_it() {
+    // Straight pipe along x, the vehicle starting above it heading along it.
+    let mut e = env("scenarios/pipeline_straight.yaml", 3);
+    let mut along = 0.0;
+    for _ in 0..100 {
+        let t = e.step_action(&[0.6, 0.0]).unwrap();
+        assert!(t.episode.is_none());
+        along += f64::from(t.reward);
+    }
+    let truth = e.truth();
+    assert!(truth.in_view, "{truth:?}");
+    assert!(along > 10.0, "return along the pipe {along}");
+    // Full yaw: the pipe leaves the view, the episode ends PIPELINE_LOST (terminal).
+    let mut ended = None;
+    for k in 0..400 {
+        let t = e.step_action(&[0.6, 1.0]).unwrap();
+        if let Some(stats) = t.episode {
+            assert!(t.terminated && !t.truncated);
+            ended = Some((k, stats.ending));
+            break;
+        }
+    }
+    let (k, ending) = ended.expect("the pipe is lost");
+    assert_eq!(ending, Ending::PipelineLost, "after {k} steps");
+}
+
+#[test]
+fn generated_pipes_differ_per_episode_and_the_vehicle_starts_on_them() {
+    let mut e = env("scenarios/pipeline_generated.yaml", 5);
+    let mut ends = Vec::new();
+    for _ in 0..3 {
+        let auv_sim::world::World::Pipeline(f) = e.simulator().world() else {
+            panic!("a pipeline world");
+        };
+        assert!(f.length_m() > 200.0, "{}", f.length_m());
+        ends.push(*f.pipe.points_m.last().unwrap());
+        assert!(e.truth().relation.distance_m < 1.5, "{:?}", e.truth());
+        e.start_at_episode(ends.len() as u64 + 1).unwrap();
+    }
+    assert!(ends[0] != ends[1] && ends[1] != ends[2], "{ends:?}");
+}
+
+#[test]
+fn recurrent_ppo_runs_resumes_and_exports_what_tract_runs() {
+    let out = tmp("train");
+    let mut t = Trainer::new(small(3), &out).unwrap();
+    t.iterate().unwrap();
+    t.checkpoint().unwrap();
+    let before = out.join("before.onnx");
+    t.export(&before).unwrap();
+    drop(t);
+    let mut t = Trainer::resume(&out).unwrap();
+    let after = out.join("after.onnx");
+    t.export(&after).unwrap();
+    assert_eq!(
+        std::fs::read(&before).unwrap(),
+        std::fs::read(&after).unwrap()
+    );
+    t.iterate().unwrap();
+    let rows = Metrics::read_csv(&out.join(files::METRICS)).unwrap();
+    assert_eq!(rows.len(), 2);
+    assert!(
+        rows.iter()
+            .all(|r| r.policy_loss.is_finite() && r.value_loss > 0.0),
+        "{rows:#?}"
+    );
+
+    // The export, step by step with its LSTM state, against the burn network.
+    let path = out.join(files::MODEL);
+    t.export(&path).unwrap();
+    let mut model = Model::load(&path).unwrap();
+    assert_eq!(model.meta().task, auv_policy::Task::Pipeline);
+    let net = t.pipeline_net().unwrap().valid();
+    let s = net.sizes();
+    let d = Device::flex();
+    let mut recurrent = Recurrent::zeros(model.meta());
+    let mut state = LstmState::zeros(1, s.lstm, &d);
+    let mut worst = 0.0f32;
+    for k in 0..4 {
+        let image: Vec<f32> = (0..s.width * s.height)
+            .map(|i| ((i * 31 + k * 17) % 97) as f32 / 96.0)
+            .collect();
+        let motion: Vec<f32> = (0..5)
+            .map(|i| ((i * 5 + k * 3) % 13) as f32 * 0.25 - 1.5)
+            .collect();
+        let o = model.run(&image, &motion, &mut recurrent).unwrap();
+        let (h, next) = net.forward_sequences(
+            Tensor::from_data(TensorData::new(image, [1, 1, s.height, s.width]), &d),
+            Tensor::from_data(TensorData::new(motion, [1, 5]), &d),
+            state,
+            &[false],
+        );
+        state = next;
+        let mean = h.mean.into_data().try_to_vec::<f32>().unwrap();
+        let value = h.value.into_data().try_to_vec::<f32>().unwrap();
+        let hs = state.h.clone().into_data().try_to_vec::<f32>().unwrap();
+        let cs = state.c.clone().into_data().try_to_vec::<f32>().unwrap();
+        for (a, b) in o
+            .action_mean
+            .iter()
+            .zip(&mean)
+            .chain(recurrent.h.iter().zip(&hs))
+            .chain(recurrent.c.iter().zip(&cs))
+        {
+            worst = worst.max((a - b).abs());
+        }
+        worst = worst.max((o.value - value[0]).abs());
+    }
+    assert!(worst < 1e-5, "tract vs burn over 4 steps: {worst}");
+    std::fs::remove_dir_all(&out).unwrap();
+}
