@@ -13,7 +13,7 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PipeGenConfig {
-    /// Centre-line length, m. Default 220.
+    /// Centre-line length, m, at least (a bend in progress is finished). Default 220.
     pub length_m: f64,
     /// [min, max] length of a straight run, m. Default [10, 40].
     pub straight_range_m: [f64; 2],
@@ -137,8 +137,9 @@ mod tests {
             .windows(2)
             .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
             .sum();
-        // Arc chords are a little shorter than the arcs.
-        assert!(len > 0.99 * c.length_m && len <= c.length_m + 1e-9, "{len}");
+        // Arc chords are a little shorter than the arcs; a last bend may run over.
+        let bend = c.bend_radius_m * c.bend_range_deg[1].to_radians();
+        assert!(len > 0.99 * c.length_m && len <= c.length_m + bend, "{len}");
         assert!(a.points_m.windows(2).all(|w| w[0] != w[1]));
     }
 

@@ -55,7 +55,7 @@ fn default_depth_kd() -> f64 {
 }
 
 /// The pipeline of a pipeline field, lying on the seabed.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PipeSpec {
     /// Centre-line polyline on the seabed (x, y), m; at least two points.
