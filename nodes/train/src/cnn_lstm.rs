@@ -260,3 +260,111 @@ impl PipelineNet {
         (heads, LstmState { h, c })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small(device: &Device) -> PipelineNet {
+        PipelineNet::new(
+            CnnLstmSizes {
+                width: 36,
+                height: 36,
+                motion: 5,
+                lstm: 8,
+                hidden: 16,
+                actions: 2,
+            },
+            -0.5,
+            4,
+            device,
+        )
+    }
+
+    fn rows_of(n: usize, len: usize, k: usize) -> Vec<f32> {
+        (0..n * len)
+            .map(|i| ((i * 13 + k * 7) % 29) as f32 / 28.0)
+            .collect()
+    }
+
+    #[test]
+    fn a_sequence_equals_its_steps_one_at_a_time_with_resets() {
+        // Two sequences of three steps; sequence 1 starts an episode at step 2, so its
+        // state is zeroed there.
+        let d = Device::flex();
+        let net = small(&d);
+        let (n, t, px) = (2, 3, 36 * 36);
+        let image = rows_of(n * t, px, 1);
+        let motion = rows_of(n * t, 5, 2);
+        let starts = [false, false, false, false, false, true];
+        let init = LstmState {
+            h: Tensor::full([n, 8], 0.3, &d),
+            c: Tensor::full([n, 8], -0.2, &d),
+        };
+        let (whole, end) = net.forward_sequences(
+            Tensor::from_data(TensorData::new(image.clone(), [n * t, 1, 36, 36]), &d),
+            Tensor::from_data(TensorData::new(motion.clone(), [n * t, 5]), &d),
+            init.clone(),
+            &starts,
+        );
+        let whole = whole.value.into_data().try_to_vec::<f32>().unwrap();
+        let mut state = init;
+        let mut stepped = Vec::new();
+        for s in 0..t {
+            let rows = s * n..(s + 1) * n;
+            let (h, next) = net.forward_sequences(
+                Tensor::from_data(
+                    TensorData::new(
+                        image[rows.start * px..rows.end * px].to_vec(),
+                        [n, 1, 36, 36],
+                    ),
+                    &d,
+                ),
+                Tensor::from_data(
+                    TensorData::new(motion[rows.start * 5..rows.end * 5].to_vec(), [n, 5]),
+                    &d,
+                ),
+                state,
+                &starts[rows],
+            );
+            stepped.extend(h.value.into_data().try_to_vec::<f32>().unwrap());
+            state = next;
+        }
+        for (a, b) in whole.iter().zip(&stepped) {
+            assert!((a - b).abs() < 1e-6, "{whole:?} vs {stepped:?}");
+        }
+        let (a, b) = (
+            end.h.into_data().try_to_vec::<f32>().unwrap(),
+            state.h.into_data().try_to_vec::<f32>().unwrap(),
+        );
+        assert_eq!(a, b);
+        // The reset matters: without it sequence 1's last value differs.
+        let (no_reset, _) = net.forward_sequences(
+            Tensor::from_data(TensorData::new(image, [n * t, 1, 36, 36]), &d),
+            Tensor::from_data(TensorData::new(motion, [n * t, 5]), &d),
+            LstmState {
+                h: Tensor::full([n, 8], 0.3, &d),
+                c: Tensor::full([n, 8], -0.2, &d),
+            },
+            &[false; 6],
+        );
+        let no_reset = no_reset.value.into_data().try_to_vec::<f32>().unwrap();
+        assert!((no_reset[5] - whole[5]).abs() > 1e-6);
+        assert_eq!(no_reset[4], whole[4]);
+    }
+
+    #[test]
+    fn frame_sizes_follow_the_convolutions() {
+        let s = |w, h| CnnLstmSizes {
+            width: w,
+            height: h,
+            motion: 5,
+            lstm: 64,
+            hidden: 64,
+            actions: 2,
+        };
+        assert_eq!(s(84, 84).conv_outputs(), Some([(20, 20), (9, 9), (7, 7)]));
+        assert_eq!(s(84, 84).flat(), 3136);
+        assert_eq!(s(20, 84).conv_outputs(), None);
+    }
+}

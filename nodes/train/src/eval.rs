@@ -24,8 +24,12 @@ pub enum EvalError {
         step: u32,
         error: StepError,
     },
-    #[error("{model} is a {task} model; this evaluation is for obstacle models")]
-    Task { model: String, task: &'static str },
+    #[error("{model} is a {task} model; this evaluation is for {expected} models")]
+    Task {
+        model: String,
+        task: &'static str,
+        expected: &'static str,
+    },
 }
 
 /// One evaluated episode.
@@ -59,7 +63,7 @@ pub struct ObstacleReport {
     pub per_episode: Vec<EpisodeReport>,
 }
 
-fn ending_name(e: Ending) -> &'static str {
+pub(crate) fn ending_name(e: Ending) -> &'static str {
     match e {
         Ending::Done => "done",
         Ending::Collision => "collision",
@@ -155,6 +159,7 @@ pub fn evaluate_obstacle(
         return Err(EvalError::Task {
             model: model_path.display().to_string(),
             task: model.meta().task.name(),
+            expected: "obstacle",
         });
     }
     let results: Vec<EpisodeStats> = (0..episodes as u64)

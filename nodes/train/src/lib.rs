@@ -13,6 +13,7 @@ pub mod normalize;
 pub mod offline;
 pub mod onnx;
 pub mod pipeline_env;
+pub mod pipeline_eval;
 pub mod plot;
 pub mod ppo;
 pub mod recurrent;

@@ -2,16 +2,21 @@
 //! and evaluate an exported model on held-out episodes.
 
 use anyhow::{Context, Result, bail};
+use auv_policy::Task;
+use auv_reward::reward::obstacle::ObstacleRewardParams;
+use auv_reward::reward::pipeline::PipelineRewardParams;
 use auv_train::config::EVAL_SEED_FLOOR;
-use auv_train::eval::evaluate_obstacle;
+use auv_train::config::TaskKind;
+use auv_train::eval::{ObstacleReport, evaluate_obstacle};
 use auv_train::offline::{OfflineData, OfflineReport};
+use auv_train::pipeline_eval::{PipelineReport, evaluate_pipeline};
 use auv_train::plot::learning_curve;
 use auv_train::trainer::files;
 use auv_train::update::BurnPolicy;
 use auv_train::{Metrics, TrainConfig, Trainer};
 use clap::{Arg, ArgAction, value_parser};
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn cli() -> clap::Command {
     let train = clap::Command::new("train")
@@ -34,7 +39,7 @@ fn cli() -> clap::Command {
     let eval = clap::Command::new("eval")
         .about("Evaluate an ONNX model on held-out episodes (mean actions, as policy_node's deterministic mode)")
         .arg(Arg::new("model").required(true).value_parser(value_parser!(PathBuf)))
-        .arg(Arg::new("task").long("task").default_value("obstacle").value_parser(["obstacle"]))
+        .arg(Arg::new("task").long("task").value_parser(["obstacle", "pipeline"]).help("the task the model must be for (default: the model's own)"))
         .arg(Arg::new("scenario").long("scenario").required(true).value_parser(value_parser!(PathBuf)))
         .arg(Arg::new("episodes").long("episodes").default_value("100").value_parser(value_parser!(usize)))
         .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("first episode seed (default 2^40; training seeds stay below)"))
@@ -58,7 +63,7 @@ fn cli() -> clap::Command {
         .subcommand(export)
 }
 
-fn progress_line(m: &Metrics, iterations: u64, online: bool) -> String {
+fn progress_line(m: &Metrics, iterations: u64, online: bool, task: TaskKind) -> String {
     if !online {
         return format!(
             "iter {}/{} | offline | policy loss {:.4} | value loss {:.4} | kl {:.4} | clipped {:.0}%",
@@ -68,6 +73,19 @@ fn progress_line(m: &Metrics, iterations: u64, online: bool) -> String {
             m.value_loss,
             m.approx_kl,
             100.0 * m.clip_fraction
+        );
+    }
+    if task == TaskKind::Pipeline {
+        return format!(
+            "iter {}/{} | {} steps | {:.0} steps/s | return {:.1} | pipe end reached {:.0}% | len {:.0} | kl {:.4}",
+            m.iteration,
+            iterations,
+            m.env_steps,
+            m.steps_per_s,
+            m.mean_return,
+            100.0 * m.success_rate,
+            m.mean_length,
+            m.approx_kl
         );
     }
     format!(
@@ -141,7 +159,7 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
     while !trainer.done() && steps < stop {
         let m = trainer.iterate()?;
         steps = m.env_steps;
-        let line = progress_line(&m, iterations, online);
+        let line = progress_line(&m, iterations, online, trainer.config.task);
         if tty {
             eprint!("\r{line}\x1b[K");
         } else if m.iteration % 10 == 0 || m.iteration == iterations {
@@ -158,16 +176,22 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
     let model = write_outputs(&trainer)?;
     if !args.get_flag("no-eval") {
         let c = &trainer.config;
-        let report = evaluate_obstacle(
+        let path = out.join("eval.json");
+        let task = match c.task {
+            TaskKind::Obstacle => Task::Obstacle,
+            TaskKind::Pipeline => Task::Pipeline,
+        };
+        let rewards = (c.reward.clone(), c.pipeline_reward.clone());
+        let report = Report::of(
             &model,
+            task,
             trainer.scenario(),
-            &c.reward,
+            &rewards,
             c.eval.episodes,
             c.eval.seed,
         )?;
-        let path = out.join("eval.json");
-        std::fs::write(&path, serde_json::to_string_pretty(&report)?)?;
-        print_summary(&report);
+        std::fs::write(&path, report.json()?)?;
+        report.print_summary();
     }
     Ok(())
 }
@@ -291,7 +315,65 @@ fn export(args: &clap::ArgMatches) -> Result<()> {
     Ok(())
 }
 
-fn print_summary(r: &auv_train::eval::ObstacleReport) {
+/// An evaluation of either task.
+enum Report {
+    Obstacle(ObstacleReport),
+    Pipeline(PipelineReport),
+}
+
+impl Report {
+    /// Evaluates `model` for `task` with these reward settings of the two tasks.
+    fn of(
+        model: &Path,
+        task: Task,
+        scenario: &auv_sim::Scenario,
+        (reward, pipeline_reward): &(ObstacleRewardParams, PipelineRewardParams),
+        episodes: usize,
+        seed: u64,
+    ) -> Result<Report> {
+        Ok(match task {
+            Task::Obstacle => {
+                Report::Obstacle(evaluate_obstacle(model, scenario, reward, episodes, seed)?)
+            }
+            Task::Pipeline => Report::Pipeline(evaluate_pipeline(
+                model,
+                scenario,
+                pipeline_reward,
+                episodes,
+                seed,
+            )?),
+        })
+    }
+
+    fn json(&self) -> Result<String> {
+        Ok(match self {
+            Report::Obstacle(r) => serde_json::to_string_pretty(r)?,
+            Report::Pipeline(r) => serde_json::to_string_pretty(r)?,
+        })
+    }
+
+    fn print_summary(&self) {
+        match self {
+            Report::Obstacle(r) => print_obstacle_summary(r),
+            Report::Pipeline(r) => println!(
+                "{} on {}: {} episodes from seed {}: mean |heading error| {:.1} deg, mean offset {:.2} m, pipe in view {:.1}%, followed {:.1} m on average, pipe end reached {:.0}%, lost {:.0}%, mean return {:.1}",
+                r.model,
+                r.scenario,
+                r.episodes,
+                r.first_seed,
+                r.mean_abs_heading_error_deg,
+                r.mean_offset_m,
+                100.0 * r.in_view_fraction,
+                r.mean_distance_followed_m,
+                100.0 * r.done_rate,
+                100.0 * r.lost_rate,
+                r.mean_return
+            ),
+        }
+    }
+}
+
+fn print_obstacle_summary(r: &ObstacleReport) {
     println!(
         "{} on {}: {} episodes from seed {}: success {:.1}%, collisions {:.1}%, timeouts {:.1}%, mean time to finish {}, mean waypoints reached {:.2}, mean return {:.1}",
         r.model,
@@ -323,8 +405,16 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
             .map_err(|e| anyhow::anyhow!("--perturb-vehicle {f}: {e}"))?;
         scenario.spec.vehicle_randomization = r;
     }
-    let reward = match args.get_one::<PathBuf>("config") {
-        Some(p) => TrainConfig::load(p)?.reward,
+    let task = match args.get_one::<String>("task").map(String::as_str) {
+        Some("pipeline") => Task::Pipeline,
+        Some(_) => Task::Obstacle,
+        None => auv_policy::Model::load(model)?.meta().task,
+    };
+    let rewards = match args.get_one::<PathBuf>("config") {
+        Some(p) => {
+            let c = TrainConfig::load(p)?;
+            (c.reward, c.pipeline_reward)
+        }
         None => Default::default(),
     };
     let seed = args
@@ -335,13 +425,12 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
     if episodes == 0 {
         bail!("--episodes must be at least 1");
     }
-    let report = evaluate_obstacle(model, &scenario, &reward, episodes, seed)?;
+    let report = Report::of(model, task, &scenario, &rewards, episodes, seed)?;
     if args.get_flag("json") {
         let mut out = std::io::stdout().lock();
-        serde_json::to_writer_pretty(&mut out, &report)?;
-        writeln!(out)?;
+        writeln!(out, "{}", report.json()?)?;
     } else {
-        print_summary(&report);
+        report.print_summary();
     }
     Ok(())
 }

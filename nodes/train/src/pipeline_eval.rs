@@ -1,0 +1,163 @@
+//! Evaluation of an exported pipeline model the way the vehicle runs it: the ONNX
+//! file through auv_policy's Runner (contract check, image encoder, normalisation,
+//! tract with the LSTM state carried, mean action, mapping) on episodes whose
+//! pipes, water and start jitter come from seeds training never used. What it
+//! measures comes from the world's geometry, which the policy never sees: the
+//! heading error to the pipe, the distance off its centre line, whether the pipe is
+//! in the camera's view, and how far along it the vehicle got before losing it.
+
+use crate::env::Seeds;
+use crate::eval::{EvalError, ending_name};
+use crate::pipeline_env::PipelineEnv;
+use auv_policy::{Mode, Model, Observation, Runner, Sampler};
+use auv_reward::reward::pipeline::PipelineRewardParams;
+use auv_sim::{Ending, Scenario};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::Path;
+
+/// One evaluated episode.
+#[derive(Debug, Clone, Serialize)]
+pub struct PipelineEpisodeReport {
+    pub seed: u64,
+    /// done (past the pipe's end), pipeline_lost, collision (the seabed) or timeout.
+    pub ending: &'static str,
+    pub time_s: f64,
+    #[serde(rename = "return")]
+    pub return_: f64,
+    /// Along the pipe from where the episode started to where it ended, m.
+    pub distance_followed_m: f64,
+    pub mean_abs_heading_error_deg: f64,
+    pub mean_offset_m: f64,
+    pub in_view_fraction: f64,
+    pub steps: u32,
+}
+
+/// The evaluation of one pipeline model on one scenario.
+#[derive(Debug, Clone, Serialize)]
+pub struct PipelineReport {
+    pub model: String,
+    pub model_version: String,
+    pub scenario: String,
+    pub episodes: usize,
+    pub first_seed: u64,
+    /// Over every step of every episode.
+    pub mean_abs_heading_error_deg: f64,
+    pub mean_offset_m: f64,
+    pub in_view_fraction: f64,
+    pub mean_distance_followed_m: f64,
+    /// Episodes that reached the pipe's end.
+    pub done_rate: f64,
+    pub lost_rate: f64,
+    pub mean_return: f64,
+    pub per_episode: Vec<PipelineEpisodeReport>,
+}
+
+/// Runs one episode seeded `seed` with the model's mean actions.
+fn episode(
+    model_path: &Path,
+    scenario: &Scenario,
+    reward: &PipelineRewardParams,
+    seed: u64,
+) -> Result<PipelineEpisodeReport, EvalError> {
+    let model = Model::load(model_path)?;
+    let mapping = model.meta().action.clone();
+    let mut env = PipelineEnv::new(
+        scenario,
+        reward.clone(),
+        mapping,
+        Seeds {
+            first: seed,
+            stride: 1,
+        },
+    )?;
+    let mut runner = Runner::new(model, Sampler::new(Mode::Deterministic, seed));
+    runner.reset(0);
+    let start_along = env.truth().relation.along_m;
+    let (mut heading, mut offset, mut seen, mut along) = (0.0, 0.0, 0u32, start_along);
+    for step in 0.. {
+        let decision = runner
+            .step(Observation::Pipeline {
+                image: env.image(),
+                motion: env.motion(),
+            })
+            .map_err(|error| EvalError::Step { seed, step, error })?
+            .decision;
+        let t = env.step(&decision.setpoints)?;
+        if let Some(stats) = t.episode {
+            let n = f64::from(step.max(1));
+            return Ok(PipelineEpisodeReport {
+                seed,
+                ending: ending_name(stats.ending),
+                time_s: stats.time_s,
+                return_: stats.return_,
+                distance_followed_m: along - start_along,
+                mean_abs_heading_error_deg: (heading / n).to_degrees(),
+                mean_offset_m: offset / n,
+                in_view_fraction: f64::from(seen) / n,
+                steps: stats.steps,
+            });
+        }
+        let truth = env.truth();
+        heading += truth.heading_error_rad.abs();
+        offset += truth.relation.distance_m;
+        seen += u32::from(truth.in_view);
+        along = truth.relation.along_m;
+    }
+    unreachable!("an episode ends by its time limit")
+}
+
+/// Evaluates a pipeline model over `episodes` episodes seeded `first_seed`,
+/// `first_seed + 1`, ...
+pub fn evaluate_pipeline(
+    model_path: &Path,
+    scenario: &Scenario,
+    reward: &PipelineRewardParams,
+    episodes: usize,
+    first_seed: u64,
+) -> Result<PipelineReport, EvalError> {
+    let model = Model::load(model_path)?;
+    if model.meta().task != auv_policy::Task::Pipeline {
+        return Err(EvalError::Task {
+            model: model_path.display().to_string(),
+            task: model.meta().task.name(),
+            expected: "pipeline",
+        });
+    }
+    let results: Vec<PipelineEpisodeReport> = (0..episodes as u64)
+        .into_par_iter()
+        .map(|k| episode(model_path, scenario, reward, first_seed + k))
+        .collect::<Result<_, _>>()?;
+    let n = episodes.max(1) as f64;
+    let steps = results
+        .iter()
+        .map(|r| f64::from(r.steps))
+        .sum::<f64>()
+        .max(1.0);
+    let weighted = |f: fn(&PipelineEpisodeReport) -> f64| {
+        results
+            .iter()
+            .map(|r| f(r) * f64::from(r.steps))
+            .sum::<f64>()
+            / steps
+    };
+    let rate = |e: Ending| {
+        let name = ending_name(e);
+        results.iter().filter(|r| r.ending == name).count() as f64 / n
+    };
+    Ok(PipelineReport {
+        model: model_path.display().to_string(),
+        model_version: model.meta().version.clone(),
+        scenario: scenario.spec.name.clone(),
+        episodes,
+        first_seed,
+        mean_abs_heading_error_deg: weighted(|r| r.mean_abs_heading_error_deg),
+        mean_offset_m: weighted(|r| r.mean_offset_m),
+        in_view_fraction: weighted(|r| r.in_view_fraction),
+        mean_distance_followed_m: results.iter().map(|r| r.distance_followed_m).sum::<f64>() / n,
+        done_rate: rate(Ending::Done),
+        lost_rate: rate(Ending::PipelineLost),
+        mean_return: results.iter().map(|r| r.return_).sum::<f64>() / n,
+        per_episode: results,
+    })
+}
