@@ -31,7 +31,8 @@ pub struct PipeRelation {
     pub along_m: f64,
     /// Horizontal distance to the centre line, m.
     pub distance_m: f64,
-    /// Distance beyond the last point along the last segment (0 before it), m.
+    /// Distance beyond the last point along the last segment, where that point is
+    /// the closest of the pipe (0 elsewhere), m.
     pub past_end_m: f64,
     /// Direction of the closest segment, from its first point to its second (ENU yaw,
     /// rad): the heading that follows the pipe.
@@ -62,11 +63,12 @@ impl PipelineField {
             let t = (p - a).dot(&ab) / (len * len);
             let closest = a + ab * t.clamp(0.0, 1.0);
             let d = (p - closest).norm();
-            if d < best.0 {
+            // Past the end only where the last point is the closest one: a pipe that
+            // bends back has points beyond its last segment's line that are not.
+            let last = k + 2 == n;
+            if d < best.0 || (last && d <= best.0) {
                 best = (d, start_along + len * t.clamp(0.0, 1.0), ab.y.atan2(ab.x));
-            }
-            if k + 2 == n {
-                past_end_m = ((t - 1.0) * len).max(0.0);
+                past_end_m = if last { ((t - 1.0) * len).max(0.0) } else { 0.0 };
             }
             start_along += len;
         }
@@ -221,6 +223,19 @@ mod tests {
         assert_eq!((r.along_m, r.distance_m), (15.0, 1.0));
         let r = f.relate([10.0, 12.0]);
         assert_eq!((r.along_m, r.distance_m), (20.0, 2.0));
+        assert!((r.past_end_m - 2.0).abs() < 1e-12);
+        assert_eq!(r.direction_rad, std::f64::consts::FRAC_PI_2);
+    }
+
+    #[test]
+    fn a_pipe_that_bends_back_is_not_past_its_end_at_its_start() {
+        // A U: the start (0, 0) lies beyond the last segment's line (x decreasing
+        // from 10 to 5) but the closest point is the first segment's.
+        let f = pipe(vec![[0.0, 0.0], [10.0, 0.0], [10.0, 4.0], [5.0, 4.0]]);
+        let r = f.relate([0.5, 0.2]);
+        assert_eq!((r.past_end_m, r.direction_rad), (0.0, 0.0));
+        let r = f.relate([3.0, 4.0]);
+        assert_eq!(r.distance_m, 2.0);
         assert!((r.past_end_m - 2.0).abs() < 1e-12);
     }
 }

@@ -7,13 +7,17 @@
 //! `launch_scripts/bench_train.sh`, or
 //! `AUV_TORCH_VENV=... cargo bench -p auv_train --bench update [-- --seconds S --rounds R]`.
 
+use auv_policy::contract::Stats;
 use auv_train::TrainConfig;
 use auv_train::cnn_lstm::{CnnLstmSizes, LstmState, PipelineNet};
+use auv_train::env::Seeds;
 use auv_train::env::vectorised;
 use auv_train::net::{MlpSizes, ObstacleNet};
 use auv_train::normalize::RunningStats;
+use auv_train::pipeline_env::PipelineEnv;
 use auv_train::ppo::{LossConfig, LossInputs, ppo_loss};
-use auv_train::rollout::{Carry, ObsStats, Rollout};
+use auv_train::recurrent::RecurrentPolicy;
+use auv_train::rollout::{Carry, ObsStats, Rollout, RolloutPolicy};
 use auv_train::update::{BurnPolicy, Minibatch, apply, step};
 use burn::module::Module;
 use burn::optim::AdamConfig;
@@ -243,11 +247,70 @@ fn rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
                 &policy,
                 &mut Carry {
                     state: (),
-                    starts: vec![false; envs.len()],
+                    starts: vec![false; config.ppo.envs],
                 },
                 &mut stats,
                 None,
                 &mut rng,
+            )
+            .unwrap();
+            r.rewards.len() as f64 / t.elapsed().as_secs_f64()
+        })
+        .collect()
+}
+
+/// Env steps/s of rollouts of the pipeline config's environments (8 x 32 steps:
+/// simulator, camera render, Hough reward, encoder and the CNN-LSTM's forward pass).
+fn pipeline_rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
+    let config = TrainConfig::load(&root.join("nodes/train/configs/pipeline.yaml")).unwrap();
+    let scenario = auv_sim::Scenario::load(&config.scenario).unwrap();
+    let n = config.ppo.envs as u64;
+    let mut envs: Vec<PipelineEnv> = (0..n)
+        .map(|i| {
+            PipelineEnv::new(
+                &scenario,
+                config.pipeline_reward.clone(),
+                config.action.clone(),
+                Seeds {
+                    first: i,
+                    stride: n,
+                },
+            )
+            .unwrap()
+        })
+        .collect();
+    let d = Device::flex();
+    let sizes = CnnLstmSizes {
+        width: 84,
+        height: 84,
+        motion: 5,
+        lstm: 64,
+        hidden: 64,
+        actions: 2,
+    };
+    let net = PipelineNet::new(sizes, -1.0, 0, &d).valid();
+    let policy = RecurrentPolicy {
+        net: &net,
+        device: &d,
+    };
+    let mut carry = Carry {
+        state: policy.initial(envs.len()),
+        starts: vec![true; envs.len()],
+    };
+    let mut stats = ObsStats {
+        sensor: RunningStats::frozen(&Stats {
+            mean: vec![0.0],
+            std: vec![1.0],
+        }),
+        motion: RunningStats::fixed_from(5, 3),
+        clip: 5.0,
+    };
+    let mut rng = Pcg64Mcg::seed_from_u64(1);
+    (0..rounds)
+        .map(|_| {
+            let t = Instant::now();
+            let r = Rollout::collect(
+                &mut envs, 32, 8, &policy, &mut carry, &mut stats, None, &mut rng,
             )
             .unwrap();
             r.rewards.len() as f64 / t.elapsed().as_secs_f64()
@@ -281,6 +344,10 @@ fn main() {
         ),
         Err(why) => println!("  PyTorch: not run: {why}"),
     }
+    let pipe_steps = median(pipeline_rollout_steps(&root, rounds));
+    println!(
+        "Rollouts, 8 envs x 32 steps of pipeline_generated (sim + camera + Hough reward + encoder + CNN-LSTM forward, all cores): {pipe_steps:.0} env steps/s"
+    );
     let steps = median(rollout_steps(&root, rounds));
     println!(
         "Rollouts, 16 envs x 256 steps of maze_simple (sim + sonar + reward + encoder + policy forward, all cores): {steps:.0} env steps/s"

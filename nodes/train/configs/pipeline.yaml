@@ -9,8 +9,8 @@ model_version: pipeline-generated-v1
 ppo:
   envs: 8
   steps_per_env: 128
-  total_steps: 300000
-  epochs: 4
+  total_steps: 240000
+  epochs: 3                     # authors: 4 (one epoch less is 25% more env steps in the time)
   minibatch: 64
   sequence: 8
   learning_rate: 3.0e-4
