@@ -4,3 +4,4 @@
 
 pub mod harness;
 pub mod payloads;
+pub mod tracks;

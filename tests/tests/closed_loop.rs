@@ -3,16 +3,10 @@
 //! namespace, one held-out episode of the default maze: every waypoint, no collision,
 //! and the same trajectory as the trainer's in-process evaluation of the same seed.
 
-use auv_bag::BagReader;
-use auv_msgs::RosMessage;
-use auv_msgs::cdr;
-use auv_msgs::nav_msgs::Odometry;
 use auv_tests::harness::{
     Guard, describe, fresh_domain, repo_root, require_private_netns, ros_command, workspace_binary,
 };
-use std::collections::BTreeMap;
-use std::ops::ControlFlow;
-use std::path::Path;
+use auv_tests::tracks::{odometry_track, track_errors};
 use std::time::Duration;
 
 /// How far the graph's track may stray from the in-process one of the same seed, m.
@@ -21,23 +15,6 @@ use std::time::Duration;
 /// the last bit (measured: 0 m over all 1248 steps); the tolerance only allows for a
 /// different floating-point summation order should one appear.
 const TRACK_TOLERANCE_M: f64 = 1e-9;
-
-/// Odometry positions of a bag by stamp: ns -> (x, y), m.
-fn odometry_track(bag: &Path) -> BTreeMap<i64, (f64, f64)> {
-    let mut track = BTreeMap::new();
-    BagReader::open(bag)
-        .unwrap()
-        .read(|m| {
-            if m.type_name() == Odometry::TYPE_NAME {
-                let o = cdr::decode::<Odometry>(m.data).unwrap();
-                let p = o.pose.pose.position;
-                track.insert(o.header.stamp.to_nanos(), (p.x, p.y));
-            }
-            ControlFlow::Continue(())
-        })
-        .unwrap();
-    track
-}
 
 #[test]
 fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
@@ -129,30 +106,14 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
     let graph = odometry_track(&bag);
     let track =
         auv_train::eval::obstacle_track(&model, &scenario, &Default::default(), seed).unwrap();
-    let mut errors = Vec::new();
-    for &(t, x, y) in &track {
-        let stamp = (t * 1e9).round() as i64;
-        let &(gx, gy) = graph
-            .get(&stamp)
-            .unwrap_or_else(|| panic!("no odometry stamped {stamp} ns in the graph's bag"));
-        errors.push((t, (gx - x).hypot(gy - y)));
-    }
-    let worst = errors
-        .iter()
-        .copied()
-        .fold((0.0, 0.0), |w, e| if e.1 > w.1 { e } else { w });
-    let mean = errors.iter().map(|e| e.1).sum::<f64>() / errors.len() as f64;
+    let (mean, worst, at) = track_errors(&graph, &track);
     eprintln!(
-        "graph vs in-process over {} steps: mean {mean:.3e} m, worst {:.3e} m at {:.1} s",
-        errors.len(),
-        worst.1,
-        worst.0
+        "graph vs in-process over {} steps: mean {mean:.3e} m, worst {worst:.3e} m at {at:.1} s",
+        track.len()
     );
     assert!(
-        worst.1 <= TRACK_TOLERANCE_M,
-        "the graph strayed {:.3e} m from the in-process track at {:.1} s (tolerance {TRACK_TOLERANCE_M} m)",
-        worst.1,
-        worst.0
+        worst <= TRACK_TOLERANCE_M,
+        "the graph strayed {worst:.3e} m from the in-process track at {at:.1} s (tolerance {TRACK_TOLERANCE_M} m)"
     );
     let _ = std::fs::remove_dir_all(&bag);
 }

@@ -68,7 +68,11 @@ impl PipelineField {
             let last = k + 2 == n;
             if d < best.0 || (last && d <= best.0) {
                 best = (d, start_along + len * t.clamp(0.0, 1.0), ab.y.atan2(ab.x));
-                past_end_m = if last { ((t - 1.0) * len).max(0.0) } else { 0.0 };
+                past_end_m = if last {
+                    ((t - 1.0) * len).max(0.0)
+                } else {
+                    0.0
+                };
             }
             start_along += len;
         }

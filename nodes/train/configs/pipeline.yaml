@@ -34,5 +34,5 @@ pipeline_reward:
   lost_penalty: 1.0
   lost_frames: 10
 eval:
-  episodes: 20
+  episodes: 50
   seed: 1099511627776

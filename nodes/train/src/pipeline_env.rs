@@ -3,8 +3,8 @@
 //! the policy's image encoder, each from its own crate, composed as the node graph
 //! composes them (the frame is rendered at the pose the step ends in, seeded as
 //! camera_publisher seeds it). An episode ends when the pipeline is lost
-//! (`lost_frames` frames in a row without a centre line), passes the pipe's end, or
-//! hits its time limit.
+//! (`lost_frames` frames in a row without a centre line), passes the pipe's end (or
+//! loses it within [`PIPE_END_MARGIN_M`] of the end), or hits its time limit.
 
 use crate::env::{EnvError, EpisodeStats, Obs, Seeds, Transition};
 use auv_msgs::image::ImageView;
@@ -19,6 +19,11 @@ use auv_sim::{Command, Ending, Scenario, Simulator, frames};
 
 /// The model input the shipped pipeline policy uses: DQN's 84 x 84 grey frame.
 pub const FRAME_PX: usize = 84;
+
+/// A pipe lost this close to its end (along the centre line, m) ran out of view
+/// rather than being lost: the camera looks 1-3 m ahead of the bow, so the last
+/// metres leave the frame before the vehicle passes the end (the simulator's DONE).
+pub const PIPE_END_MARGIN_M: f64 = 4.0;
 
 /// The pipe relative to the vehicle after a step, from the world's geometry (what the
 /// evaluation measures; the policy never sees it).
@@ -189,7 +194,15 @@ impl PipelineEnv {
         self.ep_return += r;
         self.ep_steps += 1;
         let ending = if outcome.lost {
-            Some(Ending::PipelineLost)
+            let World::Pipeline(field) = self.sim.world() else {
+                unreachable!("checked at construction");
+            };
+            let at_end = self.truth().relation.along_m >= field.length_m() - PIPE_END_MARGIN_M;
+            Some(if at_end {
+                Ending::Done
+            } else {
+                Ending::PipelineLost
+            })
         } else {
             self.sim.episode().ended
         };

@@ -53,12 +53,31 @@ pub struct PipelineReport {
     pub per_episode: Vec<PipelineEpisodeReport>,
 }
 
-/// Runs one episode seeded `seed` with the model's mean actions.
+/// Where the vehicle was after each control step of the episode seeded `seed` as the
+/// evaluation flies it: (sim time s, x m, y m) in world ENU, the step that ends the
+/// episode left out. What a graph run of the same seed is compared with.
+pub fn pipeline_track(
+    model_path: &Path,
+    scenario: &Scenario,
+    reward: &PipelineRewardParams,
+    seed: u64,
+) -> Result<Vec<(f64, f64, f64)>, EvalError> {
+    let mut track = Vec::new();
+    episode(model_path, scenario, reward, seed, &mut |sim| {
+        let p = sim.position_enu();
+        track.push((sim.time_ns() as f64 * 1e-9, p.x, p.y));
+    })?;
+    Ok(track)
+}
+
+/// Runs one episode seeded `seed` with the model's mean actions, calling
+/// `after_step` with the simulator after every step but the last.
 fn episode(
     model_path: &Path,
     scenario: &Scenario,
     reward: &PipelineRewardParams,
     seed: u64,
+    after_step: &mut dyn FnMut(&auv_sim::Simulator),
 ) -> Result<PipelineEpisodeReport, EvalError> {
     let model = Model::load(model_path)?;
     let mapping = model.meta().action.clone();
@@ -98,6 +117,7 @@ fn episode(
                 steps: stats.steps,
             });
         }
+        after_step(env.simulator());
         let truth = env.truth();
         heading += truth.heading_error_rad.abs();
         offset += truth.relation.distance_m;
@@ -126,7 +146,7 @@ pub fn evaluate_pipeline(
     }
     let results: Vec<PipelineEpisodeReport> = (0..episodes as u64)
         .into_par_iter()
-        .map(|k| episode(model_path, scenario, reward, first_seed + k))
+        .map(|k| episode(model_path, scenario, reward, first_seed + k, &mut |_| {}))
         .collect::<Result<_, _>>()?;
     let n = episodes.max(1) as f64;
     let steps = results

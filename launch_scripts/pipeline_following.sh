@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# The closed-loop pipeline-following demo: girona_sim, camera_publisher, reward_node
+# (the Hough centre line and eq. 7) and policy_node running the shipped CNN-LSTM
+# (nodes/policy/models/pipeline.onnx) along a pipe over DDS, in lockstep (each sim step
+# waits for the setpoints stamped with its state), inside a private network namespace
+# with only loopback. Prints every episode event as it happens, a progress line (sim
+# time, return, heading error of the detected centre line, pipe in view) every few
+# seconds, and a summary; exits non-zero if a node dies.
+#
+# usage: launch_scripts/pipeline_following.sh [--episodes N] [--seed S]
+#            [--scenario FILE] [--model FILE] [--stochastic] [--realtime] [--domain ID]
+#            [--record DIR] [--debug-image] [--params FILE] [--progress S]
+#   --episodes N   episodes to run (default 1)
+#   --seed S       episode k is seeded S + k (default 2^40: seeds training never used)
+#   --scenario F   scenario file (default scenarios/pipeline_bend.yaml)
+#   --model F      policy model (default nodes/policy/models/pipeline.onnx)
+#   --stochastic   sample actions from the policy (seeded by --seed) instead of taking
+#                  its mean
+#   --realtime     run at wall-clock speed instead of lockstep
+#   --domain ID    ROS_DOMAIN_ID (default 43)
+#   --record DIR   record every topic (camera frames included) into a rosbag2 MCAP bag
+#                  at DIR with bag_record (zstd chunks)
+#   --debug-image  reward_node also publishes hough/debug_image (edges, lines, centre)
+#   --params F     node parameters (ROS 2 params-file YAML; default
+#                  launch_scripts/params/pipeline_following.yaml); the options above win
+#   --progress S   wall seconds between progress lines (default 2; 0: none)
+set -euo pipefail
+script=pipeline_following.sh
+source "$(dirname "$0")/graph_lib.sh"
+cd "$graph_repo"
+episodes=1
+seed=1099511627776
+scenario=scenarios/pipeline_bend.yaml
+model=nodes/policy/models/pipeline.onnx
+mode=lockstep
+policy_mode=deterministic
+domain=43
+record=
+debug=false
+params=launch_scripts/params/pipeline_following.yaml
+progress=2
+args=("$@")
+while [[ $# -gt 0 ]]; do
+    case "$1" in
+        --episodes) episodes=$2; shift ;;
+        --seed) seed=$2; shift ;;
+        --scenario) scenario=$2; shift ;;
+        --model) model=$2; shift ;;
+        --stochastic) policy_mode=stochastic ;;
+        --realtime) mode=realtime ;;
+        --domain) domain=$2; shift ;;
+        --record) record=$2; shift ;;
+        --debug-image) debug=true ;;
+        --params) params=$2; shift ;;
+        --progress) progress=$2; shift ;;
+        -h|--help) sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
+    esac
+    shift
+done
+for f in "$scenario" "$model" "$params"; do
+    [[ -f $f ]] || { echo "$script: no such file: $f" >&2; exit 2; }
+done
+if [[ ${AUV_IN_NETNS:-} != 1 ]]; then
+    graph_build
+    AUV_IN_NETNS=1 exec launch_scripts/netns.sh "$0" "${args[@]}"
+fi
+graph_init
+export ROS_DOMAIN_ID=$domain ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+scenario=$(realpath "$scenario")
+model=$(realpath "$model")
+params=$(realpath "$params")
+graph_start camera_publisher camera_publisher --ros-args --params-file "$params" \
+    -p scenario:="$scenario" -p seed:="$seed"
+sync_wait=0.05
+[[ $mode == lockstep ]] && sync_wait=2.0
+graph_start policy_node policy_node --ros-args --params-file "$params" -p model:="$model" \
+    -p mode:=$policy_mode -p seed:="$seed" -p sync_wait_s:=$sync_wait
+graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=pipeline \
+    -p debug_image:=$debug -p progress_period_s:="$progress"
+if [[ -n $record ]]; then
+    graph_start bag_record bag_record -a -o "$record" --compression zstd --stats-period 0
+fi
+sleep 1
+graph_start girona_sim girona_sim --ros-args --params-file "$params" -p scenario:="$scenario" \
+    -p seed:="$seed" -p mode:="$mode" -p max_episodes:="$episodes"
+echo "running $episodes episode(s) of $(basename "$scenario") with $(basename "$model") ($policy_mode), $mode, logs in $graph_logs" >&2
+tail -n +1 -f "$graph_logs/girona_sim.log" --pid "${graph_pids[girona_sim]}" \
+    | grep --line-buffered -o "episode [0-9]* at .*" &
+tail -n +1 -f "$graph_logs/reward_node.log" --pid "${graph_pids[girona_sim]}" \
+    | grep --line-buffered -o -E "progress: .*|pipeline lost .*" &
+start=$(date +%s)
+graph_wait girona_sim camera_publisher policy_node reward_node
+sleep 0.2
+if [[ -n $record ]]; then
+    graph_stop bag_record
+    grep "^bag_record: " "$graph_logs/bag_record.log" | tail -n 1
+fi
+count() { grep -c ": $1 (" "$graph_logs/girona_sim.log" || true; }
+lost=$(grep -c "pipeline lost at" "$graph_logs/reward_node.log" || true)
+echo "summary: $episodes episode(s) in $(( $(date +%s) - start )) s wall: $(count Done) done (past the pipe's end), $(count Timeout) timeouts, $(count Collision) seabed collisions; pipeline lost $lost time(s)"
