@@ -27,9 +27,13 @@ network:
   hidden: 64
   lstm: 64
   init_log_std: -1.0
+# Surge and yaw through the surge pair (port = 0.6 surge - yaw, starboard = 0.6 surge
+# + yaw), the surge capped at 0.6 of full thrust (about 1.1 m/s, an inspection speed):
+# at full thrust (1.4 m/s) the camera's 1-3 m look-ahead left too little time for the
+# bends and a third of the held-out pipes were lost at their first bend.
 action:
   names: [surge, yaw]
-  thrusters: [[1.0, -1.0], [1.0, 1.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]
+  thrusters: [[0.6, -1.0], [0.6, 1.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]
 pipeline_reward:
   lost_penalty: 1.0
   lost_frames: 10

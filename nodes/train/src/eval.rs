@@ -24,7 +24,7 @@ pub enum EvalError {
         step: u32,
         error: StepError,
     },
-    #[error("{model} is a {task} model; this evaluation is for {expected} models")]
+    #[error("{model} is a model for the {task} task; this evaluation is for {expected} models")]
     Task {
         model: String,
         task: &'static str,

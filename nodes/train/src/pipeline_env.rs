@@ -2,9 +2,9 @@
 //! with the episode's randomised look, the reward's Hough extraction and eq. 7, and
 //! the policy's image encoder, each from its own crate, composed as the node graph
 //! composes them (the frame is rendered at the pose the step ends in, seeded as
-//! camera_publisher seeds it). An episode ends when the pipeline is lost
-//! (`lost_frames` frames in a row without a centre line), passes the pipe's end (or
-//! loses it within [`PIPE_END_MARGIN_M`] of the end), or hits its time limit.
+//! camera_publisher seeds it). An episode ends when the pipeline is lost (by the
+//! [`LossRule`]), passes the pipe's end (or loses it within [`PIPE_END_MARGIN_M`] of
+//! the end), or hits its time limit.
 
 use crate::env::{EnvError, EpisodeStats, Obs, Seeds, Transition};
 use auv_msgs::image::ImageView;
@@ -36,6 +36,18 @@ pub struct PipeTruth {
     pub in_view: bool,
 }
 
+/// What decides that the pipe is lost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LossRule {
+    /// The reward's extraction found no centre line in `lost_frames` frames in a row
+    /// (PIPELINE_LOST, what training ends episodes on).
+    Reward,
+    /// Never: the episode goes on to the pipe's end or the time limit, as girona_sim
+    /// runs it (it does not end an episode on PIPELINE_LOST); what an evaluation
+    /// measures the policy over.
+    Never,
+}
+
 /// The pipeline-following environment.
 pub struct PipelineEnv {
     sim: Simulator,
@@ -51,6 +63,7 @@ pub struct PipelineEnv {
     /// The current frame, rgb8.
     frame: Vec<u8>,
     truth: GroundTruth,
+    loss_rule: LossRule,
     ep_return: f64,
     ep_steps: u32,
     final_obs: Obs,
@@ -113,6 +126,7 @@ impl PipelineEnv {
             episodes: 0,
             frame: Vec::new(),
             truth: GroundTruth::NOT_VISIBLE,
+            loss_rule: LossRule::Reward,
             ep_return: 0.0,
             ep_steps: 0,
             final_obs: Obs::default(),
@@ -123,6 +137,12 @@ impl PipelineEnv {
 
     pub fn simulator(&self) -> &Simulator {
         &self.sim
+    }
+
+    /// Decides that the pipe is lost by this rule from now on (default
+    /// [`LossRule::Reward`]).
+    pub fn set_loss_rule(&mut self, rule: LossRule) {
+        self.loss_rule = rule;
     }
 
     /// The current camera frame.
@@ -193,7 +213,8 @@ impl PipelineEnv {
         let r = outcome.terms.total;
         self.ep_return += r;
         self.ep_steps += 1;
-        let ending = if outcome.lost {
+        let lost = outcome.lost && self.loss_rule == LossRule::Reward;
+        let ending = if lost {
             let World::Pipeline(field) = self.sim.world() else {
                 unreachable!("checked at construction");
             };

@@ -4,11 +4,14 @@
 //! pipes, water and start jitter come from seeds training never used. What it
 //! measures comes from the world's geometry, which the policy never sees: the
 //! heading error to the pipe, the distance off its centre line, whether the pipe is
-//! in the camera's view, and how far along it the vehicle got before losing it.
+//! in the camera's view, and how far along it the vehicle got before losing it (out
+//! of view for the reward's `lost_frames` frames in a row). Episodes run as
+//! girona_sim runs them, to the pipe's end or the time limit, whatever happens on
+//! the way ([`LossRule::Never`]), so the fraction in view is over the whole episode.
 
 use crate::env::Seeds;
 use crate::eval::{EvalError, ending_name};
-use crate::pipeline_env::PipelineEnv;
+use crate::pipeline_env::{LossRule, PIPE_END_MARGIN_M, PipelineEnv};
 use auv_policy::{Mode, Model, Observation, Runner, Sampler};
 use auv_reward::reward::pipeline::PipelineRewardParams;
 use auv_sim::{Ending, Scenario};
@@ -20,12 +23,15 @@ use std::path::Path;
 #[derive(Debug, Clone, Serialize)]
 pub struct PipelineEpisodeReport {
     pub seed: u64,
-    /// done (past the pipe's end), pipeline_lost, collision (the seabed) or timeout.
+    /// done (past the pipe's end), collision (the seabed) or timeout.
     pub ending: &'static str,
+    /// The pipe was out of view for `lost_frames` frames in a row at some point.
+    pub lost: bool,
     pub time_s: f64,
     #[serde(rename = "return")]
     pub return_: f64,
-    /// Along the pipe from where the episode started to where it ended, m.
+    /// Along the pipe from where the episode started to where it was first lost (or
+    /// the episode ended), m.
     pub distance_followed_m: f64,
     pub mean_abs_heading_error_deg: f64,
     pub mean_offset_m: f64,
@@ -48,6 +54,8 @@ pub struct PipelineReport {
     pub mean_distance_followed_m: f64,
     /// Episodes that reached the pipe's end.
     pub done_rate: f64,
+    /// Episodes that lost the pipe somewhere (out of view for `lost_frames` frames in
+    /// a row).
     pub lost_rate: f64,
     pub mean_return: f64,
     pub per_episode: Vec<PipelineEpisodeReport>,
@@ -90,10 +98,19 @@ fn episode(
             stride: 1,
         },
     )?;
+    env.set_loss_rule(LossRule::Never);
     let mut runner = Runner::new(model, Sampler::new(Mode::Deterministic, seed));
     runner.reset(0);
     let start_along = env.truth().relation.along_m;
+    // The last metres leave the view before the vehicle passes the end: no loss there.
+    let end_m = match env.simulator().world() {
+        auv_sim::world::World::Pipeline(f) => f.length_m() - PIPE_END_MARGIN_M,
+        auv_sim::world::World::Obstacles(_) => f64::INFINITY,
+    };
     let (mut heading, mut offset, mut seen, mut along) = (0.0, 0.0, 0u32, start_along);
+    // Frames in a row with the pipe out of view; the distance where that first
+    // reached `lost_frames`.
+    let (mut unseen, mut lost_at) = (0u32, None);
     for step in 0.. {
         let decision = runner
             .step(Observation::Pipeline {
@@ -108,9 +125,10 @@ fn episode(
             return Ok(PipelineEpisodeReport {
                 seed,
                 ending: ending_name(stats.ending),
+                lost: lost_at.is_some(),
                 time_s: stats.time_s,
                 return_: stats.return_,
-                distance_followed_m: along - start_along,
+                distance_followed_m: lost_at.unwrap_or(along) - start_along,
                 mean_abs_heading_error_deg: (heading / n).to_degrees(),
                 mean_offset_m: offset / n,
                 in_view_fraction: f64::from(seen) / n,
@@ -123,6 +141,10 @@ fn episode(
         offset += truth.relation.distance_m;
         seen += u32::from(truth.in_view);
         along = truth.relation.along_m;
+        unseen = if truth.in_view { 0 } else { unseen + 1 };
+        if unseen == reward.lost_frames && lost_at.is_none() && along < end_m {
+            lost_at = Some(along);
+        }
     }
     unreachable!("an episode ends by its time limit")
 }
@@ -161,9 +183,9 @@ pub fn evaluate_pipeline(
             .sum::<f64>()
             / steps
     };
-    let rate = |e: Ending| {
-        let name = ending_name(e);
-        results.iter().filter(|r| r.ending == name).count() as f64 / n
+    let done = ending_name(Ending::Done);
+    let rate = |f: &dyn Fn(&PipelineEpisodeReport) -> bool| {
+        results.iter().filter(|r| f(r)).count() as f64 / n
     };
     Ok(PipelineReport {
         model: model_path.display().to_string(),
@@ -175,8 +197,8 @@ pub fn evaluate_pipeline(
         mean_offset_m: weighted(|r| r.mean_offset_m),
         in_view_fraction: weighted(|r| r.in_view_fraction),
         mean_distance_followed_m: results.iter().map(|r| r.distance_followed_m).sum::<f64>() / n,
-        done_rate: rate(Ending::Done),
-        lost_rate: rate(Ending::PipelineLost),
+        done_rate: rate(&|r| r.ending == done),
+        lost_rate: rate(&|r| r.lost),
         mean_return: results.iter().map(|r| r.return_).sum::<f64>() / n,
         per_episode: results,
     })

@@ -9,6 +9,7 @@ use auv_train::cnn_lstm::LstmState;
 use auv_train::config::TrainConfig;
 use auv_train::env::Seeds;
 use auv_train::pipeline_env::PipelineEnv;
+use auv_train::pipeline_eval::evaluate_pipeline;
 use auv_train::trainer::files;
 use auv_train::{Metrics, Trainer};
 use burn::prelude::*;
@@ -163,5 +164,30 @@ fn recurrent_ppo_runs_resumes_and_exports_what_tract_runs() {
         worst = worst.max((o.value - value[0]).abs());
     }
     assert!(worst < 1e-5, "tract vs burn over 4 steps: {worst}");
+
+    // The evaluation runs the file as policy_node does, to the time limit or the
+    // pipe's end, and measures from the world's geometry.
+    let scenario = Scenario::load(&root().join("scenarios/pipeline_straight.yaml")).unwrap();
+    let r = evaluate_pipeline(&path, &scenario, &Default::default(), 2, 1 << 40).unwrap();
+    assert_eq!(r.per_episode.len(), 2);
+    for e in &r.per_episode {
+        assert!(
+            ["done", "timeout", "collision"].contains(&e.ending),
+            "{e:?}"
+        );
+        assert!((0.0..=1.0).contains(&e.in_view_fraction), "{e:?}");
+        assert!(
+            e.mean_abs_heading_error_deg.is_finite() && e.mean_offset_m >= 0.0,
+            "{e:?}"
+        );
+    }
+    // An obstacle model is refused by name.
+    let obstacle = root().join("nodes/policy/models/obstacle.onnx");
+    let e = evaluate_pipeline(&obstacle, &scenario, &Default::default(), 1, 1 << 40).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("is a model for the obstacle task; this evaluation is for pipeline models"),
+        "{e}"
+    );
     std::fs::remove_dir_all(&out).unwrap();
 }
