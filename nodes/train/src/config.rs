@@ -342,7 +342,9 @@ impl TrainConfig {
             ));
         }
         if self.task == TaskKind::Pipeline {
-            if p.steps_per_env % p.sequence != 0 || p.minibatch % p.sequence != 0 {
+            if !p.steps_per_env.is_multiple_of(p.sequence)
+                || !p.minibatch.is_multiple_of(p.sequence)
+            {
                 return Err(invalid(
                     "ppo.sequence",
                     p.sequence,

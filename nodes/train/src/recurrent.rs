@@ -133,15 +133,15 @@ pub struct UpdateConfig {
     pub norm_adv: bool,
 }
 
-/// `epochs` passes of shuffled sequence minibatches over one rollout; returns the
+/// `epochs` passes of shuffled sequence minibatches over one rollout with its
+/// advantages and value targets; returns the
 /// network and the mean of the loss parts (policy, value, entropy, approx-KL, clip
 /// fraction), or the non-finite total loss that stopped it.
 pub fn update(
     mut net: PipelineNet,
     optim: &mut ModuleOptimizer,
     r: &Rollout,
-    advantages: &[f32],
-    returns: &[f32],
+    (advantages, returns): (&[f32], &[f32]),
     c: &UpdateConfig,
     rng: &mut Pcg64Mcg,
     device: &Device,

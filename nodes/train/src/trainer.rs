@@ -199,7 +199,9 @@ pub struct Trainer {
     out: PathBuf,
 }
 
-/// The network and environments of a task.
+/// The network and environments of a task. (One per trainer, so the variants'
+/// different sizes cost nothing.)
+#[allow(clippy::large_enum_variant)]
 enum Learner {
     Obstacle {
         encoder: ObstacleEncoderMeta,
@@ -594,8 +596,7 @@ impl Trainer {
                     net.clone(),
                     &mut self.optim,
                     &r,
-                    &adv,
-                    &ret,
+                    (&adv, &ret),
                     &recurrent::UpdateConfig {
                         epochs: p.epochs,
                         sequences_per_minibatch: p.minibatch / p.sequence,
