@@ -11,7 +11,7 @@
 #            [--domain ID]
 #   BAG           a bag of the graph (bag_record -a, or obstacle_avoidance.sh --record)
 #   --model F     policy model (default nodes/policy/models/obstacle.onnx for a sonar
-#                 bag; a camera bag needs one)
+#                 bag, nodes/policy/models/pipeline.onnx for a camera bag)
 #   --rate R      playback speed factor (default 1)
 #   --out DIR     the replayed bag and the reports (default runs/replay; emptied first)
 #   --params F    node parameters (ROS 2 params-file YAML; default
@@ -61,7 +61,7 @@ if has $ns/sonar/scan; then
     model=${model:-nodes/policy/models/obstacle.onnx}
 elif has $ns/camera/image_raw; then
     task=pipeline primary=$ns/camera/image_raw
-    [[ -n $model ]] || { echo "$script: $bag is a camera bag: give --model (no pipeline policy is shipped yet)" >&2; exit 2; }
+    model=${model:-nodes/policy/models/pipeline.onnx}
 else
     echo "$script: $bag has neither $ns/sonar/scan nor $ns/camera/image_raw to replay" >&2
     exit 2

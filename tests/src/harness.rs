@@ -206,6 +206,28 @@ pub fn workspace_binary(name: &str) -> PathBuf {
     path
 }
 
+/// A workspace node in `domain` with these ROS parameters (`name:=value`).
+pub fn spawn_node(name: &str, domain: u16, params: &[String]) -> Guard {
+    let mut cmd = ros_command(workspace_binary(name), domain);
+    cmd.arg("--ros-args");
+    for p in params {
+        cmd.args(["-p", p]);
+    }
+    Guard::spawn(name, &mut cmd)
+}
+
+/// bag_record keeping girona_sim's ground-truth odometry in `bag`.
+pub fn record_odometry(domain: u16, bag: &std::path::Path) -> Guard {
+    Guard::spawn(
+        "bag_record",
+        ros_command(workspace_binary("bag_record"), domain)
+            .arg("/girona500/ground_truth/odometry")
+            .arg("-o")
+            .arg(bag)
+            .args(["--stats-period", "0"]),
+    )
+}
+
 /// The last JSON line a successful child printed on stdout (its summary).
 pub fn json_summary(name: &str, out: &Output) -> serde_json::Value {
     assert!(out.status.success(), "{}", describe(name, out));

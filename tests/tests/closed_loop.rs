@@ -4,7 +4,7 @@
 //! and the same trajectory as the trainer's in-process evaluation of the same seed.
 
 use auv_tests::harness::{
-    Guard, describe, fresh_domain, repo_root, require_private_netns, ros_command, workspace_binary,
+    describe, fresh_domain, record_odometry, repo_root, require_private_netns, spawn_node,
 };
 use auv_tests::tracks::{odometry_track, track_errors};
 use std::time::Duration;
@@ -25,14 +25,7 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
     let model = root.join("nodes/policy/models/obstacle.onnx");
     // A seed training never used (training seeds stay below 2^40).
     let seed = "1099511627776";
-    let node = |name: &str, params: &[String]| {
-        let mut cmd = ros_command(workspace_binary(name), domain);
-        cmd.arg("--ros-args");
-        for p in params {
-            cmd.args(["-p", p]);
-        }
-        Guard::spawn(name, &mut cmd)
-    };
+    let node = |name: &str, params: &[String]| spawn_node(name, domain, params);
     let _sonar = node(
         "sonar_publisher",
         &[
@@ -49,14 +42,7 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
     );
     let bag = std::env::temp_dir().join(format!("auv_closed_loop_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&bag);
-    let recorder = Guard::spawn(
-        "bag_record",
-        ros_command(workspace_binary("bag_record"), domain)
-            .arg("/girona500/ground_truth/odometry")
-            .arg("-o")
-            .arg(&bag)
-            .args(["--stats-period", "0"]),
-    );
+    let recorder = record_odometry(domain, &bag);
     std::thread::sleep(Duration::from_millis(500));
     let sim = node(
         "girona_sim",
