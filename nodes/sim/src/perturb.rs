@@ -7,11 +7,11 @@ use crate::SimError;
 use crate::vehicle::Vehicle;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// The `vehicle_randomization` section of a scenario: each factor is drawn uniformly
 /// from [1 - f, 1 + f] per episode; 0 (the default) leaves that part as it is.
-#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct VehicleRandomization {
     /// Added mass, one factor per degree of freedom.

@@ -208,6 +208,12 @@ pub struct TrainConfig {
     pub strategies: Strategies,
     #[serde(default)]
     pub eval: EvalConfig,
+    /// Domain randomisation of the vehicle's added mass, damping, thrust and
+    /// propeller lag in training episodes, in place of the scenario's own
+    /// `vehicle_randomization` (the held-out evaluation flies the scenario as written;
+    /// `ppo_train eval --perturb-vehicle F` flies it perturbed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle_randomization: Option<auv_sim::perturb::VehicleRandomization>,
     /// Start from this model (relative to the config file) instead of fresh weights:
     /// its weights, and its observation normalisation, which then stays fixed (the
     /// observations it recorded are normalised with it).
@@ -361,6 +367,10 @@ impl TrainConfig {
             self.pipeline_reward
                 .validate()
                 .map_err(|e| invalid("pipeline_reward", e, "see the reward weights"))?;
+        }
+        if let Some(v) = &self.vehicle_randomization {
+            v.validate()
+                .map_err(|e| invalid("vehicle_randomization", e, "fractions in [0, 1)"))?;
         }
         if let Some(o) = &self.offline {
             if o.bags.is_empty() {

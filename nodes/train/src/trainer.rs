@@ -407,7 +407,10 @@ impl Trainer {
 
     /// The trainer of `config` at its start, writing into `out` (no files touched).
     fn build(config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
-        let scenario = Scenario::load(&config.scenario)?;
+        let mut scenario = Scenario::load(&config.scenario)?;
+        if let Some(v) = &config.vehicle_randomization {
+            scenario.spec.vehicle_randomization = v.clone();
+        }
         let device = Device::flex().autodiff();
         // Training seeds: env i's episode k is seed * 2^20 + k * envs + i, below 2^40.
         let base = (config.seed % (1 << 19)) << 20;

@@ -179,3 +179,31 @@ fn the_environment_composes_sim_sonar_reward_and_encoder() {
     env.start_at_episode(1).unwrap();
     assert_eq!(env.simulator().episode().seed, 6);
 }
+
+#[test]
+fn the_configs_vehicle_randomisation_reaches_the_training_scenario() {
+    use auv_sim::perturb::VehicleRandomization;
+    let out = tmp("randomised");
+    let mut c = small(8 * 64);
+    c.vehicle_randomization = Some(VehicleRandomization {
+        damping_fraction: 0.2,
+        thrust_fraction: 0.1,
+        ..Default::default()
+    });
+    let t = Trainer::new(c.clone(), &out).unwrap();
+    let v = &t.scenario().spec.vehicle_randomization;
+    assert_eq!((v.damping_fraction, v.thrust_fraction), (0.2, 0.1));
+    drop(t);
+    // The run's config.yaml keeps it, so a resumed run trains the same way.
+    let r = Trainer::resume(&out);
+    assert!(r.is_err(), "no checkpoint yet");
+    let written = TrainConfig::load(&out.join(files::CONFIG)).unwrap();
+    assert_eq!(written.vehicle_randomization, c.vehicle_randomization);
+    c.vehicle_randomization = Some(VehicleRandomization {
+        damping_fraction: 1.5,
+        ..Default::default()
+    });
+    let e = c.validate().unwrap_err().to_string();
+    assert!(e.contains("vehicle_randomization.damping_fraction"), "{e}");
+    std::fs::remove_dir_all(&out).unwrap();
+}

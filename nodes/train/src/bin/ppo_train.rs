@@ -182,10 +182,12 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
             TaskKind::Pipeline => Task::Pipeline,
         };
         let rewards = (c.reward.clone(), c.pipeline_reward.clone());
+        // The scenario as written, without the training's vehicle randomisation.
+        let scenario = auv_sim::Scenario::load(&c.scenario)?;
         let report = Report::of(
             &model,
             task,
-            trainer.scenario(),
+            &scenario,
             &rewards,
             c.eval.episodes,
             c.eval.seed,
