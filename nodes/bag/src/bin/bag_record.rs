@@ -9,7 +9,7 @@
 
 use anyhow::{Context, bail};
 use auv_bag::ros::{self, GraphTopic, RawSubscriber};
-use auv_bag::{BagWriter, Compression, TopicId, TopicSpec, WriterOptions, types};
+use auv_bag::{BagWriter, Compression, ThreadedWriter, TopicId, TopicSpec, WriterOptions, types};
 use auv_runtime::{
     NodeConfig, RosArgs, RosEnv, RosNode, SampleInfo, SequenceGaps, Shutdown, Throttle, held_back,
 };
@@ -98,7 +98,8 @@ fn cli() -> clap::Command {
 }
 
 struct Recording {
-    writer: BagWriter,
+    /// Writes on its own thread: a slow disk never delays taking samples.
+    writer: ThreadedWriter,
     ids: Vec<TopicId>,
     has_header: Vec<bool>,
     subs: Vec<Rc<dyn RawSubscriber>>,
@@ -200,7 +201,7 @@ fn main() -> anyhow::Result<()> {
         .with_context(|| format!("creating bag {}", output.display()))?;
     log::info!("recording into {}", output.display());
     let mut rec = Recording {
-        writer,
+        writer: ThreadedWriter::new(writer),
         ids: Vec::new(),
         has_header: Vec::new(),
         subs: Vec::new(),
@@ -276,8 +277,7 @@ fn main() -> anyhow::Result<()> {
                                 true => types::header_stamp_nanos(&data).unwrap_or(log_ns),
                                 false => log_ns,
                             };
-                            rec.writer
-                                .write(rec.ids[index], log_ns, publish_ns, &data)?;
+                            rec.writer.write(rec.ids[index], log_ns, publish_ns, data)?;
                         }
                         Err(e) => {
                             rec.errors += 1;
