@@ -12,7 +12,8 @@
 #            [--record DIR] [--debug-image] [--params FILE] [--progress S]
 #   --episodes N   episodes to run (default 1)
 #   --seed S       episode k is seeded S + k (default 2^40: seeds training never used)
-#   --scenario F   scenario file (default scenarios/pipeline_bend.yaml)
+#   --scenario F   scenario file (default scenarios/pipeline_generated.yaml: a new
+#                  220 m pipe with bends for every episode, from its seed)
 #   --model F      policy model (default nodes/policy/models/pipeline.onnx)
 #   --stochastic   sample actions from the policy (seeded by --seed) instead of taking
 #                  its mean
@@ -30,7 +31,7 @@ source "$(dirname "$0")/graph_lib.sh"
 cd "$graph_repo"
 episodes=1
 seed=1099511627776
-scenario=scenarios/pipeline_bend.yaml
+scenario=scenarios/pipeline_generated.yaml
 model=nodes/policy/models/pipeline.onnx
 mode=lockstep
 policy_mode=deterministic
@@ -53,7 +54,7 @@ while [[ $# -gt 0 ]]; do
         --debug-image) debug=true ;;
         --params) params=$2; shift ;;
         --progress) progress=$2; shift ;;
-        -h|--help) sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,27p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift

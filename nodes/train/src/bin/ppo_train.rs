@@ -45,6 +45,7 @@ fn cli() -> clap::Command {
         .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("first episode seed (default 2^40; training seeds stay below)"))
         .arg(Arg::new("config").long("config").value_parser(value_parser!(PathBuf)).help("take the reward weights from this training config"))
         .arg(Arg::new("perturb-vehicle").long("perturb-vehicle").value_parser(value_parser!(f64)).help("scale the vehicle's added mass, damping, thrust and propeller lag by factors in [1 - F, 1 + F] drawn per episode (overrides the scenario's vehicle_randomization)"))
+        .arg(Arg::new("start-jitter").long("start-jitter").num_args(2).value_names(["M", "RAD"]).value_parser(value_parser!(f64)).help("start position and heading jitter in place of the scenario's (m, rad)"))
         .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print the whole report as JSON"));
     let bags = clap::Command::new("bags")
         .about("What bags hold for offline training: transitions, episodes, success, return, model ids, damage, and the gap to MODEL's log-probabilities")
@@ -406,6 +407,14 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
         r.validate()
             .map_err(|e| anyhow::anyhow!("--perturb-vehicle {f}: {e}"))?;
         scenario.spec.vehicle_randomization = r;
+    }
+    if let Some(j) = args.get_many::<f64>("start-jitter") {
+        let j: Vec<f64> = j.copied().collect();
+        if !j.iter().all(|v| v.is_finite() && *v >= 0.0) {
+            bail!("--start-jitter {j:?}: two finite values of at least 0 (m, rad)");
+        }
+        scenario.spec.start.position_jitter_m = j[0];
+        scenario.spec.start.heading_jitter_rad = j[1];
     }
     let task = match args.get_one::<String>("task").map(String::as_str) {
         Some("pipeline") => Task::Pipeline,
