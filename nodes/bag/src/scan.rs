@@ -265,20 +265,25 @@ fn decompress<'a>(
     if claimed > MAX_CHUNK_BYTES {
         return Err(format!("claims {claimed} bytes uncompressed"));
     }
+    // Decoded as a stream into a buffer that grows with what the data really holds:
+    // allocating the claimed size up front lets a few damaged bytes ask for a GiB.
+    let decoded = |decoder: std::io::Result<Box<dyn Read + 'a>>, name: &str| {
+        let mut out = Vec::with_capacity(claimed.min(data.len() as u64 * 4 + 64) as usize);
+        decoder
+            .and_then(|d| d.take(claimed + 1).read_to_end(&mut out))
+            .map_err(|e| format!("{name}: {e}"))?;
+        Ok::<_, String>(Cow::Owned(out))
+    };
     let records: Cow<[u8]> = match header.compression.as_str() {
         "" => Cow::Borrowed(data),
-        "zstd" => Cow::Owned(
-            zstd::bulk::decompress(data, claimed as usize).map_err(|e| format!("zstd: {e}"))?,
-        ),
-        "lz4" => {
-            // lz4 expands at most about 255 times.
-            let room = claimed.min((data.len() as u64).saturating_mul(255) + 64);
-            let mut out = Vec::with_capacity(room as usize);
-            lz4::Decoder::new(data)
-                .and_then(|d| d.take(claimed + 1).read_to_end(&mut out))
-                .map_err(|e| format!("lz4: {e}"))?;
-            Cow::Owned(out)
-        }
+        "zstd" => decoded(
+            zstd::stream::read::Decoder::new(data).map(|d| Box::new(d) as Box<dyn Read>),
+            "zstd",
+        )?,
+        "lz4" => decoded(
+            lz4::Decoder::new(data).map(|d| Box::new(d) as Box<dyn Read>),
+            "lz4",
+        )?,
         other => return Err(format!("unknown compression {other:?}")),
     };
     if records.len() as u64 != claimed {

@@ -79,12 +79,19 @@ impl Progress {
         log::info!("progress: {}", self.line());
     }
 
+    /// Waypoints and collisions for the obstacle task; for the pipeline task (frames
+    /// seen) the heading error and the time the pipe was in view instead.
     fn line(&self) -> String {
         let mut s = format!(
-            "sim {:.1} s, episode {}, return {:.1}, {} waypoints, {} collisions",
-            self.sim_s, self.episode, self.return_, self.waypoints, self.collisions
+            "sim {:.1} s, episode {}, return {:.1}",
+            self.sim_s, self.episode, self.return_
         );
-        if self.frames > 0 {
+        if self.frames == 0 {
+            s += &format!(
+                ", {} waypoints, {} collisions",
+                self.waypoints, self.collisions
+            );
+        } else {
             let seen = self.in_view.max(1) as f64;
             s += &format!(
                 ", heading error {:.1} deg, pipe in view {:.0} %",
@@ -113,6 +120,10 @@ mod tests {
         p.event(&event(EpisodeEvent::RESET, 1));
         p.event(&event(EpisodeEvent::WAYPOINT_REACHED, 1));
         p.event(&event(EpisodeEvent::COLLISION, 1));
+        assert_eq!(
+            p.line(),
+            "sim 0.0 s, episode 1, return 0.0, 1 waypoints, 1 collisions"
+        );
         p.frame(Some(0.1));
         p.frame(Some(-0.3));
         p.frame(None);
@@ -121,7 +132,7 @@ mod tests {
         p.reward(Time::from_nanos(2_600_000_000), -1.0);
         assert_eq!(
             p.line(),
-            "sim 2.6 s, episode 1, return -2.5, 1 waypoints, 1 collisions, heading error 11.5 deg, pipe in view 50 %"
+            "sim 2.6 s, episode 1, return -2.5, heading error 11.5 deg, pipe in view 50 %"
         );
     }
 }
