@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Per-node and end-to-end latency of the closed loop, from a bag that bag_record made
-of the whole graph (e.g. `obstacle_avoidance.sh --record DIR`): for each control step
-(one stamp), the receive times at the recorder of the simulator's odometry, the sonar
-scan, the policy's setpoints (stamped in their label) and policy/step, and the reward.
+of the whole graph (`obstacle_avoidance.sh --record DIR` or `pipeline_following.sh
+--record DIR`): for each control step (one stamp), the receive times at the recorder
+of the simulator's odometry, the sensor message (sonar scan or camera frame), the
+policy's setpoints (stamped in their label) and policy/step, and the reward.
 Each hop includes one DDS delivery to the recorder. Reads with the Python `mcap` and
 `mcap-ros2-support` readers of the test venv.
 
@@ -14,13 +15,17 @@ import sys
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-HOPS = [
-    ("sonar_publisher", "ground_truth/odometry", "sonar/scan"),
-    ("policy_node", "sonar/scan", "thrusters/setpoints"),
-    ("policy_node (policy/step)", "sonar/scan", "policy/step"),
-    ("reward_node", "sonar/scan", "reward"),
-    ("end to end", "ground_truth/odometry", "thrusters/setpoints"),
-]
+SENSORS = {"sonar/scan": "sonar_publisher", "camera/image_raw": "camera_publisher"}
+
+
+def hops(sensor):
+    return [
+        (SENSORS[sensor], "ground_truth/odometry", sensor),
+        ("policy_node", sensor, "thrusters/setpoints"),
+        ("policy_node (policy/step)", sensor, "policy/step"),
+        ("reward_node", sensor, "reward"),
+        ("end to end", "ground_truth/odometry", "thrusters/setpoints"),
+    ]
 
 
 def stamp_of(topic, msg):
@@ -42,7 +47,7 @@ def main():
     if not files:
         sys.exit(f"{sys.argv[1]}: no .mcap files")
     received = {}
-    wanted = {t for _, a, b in HOPS for t in (a, b)}
+    wanted = {t for sensor in SENSORS for _, a, b in hops(sensor) for t in (a, b)}
     for path in files:
         with open(path, "rb") as f:
             reader = make_reader(f, decoder_factories=[DecoderFactory()])
@@ -51,7 +56,9 @@ def main():
                 stamp = topic and stamp_of(topic, msg)
                 if stamp is not None:
                     received.setdefault(stamp, {}).setdefault(topic, message.log_time)
-    for name, a, b in HOPS:
+    seen = {t for r in received.values() for t in r}
+    sensor = next((s for s in SENSORS if s in seen), "sonar/scan")
+    for name, a, b in hops(sensor):
         ms = sorted((r[b] - r[a]) / 1e6 for r in received.values() if a in r and b in r)
         if not ms:
             print(f"{name:28s} {a} -> {b}: not in the bag")
