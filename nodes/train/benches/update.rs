@@ -7,14 +7,12 @@
 //! `launch_scripts/bench_train.sh`, or
 //! `AUV_TORCH_VENV=... cargo bench -p auv_train --bench update [-- --seconds S --rounds R]`.
 
-use auv_policy::contract::Stats;
 use auv_train::TrainConfig;
 use auv_train::cnn_lstm::{CnnLstmSizes, LstmState, PipelineNet};
-use auv_train::env::Seeds;
 use auv_train::env::vectorised;
 use auv_train::net::{MlpSizes, ObstacleNet};
 use auv_train::normalize::RunningStats;
-use auv_train::pipeline_env::PipelineEnv;
+use auv_train::pipeline_env;
 use auv_train::ppo::{LossConfig, LossInputs, ppo_loss};
 use auv_train::recurrent::RecurrentPolicy;
 use auv_train::rollout::{Carry, ObsStats, Rollout, RolloutPolicy};
@@ -45,6 +43,32 @@ fn gaussian(n: usize, rng: &mut Pcg64Mcg) -> Vec<f32> {
     (0..n).map(|_| StandardNormal.sample(rng)).collect()
 }
 
+/// Samples/s of `step` (which does `samples` samples' work on the state it is given
+/// and returns it) after `warmup` untimed calls: one value per round of `seconds`.
+fn rates<S>(
+    seconds: f64,
+    rounds: usize,
+    warmup: usize,
+    samples: usize,
+    mut state: S,
+    mut step: impl FnMut(S) -> S,
+) -> Vec<f64> {
+    for _ in 0..warmup {
+        state = step(state);
+    }
+    let mut rates = Vec::with_capacity(rounds);
+    for _ in 0..rounds {
+        let t = Instant::now();
+        let mut k = 0;
+        while t.elapsed().as_secs_f64() < seconds {
+            state = step(state);
+            k += 1;
+        }
+        rates.push((k * samples) as f64 / t.elapsed().as_secs_f64());
+    }
+    rates
+}
+
 /// Samples/s of obstacle-MLP minibatch updates, one value per round.
 fn burn_updates(seconds: f64, rounds: usize) -> Vec<f64> {
     let d = Device::flex().autodiff();
@@ -54,7 +78,7 @@ fn burn_updates(seconds: f64, rounds: usize) -> Vec<f64> {
         hidden: 64,
         actions: 2,
     };
-    let mut net = ObstacleNet::new(sizes, -0.5, 0, &d);
+    let net = ObstacleNet::new(sizes, -0.5, 0, &d);
     let mut optim = AdamConfig::new().with_epsilon(1e-5).init();
     let mut rng = Pcg64Mcg::seed_from_u64(0);
     let n = 64;
@@ -80,7 +104,7 @@ fn burn_updates(seconds: f64, rounds: usize) -> Vec<f64> {
         entropy_coef: 0.0,
         cloning: false,
     };
-    let mut one = |net: ObstacleNet| {
+    let one = |net: ObstacleNet| {
         let batch = Minibatch {
             sensor: t2(s.clone(), 5),
             motion: t2(m.clone(), 8),
@@ -96,20 +120,7 @@ fn burn_updates(seconds: f64, rounds: usize) -> Vec<f64> {
             .expect("finite")
             .0
     };
-    for _ in 0..20 {
-        net = one(net);
-    }
-    let mut rates = Vec::with_capacity(rounds);
-    for _ in 0..rounds {
-        let t = Instant::now();
-        let mut k = 0;
-        while t.elapsed().as_secs_f64() < seconds {
-            net = one(net);
-            k += 1;
-        }
-        rates.push((k * n) as f64 / t.elapsed().as_secs_f64());
-    }
-    rates
+    rates(seconds, rounds, 20, n, net, one)
 }
 
 /// Samples/s of CNN-LSTM minibatch updates (8 sequences x 8 steps of 84 x 84
@@ -124,7 +135,7 @@ fn burn_pipeline_updates(seconds: f64, rounds: usize) -> Vec<f64> {
         hidden: 64,
         actions: 2,
     };
-    let mut net = PipelineNet::new(sizes, -0.5, 0, &d);
+    let net = PipelineNet::new(sizes, -0.5, 0, &d);
     let mut optim = AdamConfig::new().with_epsilon(1e-5).init();
     let mut rng = Pcg64Mcg::seed_from_u64(0);
     let (seqs, steps) = (8, 8);
@@ -151,7 +162,7 @@ fn burn_pipeline_updates(seconds: f64, rounds: usize) -> Vec<f64> {
     let starts = vec![false; n];
     let t1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [n]), &d);
     let t2 = |v: Vec<f32>, w: usize| Tensor::<2>::from_data(TensorData::new(v, [n, w]), &d);
-    let mut one = |net: PipelineNet| {
+    let one = |net: PipelineNet| {
         let (heads, _) = net.forward_sequences(
             Tensor::from_data(TensorData::new(image.clone(), [n, 1, 84, 84]), &d),
             t2(m.clone(), 5),
@@ -173,20 +184,7 @@ fn burn_pipeline_updates(seconds: f64, rounds: usize) -> Vec<f64> {
         );
         apply(net, &mut optim, loss, 3e-4, 0.5).expect("finite").0
     };
-    for _ in 0..3 {
-        net = one(net);
-    }
-    let mut rates = Vec::with_capacity(rounds);
-    for _ in 0..rounds {
-        let t = Instant::now();
-        let mut k = 0;
-        while t.elapsed().as_secs_f64() < seconds {
-            net = one(net);
-            k += 1;
-        }
-        rates.push((k * n) as f64 / t.elapsed().as_secs_f64());
-    }
-    rates
+    rates(seconds, rounds, 3, n, net, one)
 }
 
 /// PyTorch's samples/s of the same update (one thread), or why it could not run.
@@ -264,21 +262,7 @@ fn rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
 fn pipeline_rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
     let config = TrainConfig::load(&root.join("nodes/train/configs/pipeline.yaml")).unwrap();
     let scenario = auv_sim::Scenario::load(&config.scenario).unwrap();
-    let n = config.ppo.envs as u64;
-    let mut envs: Vec<PipelineEnv> = (0..n)
-        .map(|i| {
-            PipelineEnv::new(
-                &scenario,
-                config.pipeline_reward.clone(),
-                config.action.clone(),
-                Seeds {
-                    first: i,
-                    stride: n,
-                },
-            )
-            .unwrap()
-        })
-        .collect();
+    let mut envs = pipeline_env::vectorised(&scenario, &config, 0).unwrap();
     let d = Device::flex();
     let sizes = CnnLstmSizes {
         width: 84,
@@ -297,14 +281,7 @@ fn pipeline_rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
         state: policy.initial(envs.len()),
         starts: vec![true; envs.len()],
     };
-    let mut stats = ObsStats {
-        sensor: RunningStats::frozen(&Stats {
-            mean: vec![0.0],
-            std: vec![1.0],
-        }),
-        motion: RunningStats::fixed_from(5, 3),
-        clip: 5.0,
-    };
+    let mut stats = pipeline_env::obs_stats(5.0);
     let mut rng = Pcg64Mcg::seed_from_u64(1);
     (0..rounds)
         .map(|_| {

@@ -73,6 +73,60 @@ pub struct Transition {
     pub episode: Option<EpisodeStats>,
 }
 
+impl Transition {
+    /// A step inside an episode.
+    pub fn going_on(reward: f64) -> Transition {
+        Transition {
+            reward: reward as f32,
+            terminated: false,
+            truncated: false,
+            episode: None,
+        }
+    }
+
+    /// The step that ended an episode: terminal unless the time limit cut it.
+    pub fn ended(reward: f64, stats: EpisodeStats) -> Transition {
+        let timeout = stats.ending == Ending::Timeout;
+        Transition {
+            reward: reward as f32,
+            terminated: !timeout,
+            truncated: timeout,
+            episode: Some(stats),
+        }
+    }
+}
+
+impl EpisodeStats {
+    /// The episode `sim` is in, ending with `ending`.
+    pub fn of(
+        sim: &Simulator,
+        ending: Ending,
+        steps: u32,
+        return_: f64,
+        waypoints_reached: u32,
+    ) -> EpisodeStats {
+        EpisodeStats {
+            seed: sim.episode().seed,
+            ending,
+            steps,
+            return_,
+            waypoints_reached,
+            time_s: (sim.time_ns() - sim.episode().start_ns) as f64 * 1e-9,
+        }
+    }
+}
+
+/// The simulator's body velocities and heading, as dvl/twist and imu/data give them.
+pub fn motion_of(sim: &Simulator) -> Motion {
+    let t = sim.twist_flu();
+    Motion {
+        surge_m_s: t[0],
+        sway_m_s: t[1],
+        yaw_rate_rad_s: t[5],
+        heading_rad: frames::yaw_of(&sim.attitude_enu()),
+    }
+}
+
 /// An encoded observation, before normalisation.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Obs {
@@ -206,13 +260,7 @@ impl ObstacleEnv {
 
     /// The current body velocities and heading, as dvl/twist and imu/data give them.
     pub fn motion(&self) -> Motion {
-        let t = self.sim.twist_flu();
-        Motion {
-            surge_m_s: t[0],
-            sway_m_s: t[1],
-            yaw_rate_rad_s: t[5],
-            heading_rad: frames::yaw_of(&self.sim.attitude_enu()),
-        }
+        motion_of(&self.sim)
     }
 
     /// The waypoint the observation's one-hot code names.
@@ -258,31 +306,20 @@ impl ObstacleEnv {
         self.ep_return += r;
         self.ep_steps += 1;
         let Some(ending) = self.sim.episode().ended else {
-            return Ok(Transition {
-                reward: r as f32,
-                terminated: false,
-                truncated: false,
-                episode: None,
-            });
+            return Ok(Transition::going_on(r));
         };
         let mut final_obs = std::mem::take(&mut self.final_obs);
         self.observe(&mut final_obs)?;
         self.final_obs = final_obs;
-        let stats = EpisodeStats {
-            seed: self.sim.episode().seed,
+        let stats = EpisodeStats::of(
+            &self.sim,
             ending,
-            steps: self.ep_steps,
-            return_: self.ep_return,
-            waypoints_reached: self.ep_reached,
-            time_s: (self.sim.time_ns() - self.sim.episode().start_ns) as f64 * 1e-9,
-        };
+            self.ep_steps,
+            self.ep_return,
+            self.ep_reached,
+        );
         self.reset()?;
-        Ok(Transition {
-            reward: r as f32,
-            terminated: ending != Ending::Timeout,
-            truncated: ending == Ending::Timeout,
-            episode: Some(stats),
-        })
+        Ok(Transition::ended(r, stats))
     }
 
     /// Jumps to this environment's episode `k` (a resumed run goes on past the seeds

@@ -6,8 +6,12 @@
 //! [`LossRule`]), passes the pipe's end (or loses it within [`PIPE_END_MARGIN_M`] of
 //! the end), or hits its time limit.
 
-use crate::env::{EnvError, EpisodeStats, Obs, Seeds, Transition};
+use crate::TrainConfig;
+use crate::env::{EnvError, EpisodeStats, Obs, Seeds, Transition, motion_of};
+use crate::normalize::RunningStats;
+use crate::rollout::ObsStats;
 use auv_msgs::image::ImageView;
+use auv_policy::contract::Stats;
 use auv_policy::contract::{ActionMeta, PipelineEncoderMeta};
 use auv_policy::decision::setpoints;
 use auv_policy::encoder::{Motion, PipelineEncoder};
@@ -97,6 +101,43 @@ pub fn pipeline_encoder_meta(params: &ExtractorParams) -> PipelineEncoderMeta {
     }
 }
 
+/// A config's `ppo.envs` environments: environment i's episode k is seeded
+/// `first + k * envs + i`.
+pub fn vectorised(
+    scenario: &Scenario,
+    config: &TrainConfig,
+    first: u64,
+) -> Result<Vec<PipelineEnv>, EnvError> {
+    let n = config.ppo.envs as u64;
+    (0..n)
+        .map(|i| {
+            PipelineEnv::new(
+                scenario,
+                config.pipeline_reward.clone(),
+                config.action.clone(),
+                Seeds {
+                    first: first + i,
+                    stride: n,
+                },
+            )
+        })
+        .collect()
+}
+
+/// The pipeline task's observation statistics: frames pass through as the encoder
+/// scales them ([0, 1]); u, v, r are normalised, the heading's cos and sin pass
+/// through.
+pub fn obs_stats(clip: f32) -> ObsStats {
+    ObsStats {
+        sensor: RunningStats::frozen(&Stats {
+            mean: vec![0.0],
+            std: vec![1.0],
+        }),
+        motion: RunningStats::fixed_from(5, 3),
+        clip,
+    }
+}
+
 impl PipelineEnv {
     pub fn new(
         scenario: &Scenario,
@@ -152,13 +193,7 @@ impl PipelineEnv {
 
     /// The current body velocities and heading, as dvl/twist and imu/data give them.
     pub fn motion(&self) -> Motion {
-        let t = self.sim.twist_flu();
-        Motion {
-            surge_m_s: t[0],
-            sway_m_s: t[1],
-            yaw_rate_rad_s: t[5],
-            heading_rad: frames::yaw_of(&self.sim.attitude_enu()),
-        }
+        motion_of(&self.sim)
     }
 
     /// Where the pipe is, from the world's geometry.
@@ -228,31 +263,14 @@ impl PipelineEnv {
             self.sim.episode().ended
         };
         let Some(ending) = ending else {
-            return Ok(Transition {
-                reward: r as f32,
-                terminated: false,
-                truncated: false,
-                episode: None,
-            });
+            return Ok(Transition::going_on(r));
         };
         let mut final_obs = std::mem::take(&mut self.final_obs);
         self.observe(&mut final_obs)?;
         self.final_obs = final_obs;
-        let stats = EpisodeStats {
-            seed: self.sim.episode().seed,
-            ending,
-            steps: self.ep_steps,
-            return_: self.ep_return,
-            waypoints_reached: 0,
-            time_s: (self.sim.time_ns() - self.sim.episode().start_ns) as f64 * 1e-9,
-        };
+        let stats = EpisodeStats::of(&self.sim, ending, self.ep_steps, self.ep_return, 0);
         self.reset()?;
-        Ok(Transition {
-            reward: r as f32,
-            terminated: ending != Ending::Timeout,
-            truncated: ending == Ending::Timeout,
-            episode: Some(stats),
-        })
+        Ok(Transition::ended(r, stats))
     }
 
     /// Jumps to this environment's episode `k` (a resumed run goes on past the seeds

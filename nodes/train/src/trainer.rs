@@ -5,19 +5,18 @@
 use crate::cnn_lstm::{CnnLstmSizes, LstmState, PipelineNet};
 use crate::config::TaskKind;
 use crate::config::{EVAL_SEED_FLOOR, TrainConfig};
-use crate::env::Seeds;
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, encoder_meta, vectorised};
 use crate::import::{self, ImportError};
 use crate::net::{MlpSizes, ObstacleNet};
 use crate::normalize::{RewardScale, RunningStats};
 use crate::offline::{OfflineData, OfflineError, OfflineReport};
 use crate::onnx::{ObstacleModelInfo, PipelineModelInfo, obstacle_model, pipeline_model, to_bytes};
-use crate::pipeline_env::{PipelineEnv, pipeline_encoder_meta};
+use crate::pipeline_env::{self, PipelineEnv, pipeline_encoder_meta};
 use crate::ppo::{LossConfig, LossInputs, gae, normalise_advantages};
 use crate::recurrent::{self, RecurrentPolicy};
 use crate::rollout::{Batch, Carry, ObsStats, Rollout, column, rows};
 use crate::update::{self, BurnPolicy};
-use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta, PipelineEncoderMeta, Stats};
+use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta, PipelineEncoderMeta};
 use auv_sim::{Ending, Scenario};
 use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer};
@@ -337,9 +336,7 @@ fn obstacle_learner(
     ))
 }
 
-/// The pipeline task's fresh network and environments: frames pass through as the
-/// encoder scales them ([0, 1]); u, v, r are normalised, the heading's cos and sin
-/// pass through.
+/// The pipeline task's fresh network and environments.
 fn pipeline_learner(
     config: &TrainConfig,
     scenario: &Scenario,
@@ -356,32 +353,12 @@ fn pipeline_learner(
         actions: config.action.names.len(),
     };
     let net = PipelineNet::new(sizes, config.network.init_log_std, config.seed, device);
-    let n = config.ppo.envs as u64;
-    let envs = (0..n)
-        .map(|i| {
-            PipelineEnv::new(
-                scenario,
-                config.pipeline_reward.clone(),
-                config.action.clone(),
-                Seeds {
-                    first: base + i,
-                    stride: n,
-                },
-            )
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let envs = pipeline_env::vectorised(scenario, config, base)?;
     let carry = Carry {
         state: LstmState::zeros(envs.len(), sizes.lstm, &Device::flex()),
         starts: vec![true; envs.len()],
     };
-    let stats = ObsStats {
-        sensor: RunningStats::frozen(&Stats {
-            mean: vec![0.0],
-            std: vec![1.0],
-        }),
-        motion: RunningStats::fixed_from(5, 3),
-        clip: config.ppo.obs_clip as f32,
-    };
+    let stats = pipeline_env::obs_stats(config.ppo.obs_clip as f32);
     Ok((
         Learner::Pipeline {
             encoder,
