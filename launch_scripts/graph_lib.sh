@@ -19,9 +19,9 @@ declare -A graph_pids=()
 
 graph_build() {
     [[ -z ${AUV_BIN_DIR:-} ]] || return 0
-    echo "$script: building girona_sim, sonar_publisher, camera_publisher, policy_node, reward_node, bag_record, bag_info (release)..." >&2
+    echo "$script: building girona_sim, sonar_publisher, beacon_publisher, camera_publisher, policy_node, reward_node, bag_record, bag_info (release)..." >&2
     (cd "$graph_repo" && cargo build --release -q -p auv_sim -p auv_sensors -p auv_policy \
-        -p auv_reward -p auv_bag --bin girona_sim --bin sonar_publisher --bin camera_publisher --bin policy_node \
+        -p auv_reward -p auv_bag --bin girona_sim --bin sonar_publisher --bin beacon_publisher --bin camera_publisher --bin policy_node \
         --bin reward_node --bin bag_record --bin bag_info)
 }
 

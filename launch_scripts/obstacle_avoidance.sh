@@ -8,7 +8,7 @@
 #
 # usage: launch_scripts/obstacle_avoidance.sh [--episodes N] [--seed S]
 #            [--scenario FILE] [--model FILE] [--stochastic] [--realtime] [--domain ID]
-#            [--record DIR] [--loss PERCENT] [--params FILE] [--progress S]
+#            [--record DIR] [--loss PERCENT] [--params FILE] [--progress S] [--beacon]
 #   --episodes N   episodes to run (default 3)
 #   --seed S       episode k is seeded S + k (default 2^40: seeds training never used)
 #   --scenario F   scenario file (default scenarios/maze_simple.yaml)
@@ -26,14 +26,19 @@
 #   --params F     node parameters (ROS 2 params-file YAML; default
 #                  launch_scripts/params/obstacle_avoidance.yaml); the options above win
 #   --progress S   wall seconds between progress lines (default 2; 0: none)
+#   --beacon       the beacon variant: beacon_publisher ranges the current waypoint's
+#                  pinger for policy_node, and the defaults become a new generated
+#                  maze every episode (scenarios/maze_generated.yaml) and
+#                  nodes/policy/models/obstacle_beacon.onnx
 set -euo pipefail
 script=obstacle_avoidance.sh
 source "$(dirname "$0")/graph_lib.sh"
 cd "$graph_repo"
 episodes=3
 seed=1099511627776
-scenario=scenarios/maze_simple.yaml
-model=nodes/policy/models/obstacle.onnx
+scenario=
+model=
+beacon=0
 mode=lockstep
 policy_mode=deterministic
 domain=42
@@ -55,11 +60,19 @@ while [[ $# -gt 0 ]]; do
         --loss) loss=$2; shift ;;
         --params) params=$2; shift ;;
         --progress) progress=$2; shift ;;
-        -h|--help) sed -n '2,28p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        --beacon) beacon=1 ;;
+        -h|--help) sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
 done
+if [[ $beacon == 1 ]]; then
+    scenario=${scenario:-scenarios/maze_generated.yaml}
+    model=${model:-nodes/policy/models/obstacle_beacon.onnx}
+else
+    scenario=${scenario:-scenarios/maze_simple.yaml}
+    model=${model:-nodes/policy/models/obstacle.onnx}
+fi
 for f in "$scenario" "$model" "$params"; do
     [[ -f $f ]] || { echo "$script: no such file: $f" >&2; exit 2; }
 done
@@ -82,6 +95,12 @@ model=$(realpath "$model")
 params=$(realpath "$params")
 graph_start sonar_publisher sonar_publisher --ros-args --params-file "$params" \
     -p scenario:="$scenario" -p seed:="$seed"
+sensors=(sonar_publisher)
+if [[ $beacon == 1 ]]; then
+    graph_start beacon_publisher beacon_publisher --ros-args --params-file "$params" \
+        -p scenario:="$scenario" -p seed:="$seed"
+    sensors+=(beacon_publisher)
+fi
 # In lockstep the decision waits for the twist and IMU of its scan as long as the
 # simulator waits for the decision, so a late message cannot change the run.
 sync_wait=0.05
@@ -102,7 +121,7 @@ tail -n +1 -f "$graph_logs/girona_sim.log" --pid "${graph_pids[girona_sim]}" \
 tail -n +1 -f "$graph_logs/reward_node.log" --pid "${graph_pids[girona_sim]}" \
     | grep --line-buffered -o "progress: .*" &
 start=$(date +%s)
-graph_wait girona_sim sonar_publisher policy_node reward_node
+graph_wait girona_sim "${sensors[@]}" policy_node reward_node
 sleep 0.2
 if [[ -n $record ]]; then
     graph_stop bag_record

@@ -82,6 +82,15 @@ sensors:
     range_noise_std_m: 0.02
     dropout_probability: 0.0
     rate_hz: 10.0
+  # Beyond the paper: an acoustic receiver (USBL head) ranging the pinger at the
+  # waypoint being tracked (beacon models only; beacon_publisher).
+  beacon:
+    position_m: [0.0, 0.0, -0.3]     # on top of the hull
+    max_range_m: 150.0
+    range_noise_std_m: 0.1
+    bearing_noise_std_deg: 2.0
+    dropout_probability: 0.1
+    rate_hz: 10.0
   # Paper Fig. 4b: a down-forward camera looking at the seabed ahead of the bow.
   camera:
     width: 320

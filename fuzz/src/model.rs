@@ -19,6 +19,7 @@ pub fn run(data: &[u8]) -> bool {
         EncoderMeta::Obstacle(e) => runner.step(Observation::Obstacle {
             ranges: &vec![5.0; e.beams],
             motion,
+            beacon: None,
         }),
         EncoderMeta::Pipeline(_) => runner.step(Observation::Pipeline {
             image: ImageView::new("rgb8", 2, 2, 6, &pixels).expect("a valid frame"),

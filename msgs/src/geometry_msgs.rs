@@ -44,6 +44,14 @@ pub struct Point {
 }
 ros_message!(Point, "geometry_msgs/msg/Point");
 
+/// A point in `header.frame_id` at `header.stamp`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PointStamped {
+    pub header: Header,
+    pub point: Point,
+}
+ros_message!(PointStamped, "geometry_msgs/msg/PointStamped");
+
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
     pub position: Point,

@@ -46,6 +46,7 @@ definitions! {
     "ros/geometry_msgs/msg": "geometry_msgs"/"msg"/"Vector3",
     "ros/geometry_msgs/msg": "geometry_msgs"/"msg"/"Quaternion",
     "ros/geometry_msgs/msg": "geometry_msgs"/"msg"/"Point",
+    "ros/geometry_msgs/msg": "geometry_msgs"/"msg"/"PointStamped",
     "ros/geometry_msgs/msg": "geometry_msgs"/"msg"/"Pose",
     "ros/geometry_msgs/msg": "geometry_msgs"/"msg"/"PoseWithCovariance",
     "ros/geometry_msgs/msg": "geometry_msgs"/"msg"/"Twist",

@@ -20,6 +20,7 @@ macro_rules! stamped {
 
 stamped!(
     crate::geometry_msgs::TwistStamped,
+    crate::geometry_msgs::PointStamped,
     crate::sensor_msgs::Imu,
     crate::sensor_msgs::LaserScan,
     crate::sensor_msgs::Image,

@@ -97,6 +97,7 @@ golden_tests! {
     vector3: geometry_msgs::Vector3,
     quaternion: geometry_msgs::Quaternion,
     point: geometry_msgs::Point,
+    point_stamped: geometry_msgs::PointStamped,
     pose: geometry_msgs::Pose,
     pose_with_covariance: geometry_msgs::PoseWithCovariance,
     twist: geometry_msgs::Twist,

@@ -26,6 +26,7 @@ TYPES = [
     "std_msgs/msg/MultiArrayLayout", "std_msgs/msg/MultiArrayDimension",
     "std_msgs/msg/UInt32", "std_msgs/msg/String",
     "geometry_msgs/msg/Vector3", "geometry_msgs/msg/Quaternion", "geometry_msgs/msg/Point",
+    "geometry_msgs/msg/PointStamped",
     "geometry_msgs/msg/Pose", "geometry_msgs/msg/PoseWithCovariance",
     "geometry_msgs/msg/Twist", "geometry_msgs/msg/TwistStamped",
     "geometry_msgs/msg/TwistWithCovariance", "geometry_msgs/msg/Wrench",

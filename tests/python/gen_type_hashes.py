@@ -27,7 +27,7 @@ STANDARD = [
     'builtin_interfaces/Time', 'builtin_interfaces/Duration', 'std_msgs/Header',
     'std_msgs/Float32', 'std_msgs/UInt32', 'std_msgs/String', 'std_msgs/MultiArrayDimension',
     'std_msgs/MultiArrayLayout', 'std_msgs/Float64MultiArray', 'geometry_msgs/Vector3',
-    'geometry_msgs/Quaternion', 'geometry_msgs/Point', 'geometry_msgs/Pose',
+    'geometry_msgs/Quaternion', 'geometry_msgs/Point', 'geometry_msgs/PointStamped', 'geometry_msgs/Pose',
     'geometry_msgs/PoseWithCovariance', 'geometry_msgs/Twist', 'geometry_msgs/TwistStamped',
     'geometry_msgs/TwistWithCovariance', 'geometry_msgs/Wrench', 'geometry_msgs/WrenchStamped',
     'geometry_msgs/Transform', 'geometry_msgs/TransformStamped', 'nav_msgs/Odometry',

@@ -44,6 +44,7 @@ known_types! {
     g::Vector3,
     g::Quaternion,
     g::Point,
+    g::PointStamped,
     g::Pose,
     g::PoseWithCovariance,
     g::Twist,

@@ -122,6 +122,7 @@ fn main() {
                 Observation::Obstacle {
                     ranges: &ranges,
                     motion,
+                    beacon: None,
                 }
             } else {
                 let image = ImageView::new("rgb8", 320, 240, 960, &frame).unwrap();

@@ -64,7 +64,32 @@ pub struct ObstacleEncoderMeta {
     pub range_max_m: f64,
     /// Size of the one-hot waypoint code.
     pub waypoints: usize,
+    /// The beacon fix in the motion input (the variant for unknown places); absent in
+    /// the paper's models.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beacon: Option<BeaconEncoderMeta>,
 }
+
+impl ObstacleEncoderMeta {
+    /// Length of the motion vector: u, v, r, cos and sin of the heading, the one-hot
+    /// waypoint code, then the beacon fix.
+    pub fn motion_len(&self) -> usize {
+        5 + self.waypoints + self.beacon.as_ref().map_or(0, |_| BEACON_INPUTS)
+    }
+}
+
+/// How a beacon fix (range and bearing to the current waypoint's pinger) is encoded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeaconEncoderMeta {
+    /// The range is divided by this, m.
+    pub range_max_m: f64,
+    /// A fix older than this is not used, s.
+    pub max_age_s: f64,
+}
+
+/// Motion elements a beacon fix adds: range, cos and sin of the bearing, fix present.
+pub const BEACON_INPUTS: usize = 4;
 
 /// `auv.encoder` of a pipeline model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -161,11 +186,11 @@ impl ModelMeta {
     }
 
     /// Length of the motion vector: u, v, r, cos and sin of the heading, then the
-    /// one-hot waypoint code (obstacle task).
+    /// one-hot waypoint code and the beacon fix (obstacle task).
     pub fn motion_len(&self) -> usize {
-        5 + match &self.encoder {
-            EncoderMeta::Obstacle(e) => e.waypoints,
-            EncoderMeta::Pipeline(_) => 0,
+        match &self.encoder {
+            EncoderMeta::Obstacle(e) => e.motion_len(),
+            EncoderMeta::Pipeline(_) => 5,
         }
     }
 
@@ -260,6 +285,15 @@ pub fn check(model: &pb::ModelProto) -> Result<ModelMeta, ContractError> {
             let e: ObstacleEncoderMeta = json(&map, "auv.encoder")?;
             if e.beams == 0 || !(e.range_max_m.is_finite() && e.range_max_m > 0.0) {
                 return Err(bad("auv.encoder", "beams must be >= 1 and range_max_m > 0"));
+            }
+            if let Some(b) = &e.beacon {
+                let positive = |v: f64| v.is_finite() && v > 0.0;
+                if !(positive(b.range_max_m) && positive(b.max_age_s)) {
+                    return Err(bad(
+                        "auv.encoder",
+                        "beacon range_max_m and max_age_s must be > 0",
+                    ));
+                }
             }
             EncoderMeta::Obstacle(e)
         }

@@ -3,10 +3,13 @@
 //! the model's grey input for pipeline following, the motion vector for both, and the
 //! running mean/std normalisation that travels with the model.
 
-use crate::contract::{NormalizationMeta, ObstacleEncoderMeta, PipelineEncoderMeta, Stats};
+use crate::contract::{
+    BeaconEncoderMeta, NormalizationMeta, ObstacleEncoderMeta, PipelineEncoderMeta, Stats,
+};
 use auv_msgs::geometry_msgs::TwistStamped;
 use auv_msgs::image::{GreyWeights, ImageError, ImageView};
 use auv_msgs::sensor_msgs::Imu;
+use std::collections::VecDeque;
 use thiserror::Error;
 
 /// An observation the model cannot be fed.
@@ -70,7 +73,8 @@ impl Motion {
 /// The obstacle task's encoder: ranges / range_max in [0, 1] (+inf, no return, is 1;
 /// -inf, too close to measure, is 0), and motion followed by the one-hot code of the
 /// waypoint being tracked (none for a model of 0 waypoints: the paper's ablation
-/// without the code).
+/// without the code), then for beacon models the fix: [range / range_max clipped to
+/// 1, cos and sin of the bearing, 1], or [0, 0, 0, 0] when there is none.
 #[derive(Debug, Clone)]
 pub struct ObstacleEncoder {
     meta: ObstacleEncoderMeta,
@@ -85,12 +89,14 @@ impl ObstacleEncoder {
         self.meta.waypoints
     }
 
-    /// Encodes one step into `sensor` and `motion` (both cleared first).
+    /// Encodes one step into `sensor` and `motion` (both cleared first); `beacon` is
+    /// the fix in use (body FLU x-y, m), ignored by models without the beacon input.
     pub fn encode(
         &self,
         ranges: &[f32],
         motion: &Motion,
         waypoint: usize,
+        beacon: Option<[f64; 2]>,
         sensor: &mut Vec<f32>,
         motion_out: &mut Vec<f32>,
     ) -> Result<(), EncodeError> {
@@ -119,7 +125,83 @@ impl ObstacleEncoder {
         }
         motion.encode(motion_out)?;
         motion_out.extend((0..self.meta.waypoints).map(|i| f32::from(u8::from(i == waypoint))));
+        if let Some(b) = &self.meta.beacon {
+            match beacon {
+                Some([x, y]) => {
+                    let r = finite("beacon fix", x)?.hypot(finite("beacon fix", y)?);
+                    let (c, s) = if r > 0.0 { (x / r, y / r) } else { (1.0, 0.0) };
+                    motion_out.extend([
+                        (r / b.range_max_m).min(1.0) as f32,
+                        c as f32,
+                        s as f32,
+                        1.0,
+                    ]);
+                }
+                None => motion_out.extend([0.0; 4]),
+            }
+        }
         Ok(())
+    }
+}
+
+/// The beacon fixes a step may use, for the waypoint being tracked: the newest fix
+/// stamped before the step (a fix reaches the vehicle after the pose it was measured
+/// at, so a step never uses the fix of its own stamp, in the graph as in training),
+/// taken since the target last changed and at most `max_age_s` old.
+#[derive(Debug, Clone)]
+pub struct BeaconHold {
+    max_age_ns: u64,
+    /// Stamp from which fixes are of the current target, ns.
+    since_ns: u64,
+    /// The latest fixes, oldest first: (stamp ns, body FLU x-y m).
+    fixes: VecDeque<(u64, [f64; 2])>,
+}
+
+/// Fixes kept; a step only ever needs the newest before its stamp.
+const HELD_FIXES: usize = 4;
+
+impl BeaconHold {
+    pub fn new(meta: &BeaconEncoderMeta) -> BeaconHold {
+        BeaconHold {
+            max_age_ns: (meta.max_age_s * 1e9) as u64,
+            since_ns: 0,
+            fixes: VecDeque::with_capacity(HELD_FIXES + 1),
+        }
+    }
+
+    /// The target changed (RESET or WAYPOINT_REACHED stamped `stamp_ns`): older fixes
+    /// were of the previous pinger. A stamp before the current one (a restarted
+    /// simulator) drops every fix.
+    pub fn retarget(&mut self, stamp_ns: u64) {
+        if stamp_ns < self.since_ns {
+            self.fixes.clear();
+        }
+        self.since_ns = stamp_ns;
+        self.fixes.retain(|f| f.0 >= stamp_ns);
+    }
+
+    /// A fix arrived; one from before the current target, or not finite, is ignored
+    /// (returns false).
+    pub fn push(&mut self, stamp_ns: u64, fix: [f64; 2]) -> bool {
+        if stamp_ns < self.since_ns || !fix.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        let at = self.fixes.partition_point(|f| f.0 <= stamp_ns);
+        self.fixes.insert(at, (stamp_ns, fix));
+        if self.fixes.len() > HELD_FIXES {
+            self.fixes.pop_front();
+        }
+        true
+    }
+
+    /// The fix a step stamped `stamp_ns` uses.
+    pub fn at(&self, stamp_ns: u64) -> Option<[f64; 2]> {
+        self.fixes
+            .iter()
+            .rev()
+            .find(|f| f.0 < stamp_ns)
+            .filter(|f| stamp_ns - f.0 <= self.max_age_ns)
+            .map(|f| f.1)
     }
 }
 
@@ -256,12 +338,14 @@ mod tests {
             beams: 5,
             range_max_m: 10.0,
             waypoints: 3,
+            beacon: None,
         });
         let (mut s, mut m) = (Vec::new(), Vec::new());
         e.encode(
             &[2.5, 10.0, f32::INFINITY, f32::NEG_INFINITY, 12.0],
             &motion(),
             1,
+            None,
             &mut s,
             &mut m,
         )
@@ -270,14 +354,14 @@ mod tests {
         let cos = std::f64::consts::FRAC_PI_2.cos() as f32;
         assert_eq!(m, [0.5, -0.1, 0.2, cos, 1.0, 0.0, 1.0, 0.0]);
         assert_eq!(
-            e.encode(&[1.0; 4], &motion(), 0, &mut s, &mut m),
+            e.encode(&[1.0; 4], &motion(), 0, None, &mut s, &mut m),
             Err(EncodeError::Beams {
                 found: 4,
                 expected: 5
             })
         );
         assert_eq!(
-            e.encode(&[1.0; 5], &motion(), 3, &mut s, &mut m)
+            e.encode(&[1.0; 5], &motion(), 3, None, &mut s, &mut m)
                 .unwrap_err()
                 .to_string(),
             "waypoint index 3 is beyond the model's 3 waypoints"
@@ -286,6 +370,7 @@ mod tests {
             &[1.0, f32::NAN, 1.0, 1.0, 1.0],
             &motion(),
             0,
+            None,
             &mut s,
             &mut m,
         );
@@ -297,16 +382,77 @@ mod tests {
             surge_m_s: f64::INFINITY,
             ..motion()
         };
-        assert!(e.encode(&[1.0; 5], &bad, 0, &mut s, &mut m).is_err());
+        assert!(e.encode(&[1.0; 5], &bad, 0, None, &mut s, &mut m).is_err());
         let no_code = ObstacleEncoder::new(ObstacleEncoderMeta {
             beams: 5,
             range_max_m: 10.0,
             waypoints: 0,
+            beacon: None,
         });
         no_code
-            .encode(&[1.0; 5], &motion(), 2, &mut s, &mut m)
+            .encode(&[1.0; 5], &motion(), 2, None, &mut s, &mut m)
             .unwrap();
         assert_eq!(m.len(), 5);
+    }
+
+    #[test]
+    fn beacon_fixes_by_hand() {
+        let e = ObstacleEncoder::new(ObstacleEncoderMeta {
+            beams: 1,
+            range_max_m: 10.0,
+            waypoints: 0,
+            beacon: Some(BeaconEncoderMeta {
+                range_max_m: 100.0,
+                max_age_s: 0.5,
+            }),
+        });
+        let (mut s, mut m) = (Vec::new(), Vec::new());
+        e.encode(&[1.0], &motion(), 0, Some([30.0, -40.0]), &mut s, &mut m)
+            .unwrap();
+        assert_eq!(m[5..], [0.5, 0.6, -0.8, 1.0]);
+        e.encode(&[1.0], &motion(), 0, Some([300.0, 0.0]), &mut s, &mut m)
+            .unwrap();
+        assert_eq!(m[5..], [1.0, 1.0, 0.0, 1.0], "range clipped to 1");
+        e.encode(&[1.0], &motion(), 0, None, &mut s, &mut m)
+            .unwrap();
+        assert_eq!(m[5..], [0.0; 4]);
+        assert!(
+            e.encode(&[1.0], &motion(), 0, Some([f64::NAN, 0.0]), &mut s, &mut m)
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn a_step_uses_the_newest_earlier_fix_of_its_target() {
+        let ms = 1_000_000u64;
+        let mut h = BeaconHold::new(&BeaconEncoderMeta {
+            range_max_m: 100.0,
+            max_age_s: 0.25,
+        });
+        assert_eq!(h.at(100 * ms), None);
+        assert!(h.push(100 * ms, [1.0, 0.0]));
+        assert_eq!(h.at(100 * ms), None, "not the fix of its own stamp");
+        assert_eq!(h.at(200 * ms), Some([1.0, 0.0]));
+        assert!(h.push(300 * ms, [3.0, 0.0]));
+        assert!(h.push(200 * ms, [2.0, 0.0]), "out of order is fine");
+        assert_eq!(h.at(300 * ms), Some([2.0, 0.0]));
+        assert_eq!(h.at(600 * ms), None, "older than max_age_s");
+        h.retarget(300 * ms);
+        assert_eq!(h.at(300 * ms), None, "fixes of the old target are gone");
+        assert_eq!(
+            h.at(350 * ms),
+            Some([3.0, 0.0]),
+            "one stamped at the change is of the new"
+        );
+        assert!(!h.push(250 * ms, [9.0, 0.0]));
+        assert_eq!(h.at(400 * ms), Some([3.0, 0.0]));
+        assert!(!h.push(500 * ms, [f64::INFINITY, 0.0]));
+        h.retarget(0);
+        assert_eq!(
+            h.at(400 * ms),
+            None,
+            "a restarted simulator drops every fix"
+        );
     }
 
     #[test]

@@ -17,6 +17,8 @@ pub enum Observation<'a> {
     Obstacle {
         ranges: &'a [f32],
         motion: Motion,
+        /// The beacon fix in use (see [`crate::encoder::BeaconHold`]), for beacon models.
+        beacon: Option<[f64; 2]>,
     },
     Pipeline {
         image: ImageView<'a>,
@@ -154,10 +156,18 @@ impl Runner {
     pub fn step(&mut self, observation: Observation) -> Result<Step, StepError> {
         let task = self.model.meta().task;
         match (&mut self.encoder, observation) {
-            (Encoder::Obstacle(e), Observation::Obstacle { ranges, motion }) => e.encode(
+            (
+                Encoder::Obstacle(e),
+                Observation::Obstacle {
+                    ranges,
+                    motion,
+                    beacon,
+                },
+            ) => e.encode(
                 ranges,
                 &motion,
                 self.waypoint,
+                beacon,
                 &mut self.sensor,
                 &mut self.motion,
             )?,

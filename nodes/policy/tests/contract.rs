@@ -144,6 +144,7 @@ fn the_lstm_state_is_carried_and_reset() {
         .step(Observation::Obstacle {
             ranges: &[1.0; 5],
             motion,
+            beacon: None,
         })
         .unwrap_err();
     assert_eq!(
@@ -161,6 +162,7 @@ fn obstacle_runner_tracks_waypoints_and_swaps_models() {
     let obs = Observation::Obstacle {
         ranges: &[2.0, 4.0, 10.0, 6.0, 8.0],
         motion,
+        beacon: None,
     };
     let s = runner.step(obs).unwrap();
     // Normalised motion: the one-hot sits at index 5 (waypoint 0).
@@ -191,6 +193,7 @@ fn obstacle_runner_tracks_waypoints_and_swaps_models() {
         .step(Observation::Obstacle {
             ranges: &[1.0; 3],
             motion,
+            beacon: None,
         })
         .unwrap_err();
     assert_eq!(

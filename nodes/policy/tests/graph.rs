@@ -199,6 +199,7 @@ fn decisions_watchdog_and_hot_reload() {
             .step(Observation::Obstacle {
                 ranges: &r,
                 motion: motion(k),
+                beacon: None,
             })
             .unwrap();
         let got = by_stamp(k).unwrap_or_else(|| panic!("no setpoints for step {k}\n{log}"));

@@ -143,6 +143,7 @@ fn obstacle_rewards_equal_the_library_and_bad_scans_give_none() {
             yaw_rate_rad_s: t.angular.z,
             waypoint_reached: k == 3,
             hull_collision: k == 7,
+            beacon_progress_m: 0.0,
         };
         if k != 8 && k != 10 && k != 11 {
             expected.insert(

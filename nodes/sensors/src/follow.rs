@@ -10,12 +10,14 @@ use auv_sim::world::World;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// The world of the current episode, rebuilt on each RESET exactly as girona_sim
-/// builds it: episode k of a simulator started with `seed` is seeded `seed + k`.
+/// builds it (episode k of a simulator started with `seed` is seeded `seed + k`), and
+/// the waypoint the vehicle is heading for.
 pub struct EpisodeTracker {
     scenario: Scenario,
     seed: u64,
     episode_id: u32,
     world: World,
+    target: usize,
 }
 
 impl EpisodeTracker {
@@ -26,12 +28,22 @@ impl EpisodeTracker {
             seed,
             episode_id: 0,
             world,
+            target: 0,
         })
     }
 
-    /// Switches worlds when an episode other than the current one starts; returns
-    /// whether it did.
+    /// Follows the target waypoint (RESET names it, WAYPOINT_REACHED i moves it to
+    /// i + 1, the last one stays) and switches worlds when an episode other than the
+    /// current one starts; returns whether it switched.
     pub fn on_event(&mut self, event: &EpisodeEvent) -> Result<bool, SimError> {
+        let count = self.world.waypoints().len();
+        match event.kind {
+            EpisodeEvent::RESET => self.target = event.waypoint_index as usize,
+            EpisodeEvent::WAYPOINT_REACHED => {
+                self.target = (event.waypoint_index as usize + 1).min(count.saturating_sub(1))
+            }
+            _ => {}
+        }
         if event.kind != EpisodeEvent::RESET || event.episode_id == self.episode_id {
             return Ok(false);
         }
@@ -51,6 +63,12 @@ impl EpisodeTracker {
 
     pub fn world(&self) -> &World {
         &self.world
+    }
+
+    /// The waypoint the vehicle is heading for (world ENU x-y, m); `None` in a world
+    /// without waypoints.
+    pub fn target_m(&self) -> Option<[f64; 2]> {
+        self.world.waypoints().get(self.target).copied()
     }
 
     pub fn scenario(&self) -> &Scenario {

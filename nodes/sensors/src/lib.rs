@@ -2,6 +2,7 @@
 //! and deterministic given a seed; the `sonar_publisher` and `camera_publisher` nodes
 //! wire them to topics around [`follow`].
 
+pub mod beacon;
 pub mod camera;
 pub mod follow;
 pub mod sonar;

@@ -129,6 +129,9 @@ pub struct Strategies {
     pub one_hot_target: bool,
     /// The multi-objective shaped reward (off: arrival bonus and collision penalty only).
     pub shaped_reward: bool,
+    /// Beyond the paper: the beacon fix (range and bearing to the current waypoint)
+    /// in the motion input, for policies that must work in places they never saw.
+    pub beacon: bool,
 }
 
 impl Default for Strategies {
@@ -136,6 +139,7 @@ impl Default for Strategies {
         Strategies {
             one_hot_target: true,
             shaped_reward: true,
+            beacon: false,
         }
     }
 }

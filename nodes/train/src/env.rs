@@ -5,11 +5,13 @@
 
 use crate::config::{Strategies, TrainConfig};
 use auv_policy::contract::ActionMeta;
-use auv_policy::contract::ObstacleEncoderMeta;
+use auv_policy::contract::{BeaconEncoderMeta, ObstacleEncoderMeta};
 use auv_policy::decision::setpoints;
-use auv_policy::encoder::{EncodeError, Motion, ObstacleEncoder, tracked_after};
+use auv_policy::encoder::{BeaconHold, EncodeError, Motion, ObstacleEncoder, tracked_after};
 use auv_reward::reward::InputError;
 use auv_reward::reward::obstacle::{ObstacleRewardParams, ObstacleStep, obstacle_reward};
+use auv_sensors::beacon::{Beacon, BeaconConfig, BeaconError, BeaconNoise};
+use auv_sensors::follow::RateGate;
 use auv_sensors::sonar::{Sonar, SonarConfig, SonarError, SonarNoise};
 use auv_sim::world::World;
 use auv_sim::{Command, Ending, EventKind, Scenario, SimError, Simulator, frames};
@@ -21,6 +23,8 @@ pub enum EnvError {
     Sim(#[from] SimError),
     #[error(transparent)]
     Sonar(#[from] SonarError),
+    #[error(transparent)]
+    Beacon(#[from] BeaconError),
     #[error(transparent)]
     Reward(#[from] InputError),
     #[error(transparent)]
@@ -143,7 +147,20 @@ pub fn sonar_config(scenario: &Scenario) -> Result<SonarConfig, SonarError> {
     }
 }
 
-/// The encoder a scenario's obstacle model needs: its beams, range and waypoints.
+/// The beacon receiver of a scenario's vehicle (defaults when it has none), as
+/// beacon_publisher reads it.
+pub fn beacon_config(scenario: &Scenario) -> Result<BeaconConfig, BeaconError> {
+    match scenario.vehicle.sensors.get("beacon") {
+        Some(v) => BeaconConfig::from_yaml(v),
+        None => Ok(BeaconConfig::default()),
+    }
+}
+
+/// A beacon fix older than this is not used, s: at the 10 Hz default that takes
+/// about ten lost fixes in a row.
+pub const BEACON_MAX_AGE_S: f64 = 1.0;
+
+/// The encoder a scenario's obstacle model needs: its beams, range, waypoints and beacon.
 pub fn encoder_meta(
     scenario: &Scenario,
     strategies: &Strategies,
@@ -164,6 +181,13 @@ pub fn encoder_meta(
             waypoints
         } else {
             0
+        },
+        beacon: match strategies.beacon {
+            true => Some(BeaconEncoderMeta {
+                range_max_m: beacon_config(scenario)?.max_range_m,
+                max_age_s: BEACON_MAX_AGE_S,
+            }),
+            false => None,
         },
     })
 }
@@ -192,6 +216,52 @@ pub fn vectorised(
         .collect()
 }
 
+/// The beacon receiver of a beacon environment, run as beacon_publisher and
+/// policy_node run it: a fix per gate period at the step's pose, used from the next
+/// step on.
+struct BeaconSensor {
+    beacon: Beacon,
+    noise: BeaconNoise,
+    gate: RateGate,
+    hold: BeaconHold,
+    /// The fix the current observation uses.
+    in_use: Option<[f64; 2]>,
+    /// Range of the last fix of the current target, m.
+    last_range_m: Option<f64>,
+}
+
+impl BeaconSensor {
+    /// A new target from `stamp_ns` on (an episode start or a waypoint reached).
+    fn retarget(&mut self, stamp_ns: u64) {
+        self.hold.retarget(stamp_ns);
+        self.last_range_m = None;
+    }
+
+    /// The fix the step at the simulator's time uses, then this step's measurement;
+    /// returns how far the range shrank since the previous fix, m.
+    fn update(&mut self, sim: &Simulator) -> f64 {
+        let t = sim.time_ns();
+        self.in_use = self.hold.at(t);
+        let target = sim.world().waypoints().get(sim.episode().target).copied();
+        let (Some(target), true) = (target, self.gate.due(t)) else {
+            return 0.0;
+        };
+        let p = sim.position_enu();
+        let yaw = frames::yaw_of(&sim.attitude_enu());
+        let Some(fix) = self
+            .beacon
+            .measure([p.x, p.y], yaw, target, &mut self.noise)
+        else {
+            return 0.0;
+        };
+        self.hold.push(t, fix);
+        let range = fix[0].hypot(fix[1]);
+        let progress = self.last_range_m.map_or(0.0, |last| last - range);
+        self.last_range_m = Some(range);
+        progress
+    }
+}
+
 /// The obstacle-avoidance environment.
 pub struct ObstacleEnv {
     sim: Simulator,
@@ -213,6 +283,10 @@ pub struct ObstacleEnv {
     ep_reached: u32,
     /// The observation an episode ended in (before the reset), for bootstrapping.
     final_obs: Obs,
+    /// The beacon receiver, for beacon models.
+    beacon: Option<BeaconSensor>,
+    /// How far the beacon's range shrank over the last step, m.
+    beacon_progress_m: f64,
 }
 
 impl ObstacleEnv {
@@ -227,6 +301,20 @@ impl ObstacleEnv {
         let sonar = Sonar::new(sonar_config(scenario)?)?;
         let first = seeds.episode(0);
         let (sim, _) = Simulator::new(scenario.clone(), first)?;
+        let beacon = match &meta.beacon {
+            Some(b) => {
+                let config = beacon_config(scenario)?;
+                Some(BeaconSensor {
+                    gate: RateGate::new(config.rate_hz),
+                    beacon: Beacon::new(config)?,
+                    noise: BeaconNoise::new(first),
+                    hold: BeaconHold::new(b),
+                    in_use: None,
+                    last_range_m: None,
+                })
+            }
+            None => None,
+        };
         let mut env = ObstacleEnv {
             noise: sonar.noise(first),
             ranges: vec![0.0; sonar.beam_count()],
@@ -244,6 +332,8 @@ impl ObstacleEnv {
             ep_steps: 0,
             ep_reached: 0,
             final_obs: Obs::default(),
+            beacon,
+            beacon_progress_m: 0.0,
         };
         env.scan();
         Ok(env)
@@ -268,12 +358,18 @@ impl ObstacleEnv {
         self.waypoint
     }
 
+    /// The beacon fix the current observation uses (body FLU x-y, m), for beacon models.
+    pub fn beacon_in_use(&self) -> Option<[f64; 2]> {
+        self.beacon.as_ref().and_then(|b| b.in_use)
+    }
+
     /// The current observation, encoded.
     pub fn observe(&self, obs: &mut Obs) -> Result<(), EnvError> {
         self.encoder.encode(
             &self.ranges,
             &self.motion(),
             self.waypoint,
+            self.beacon_in_use(),
             &mut obs.sensor,
             &mut obs.motion,
         )?;
@@ -295,8 +391,11 @@ impl ObstacleEnv {
     /// episode ends.
     pub fn step(&mut self, setpoints: &[f64]) -> Result<Transition, EnvError> {
         let events = self.sim.step(Command::Setpoints(setpoints))?;
-        self.scan();
         let reached = events.iter().find(|e| e.kind == EventKind::WaypointReached);
+        if let (Some(e), Some(b)) = (reached, &mut self.beacon) {
+            b.retarget(e.time_ns);
+        }
+        self.scan();
         let hull_collision = events.iter().any(|e| e.kind == EventKind::Collision);
         let r = self.reward_for(reached.is_some(), hull_collision)?;
         if let Some(e) = reached {
@@ -335,6 +434,10 @@ impl ObstacleEnv {
         let seed = self.seeds.episode(self.episodes);
         let event = self.sim.reset(seed)?;
         self.noise = self.sonar.noise(seed);
+        if let Some(b) = &mut self.beacon {
+            b.noise = BeaconNoise::new(seed);
+            b.retarget(event.time_ns);
+        }
         self.waypoint = event.waypoint_index as usize;
         self.ep_return = 0.0;
         self.ep_steps = 0;
@@ -367,13 +470,19 @@ impl ObstacleEnv {
                 yaw_rate_rad_s: m.yaw_rate_rad_s,
                 waypoint_reached: reached,
                 hull_collision,
+                beacon_progress_m: self.beacon_progress_m,
             },
         )?;
         Ok(terms.total)
     }
 
-    /// Casts the sonar at the current pose and adds the episode's noise.
+    /// Casts the sonar at the current pose and adds the episode's noise; takes the
+    /// beacon's fix.
     fn scan(&mut self) {
+        self.beacon_progress_m = match &mut self.beacon {
+            Some(b) => b.update(&self.sim),
+            None => 0.0,
+        };
         let p = self.sim.position_enu();
         let yaw = frames::yaw_of(&self.sim.attitude_enu());
         match self.sim.world() {

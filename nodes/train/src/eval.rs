@@ -5,6 +5,7 @@
 
 use crate::config::Strategies;
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, Seeds};
+use auv_policy::contract::EncoderMeta;
 use auv_policy::{Mode, Model, ModelError, Observation, Runner, Sampler, StepError};
 use auv_reward::reward::obstacle::ObstacleRewardParams;
 use auv_sim::{Ending, Scenario};
@@ -110,7 +111,15 @@ fn episode_with(
     after_step: &mut dyn FnMut(&auv_sim::Simulator),
 ) -> Result<EpisodeStats, EvalError> {
     let model = Model::load(model_path)?;
-    let strategies = Strategies::default();
+    // The environment's own encoder is not used (the runner encodes with the model's),
+    // but a beacon model needs the environment to run the receiver.
+    let strategies = Strategies {
+        beacon: matches!(
+            &model.meta().encoder,
+            EncoderMeta::Obstacle(e) if e.beacon.is_some()
+        ),
+        ..Strategies::default()
+    };
     let mapping = model.meta().action.clone();
     let mut env = ObstacleEnv::new(
         scenario,
@@ -129,6 +138,7 @@ fn episode_with(
             .step(Observation::Obstacle {
                 ranges: env.ranges(),
                 motion: env.motion(),
+                beacon: env.beacon_in_use(),
             })
             .map_err(|error| EvalError::Step { seed, step, error })?
             .decision;

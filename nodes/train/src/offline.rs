@@ -72,6 +72,10 @@ pub enum OfflineError {
     #[error("decisions can only be rebuilt from sensors for obstacle models")]
     Task,
     #[error(
+        "decisions of a beacon model cannot be rebuilt from sensors: record its policy/step topic"
+    )]
+    Beacon,
+    #[error(
         "the model's action mapping leaves an action without effect: commands cannot be turned back into actions"
     )]
     SingularMapping,
@@ -361,6 +365,9 @@ fn rebuild_decisions(r: &mut Recorded, model: &ModelMeta) -> Result<(), OfflineE
     let EncoderMeta::Obstacle(meta) = &model.encoder else {
         return Err(OfflineError::Task);
     };
+    if meta.beacon.is_some() {
+        return Err(OfflineError::Beacon);
+    }
     let encoder = ObstacleEncoder::new(meta.clone());
     let stamped: BTreeMap<i64, &[f64]> = r
         .setpoints
@@ -400,7 +407,7 @@ fn rebuild_decisions(r: &mut Recorded, model: &ModelMeta) -> Result<(), OfflineE
         };
         let m = Motion::from_messages(twist, imu);
         if encoder
-            .encode(ranges, &m, waypoint, &mut sensor, &mut motion)
+            .encode(ranges, &m, waypoint, None, &mut sensor, &mut motion)
             .is_err()
         {
             unencodable += 1;

@@ -248,7 +248,7 @@ fn obstacle_learner(
     let encoder = encoder_meta(scenario, &config.strategies)?;
     let sizes = MlpSizes {
         sensor: encoder.beams,
-        motion: 5 + encoder.waypoints,
+        motion: encoder.motion_len(),
         hidden: config.network.hidden,
         actions: config.action.names.len(),
     };

@@ -207,3 +207,65 @@ fn the_configs_vehicle_randomisation_reaches_the_training_scenario() {
     assert!(e.contains("vehicle_randomization.damping_fraction"), "{e}");
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn a_beacon_environment_sees_the_previous_steps_fix() {
+    use auv_sensors::beacon::{Beacon, BeaconNoise};
+    use auv_sim::Scenario;
+    use auv_train::config::Strategies;
+    use auv_train::env::{Obs, ObstacleEnv, Seeds, beacon_config};
+    let scenario = Scenario::load(&root().join("scenarios/maze_generated.yaml")).unwrap();
+    let c = small(1000);
+    let reward = auv_reward::reward::obstacle::ObstacleRewardParams {
+        approach_per_m: 1.0,
+        ..c.reward.clone()
+    };
+    let strategies = Strategies {
+        one_hot_target: false,
+        beacon: true,
+        ..Strategies::default()
+    };
+    let seeds = Seeds {
+        first: 11,
+        stride: 1,
+    };
+    let mut env =
+        ObstacleEnv::new(&scenario, reward, &strategies, c.action.clone(), seeds).unwrap();
+    let mut obs = Obs::default();
+    env.observe(&mut obs).unwrap();
+    // u v r cos sin, then no fix yet at the first step: the episode's first fix is
+    // only usable from the next step on.
+    assert_eq!(obs.motion.len(), 9);
+    assert_eq!(obs.motion[5..], [0.0; 4]);
+    // The receiver with the episode's seeded noise, replayed beside the environment.
+    let beacon = Beacon::new(beacon_config(&scenario).unwrap()).unwrap();
+    let mut noise = BeaconNoise::new(env.simulator().episode().seed);
+    let measure = |env: &ObstacleEnv, noise: &mut BeaconNoise| {
+        let sim = env.simulator();
+        let p = sim.position_enu();
+        let yaw = auv_sim::frames::yaw_of(&sim.attitude_enu());
+        let target = sim.world().waypoints()[sim.episode().target];
+        beacon.measure([p.x, p.y], yaw, target, noise)
+    };
+    let mut expected = measure(&env, &mut noise);
+    let mut fixes = 0;
+    // Slowly ahead for 5 s: no obstacle is reached (the generator keeps the start clear).
+    for _ in 0..50 {
+        let t = env.step_action(&[0.2, 0.0]).unwrap();
+        assert!(t.episode.is_none());
+        assert_eq!(
+            env.beacon_in_use().is_some(),
+            expected.is_some() || fixes > 0
+        );
+        if let Some(f) = expected {
+            assert_eq!(env.beacon_in_use(), Some(f), "the previous step's fix");
+            fixes += 1;
+        }
+        expected = measure(&env, &mut noise);
+    }
+    assert!(fixes > 38, "10% dropouts: {fixes} fixes of 50");
+    env.observe(&mut obs).unwrap();
+    assert_eq!(obs.motion[8], 1.0, "a fix present");
+    let r = obs.motion[5];
+    assert!(r > 0.0 && r < 1.0, "range / 150 m: {r}");
+}

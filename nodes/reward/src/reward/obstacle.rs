@@ -30,6 +30,11 @@ pub struct ObstacleRewardParams {
     pub arrival_bonus: f64,
     /// r_impatience = -impatience_per_step (default 0.05).
     pub impatience_per_step: f64,
+    /// Beyond the paper, for beacon models: r_approach = approach_per_m times the
+    /// metres the beacon's range shrank since its previous fix, 1/m (default 0: no
+    /// such term, the paper's reward). Summed over a leg it telescopes to the distance
+    /// closed, so range noise does not accumulate.
+    pub approach_per_m: f64,
 }
 
 impl Default for ObstacleRewardParams {
@@ -44,6 +49,7 @@ impl Default for ObstacleRewardParams {
             yaw_rate_weight: 1.0,
             arrival_bonus: 50.0,
             impatience_per_step: 0.05,
+            approach_per_m: 0.0,
         }
     }
 }
@@ -61,6 +67,7 @@ impl ObstacleRewardParams {
             ("yaw_rate_weight", self.yaw_rate_weight),
             ("arrival_bonus", self.arrival_bonus),
             ("impatience_per_step", self.impatience_per_step),
+            ("approach_per_m", self.approach_per_m),
         ];
         let non_negative: Vec<&str> = all
             .iter()
@@ -86,6 +93,9 @@ pub struct ObstacleStep<'a> {
     pub waypoint_reached: bool,
     /// A COLLISION event fell in this step.
     pub hull_collision: bool,
+    /// How far the beacon's range shrank since its previous fix of the same waypoint,
+    /// m (0 without a beacon or a fix).
+    pub beacon_progress_m: f64,
 }
 
 /// The reward of one step.
@@ -121,28 +131,38 @@ pub fn obstacle_reward(
     let velocity = -(p.surge_weight * (u - p.target_surge_m_s).powi(2)
         + p.sway_weight * v * v
         + p.yaw_rate_weight * r * r);
-    Ok(Terms::of(vec![
-        Term {
-            name: "alive",
-            value: p.alive_per_m * sum,
-        },
-        Term {
-            name: "velocity",
-            value: velocity,
-        },
-        Term {
-            name: "arrival",
-            value: if step.waypoint_reached {
-                p.arrival_bonus
-            } else {
-                0.0
+    let progress = finite("beacon progress", step.beacon_progress_m)?;
+    let approach = (p.approach_per_m > 0.0).then_some(Term {
+        name: "approach",
+        value: p.approach_per_m * progress,
+    });
+    Ok(Terms::of(
+        vec![
+            Term {
+                name: "alive",
+                value: p.alive_per_m * sum,
             },
-        },
-        Term {
-            name: "impatience",
-            value: -p.impatience_per_step,
-        },
-    ]))
+            Term {
+                name: "velocity",
+                value: velocity,
+            },
+            Term {
+                name: "arrival",
+                value: if step.waypoint_reached {
+                    p.arrival_bonus
+                } else {
+                    0.0
+                },
+            },
+            Term {
+                name: "impatience",
+                value: -p.impatience_per_step,
+            },
+        ]
+        .into_iter()
+        .chain(approach)
+        .collect(),
+    ))
 }
 
 #[cfg(test)]
@@ -158,6 +178,7 @@ mod tests {
             yaw_rate_rad_s: 0.2,
             waypoint_reached: false,
             hull_collision: false,
+            beacon_progress_m: 0.0,
         }
     }
 
@@ -195,6 +216,34 @@ mod tests {
         let t = obstacle_reward(&p, &s).unwrap();
         // velocity -(2 * 0.04 + 10 * 0.04) = -0.48; arrival 5.
         assert!((t.total - 4.52).abs() < 1e-12, "{t:?}");
+        assert!(
+            t.get("approach").is_none(),
+            "no approach term in the paper's reward"
+        );
+    }
+
+    #[test]
+    fn approach_rewards_the_range_closed() {
+        let p = ObstacleRewardParams {
+            approach_per_m: 2.0,
+            ..Default::default()
+        };
+        let s = ObstacleStep {
+            beacon_progress_m: 0.05,
+            ..step(&[10.0; 5])
+        };
+        let t = obstacle_reward(&p, &s).unwrap();
+        assert!((t.get("approach").unwrap() - 0.1).abs() < 1e-12, "{t:?}");
+        let away = ObstacleStep {
+            beacon_progress_m: -0.05,
+            ..s
+        };
+        assert!(obstacle_reward(&p, &away).unwrap().get("approach").unwrap() < 0.0);
+        let nan = ObstacleStep {
+            beacon_progress_m: f64::NAN,
+            ..s
+        };
+        assert!(obstacle_reward(&p, &nan).is_err());
     }
 
     #[test]

@@ -9,11 +9,13 @@ use crate::reload::Reloader;
 use anyhow::{Context, Result, bail};
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
 use auv_msgs::builtin_interfaces::Time;
-use auv_msgs::geometry_msgs::TwistStamped;
+use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
 use auv_msgs::image::ImageView;
 use auv_msgs::sensor_msgs::{Image, Imu, LaserScan};
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
+use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta};
+use auv_policy::encoder::BeaconHold;
 use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler, Task};
 use auv_runtime::{
     Latest, NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Throttle, held_back, qos,
@@ -41,6 +43,13 @@ fn params() -> Vec<ParamSpec> {
             "input_timeout_s",
             0.5,
             "an input older than this (wall clock) means zero thrust, s",
+        )
+        .range(0.01, 3600.0),
+        ParamSpec::double(
+            "beacon_timeout_s",
+            2.0,
+            "beacon models: no fix on beacon/relative for this long (wall clock) means zero \
+             thrust; single lost fixes are normal and only age the one in use, s",
         )
         .range(0.01, 3600.0),
         ParamSpec::double(
@@ -77,7 +86,7 @@ pub fn print_help() {
          usage: policy_node --ros-args -p model:=FILE.onnx [-p name:=value ...]\n\n\
          topics (in the node namespace, default /girona500):\n\
          \x20 in:  dvl/twist, imu/data, episode/events, and sonar/scan (obstacle models)\n\
-         \x20      or camera/image_raw (pipeline models)\n\
+         \x20      or camera/image_raw (pipeline models); beacon/relative (beacon models)\n\
          \x20 out: thrusters/setpoints (stamped with the observation), policy/step\n\nparameters:"
     );
     print!("{}", auv_runtime::params::help_table(&params()));
@@ -120,13 +129,53 @@ impl Primary {
     }
 }
 
-/// Yaw of an ENU/FLU orientation, rad.
+/// The beacon input of a beacon model: the fixes received and when the last came.
+struct BeaconInput {
+    sub: Subscriber<PointStamped>,
+    hold: BeaconHold,
+    last: Option<std::time::Instant>,
+    timeout: Duration,
+}
+
+impl BeaconInput {
+    /// Takes every waiting fix; returns why the input is unusable, if it is.
+    fn update(&mut self, bad: &mut Vec<String>) -> Option<String> {
+        loop {
+            match self.sub.try_recv() {
+                Ok(Some(p)) => {
+                    let stamp = p.header.stamp.to_nanos().max(0) as u64;
+                    if self.hold.push(stamp, [p.point.x, p.point.y]) {
+                        self.last = Some(std::time::Instant::now());
+                    } else if !(p.point.x.is_finite() && p.point.y.is_finite()) {
+                        bad.push(format!(
+                            "{}: a fix with a non-finite point",
+                            self.sub.topic()
+                        ));
+                    }
+                }
+                Ok(None) => break,
+                Err(e) => bad.push(e.to_string()),
+            }
+        }
+        match self.last {
+            None => Some(format!("{}: no fix received yet", self.sub.topic())),
+            Some(at) if at.elapsed() > self.timeout => Some(format!(
+                "{}: no fix for {:.2} s",
+                self.sub.topic(),
+                at.elapsed().as_secs_f64()
+            )),
+            Some(_) => None,
+        }
+    }
+}
+
 struct Control {
     runner: Runner,
     primary: Primary,
     twist: Latest<TwistStamped>,
     imu: Latest<Imu>,
     events: Subscriber<EpisodeEvent>,
+    beacon: Option<BeaconInput>,
     setpoints: Publisher<Float64MultiArray>,
     steps: Publisher<PolicyStep>,
     reloader: Reloader,
@@ -177,7 +226,19 @@ pub fn run() -> Result<()> {
         Task::Obstacle => Primary::Scan(node.subscriber("sonar/scan", qos::reliable(10))?),
         Task::Pipeline => Primary::Image(node.subscriber("camera/image_raw", qos::reliable(5))?),
     };
+    let beacon = match &model.meta().encoder {
+        EncoderMeta::Obstacle(ObstacleEncoderMeta {
+            beacon: Some(meta), ..
+        }) => Some(BeaconInput {
+            sub: node.subscriber("beacon/relative", qos::reliable(10))?,
+            hold: BeaconHold::new(meta),
+            last: None,
+            timeout: Duration::from_secs_f64(node.param_f64("beacon_timeout_s")?),
+        }),
+        _ => None,
+    };
     let mut control = Control {
+        beacon,
         runner: Runner::new(model, sampler),
         primary,
         twist: Latest::new(node.subscriber("dvl/twist", qos::reliable(10))?),
@@ -290,10 +351,25 @@ impl Control {
                 );
             }
             let motion = Motion::from_messages(twist, imu);
+            let mut beacon = None;
+            if let Some(input) = &mut self.beacon {
+                let mut bad = Vec::new();
+                let why = input.update(&mut bad);
+                for e in bad {
+                    self.bad(&e);
+                }
+                let input = self.beacon.as_ref().expect("matched above");
+                if let Some(why) = why {
+                    self.hold(&why, Some(stamp))?;
+                    continue;
+                }
+                beacon = input.hold.at(stamp.to_nanos().max(0) as u64);
+            }
             let result = match &received {
                 Received::Scan(scan) => self.runner.step(Observation::Obstacle {
                     ranges: &scan.ranges,
                     motion,
+                    beacon,
                 }),
                 Received::Image(image) => match ImageView::of(image) {
                     Ok(view) => self.runner.step(Observation::Pipeline {
@@ -357,13 +433,22 @@ impl Control {
     fn drain_events(&mut self) {
         loop {
             match self.events.try_recv() {
-                Ok(Some(e)) => match e.kind {
-                    EpisodeEvent::RESET => self.runner.reset(e.waypoint_index as usize),
-                    EpisodeEvent::WAYPOINT_REACHED => {
-                        self.runner.waypoint_reached(e.waypoint_index as usize)
+                Ok(Some(e)) => {
+                    let retarget = match e.kind {
+                        EpisodeEvent::RESET => {
+                            self.runner.reset(e.waypoint_index as usize);
+                            true
+                        }
+                        EpisodeEvent::WAYPOINT_REACHED => {
+                            self.runner.waypoint_reached(e.waypoint_index as usize);
+                            true
+                        }
+                        _ => false,
+                    };
+                    if let (true, Some(b)) = (retarget, &mut self.beacon) {
+                        b.hold.retarget(e.header.stamp.to_nanos().max(0) as u64);
                     }
-                    _ => {}
-                },
+                }
                 Ok(None) => return,
                 Err(e) => self.bad(&e),
             }

@@ -396,6 +396,7 @@ impl Obstacle {
                 yaw_rate_rad_s: yaw_rate,
                 waypoint_reached,
                 hull_collision,
+                beacon_progress_m: 0.0,
             };
             match obstacle_reward(&self.params, &step) {
                 Ok(terms) => {
