@@ -255,3 +255,113 @@ fn decisions_watchdog_and_hot_reload() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Step k's beacon fix: the pinger ahead and to port, closing in.
+fn fix(k: u32) -> [f64; 2] {
+    [30.0 - f64::from(k) * 0.1, 5.0]
+}
+
+#[test]
+fn a_beacon_model_decides_on_the_previous_fix_and_holds_without_fixes() {
+    use auv_msgs::geometry_msgs::{Point, PointStamped};
+    require_private_netns();
+    let domain = fresh_domain();
+    let model = repo_root().join("nodes/policy/models/obstacle_beacon.onnx");
+    let mut cmd = ros_command(env!("CARGO_BIN_EXE_policy_node"), domain);
+    cmd.args(["--ros-args", "-p"])
+        .arg(format!("model:={}", model.display()))
+        .args(["-p", "beacon_timeout_s:=0.4"]);
+    let child = Guard::spawn("policy_node", &mut cmd);
+    let mut node = test_node("policy_beacon_test", domain);
+    let scans = node
+        .publisher::<LaserScan>("sonar/scan", qos::reliable(10))
+        .unwrap();
+    let twists = node
+        .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
+        .unwrap();
+    let imus = node
+        .publisher::<Imu>("imu/data", qos::reliable(10))
+        .unwrap();
+    let fixes = node
+        .publisher::<PointStamped>("beacon/relative", qos::reliable(10))
+        .unwrap();
+    let events = node
+        .publisher::<EpisodeEvent>("episode/events", qos::reliable(10))
+        .unwrap();
+    let setpoints = node
+        .subscriber::<Float64MultiArray>("thrusters/setpoints", qos::reliable(100))
+        .unwrap();
+    assert!(
+        wait_for(&node, Duration::from_secs(20), || {
+            fixes.subscription_count(&node) > 0 && setpoints.publisher_count(&node) > 0
+        }),
+        "policy_node did not match"
+    );
+    events
+        .publish(EpisodeEvent {
+            header: Header::new(stamp(0), ""),
+            kind: EpisodeEvent::RESET,
+            waypoint_index: 0,
+            episode_id: 0,
+        })
+        .unwrap();
+    // Fixes for k 1..=10 and 26..=35; none for 11..=25 (older than 0.4 s from about 16).
+    let with_fix = |k: u32| !(11..=25).contains(&k);
+    let mut received: Vec<Setpoints> = Vec::new();
+    for k in 1..=35u32 {
+        if with_fix(k) {
+            let [x, y] = fix(k);
+            fixes
+                .publish(PointStamped {
+                    header: Header::new(stamp(k), "girona500/base_link"),
+                    point: Point { x, y, z: 0.0 },
+                })
+                .unwrap();
+        }
+        twists.publish(twist(k)).unwrap();
+        imus.publish(imu(k)).unwrap();
+        std::thread::sleep(Duration::from_millis(10));
+        let mut clean = scan(k);
+        clean.ranges = vec![8.0; 5];
+        scans.publish(clean).unwrap();
+        wait_for(&node, Duration::from_millis(100), || {
+            while let Ok(Some(m)) = setpoints.try_recv() {
+                received.push(Setpoints::from_msg(&m));
+            }
+            false
+        });
+    }
+    let out = child.interrupt(Duration::from_secs(10));
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{}", describe("policy_node", &out));
+    let by_stamp = |k: u32| received.iter().find(|s| s.stamp == Some(stamp(k)));
+    let loaded = Model::load(&model).unwrap();
+    // u v r, cos and sin of the heading, then range, cos and sin of the bearing and
+    // the fix flag: no one-hot code.
+    assert_eq!(loaded.meta().motion_len(), 9);
+    let mut reference = Runner::new(loaded, Sampler::new(Mode::Deterministic, 0));
+    // Each decision uses the fix of the step before (k - 1), as training does.
+    for k in (2..=10).chain(27..=35) {
+        let want = reference
+            .step(Observation::Obstacle {
+                ranges: &[8.0; 5],
+                motion: motion(k),
+                beacon: Some(fix(k - 1)),
+            })
+            .unwrap();
+        let got = by_stamp(k).unwrap_or_else(|| panic!("no setpoints for step {k}\n{log}"));
+        for (a, b) in got.values.iter().zip(want.decision.setpoints) {
+            assert!((a - b).abs() < 1e-6, "step {k}: {:?} vs {b}", got.values);
+        }
+    }
+    // No fix for 0.4 s: zero thrust, said so, and control again once fixes return.
+    for k in 17..=25 {
+        let got = by_stamp(k).unwrap_or_else(|| panic!("no setpoints for step {k}\n{log}"));
+        assert!(got.values.iter().all(|v| *v == 0.0), "step {k}: {got:?}");
+    }
+    assert!(
+        log.contains("zero thrust: /girona500/beacon/relative: no fix for"),
+        "{log}"
+    );
+    assert!(log.contains("inputs usable again"), "{log}");
+}

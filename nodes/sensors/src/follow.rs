@@ -65,6 +65,18 @@ impl EpisodeTracker {
         &self.world
     }
 
+    /// Moves the target on when a vehicle at `xy` (world ENU, m) has reached it, by the
+    /// simulator's own rule: the WAYPOINT_REACHED event of that pose may arrive after
+    /// the pose itself, and a fix of the old target would be taken for the new one.
+    pub fn follow_pose(&mut self, xy: [f64; 2]) {
+        if let World::Obstacles(field) = &self.world
+            && self.target + 1 < field.waypoints_m.len()
+            && field.arrived(self.target, xy)
+        {
+            self.target += 1;
+        }
+    }
+
     /// The waypoint the vehicle is heading for (world ENU x-y, m); `None` in a world
     /// without waypoints.
     pub fn target_m(&self) -> Option<[f64; 2]> {
@@ -159,6 +171,40 @@ mod tests {
         let mut same = RateGate::new(10.0);
         assert!((0..10u64).all(|k| same.due(k * 100_000_000)));
         assert!(same.due(0), "a restarted simulator restarts the gate");
+    }
+
+    #[test]
+    fn the_target_moves_on_at_the_pose_that_reaches_it() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/maze_simple.yaml"
+        );
+        let scenario = Scenario::load(std::path::Path::new(path)).unwrap();
+        let mut t = EpisodeTracker::new(scenario, 1).unwrap();
+        let w = t.world().waypoints().to_vec();
+        assert_eq!(t.target_m(), Some(w[0]));
+        t.follow_pose([w[0][0] - 2.0, w[0][1]]);
+        assert_eq!(
+            t.target_m(),
+            Some(w[0]),
+            "2 m short of a 1.5 m arrival radius"
+        );
+        t.follow_pose([w[0][0] - 1.0, w[0][1]]);
+        assert_eq!(t.target_m(), Some(w[1]));
+        // The simulator's event for the same pose changes nothing more.
+        let reached = EpisodeEvent {
+            kind: EpisodeEvent::WAYPOINT_REACHED,
+            waypoint_index: 0,
+            ..Default::default()
+        };
+        t.on_event(&reached).unwrap();
+        assert_eq!(t.target_m(), Some(w[1]));
+        t.follow_pose(w[2]);
+        t.follow_pose(w[1]);
+        t.follow_pose(w[2]);
+        assert_eq!(t.target_m(), Some(w[2]), "the last one stays");
+        t.follow_pose(w[2]);
+        assert_eq!(t.target_m(), Some(w[2]));
     }
 
     #[test]

@@ -258,9 +258,7 @@ impl Simulator {
                 if field.index.footprint_hits(&footprint).is_some() {
                     return Some(Ending::Collision);
                 }
-                let target = field.waypoints_m[self.episode.target];
-                let dist = ((xy[0] - target[0]).powi(2) + (xy[1] - target[1]).powi(2)).sqrt();
-                if dist > field.arrival_radius_m {
+                if !field.arrived(self.episode.target, xy) {
                     return None;
                 }
                 events.push(self.episode.event(EventKind::WaypointReached, self.time_ns));

@@ -17,6 +17,16 @@ pub struct ObstacleField {
     pub arrival_radius_m: f64,
 }
 
+impl ObstacleField {
+    /// Whether a vehicle at `xy` (world ENU, m) has reached waypoint `target`: the
+    /// simulator's rule, also followed by sensor nodes that must switch targets on the
+    /// very pose the simulator does.
+    pub fn arrived(&self, target: usize, xy: [f64; 2]) -> bool {
+        let w = self.waypoints_m[target];
+        ((xy[0] - w[0]).powi(2) + (xy[1] - w[1]).powi(2)).sqrt() <= self.arrival_radius_m
+    }
+}
+
 /// A pipeline lying on a flat seabed.
 #[derive(Debug, Clone)]
 pub struct PipelineField {

@@ -106,6 +106,7 @@ fn main() -> Result<()> {
             let Some((_, position, attitude)) = due_pose(&mut gate, &msg, "beacon fix") else {
                 continue;
             };
+            tracker.follow_pose([position.x, position.y]);
             let Some(target) = tracker.target_m() else {
                 continue;
             };

@@ -129,11 +129,13 @@ impl Primary {
     }
 }
 
-/// The beacon input of a beacon model: the fixes received and when the last came.
+/// The beacon input of a beacon model: the fixes received and when the last came
+/// (or when the node started waiting for one).
 struct BeaconInput {
     sub: Subscriber<PointStamped>,
     hold: BeaconHold,
-    last: Option<std::time::Instant>,
+    last: std::time::Instant,
+    seen: bool,
     timeout: Duration,
 }
 
@@ -145,7 +147,8 @@ impl BeaconInput {
                 Ok(Some(p)) => {
                     let stamp = p.header.stamp.to_nanos().max(0) as u64;
                     if self.hold.push(stamp, [p.point.x, p.point.y]) {
-                        self.last = Some(std::time::Instant::now());
+                        self.last = std::time::Instant::now();
+                        self.seen = true;
                     } else if !(p.point.x.is_finite() && p.point.y.is_finite()) {
                         bad.push(format!(
                             "{}: a fix with a non-finite point",
@@ -157,15 +160,16 @@ impl BeaconInput {
                 Err(e) => bad.push(e.to_string()),
             }
         }
-        match self.last {
-            None => Some(format!("{}: no fix received yet", self.sub.topic())),
-            Some(at) if at.elapsed() > self.timeout => Some(format!(
-                "{}: no fix for {:.2} s",
+        // A step before any fix uses none, as training's first step of an episode does.
+        let silent = self.last.elapsed();
+        (silent > self.timeout).then(|| {
+            format!(
+                "{}: no fix {} {:.2} s",
                 self.sub.topic(),
-                at.elapsed().as_secs_f64()
-            )),
-            Some(_) => None,
-        }
+                if self.seen { "for" } else { "received in" },
+                silent.as_secs_f64()
+            )
+        })
     }
 }
 
@@ -232,7 +236,8 @@ pub fn run() -> Result<()> {
         }) => Some(BeaconInput {
             sub: node.subscriber("beacon/relative", qos::reliable(10))?,
             hold: BeaconHold::new(meta),
-            last: None,
+            last: std::time::Instant::now(),
+            seen: false,
             timeout: Duration::from_secs_f64(node.param_f64("beacon_timeout_s")?),
         }),
         _ => None,
