@@ -129,12 +129,13 @@ impl Primary {
     }
 }
 
-/// The beacon input of a beacon model: the fixes received and when the last came
-/// (or when the node started waiting for one).
+/// The beacon input of a beacon model: the fixes received, and since when the input
+/// has been silent: the last fix of this episode, or the first decision of the
+/// episode that wanted one (an episode starts without a fix, as in training).
 struct BeaconInput {
     sub: Subscriber<PointStamped>,
     hold: BeaconHold,
-    last: std::time::Instant,
+    silent_since: Option<std::time::Instant>,
     seen: bool,
     timeout: Duration,
 }
@@ -147,7 +148,7 @@ impl BeaconInput {
                 Ok(Some(p)) => {
                     let stamp = p.header.stamp.to_nanos().max(0) as u64;
                     if self.hold.push(stamp, [p.point.x, p.point.y]) {
-                        self.last = std::time::Instant::now();
+                        self.silent_since = Some(std::time::Instant::now());
                         self.seen = true;
                     } else if !(p.point.x.is_finite() && p.point.y.is_finite()) {
                         bad.push(format!(
@@ -160,8 +161,10 @@ impl BeaconInput {
                 Err(e) => bad.push(e.to_string()),
             }
         }
-        // A step before any fix uses none, as training's first step of an episode does.
-        let silent = self.last.elapsed();
+        let silent = self
+            .silent_since
+            .get_or_insert_with(std::time::Instant::now)
+            .elapsed();
         (silent > self.timeout).then(|| {
             format!(
                 "{}: no fix {} {:.2} s",
@@ -236,7 +239,7 @@ pub fn run() -> Result<()> {
         }) => Some(BeaconInput {
             sub: node.subscriber("beacon/relative", qos::reliable(10))?,
             hold: BeaconHold::new(meta),
-            last: std::time::Instant::now(),
+            silent_since: None,
             seen: false,
             timeout: Duration::from_secs_f64(node.param_f64("beacon_timeout_s")?),
         }),
@@ -442,6 +445,10 @@ impl Control {
                     let retarget = match e.kind {
                         EpisodeEvent::RESET => {
                             self.runner.reset(e.waypoint_index as usize);
+                            if let Some(b) = &mut self.beacon {
+                                b.silent_since = None;
+                                b.seen = false;
+                            }
                             true
                         }
                         EpisodeEvent::WAYPOINT_REACHED => {
