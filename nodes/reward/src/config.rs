@@ -35,6 +35,10 @@ pub enum ConfigError {
     Extractor(#[from] ParamError),
     #[error(transparent)]
     Weight(#[from] WeightError),
+    #[error(
+        "obstacle.approach_per_m is {0}: reward_node does not read beacon fixes, so it cannot give the approach term; leave it at 0"
+    )]
+    Approach(f64),
 }
 
 impl RewardConfig {
@@ -86,6 +90,9 @@ impl RewardConfig {
         self.extractor.validate()?;
         self.pipeline.validate()?;
         self.obstacle.validate()?;
+        if self.obstacle.approach_per_m != 0.0 {
+            return Err(ConfigError::Approach(self.obstacle.approach_per_m));
+        }
         Ok(())
     }
 }
@@ -101,7 +108,7 @@ mod tests {
         assert!(names.contains(&"extractor.canny_low"));
         assert!(names.contains(&"pipeline.lost_frames"));
         assert!(names.contains(&"obstacle.arrival_bonus"));
-        assert_eq!(keys.len(), 12 + 2 + 9);
+        assert_eq!(keys.len(), 12 + 2 + 10);
         let mut c = RewardConfig::default();
         c.set("obstacle.arrival_bonus", Value::from(5.0)).unwrap();
         c.set(
@@ -123,5 +130,9 @@ mod tests {
         assert!(err.to_string().contains("pipeline.lost_frames"), "{err}");
         c.set("extractor.blur_ksize", Value::from(4)).unwrap();
         assert!(c.validate().unwrap_err().to_string().contains("blur_ksize"));
+        let mut c = RewardConfig::default();
+        c.set("obstacle.approach_per_m", Value::from(2.0)).unwrap();
+        let err = c.validate().unwrap_err().to_string();
+        assert!(err.contains("does not read beacon fixes"), "{err}");
     }
 }

@@ -7,72 +7,37 @@ use anyhow::{Context, Result, bail};
 use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::geometry_msgs::PointStamped;
 use auv_msgs::nav_msgs::Odometry;
-use auv_runtime::{NodeConfig, ParamSpec, RosNode, qos};
+use auv_runtime::qos;
 use auv_sensors::beacon::{Beacon, BeaconConfig, BeaconNoise};
 use auv_sensors::follow::{EpisodeTracker, RateGate, due_pose};
-use auv_sim::Scenario;
-use std::path::PathBuf;
+use auv_sensors::node::{About, SensorNode, open, sensor_config};
 use std::time::Duration;
 
-fn params() -> Vec<ParamSpec> {
-    vec![
-        ParamSpec::string(
-            "scenario",
-            concat!(
+fn main() -> Result<()> {
+    let Some(SensorNode {
+        mut node,
+        scenario_path: path,
+        scenario,
+        seed,
+        robot,
+    }) = open(
+        &About {
+            name: "beacon_publisher",
+            what: "range and bearing to the current waypoint's acoustic beacon.",
+            outputs: "beacon/relative (geometry_msgs/PointStamped: the beacon in base_link, stamped like its pose)",
+            default_scenario: concat!(
                 env!("CARGO_MANIFEST_DIR"),
                 "/../../scenarios/maze_generated.yaml"
             ),
-            "scenario file: the same one girona_sim runs",
-        ),
-        ParamSpec::integer(
-            "seed",
-            0,
-            "girona_sim's seed (episode k is seeded seed + k)",
-        )
-        .range(0.0, 9.0e15),
-        ParamSpec::string(
-            "robot_name",
-            "girona500",
-            "frame prefix: fixes are in <robot>/base_link",
-        ),
-    ]
-}
-
-fn main() -> Result<()> {
-    if auv_runtime::args::help_requested() {
-        print!(
-            "beacon_publisher: range and bearing to the current waypoint's acoustic beacon.\n\n\
-             usage: beacon_publisher [--ros-args -p name:=value ...]\n\n\
-             topics (in the node namespace, default /girona500):\n\
-             \x20 in: ground_truth/odometry, episode/events\n\x20 out: beacon/relative (geometry_msgs/PointStamped: the beacon in base_link, stamped like its pose)\n\nparameters:\n{}",
-            auv_runtime::params::help_table(&params())
-        );
+            robot_help: "frame prefix: fixes are in <robot>/base_link",
+        },
+        &[],
+    )?
+    else {
         return Ok(());
-    }
-    let mut node = RosNode::from_env(NodeConfig {
-        name: "beacon_publisher",
-        namespace: "/girona500",
-        params: params(),
-    })?;
-    if let Some(arg) = node.user_args().first() {
-        bail!(
-            "unexpected argument {arg:?}: beacon_publisher takes ROS parameters (-p name:=value)"
-        );
-    }
-    let path = PathBuf::from(node.param_string("scenario")?);
-    let scenario = Scenario::load(&path).context("parameter `scenario`")?;
-    let config = match scenario.vehicle.sensors.get("beacon") {
-        Some(v) => BeaconConfig::from_yaml(v).context("vehicle file, sensors.beacon")?,
-        None => {
-            log::warn!(
-                "vehicle `{}` has no sensors.beacon: using the defaults",
-                scenario.vehicle.name
-            );
-            BeaconConfig::default()
-        }
     };
+    let config = sensor_config(&scenario, "beacon", BeaconConfig::from_yaml)?;
     let beacon = Beacon::new(config.clone()).context("vehicle file, sensors.beacon")?;
-    let seed = node.param_i64("seed")? as u64;
     let mut tracker = EpisodeTracker::new(scenario, seed)?;
     if tracker.target_m().is_none() {
         bail!(
@@ -80,7 +45,7 @@ fn main() -> Result<()> {
             path.display()
         );
     }
-    let frame = format!("{}/base_link", node.param_string("robot_name")?);
+    let frame = format!("{robot}/base_link");
     let odom = node.subscriber::<Odometry>("ground_truth/odometry", qos::reliable(10))?;
     let events = node.subscriber::<EpisodeEvent>("episode/events", qos::reliable(100))?;
     let fixes = node.publisher::<PointStamped>("beacon/relative", qos::reliable(10))?;

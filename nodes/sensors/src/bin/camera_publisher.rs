@@ -8,13 +8,12 @@ use auv_msgs::nav_msgs::Odometry;
 use auv_msgs::sensor_msgs::{CameraInfo, Image};
 use auv_msgs::std_msgs::Header;
 use auv_msgs::tf2_msgs::TFMessage;
-use auv_runtime::{NodeConfig, ParamSpec, RosNode, qos};
+use auv_runtime::qos;
 use auv_sensors::camera::{Appearance, CameraConfig, GroundTruth, Renderer};
 use auv_sensors::follow::{EpisodeTracker, RateGate, due_pose};
+use auv_sensors::node::{About, SensorNode, open};
 use auv_sensors::tf::static_mount;
-use auv_sim::Scenario;
 use auv_sim::world::World;
-use std::path::PathBuf;
 use std::time::Duration;
 
 fn center_line(truth: &GroundTruth, header: Header, config: &CameraConfig) -> CenterLine {
@@ -33,58 +32,33 @@ fn center_line(truth: &GroundTruth, header: Header, config: &CameraConfig) -> Ce
     }
 }
 
-fn params() -> Vec<ParamSpec> {
-    vec![
-        ParamSpec::string(
-            "scenario",
-            concat!(
+fn main() -> Result<()> {
+    let Some(SensorNode {
+        mut node,
+        scenario_path: path,
+        scenario,
+        seed,
+        robot,
+    }) = open(
+        &About {
+            name: "camera_publisher",
+            what: "the vehicle file's camera as a ROS 2 node.",
+            outputs: "camera/image_raw (rgb8), camera/camera_info, camera/center_line_truth, /tf_static",
+            default_scenario: concat!(
                 env!("CARGO_MANIFEST_DIR"),
                 "/../../scenarios/pipeline_straight.yaml"
             ),
-            "scenario file: the same one girona_sim runs",
-        ),
-        ParamSpec::integer(
-            "seed",
-            0,
-            "girona_sim's seed (episode k is seeded seed + k)",
-        )
-        .range(0.0, 9.0e15),
-        ParamSpec::string(
-            "robot_name",
-            "girona500",
-            "frame prefix: <robot>/camera_optical",
-        ),
-    ]
-}
-
-fn main() -> Result<()> {
-    if auv_runtime::args::help_requested() {
-        print!(
-            "camera_publisher: the vehicle file's camera as a ROS 2 node.\n\n\
-             usage: camera_publisher [--ros-args -p name:=value ...]\n\n\
-             topics (in the node namespace, default /girona500):\n\
-             \x20 in: ground_truth/odometry, episode/events\n\x20 out: camera/image_raw (rgb8), camera/camera_info, camera/center_line_truth, /tf_static\n\nparameters:\n{}",
-            auv_runtime::params::help_table(&params())
-        );
+            robot_help: "frame prefix: <robot>/camera_optical",
+        },
+        &[],
+    )?
+    else {
         return Ok(());
-    }
-    let mut node = RosNode::from_env(NodeConfig {
-        name: "camera_publisher",
-        namespace: "/girona500",
-        params: params(),
-    })?;
-    if let Some(arg) = node.user_args().first() {
-        bail!(
-            "unexpected argument {arg:?}: camera_publisher takes ROS parameters (-p name:=value)"
-        );
-    }
-    let path = PathBuf::from(node.param_string("scenario")?);
-    let scenario = Scenario::load(&path).context("parameter `scenario`")?;
+    };
     let config = CameraConfig::from_sensors(&scenario.vehicle.sensors)
         .with_context(|| format!("vehicle `{}`", scenario.vehicle.name))?;
     let base = Appearance::from_mapping(&scenario.spec.appearance)
         .with_context(|| format!("{}: appearance", path.display()))?;
-    let seed = node.param_i64("seed")? as u64;
     let mut tracker = EpisodeTracker::new(scenario, seed)?;
     if !matches!(tracker.world(), World::Pipeline(_)) {
         bail!(
@@ -93,7 +67,6 @@ fn main() -> Result<()> {
         );
     }
     let mut renderer = Renderer::new(&config, &base.for_episode(tracker.episode_seed(0)))?;
-    let robot = node.param_string("robot_name")?;
     let frame = format!("{robot}/camera_optical");
     let odom = node.subscriber::<Odometry>("ground_truth/odometry", qos::reliable(10))?;
     let events = node.subscriber::<EpisodeEvent>("episode/events", qos::reliable(100))?;

@@ -2,75 +2,46 @@
 //! obstacles at the ground-truth pose, published as sensor_msgs/LaserScan with the
 //! stamp of that pose.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::nav_msgs::Odometry;
 use auv_msgs::sensor_msgs::LaserScan;
 use auv_msgs::tf2_msgs::TFMessage;
-use auv_runtime::{NodeConfig, ParamSpec, RosNode, qos};
+use auv_runtime::qos;
 use auv_sensors::follow::{EpisodeTracker, RateGate, due_pose};
+use auv_sensors::node::{About, SensorNode, open, sensor_config};
 use auv_sensors::sonar::{Sonar, SonarConfig, SonarNoise};
 use auv_sensors::tf::static_mount;
-use auv_sim::Scenario;
 use auv_sim::frames::swap_flu_frd;
 use auv_sim::world::World;
 use nalgebra::{UnitQuaternion, Vector3};
-use std::path::PathBuf;
 use std::time::Duration;
 
-fn params() -> Vec<ParamSpec> {
-    vec![
-        ParamSpec::string(
-            "scenario",
-            concat!(
+fn main() -> Result<()> {
+    let Some(SensorNode {
+        mut node,
+        scenario_path: path,
+        scenario,
+        seed,
+        robot,
+    }) = open(
+        &About {
+            name: "sonar_publisher",
+            what: "the vehicle file's sonar as a ROS 2 node.",
+            outputs: "sonar/scan (sensor_msgs/LaserScan, stamped like its pose), /tf_static",
+            default_scenario: concat!(
                 env!("CARGO_MANIFEST_DIR"),
                 "/../../scenarios/maze_simple.yaml"
             ),
-            "scenario file: the same one girona_sim runs",
-        ),
-        ParamSpec::integer(
-            "seed",
-            0,
-            "girona_sim's seed (episode k is seeded seed + k)",
-        )
-        .range(0.0, 9.0e15),
-        ParamSpec::string("robot_name", "girona500", "frame prefix: <robot>/sonar"),
-    ]
-}
-
-fn main() -> Result<()> {
-    if auv_runtime::args::help_requested() {
-        print!(
-            "sonar_publisher: the vehicle file's sonar as a ROS 2 node.\n\n\
-             usage: sonar_publisher [--ros-args -p name:=value ...]\n\n\
-             topics (in the node namespace, default /girona500):\n\
-             \x20 in: ground_truth/odometry, episode/events\n\x20 out: sonar/scan (sensor_msgs/LaserScan, stamped like its pose), /tf_static\n\nparameters:\n{}",
-            auv_runtime::params::help_table(&params())
-        );
+            robot_help: "frame prefix: <robot>/sonar",
+        },
+        &[],
+    )?
+    else {
         return Ok(());
-    }
-    let mut node = RosNode::from_env(NodeConfig {
-        name: "sonar_publisher",
-        namespace: "/girona500",
-        params: params(),
-    })?;
-    if let Some(arg) = node.user_args().first() {
-        bail!("unexpected argument {arg:?}: sonar_publisher takes ROS parameters (-p name:=value)");
-    }
-    let path = PathBuf::from(node.param_string("scenario")?);
-    let scenario = Scenario::load(&path).context("parameter `scenario`")?;
-    let config = match scenario.vehicle.sensors.get("sonar") {
-        Some(v) => SonarConfig::from_yaml(v).context("vehicle file, sensors.sonar")?,
-        None => {
-            log::warn!(
-                "vehicle `{}` has no sensors.sonar: using the defaults",
-                scenario.vehicle.name
-            );
-            SonarConfig::default()
-        }
     };
+    let config = sensor_config(&scenario, "sonar", SonarConfig::from_yaml)?;
     let sonar = Sonar::new(config.clone()).context("vehicle file, sensors.sonar")?;
-    let seed = node.param_i64("seed")? as u64;
     let mut tracker = EpisodeTracker::new(scenario, seed)?;
     if !matches!(tracker.world(), World::Obstacles(_)) {
         log::warn!(
@@ -78,7 +49,6 @@ fn main() -> Result<()> {
             path.display()
         );
     }
-    let robot = node.param_string("robot_name")?;
     let frame = format!("{robot}/sonar");
     let odom = node.subscriber::<Odometry>("ground_truth/odometry", qos::reliable(10))?;
     let events = node.subscriber::<EpisodeEvent>("episode/events", qos::reliable(100))?;
