@@ -3,10 +3,8 @@
 //! namespace, one held-out episode of the default maze: every waypoint, no collision,
 //! and the same trajectory as the trainer's in-process evaluation of the same seed.
 
-use auv_tests::harness::{
-    describe, fresh_domain, record_odometry, repo_root, require_private_netns, spawn_node,
-};
-use auv_tests::tracks::{odometry_track, track_errors};
+use auv_tests::harness::repo_root;
+use auv_tests::tracks::{assert_on_track, lockstep_episode};
 use std::time::Duration;
 
 /// How far the graph's track may stray from the in-process one of the same seed, m.
@@ -18,48 +16,22 @@ const TRACK_TOLERANCE_M: f64 = 1e-9;
 
 #[test]
 fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
-    require_private_netns();
-    let domain = fresh_domain();
     let root = repo_root();
     let scenario = root.join("scenarios/maze_simple.yaml");
     let model = root.join("nodes/policy/models/obstacle.onnx");
     // A seed training never used (training seeds stay below 2^40).
-    let seed = "1099511627776";
-    let node = |name: &str, params: &[String]| spawn_node(name, domain, params);
-    let _sonar = node(
-        "sonar_publisher",
-        &[
-            format!("scenario:={}", scenario.display()),
-            format!("seed:={seed}"),
-        ],
+    let seed = 1099511627776;
+    let run = lockstep_episode(
+        &scenario,
+        seed,
+        &["sonar_publisher"],
+        &model,
+        Duration::from_secs(240),
     );
-    let _policy = node(
-        "policy_node",
-        &[
-            format!("model:={}", model.display()),
-            "sync_wait_s:=2.0".into(),
-        ],
-    );
-    let bag = std::env::temp_dir().join(format!("auv_closed_loop_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&bag);
-    let recorder = record_odometry(domain, &bag);
-    std::thread::sleep(Duration::from_millis(500));
-    let sim = node(
-        "girona_sim",
-        &[
-            format!("scenario:={}", scenario.display()),
-            format!("seed:={seed}"),
-            "mode:=lockstep".into(),
-            "max_episodes:=1".into(),
-        ],
-    );
-    let out = sim.wait(Duration::from_secs(240));
-    let log = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{}", describe("girona_sim", &out));
-    let count = |what: &str| log.matches(&format!(": {what} (")).count();
-    assert_eq!(count("WaypointReached"), 3, "{log}");
-    assert_eq!(count("Done"), 1, "{log}");
-    assert_eq!(count("Collision"), 0, "{log}");
+    let log = &run.log;
+    assert_eq!(run.count("WaypointReached"), 3, "{log}");
+    assert_eq!(run.count("Done"), 1, "{log}");
+    assert_eq!(run.count("Collision"), 0, "{log}");
     // The same seed in-process (auv_train's evaluation: the same simulator, sonar
     // noise, encoder and ONNX file) reports its episode time within one control
     // period (0.1 s) of the graph's DONE stamp.
@@ -71,7 +43,6 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
         .and_then(|t| t.parse().ok())
         .unwrap_or_else(|| panic!("no Done time in {log}"));
     let scenario = auv_sim::Scenario::load(&scenario).unwrap();
-    let seed: u64 = seed.parse().unwrap();
     let report =
         auv_train::eval::evaluate_obstacle(&model, &scenario, &Default::default(), 1, seed)
             .unwrap();
@@ -83,23 +54,7 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
         in_process.time_s
     );
     // Position by position, stamp by stamp.
-    let recorded = recorder.interrupt(Duration::from_secs(20));
-    assert!(
-        recorded.status.success(),
-        "{}",
-        describe("bag_record", &recorded)
-    );
-    let graph = odometry_track(&bag);
     let track =
         auv_train::eval::obstacle_track(&model, &scenario, &Default::default(), seed).unwrap();
-    let (mean, worst, at) = track_errors(&graph, &track);
-    eprintln!(
-        "graph vs in-process over {} steps: mean {mean:.3e} m, worst {worst:.3e} m at {at:.1} s",
-        track.len()
-    );
-    assert!(
-        worst <= TRACK_TOLERANCE_M,
-        "the graph strayed {worst:.3e} m from the in-process track at {at:.1} s (tolerance {TRACK_TOLERANCE_M} m)"
-    );
-    let _ = std::fs::remove_dir_all(&bag);
+    assert_on_track(&run.track, &track, TRACK_TOLERANCE_M);
 }

@@ -5,10 +5,8 @@
 //! trainer's in-process evaluation of the same seed.
 
 use auv_sim::world::{World, episode_seed};
-use auv_tests::harness::{
-    describe, fresh_domain, record_odometry, repo_root, require_private_netns, spawn_node,
-};
-use auv_tests::tracks::{odometry_track, track_errors};
+use auv_tests::harness::repo_root;
+use auv_tests::tracks::{assert_on_track, lockstep_episode};
 use auv_train::pipeline_eval::{evaluate_pipeline, pipeline_track};
 use std::time::Duration;
 
@@ -24,52 +22,27 @@ const MAX_OFFSET_M: f64 = 1.5;
 
 #[test]
 fn the_shipped_pipeline_policy_follows_a_generated_pipe_over_dds() {
-    require_private_netns();
-    let domain = fresh_domain();
     let root = repo_root();
     let scenario = root.join("scenarios/pipeline_generated.yaml");
     let model = root.join("nodes/policy/models/pipeline.onnx");
     // A seed training never used (training seeds stay below 2^40): the second of
     // the held-out evaluation's (the first starts off the pipe and finds it again).
-    let seed = "1099511627777";
-    let node = |name: &str, params: &[String]| spawn_node(name, domain, params);
-    let world = [
-        format!("scenario:={}", scenario.display()),
-        format!("seed:={seed}"),
-    ];
-    let _camera = node("camera_publisher", &world);
-    let _policy = node(
-        "policy_node",
-        &[
-            format!("model:={}", model.display()),
-            "sync_wait_s:=2.0".into(),
-        ],
+    let seed = 1099511627777;
+    let run = lockstep_episode(
+        &scenario,
+        seed,
+        &["camera_publisher"],
+        &model,
+        Duration::from_secs(400),
     );
-    let bag = std::env::temp_dir().join(format!("auv_pipeline_loop_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&bag);
-    let recorder = record_odometry(domain, &bag);
-    std::thread::sleep(Duration::from_millis(500));
-    let mut sim_params = world.to_vec();
-    sim_params.extend(["mode:=lockstep".into(), "max_episodes:=1".into()]);
-    let sim = node("girona_sim", &sim_params);
-    let out = sim.wait(Duration::from_secs(400));
-    let log = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{}", describe("girona_sim", &out));
-    let count = |what: &str| log.matches(&format!(": {what} (")).count();
-    assert_eq!(count("Done"), 1, "past the pipe's end: {log}");
-    assert_eq!(count("Timeout") + count("Collision"), 0, "{log}");
+    let log = &run.log;
+    assert_eq!(run.count("Done"), 1, "past the pipe's end: {log}");
+    assert_eq!(run.count("Timeout") + run.count("Collision"), 0, "{log}");
     // Position by position against the trainer's in-process evaluation of the same
     // seed (the same simulator, camera, extraction, encoder and ONNX file), which
     // also follows the pipe to its end.
-    let recorded = recorder.interrupt(Duration::from_secs(20));
-    assert!(
-        recorded.status.success(),
-        "{}",
-        describe("bag_record", &recorded)
-    );
-    let graph = odometry_track(&bag);
+    let graph = &run.track;
     let scenario = auv_sim::Scenario::load(&scenario).unwrap();
-    let seed: u64 = seed.parse().unwrap();
     // Along the pipe of this episode, as girona_sim built it.
     let layout = World::for_episode(&scenario.spec.world, episode_seed(seed, 0)).unwrap();
     let World::Pipeline(field) = layout.world else {
@@ -92,14 +65,5 @@ fn the_shipped_pipeline_policy_follows_a_generated_pipe_over_dds() {
     let episode = &report.per_episode[0];
     assert!(episode.ending == "done" && !episode.lost, "{report:#?}");
     let track = pipeline_track(&model, &scenario, &Default::default(), seed).unwrap();
-    let (mean, worst, at) = track_errors(&graph, &track);
-    eprintln!(
-        "graph vs in-process over {} steps: mean {mean:.3e} m, worst {worst:.3e} m at {at:.1} s",
-        track.len()
-    );
-    assert!(
-        worst <= TRACK_TOLERANCE_M,
-        "the graph strayed {worst:.3e} m from the in-process track at {at:.1} s (tolerance {TRACK_TOLERANCE_M} m)"
-    );
-    let _ = std::fs::remove_dir_all(&bag);
+    assert_on_track(graph, &track, TRACK_TOLERANCE_M);
 }

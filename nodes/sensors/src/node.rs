@@ -1,8 +1,11 @@
 //! What the three sensor nodes share around DDS: `--help`, the parameters that name
-//! girona_sim's scenario and seed and the frame prefix, and opening the node on them.
+//! girona_sim's scenario and seed and the frame prefix, opening the node on them, and
+//! following girona_sim's episodes.
 
+use crate::follow::EpisodeTracker;
 use anyhow::{Context, Result, bail};
-use auv_runtime::{NodeConfig, ParamSpec, RosNode};
+use auv_msgs::auv::EpisodeEvent;
+use auv_runtime::{NodeConfig, ParamSpec, RosNode, Subscriber};
 use auv_sim::Scenario;
 use std::path::PathBuf;
 
@@ -83,6 +86,21 @@ pub fn open(about: &About, extra: &[ParamSpec]) -> Result<Option<SensorNode>> {
         seed,
         robot,
     }))
+}
+
+/// Follows every waiting episode event; returns the seed of the last episode that
+/// started, if one did (the sensor then draws that episode's noise or look).
+pub fn follow_events(
+    tracker: &mut EpisodeTracker,
+    events: &Subscriber<EpisodeEvent>,
+) -> Result<Option<u64>> {
+    let mut started = None;
+    while let Some(e) = events.try_recv()? {
+        if tracker.on_event(&e)? {
+            started = Some(tracker.episode_seed(e.episode_id));
+        }
+    }
+    Ok(started)
 }
 
 /// The vehicle file's `sensors.<key>` entry through `parse`, or the defaults with a

@@ -10,7 +10,7 @@ use auv_msgs::nav_msgs::Odometry;
 use auv_runtime::qos;
 use auv_sensors::beacon::{Beacon, BeaconConfig, BeaconNoise};
 use auv_sensors::follow::{EpisodeTracker, RateGate, due_pose};
-use auv_sensors::node::{About, SensorNode, open, sensor_config};
+use auv_sensors::node::{About, SensorNode, follow_events, open, sensor_config};
 use std::time::Duration;
 
 fn main() -> Result<()> {
@@ -63,10 +63,8 @@ fn main() -> Result<()> {
     let result = node.run_until_stopped(async {
         loop {
             let msg = odom.recv().await?;
-            while let Some(e) = events.try_recv()? {
-                if tracker.on_event(&e)? {
-                    noise = BeaconNoise::new(tracker.episode_seed(e.episode_id));
-                }
+            if let Some(seed) = follow_events(&mut tracker, &events)? {
+                noise = BeaconNoise::new(seed);
             }
             let Some((_, position, attitude)) = due_pose(&mut gate, &msg, "beacon fix") else {
                 continue;

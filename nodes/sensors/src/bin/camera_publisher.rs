@@ -11,7 +11,7 @@ use auv_msgs::tf2_msgs::TFMessage;
 use auv_runtime::qos;
 use auv_sensors::camera::{Appearance, CameraConfig, GroundTruth, Renderer};
 use auv_sensors::follow::{EpisodeTracker, RateGate, due_pose};
-use auv_sensors::node::{About, SensorNode, open};
+use auv_sensors::node::{About, SensorNode, follow_events, open};
 use auv_sensors::tf::static_mount;
 use auv_sim::world::World;
 use std::time::Duration;
@@ -94,11 +94,8 @@ fn main() -> Result<()> {
     let result = node.run_until_stopped(async {
         loop {
             let msg = odom.recv().await?;
-            while let Some(e) = events.try_recv()? {
-                if tracker.on_event(&e)? {
-                    renderer
-                        .set_appearance(&base.for_episode(tracker.episode_seed(e.episode_id)))?;
-                }
+            if let Some(seed) = follow_events(&mut tracker, &events)? {
+                renderer.set_appearance(&base.for_episode(seed))?;
             }
             let Some((stamp_ns, position, attitude)) = due_pose(&mut gate, &msg, "frame") else {
                 continue;

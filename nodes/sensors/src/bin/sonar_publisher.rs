@@ -9,7 +9,7 @@ use auv_msgs::sensor_msgs::LaserScan;
 use auv_msgs::tf2_msgs::TFMessage;
 use auv_runtime::qos;
 use auv_sensors::follow::{EpisodeTracker, RateGate, due_pose};
-use auv_sensors::node::{About, SensorNode, open, sensor_config};
+use auv_sensors::node::{About, SensorNode, follow_events, open, sensor_config};
 use auv_sensors::sonar::{Sonar, SonarConfig, SonarNoise};
 use auv_sensors::tf::static_mount;
 use auv_sim::frames::swap_flu_frd;
@@ -77,10 +77,8 @@ fn main() -> Result<()> {
     let result = node.run_until_stopped(async {
         loop {
             let msg = odom.recv().await?;
-            while let Some(e) = events.try_recv()? {
-                if tracker.on_event(&e)? {
-                    noise = SonarNoise::new(&config, tracker.episode_seed(e.episode_id))?;
-                }
+            if let Some(seed) = follow_events(&mut tracker, &events)? {
+                noise = SonarNoise::new(&config, seed)?;
             }
             let Some((_, position, attitude)) = due_pose(&mut gate, &msg, "scan") else {
                 continue;

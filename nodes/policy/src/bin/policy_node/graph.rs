@@ -141,8 +141,19 @@ struct BeaconInput {
 }
 
 impl BeaconInput {
-    /// Takes every waiting fix; returns why the input is unusable, if it is.
-    fn update(&mut self, bad: &mut Vec<String>) -> Option<String> {
+    /// The target changed at `stamp` (a RESET when `new_episode`, else a waypoint
+    /// reached); a new episode starts without a fix and its silence counts afresh.
+    fn retarget(&mut self, stamp: Time, new_episode: bool) {
+        self.hold.retarget(stamp.to_nanos().max(0) as u64);
+        if new_episode {
+            self.silent_since = None;
+            self.seen = false;
+        }
+    }
+
+    /// Takes every waiting fix (what was wrong with unusable ones goes into `bad`);
+    /// the fix the step stamped `stamp` uses, or why the input is unusable.
+    fn fix_for(&mut self, stamp: Time, bad: &mut Vec<String>) -> Result<Option<[f64; 2]>, String> {
         loop {
             match self.sub.try_recv() {
                 Ok(Some(p)) => {
@@ -165,14 +176,15 @@ impl BeaconInput {
             .silent_since
             .get_or_insert_with(std::time::Instant::now)
             .elapsed();
-        (silent > self.timeout).then(|| {
-            format!(
+        if silent > self.timeout {
+            return Err(format!(
                 "{}: no fix {} {:.2} s",
                 self.sub.topic(),
                 if self.seen { "for" } else { "received in" },
                 silent.as_secs_f64()
-            )
-        })
+            ));
+        }
+        Ok(self.hold.at(stamp.to_nanos().max(0) as u64))
     }
 }
 
@@ -359,20 +371,21 @@ impl Control {
                 );
             }
             let motion = Motion::from_messages(twist, imu);
-            let mut beacon = None;
-            if let Some(input) = &mut self.beacon {
-                let mut bad = Vec::new();
-                let why = input.update(&mut bad);
-                for e in bad {
-                    self.bad(&e);
-                }
-                let input = self.beacon.as_ref().expect("matched above");
-                if let Some(why) = why {
+            let mut bad = Vec::new();
+            let beacon = match &mut self.beacon {
+                Some(input) => input.fix_for(stamp, &mut bad),
+                None => Ok(None),
+            };
+            for e in bad {
+                self.bad(&e);
+            }
+            let beacon = match beacon {
+                Ok(fix) => fix,
+                Err(why) => {
                     self.hold(&why, Some(stamp))?;
                     continue;
                 }
-                beacon = input.hold.at(stamp.to_nanos().max(0) as u64);
-            }
+            };
             let result = match &received {
                 Received::Scan(scan) => self.runner.step(Observation::Obstacle {
                     ranges: &scan.ranges,
@@ -442,23 +455,16 @@ impl Control {
         loop {
             match self.events.try_recv() {
                 Ok(Some(e)) => {
-                    let retarget = match e.kind {
-                        EpisodeEvent::RESET => {
-                            self.runner.reset(e.waypoint_index as usize);
-                            if let Some(b) = &mut self.beacon {
-                                b.silent_since = None;
-                                b.seen = false;
-                            }
-                            true
-                        }
+                    let reset = e.kind == EpisodeEvent::RESET;
+                    match e.kind {
+                        EpisodeEvent::RESET => self.runner.reset(e.waypoint_index as usize),
                         EpisodeEvent::WAYPOINT_REACHED => {
-                            self.runner.waypoint_reached(e.waypoint_index as usize);
-                            true
+                            self.runner.waypoint_reached(e.waypoint_index as usize)
                         }
-                        _ => false,
-                    };
-                    if let (true, Some(b)) = (retarget, &mut self.beacon) {
-                        b.hold.retarget(e.header.stamp.to_nanos().max(0) as u64);
+                        _ => continue,
+                    }
+                    if let Some(b) = &mut self.beacon {
+                        b.retarget(e.header.stamp, reset);
                     }
                 }
                 Ok(None) => return,
