@@ -141,6 +141,11 @@ impl Guard {
         }
     }
 
+    /// The child's process id (to signal it).
+    pub fn id(&self) -> u32 {
+        self.child.as_ref().map_or(0, Child::id)
+    }
+
     /// What the child has written to stderr so far (node logs go there).
     pub fn log(&self) -> String {
         String::from_utf8_lossy(&std::fs::read(&self.stderr).unwrap_or_default()).into_owned()

@@ -126,6 +126,34 @@ pub fn request_for(p: &QosProfile, depth: usize) -> ros2_client::QosProfile {
     to_middleware(p).history(History::KeepLast { depth })
 }
 
+/// A recorder's history on a reliable topic: rustdds evicts the oldest samples past
+/// the depth whether the recorder has taken them or not, so this is how long the
+/// recorder may be descheduled without losing any: 0.8 s at the fastest lockstep
+/// (about 1 300 steps/s), where 100 (80 ms) lost runs of messages in a soak.
+pub const RELIABLE_RECORD_DEPTH: usize = 1000;
+
+/// A recorder's history on best-effort topics (losing samples is allowed there) and on
+/// image and point-cloud types whatever their reliability: the reader holds a full
+/// history in memory, and a 640x480 rgb8 frame is 0.9 MB.
+pub const SHALLOW_RECORD_DEPTH: usize = 100;
+
+/// Types whose messages are large enough that a deep history would cost gigabytes.
+const LARGE_TYPES: [&str; 3] = [
+    "sensor_msgs/msg/Image",
+    "sensor_msgs/msg/CompressedImage",
+    "sensor_msgs/msg/PointCloud2",
+];
+
+/// The history a recorder asks for on `topic` when not told otherwise.
+pub fn record_depth(topic: &GraphTopic) -> usize {
+    let reliable = topic.offered.reliability != qos::Reliability::BestEffort;
+    if reliable && !LARGE_TYPES.contains(&topic.type_name.as_str()) {
+        RELIABLE_RECORD_DEPTH
+    } else {
+        SHALLOW_RECORD_DEPTH
+    }
+}
+
 /// A topic seen in the DDS graph: ROS name, ROS type and what its endpoint offers.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraphTopic {
@@ -220,5 +248,29 @@ mod tests {
         assert_eq!(m.reliability, Reliability::BestEffort);
         assert_eq!(m.durability, Durability::TransientLocal);
         assert_eq!(m.deadline, None);
+    }
+
+    #[test]
+    fn recorders_keep_a_deep_history_of_reliable_topics_unless_they_are_large() {
+        let topic = |type_name: &str, reliability| GraphTopic {
+            name: "/t".into(),
+            type_name: type_name.into(),
+            offered: QosProfile {
+                reliability,
+                ..QosProfile::publisher_default()
+            },
+        };
+        let reliable = qos::Reliability::Reliable;
+        let best_effort = qos::Reliability::BestEffort;
+        assert_eq!(record_depth(&topic("auv_msgs/msg/Reward", reliable)), 1000);
+        assert_eq!(
+            record_depth(&topic("auv_msgs/msg/Reward", best_effort)),
+            100
+        );
+        assert_eq!(record_depth(&topic("sensor_msgs/msg/Image", reliable)), 100);
+        assert_eq!(
+            record_depth(&topic("sensor_msgs/msg/PointCloud2", reliable)),
+            100
+        );
     }
 }

@@ -72,8 +72,10 @@ fn cli() -> clap::Command {
             Arg::new("depth")
                 .long("depth")
                 .value_parser(value_parser!(usize))
-                .default_value("100")
-                .help("subscription queue depth"),
+                .help(
+                    "subscription history depth for every topic (default: 1000 on reliable \
+                     topics, 100 on best-effort, image and point-cloud ones)",
+                ),
         )
         .arg(
             Arg::new("stats-period")
@@ -174,7 +176,7 @@ fn main() -> anyhow::Result<()> {
             .get_one::<f64>("max-bag-duration")
             .map(|s| (s * 1e9) as u64),
     };
-    let depth = args.get_one::<usize>("depth").copied().unwrap_or(100);
+    let depth = args.get_one::<usize>("depth").copied();
     let stats_period = args.get_one::<f64>("stats-period").copied().unwrap_or(5.0);
     let flush_period = args.get_one::<f64>("flush-period").copied().unwrap_or(1.0);
     if !(flush_period.is_finite() && flush_period >= 0.0) {
@@ -329,7 +331,7 @@ fn add_topic(
     topic: &GraphTopic,
     wanted: &[String],
     all: bool,
-    depth: usize,
+    depth: Option<usize>,
 ) -> anyhow::Result<()> {
     if rec.topics.contains(&topic.name) || !(all || wanted.contains(&topic.name)) {
         return Ok(());
@@ -344,6 +346,7 @@ fn add_topic(
         }
         return Ok(());
     }
+    let depth = depth.unwrap_or_else(|| ros::record_depth(topic));
     let qos = ros::request_for(&topic.offered, depth);
     let Some(sub) = ros::subscribe(node, &topic.name, &topic.type_name, qos) else {
         return Ok(());
@@ -355,7 +358,11 @@ fn add_topic(
         offered_qos: vec![topic.offered],
         schema_text: None,
     })?;
-    log::info!("recording {} ({})", topic.name, topic.type_name);
+    log::info!(
+        "recording {} ({}, history {depth})",
+        topic.name,
+        topic.type_name
+    );
     rec.topics.push(topic.name.clone());
     rec.gaps.push(SequenceGaps::default());
     rec.ids.push(id);
