@@ -1,6 +1,7 @@
 //! policy_node in a graph (inside the private network namespace of
 //! launch_scripts/test.sh), fed by this test: decisions equal the library runner's
-//! for the same inputs and carry the observation's stamp; a stale input drives zero
+//! for the same inputs and carry the observation's stamp; an episode event applies from
+//! the observation of its stamp on, even when it arrives earlier; a stale input drives zero
 //! thrust and control resumes when it returns; the model file is hot-reloaded while
 //! the node runs, and a corrupt file keeps the running model.
 
@@ -158,6 +159,18 @@ fn decisions_watchdog_and_hot_reload() {
         });
     };
     for k in 1..=45u32 {
+        if k == 25 {
+            // Waypoint 0 reached in the state of step 26, sent before step 25's inputs:
+            // step 25 still tracks waypoint 0, step 26 tracks waypoint 1.
+            events
+                .publish(EpisodeEvent {
+                    header: Header::new(stamp(26), ""),
+                    kind: EpisodeEvent::WAYPOINT_REACHED,
+                    waypoint_index: 0,
+                    episode_id: 0,
+                })
+                .unwrap();
+        }
         if !(11..=20).contains(&k) {
             twists.publish(twist(k)).unwrap();
         }
@@ -194,14 +207,29 @@ fn decisions_watchdog_and_hot_reload() {
     assert!(nan.values.iter().all(|v| *v == 0.0), "NaN scan: {nan:?}");
     assert!(log.contains("sonar range is NaN"), "{log}");
     for k in (1..=4).chain(6..=10).chain(21..=30) {
+        if k == 26 {
+            reference.waypoint_reached(0);
+        }
         let r = ranges(k);
-        let want = reference
-            .step(Observation::Obstacle {
-                ranges: &r,
-                motion: motion(k),
-                beacon: None,
-            })
-            .unwrap();
+        let observation = Observation::Obstacle {
+            ranges: &r,
+            motion: motion(k),
+            beacon: None,
+        };
+        let want = reference.step(observation).unwrap();
+        if k == 26 {
+            // The code matters: still tracking waypoint 0, step 26 would differ.
+            let mut before = Runner::new(
+                Model::load(&models::path("obstacle_mlp.onnx")).unwrap(),
+                Sampler::new(Mode::Deterministic, 0),
+            );
+            let old = before.step(observation).unwrap().decision.setpoints;
+            let moved = old
+                .iter()
+                .zip(&want.decision.setpoints)
+                .any(|(a, b)| (a - b).abs() > 1e-4);
+            assert!(moved, "{old:?} vs {:?}", want.decision.setpoints);
+        }
         let got = by_stamp(k).unwrap_or_else(|| panic!("no setpoints for step {k}\n{log}"));
         assert!(got.values.iter().any(|v| *v != 0.0), "step {k}: {got:?}");
         for (a, b) in got.values.iter().zip(want.decision.setpoints) {

@@ -21,6 +21,7 @@ use auv_runtime::{
     Latest, NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Throttle, held_back, qos,
     supersedes,
 };
+use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -194,6 +195,9 @@ struct Control {
     twist: Latest<TwistStamped>,
     imu: Latest<Imu>,
     events: Subscriber<EpisodeEvent>,
+    /// Events received but stamped after the observation decided on last: they are
+    /// about a later state, so they wait for its observation.
+    pending_events: VecDeque<EpisodeEvent>,
     beacon: Option<BeaconInput>,
     setpoints: Publisher<Float64MultiArray>,
     steps: Publisher<PolicyStep>,
@@ -264,6 +268,7 @@ pub fn run() -> Result<()> {
         twist: Latest::new(node.subscriber("dvl/twist", qos::reliable(10))?),
         imu: Latest::new(node.subscriber("imu/data", qos::reliable(10))?),
         events: node.subscriber("episode/events", qos::reliable(100))?,
+        pending_events: VecDeque::new(),
         setpoints: node.publisher("thrusters/setpoints", qos::reliable(10))?,
         // Deeper than the control topics: only recorders read it, and a recorder
         // that stalls (a chunk written, a busy core) must not lose training data.
@@ -311,7 +316,7 @@ impl Control {
                 for e in self.twist.drain().into_iter().chain(self.imu.drain()) {
                     self.bad(&e);
                 }
-                self.drain_events();
+                self.receive_events();
                 let silent = self.last_primary.elapsed();
                 if silent > self.timeout {
                     let why = format!(
@@ -344,7 +349,7 @@ impl Control {
             for e in errors {
                 self.bad(&e);
             }
-            self.drain_events();
+            self.apply_events(stamp);
             let (Some(twist), Some(imu)) = (
                 self.twist.fresh_for(stamp, self.timeout),
                 self.imu.fresh_for(stamp, self.timeout),
@@ -451,24 +456,45 @@ impl Control {
         Ok(())
     }
 
-    fn drain_events(&mut self) {
+    /// Takes the episode events received so far into `pending_events`. A RESET makes
+    /// the events before it moot (they were of an episode that is over, or of a
+    /// simulator that restarted with earlier stamps).
+    fn receive_events(&mut self) {
         loop {
             match self.events.try_recv() {
                 Ok(Some(e)) => {
-                    let reset = e.kind == EpisodeEvent::RESET;
-                    match e.kind {
-                        EpisodeEvent::RESET => self.runner.reset(e.waypoint_index as usize),
-                        EpisodeEvent::WAYPOINT_REACHED => {
-                            self.runner.waypoint_reached(e.waypoint_index as usize)
-                        }
-                        _ => continue,
+                    if e.kind == EpisodeEvent::RESET {
+                        self.pending_events.clear();
                     }
-                    if let Some(b) = &mut self.beacon {
-                        b.retarget(e.header.stamp, reset);
-                    }
+                    self.pending_events.push_back(e);
                 }
                 Ok(None) => return,
                 Err(e) => self.bad(&e),
+            }
+        }
+    }
+
+    /// Applies the events stamped at or before the observation stamped `stamp`, as
+    /// the simulator's step does before its observation (a waypoint reached moves the
+    /// target at once); later ones wait. Events are ordered by arrival, and one
+    /// simulator stamps them in order.
+    fn apply_events(&mut self, stamp: Time) {
+        self.receive_events();
+        let due = |e: &EpisodeEvent| e.header.stamp.to_nanos() <= stamp.to_nanos();
+        while self.pending_events.front().is_some_and(due) {
+            let Some(e) = self.pending_events.pop_front() else {
+                break;
+            };
+            let reset = e.kind == EpisodeEvent::RESET;
+            match e.kind {
+                EpisodeEvent::RESET => self.runner.reset(e.waypoint_index as usize),
+                EpisodeEvent::WAYPOINT_REACHED => {
+                    self.runner.waypoint_reached(e.waypoint_index as usize)
+                }
+                _ => continue,
+            }
+            if let Some(b) = &mut self.beacon {
+                b.retarget(e.header.stamp, reset);
             }
         }
     }

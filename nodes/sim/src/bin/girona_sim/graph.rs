@@ -291,10 +291,12 @@ impl SimNode {
                 Some(c) => self.sim.step(c.command())?,
                 None => self.sim.step(Command::Setpoints(&self.zero()))?,
             };
-            self.outputs.state(&self.sim, &self.frames)?;
+            // Events before the state they are stamped with, as with RESET: a node that
+            // has a state's messages has its events too (one participant sends in order).
             for e in &events {
                 self.outputs.event(e, &self.frames)?;
             }
+            self.outputs.state(&self.sim, &self.frames)?;
             if events.iter().any(|e| e.kind != EventKind::WaypointReached) {
                 self.episodes_ended += 1;
                 let max = node.param_i64("max_episodes")? as u64;
