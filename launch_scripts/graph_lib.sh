@@ -76,6 +76,58 @@ graph_wait() {
     unset "graph_pids[$label]"
 }
 
+# The closed loop after its sensor nodes: policy_node, reward_node (mode and extra
+# arguments given), bag_record into $record if set, then girona_sim running $episodes
+# episodes; girona_sim's episode events and the reward_node lines matching the regex
+# $1 are echoed as they come. Reads $params $model $policy_mode $seed $mode $progress
+# $record $scenario $episodes.
+graph_closed_loop() {
+    local live=$1
+    shift
+    # In lockstep the decision waits for the twist and IMU of its scan as long as the
+    # simulator waits for the decision, so a late message cannot change the run.
+    local sync_wait=0.05
+    [[ $mode == lockstep ]] && sync_wait=2.0
+    graph_start policy_node policy_node --ros-args --params-file "$params" -p model:="$model" \
+        -p mode:="$policy_mode" -p seed:="$seed" -p sync_wait_s:=$sync_wait
+    graph_start reward_node reward_node --ros-args --params-file "$params" "$@" \
+        -p progress_period_s:="$progress"
+    if [[ -n $record ]]; then
+        graph_start bag_record bag_record -a -o "$record" --compression zstd --stats-period 0
+    fi
+    sleep 1
+    graph_start girona_sim girona_sim --ros-args --params-file "$params" -p scenario:="$scenario" \
+        -p seed:="$seed" -p mode:="$mode" -p max_episodes:="$episodes"
+    echo "running $episodes episode(s) of $(basename "$scenario") with $(basename "$model") ($policy_mode), $mode, logs in $graph_logs" >&2
+    tail -n +1 -f "$graph_logs/girona_sim.log" --pid "${graph_pids[girona_sim]}" \
+        | grep --line-buffered -o "episode [0-9]* at .*" &
+    tail -n +1 -f "$graph_logs/reward_node.log" --pid "${graph_pids[girona_sim]}" \
+        | grep --line-buffered -o -E "$live" &
+    graph_loop_start=$(date +%s)
+}
+
+# Waits for girona_sim to finish its episodes (exits non-zero if it or one of the loop's
+# nodes, or one of the sensor nodes named, dies), then stops the recorder and prints
+# its last line.
+graph_closed_loop_wait() {
+    graph_wait girona_sim "$@" policy_node reward_node
+    sleep 0.2
+    if [[ -n $record ]]; then
+        graph_stop bag_record
+        grep "^bag_record: " "$graph_logs/bag_record.log" | tail -n 1
+    fi
+}
+
+# Episode events of a kind (Done, Collision, Timeout, WaypointReached) girona_sim logged.
+graph_count() {
+    grep -c ": $1 (" "$graph_logs/girona_sim.log" || true
+}
+
+# Wall seconds since graph_closed_loop started the simulator.
+graph_loop_wall() {
+    echo $(( $(date +%s) - graph_loop_start ))
+}
+
 graph_fresh_out() {
     local dir=$1 marker=$2
     if [[ -d $dir && -n $(ls -A "$dir") && ! -f $dir/$marker ]]; then

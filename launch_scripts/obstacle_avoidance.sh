@@ -101,31 +101,6 @@ if [[ $beacon == 1 ]]; then
         -p scenario:="$scenario" -p seed:="$seed"
     sensors+=(beacon_publisher)
 fi
-# In lockstep the decision waits for the twist and IMU of its scan as long as the
-# simulator waits for the decision, so a late message cannot change the run.
-sync_wait=0.05
-[[ $mode == lockstep ]] && sync_wait=2.0
-graph_start policy_node policy_node --ros-args --params-file "$params" -p model:="$model" \
-    -p mode:=$policy_mode -p seed:="$seed" -p sync_wait_s:=$sync_wait
-graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=obstacle \
-    -p progress_period_s:="$progress"
-if [[ -n $record ]]; then
-    graph_start bag_record bag_record -a -o "$record" --compression zstd --stats-period 0
-fi
-sleep 1
-graph_start girona_sim girona_sim --ros-args --params-file "$params" -p scenario:="$scenario" \
-    -p seed:="$seed" -p mode:="$mode" -p max_episodes:="$episodes"
-echo "running $episodes episode(s) of $(basename "$scenario") with $(basename "$model") ($policy_mode), $mode, logs in $graph_logs" >&2
-tail -n +1 -f "$graph_logs/girona_sim.log" --pid "${graph_pids[girona_sim]}" \
-    | grep --line-buffered -o "episode [0-9]* at .*" &
-tail -n +1 -f "$graph_logs/reward_node.log" --pid "${graph_pids[girona_sim]}" \
-    | grep --line-buffered -o "progress: .*" &
-start=$(date +%s)
-graph_wait girona_sim "${sensors[@]}" policy_node reward_node
-sleep 0.2
-if [[ -n $record ]]; then
-    graph_stop bag_record
-    grep "^bag_record: " "$graph_logs/bag_record.log" | tail -n 1
-fi
-count() { grep -c ": $1 (" "$graph_logs/girona_sim.log" || true; }
-echo "summary: $episodes episode(s) in $(( $(date +%s) - start )) s wall: $(count Done) done (all waypoints), $(count Collision) collisions, $(count Timeout) timeouts; $(count WaypointReached) waypoints reached"
+graph_closed_loop "progress: .*" -p mode:=obstacle
+graph_closed_loop_wait "${sensors[@]}"
+echo "summary: $episodes episode(s) in $(graph_loop_wall) s wall: $(graph_count Done) done (all waypoints), $(graph_count Collision) collisions, $(graph_count Timeout) timeouts; $(graph_count WaypointReached) waypoints reached"

@@ -75,30 +75,7 @@ model=$(realpath "$model")
 params=$(realpath "$params")
 graph_start camera_publisher camera_publisher --ros-args --params-file "$params" \
     -p scenario:="$scenario" -p seed:="$seed"
-sync_wait=0.05
-[[ $mode == lockstep ]] && sync_wait=2.0
-graph_start policy_node policy_node --ros-args --params-file "$params" -p model:="$model" \
-    -p mode:=$policy_mode -p seed:="$seed" -p sync_wait_s:=$sync_wait
-graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=pipeline \
-    -p debug_image:=$debug -p progress_period_s:="$progress"
-if [[ -n $record ]]; then
-    graph_start bag_record bag_record -a -o "$record" --compression zstd --stats-period 0
-fi
-sleep 1
-graph_start girona_sim girona_sim --ros-args --params-file "$params" -p scenario:="$scenario" \
-    -p seed:="$seed" -p mode:="$mode" -p max_episodes:="$episodes"
-echo "running $episodes episode(s) of $(basename "$scenario") with $(basename "$model") ($policy_mode), $mode, logs in $graph_logs" >&2
-tail -n +1 -f "$graph_logs/girona_sim.log" --pid "${graph_pids[girona_sim]}" \
-    | grep --line-buffered -o "episode [0-9]* at .*" &
-tail -n +1 -f "$graph_logs/reward_node.log" --pid "${graph_pids[girona_sim]}" \
-    | grep --line-buffered -o -E "progress: .*|pipeline lost .*" &
-start=$(date +%s)
-graph_wait girona_sim camera_publisher policy_node reward_node
-sleep 0.2
-if [[ -n $record ]]; then
-    graph_stop bag_record
-    grep "^bag_record: " "$graph_logs/bag_record.log" | tail -n 1
-fi
-count() { grep -c ": $1 (" "$graph_logs/girona_sim.log" || true; }
+graph_closed_loop "progress: .*|pipeline lost .*" -p mode:=pipeline -p debug_image:=$debug
+graph_closed_loop_wait camera_publisher
 lost=$(grep -c "pipeline lost at" "$graph_logs/reward_node.log" || true)
-echo "summary: $episodes episode(s) in $(( $(date +%s) - start )) s wall: $(count Done) done (past the pipe's end), $(count Timeout) timeouts, $(count Collision) seabed collisions; pipeline lost $lost time(s)"
+echo "summary: $episodes episode(s) in $(graph_loop_wall) s wall: $(graph_count Done) done (past the pipe's end), $(graph_count Timeout) timeouts, $(graph_count Collision) seabed collisions; pipeline lost $lost time(s)"
