@@ -141,11 +141,6 @@ impl Guard {
         }
     }
 
-    /// The child's process id (to signal it).
-    pub fn id(&self) -> u32 {
-        self.child.as_ref().map_or(0, Child::id)
-    }
-
     /// What the child has written to stderr so far (node logs go there).
     pub fn log(&self) -> String {
         String::from_utf8_lossy(&std::fs::read(&self.stderr).unwrap_or_default()).into_owned()
@@ -159,14 +154,20 @@ impl Guard {
         self.collect(status)
     }
 
+    /// Sends the signal named `name` (INT, STOP, CONT, ...); whether it was delivered.
+    pub fn signal(&self, name: &str) -> bool {
+        self.child.as_ref().is_some_and(|child| {
+            Command::new("kill")
+                .arg(format!("-{name}"))
+                .arg(child.id().to_string())
+                .status()
+                .is_ok_and(|s| s.success())
+        })
+    }
+
     /// Sends SIGINT (the way Ctrl-C stops a node) and waits for the exit.
     pub fn interrupt(self, timeout: Duration) -> Output {
-        if let Some(child) = &self.child {
-            let _ = Command::new("kill")
-                .arg("-INT")
-                .arg(child.id().to_string())
-                .status();
-        }
+        self.signal("INT");
         self.wait(timeout)
     }
 }

@@ -15,7 +15,6 @@ use auv_tests::harness::{
 };
 use std::ops::ControlFlow;
 use std::path::Path;
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 /// Messages published, and how many of them go out while the recorder is stopped.
@@ -23,15 +22,6 @@ const SENT: u32 = 3000;
 const STOP_AT: u32 = 500;
 const STOPPED: Duration = Duration::from_millis(500);
 const PERIOD: Duration = Duration::from_micros(500);
-
-fn signal(guard: &Guard, name: &str) {
-    let status = Command::new("kill")
-        .arg(format!("-{name}"))
-        .arg(guard.id().to_string())
-        .status()
-        .expect("run kill");
-    assert!(status.success(), "kill -{name} failed");
-}
 
 /// The first value of every message in the bag, in log order.
 fn recorded(bag: &Path) -> Vec<u32> {
@@ -79,10 +69,10 @@ fn through_a_stall(options: &[&str]) -> (Vec<u32>, String) {
     let start = Instant::now();
     for k in 0..SENT {
         if k == STOP_AT {
-            signal(&recorder, "STOP");
+            assert!(recorder.signal("STOP"), "kill -STOP bag_record failed");
         }
         if k == STOP_AT + (STOPPED.as_micros() / PERIOD.as_micros()) as u32 {
-            signal(&recorder, "CONT");
+            assert!(recorder.signal("CONT"), "kill -CONT bag_record failed");
         }
         publisher
             .publish(Float64MultiArray::vector("k", vec![f64::from(k)]))
