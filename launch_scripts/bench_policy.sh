@@ -7,7 +7,7 @@
 # Creates the test venv (onnx, onnxruntime) if needed; builds in release mode.
 set -euo pipefail
 case "${1:-}" in
-    -h|--help) sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;;
 esac
 repo=$(cd "$(dirname "$0")/.." && pwd)
 cd "$repo"

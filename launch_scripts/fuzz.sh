@@ -27,7 +27,7 @@ while [[ $# -gt 0 ]]; do
         --seconds) seconds=$2; shift ;;
         --grow) grow=1 ;;
         --minimize) minimize=1 ;;
-        -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;;
         -*) echo "fuzz.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
         *) targets+=("$1") ;;
     esac

@@ -61,7 +61,7 @@ while [[ $# -gt 0 ]]; do
         --params) params=$2; shift ;;
         --progress) progress=$2; shift ;;
         --beacon) beacon=1 ;;
-        -h|--help) sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;;
         *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift

@@ -1,28 +1,34 @@
 #!/usr/bin/env bash
 # The record-and-train loop on the obstacle task: policy_node drives the graph with the
 # deployed policy sampling its actions (stochastic mode) while bag_record records;
-# ppo_train then trains on that bag (PPO against the recorded log-probabilities, plus
-# online rollouts with --online), starting from the deployed model; the new model
+# ppo_train then trains on that bag (PPO against the recorded log-probabilities) plus
+# in-process online rollouts, starting from the deployed model; the new model
 # replaces the deployed file and policy_node hot-reloads it without restarting. Each
 # round prints how the deployed policy did in the graph (from its bag) and how the
 # model trained from it does on held-out seeds; a last round records the final model.
 # Runs in a private network namespace with only loopback, in lockstep.
 #
 # usage: launch_scripts/record_and_train.sh [--rounds K] [--episodes E] [--start MODEL]
-#            [--updates N] [--online] [--seed S] [--eval-episodes N] [--out DIR]
-#            [--config FILE] [--domain ID] [--params FILE]
+#            [--updates N] [--bags-only] [--seed S] [--eval-episodes N] [--out DIR]
+#            [--config FILE] [--scenario FILE] [--domain ID] [--params FILE]
 #   --rounds K        record-and-train rounds (default 4)
 #   --episodes E      episodes recorded per round (default 8)
 #   --start MODEL     the policy to improve (default: a weak one, trained here on
 #                     20480 env steps of the config: it collides before any waypoint)
-#   --updates N       PPO iterations over each round's bag (default 10)
-#   --online          also train on in-process online rollouts in each update
+#   --updates N       PPO iterations per round, each over the round's bag and a batch
+#                     of online env steps (the config's envs x steps_per_env; default 20)
+#   --bags-only       train on the recorded bags alone, no online rollouts (each round
+#                     is then one bounded PPO step: return rises, success comes slowly)
 #   --seed S          round k records episodes S + k*E ... (default 5000; training
 #                     seeds stay below 2^40, held-out evaluation seeds start there)
 #   --eval-episodes N held-out deterministic episodes per model (default 20)
 #   --out DIR         models, bags, training runs and the summary (default
 #                     runs/record_and_train; emptied first)
 #   --config FILE     training config (default nodes/train/configs/obstacle.yaml)
+#   --scenario FILE   the world to record and train in (default
+#                     scenarios/maze_short.yaml, one rock before one waypoint, which
+#                     three rounds learn to finish; the config's own, the default maze
+#                     of three waypoints, takes about 1.5 M env steps to a first success)
 #   --domain ID       ROS_DOMAIN_ID (default 44)
 #   --params FILE     node parameters (ROS 2 params-file YAML; default
 #                     launch_scripts/params/obstacle_avoidance.yaml); the loop's own
@@ -34,12 +40,13 @@ cd "$graph_repo"
 rounds=4
 episodes=8
 start_model=
-updates=10
-online=()
+updates=20
+online=(--online)
 seed=5000
 eval_episodes=20
 out=runs/record_and_train
 config=nodes/train/configs/obstacle.yaml
+scenario=scenarios/maze_short.yaml
 domain=44
 params=launch_scripts/params/obstacle_avoidance.yaml
 args=("$@")
@@ -49,19 +56,20 @@ while [[ $# -gt 0 ]]; do
         --episodes) episodes=$2; shift ;;
         --start) start_model=$2; shift ;;
         --updates) updates=$2; shift ;;
-        --online) online=(--online) ;;
+        --bags-only) online=() ;;
         --seed) seed=$2; shift ;;
         --eval-episodes) eval_episodes=$2; shift ;;
         --out) out=$2; shift ;;
         --config) config=$2; shift ;;
+        --scenario) scenario=$2; shift ;;
         --domain) domain=$2; shift ;;
         --params) params=$2; shift ;;
-        -h|--help) sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;;
         *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
 done
-for f in "$config" "$params" ${start_model:+"$start_model"}; do
+for f in "$config" "$params" "$scenario" ${start_model:+"$start_model"}; do
     [[ -f $f ]] || { echo "$script: no such file: $f" >&2; exit 2; }
 done
 train_bin=$graph_bin/ppo_train
@@ -73,11 +81,12 @@ if [[ ${AUV_IN_NETNS:-} != 1 ]]; then
     fi
     AUV_IN_NETNS=1 exec launch_scripts/netns.sh "$0" "${args[@]}"
 fi
+scenario=$(realpath "$scenario")
 graph_init
 graph_fresh_out "$out" summary.txt
 if [[ -z $start_model ]]; then
     echo "$script: training the weak starting policy (20480 env steps)..." >&2
-    "$train_bin" train --config "$config" --total-steps 20480 --no-eval \
+    "$train_bin" train --config "$config" --scenario "$scenario" --total-steps 20480 --no-eval \
         --model-version round-0 --out "$out/start" > "$out/start.log" 2>&1 \
         || { tail -n 5 "$out/start.log" >&2; exit 1; }
     start_model=$out/start/model.onnx
@@ -87,8 +96,6 @@ export ROS_DOMAIN_ID=$domain ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 out=$(realpath "$out")
 config=$(realpath "$config")
 params=$(realpath "$params")
-scenario=$(sed -n 's/^scenario: *//p' "$config")
-scenario=$(cd "$(dirname "$config")" && realpath "$scenario")
 deployed=$out/deployed.onnx
 cp "$out/start.onnx" "$deployed"
 summary=$out/summary.txt
@@ -135,7 +142,7 @@ for ((k = 0; k <= rounds; k++)); do
     ((k < rounds)) || break
     next=round-$((k + 1))
     run=$out/train/$next
-    "$train_bin" train --config "$config" --init "$deployed" --bag "$out/bags/round_$k" \
+    "$train_bin" train --config "$config" --scenario "$scenario" --init "$deployed" --bag "$out/bags/round_$k" \
         --iterations "$updates" "${online[@]}" --model-version "$next" --no-eval --out "$run" \
         > "$out/train_$next.log" 2>&1 \
         || { echo "$script: training failed; its log ends with:" >&2; tail -n 5 "$out/train_$next.log" >&2; exit 1; }

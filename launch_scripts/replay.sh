@@ -35,7 +35,7 @@ while [[ $# -gt 0 ]]; do
         --out) out=$2; shift ;;
         --params) params=$2; shift ;;
         --domain) domain=$2; shift ;;
-        -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;;
         -*) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
         *) [[ -z $bag ]] || { echo "$script: one bag only ($bag, $1)" >&2; exit 2; }; bag=$1 ;;
     esac

@@ -38,7 +38,7 @@ while [[ $# -gt 0 ]]; do
         --domain) domain=$2; shift ;;
         --depth) depth=(--depth "$2"); shift ;;
         --params) params=$2; shift ;;
-        -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;;
         *) echo "$script: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift

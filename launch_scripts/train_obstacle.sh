@@ -11,8 +11,7 @@
 #
 #   launch_scripts/train_obstacle.sh [--ablations | --beacon] [--out DIR] [--total-steps N]
 set -euo pipefail
-repo=$(cd "$(dirname "$0")/.." && pwd)
-cd "$repo"
+source "$(dirname "$0")/train_lib.sh"
 out=
 ablations=0
 name=obstacle
@@ -23,38 +22,18 @@ while [[ $# -gt 0 ]]; do
         --beacon) name=obstacle_beacon ;;
         --out) out=$2; shift ;;
         --total-steps) extra+=(--total-steps "$2"); shift ;;
-        -h|--help) sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;;
         *) echo "train_obstacle.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
 done
-cargo build --release -q -p auv_train --bin ppo_train
-bin=${CARGO_TARGET_DIR:-target}/release/ppo_train
 [[ $ablations == 1 && $name == obstacle_beacon ]] && { echo "train_obstacle.sh: --ablations and --beacon do not go together" >&2; exit 2; }
 out=${out:-runs/$name}
 config=nodes/train/configs/$name.yaml
-models=nodes/policy/models
-mkdir -p "$models"
-start=$(date +%s)
-"$bin" train --config "$config" --out "$out/paper" "${extra[@]}"
-echo "trained in $(( $(date +%s) - start )) s wall" | tee "$out/paper/wall.txt"
-cp "$out/paper/model.onnx" "$models/$name.onnx"
-cp "$config" "$models/$name.yaml"
-cp "$out/paper/curve.png" "$models/${name}_curve.png"
-cp "$out/paper/eval.json" "$models/${name}_eval.json"
+train_and_ship "$name" "$config" "$out/paper" "${extra[@]}"
 if [[ $ablations == 1 ]]; then
-    "$bin" train --config "$config" --out "$out/no_one_hot" --no-one-hot "${extra[@]}"
-    "$bin" train --config "$config" --out "$out/sparse_reward" --sparse-reward "${extra[@]}"
-    python3 - "$out" "$models/obstacle_ablations.json" <<'PY'
-import json, sys
-out, dest = sys.argv[1], sys.argv[2]
-rows = {}
-for name in ("paper", "no_one_hot", "sparse_reward"):
-    r = json.load(open(f"{out}/{name}/eval.json"))
-    rows[name] = {k: r[k] for k in ("model_version", "episodes", "first_seed", "success_rate",
-                                    "collision_rate", "timeout_rate", "mean_time_to_finish_s",
-                                    "mean_waypoints_reached")}
-json.dump(rows, open(dest, "w"), indent=2)
-print(json.dumps(rows, indent=2))
-PY
+    "$train_bin" train --config "$config" --out "$out/no_one_hot" --no-one-hot "${extra[@]}"
+    "$train_bin" train --config "$config" --out "$out/sparse_reward" --sparse-reward "${extra[@]}"
+    merge_evals "$models/obstacle_ablations.json" paper="$out/paper/eval.json" \
+        no_one_hot="$out/no_one_hot/eval.json" sparse_reward="$out/sparse_reward/eval.json"
 fi

@@ -1,9 +1,9 @@
 //! The record-and-train loop end to end (launch_scripts/record_and_train.sh on this
 //! build's binaries, in the private network namespace): policy_node samples a weak
-//! policy (20480 env steps of training: it collides before any waypoint) through the
-//! graph while bag_record records, ppo_train trains on each bag alone (PPO against the
-//! recorded log-probabilities), policy_node hot-reloads each new model, and the final
-//! model does better than the start on held-out seeds.
+//! policy (20480 env steps of training: it collides with the rock before the waypoint
+//! of scenarios/maze_short.yaml) through the graph while bag_record records, ppo_train
+//! trains on each bag plus online rollouts, policy_node hot-reloads each new model, and
+//! the final model succeeds where the start failed, on held-out seeds.
 
 use auv_tests::harness::{
     Guard, describe, fresh_domain, repo_root, require_private_netns, workspace_binary,
@@ -11,16 +11,18 @@ use auv_tests::harness::{
 use std::process::Command;
 use std::time::Duration;
 
-/// The held-out mean return of a summary line "NAME held-out: ..., mean return R".
-fn held_out_return(summary: &str, name: &str) -> f64 {
+/// The number after `field` in the summary line that starts with `name`, e.g. the
+/// held-out success (percent) of "final model held-out: success 100.0%, ...".
+fn held_out(summary: &str, name: &str, field: &str) -> f64 {
     let line = summary
         .lines()
         .find(|l| l.starts_with(name))
         .unwrap_or_else(|| panic!("no {name} line in\n{summary}"));
-    line.rsplit("mean return ")
-        .next()
+    line.split(field)
+        .nth(1)
+        .and_then(|s| s.split([',', '%']).next())
         .and_then(|s| s.trim().parse().ok())
-        .unwrap_or_else(|| panic!("no mean return in {line}"))
+        .unwrap_or_else(|| panic!("no {field} in {line}"))
 }
 
 #[test]
@@ -36,7 +38,7 @@ fn the_record_and_train_loop_improves_a_weak_policy() {
     let mut cmd = Command::new(root.join("launch_scripts/record_and_train.sh"));
     cmd.env("AUV_BIN_DIR", &bin_dir)
         .env("AUV_IN_NETNS", "1")
-        .args(["--rounds", "3", "--episodes", "6", "--updates", "10"])
+        .args(["--rounds", "3", "--episodes", "6", "--updates", "20"])
         .args(["--eval-episodes", "20", "--domain"])
         .arg(fresh_domain().to_string())
         .arg("--out")
@@ -57,12 +59,20 @@ fn the_record_and_train_loop_improves_a_weak_policy() {
     ] {
         assert!(summary.contains(round), "{round} missing:\n{summary}");
     }
-    // Measured here: -473 -> -85 (the start crashes at full speed; the trained models
-    // slow down and turn away from the walls, though none reaches a waypoint yet).
-    let start = held_out_return(&summary, "start model");
-    let last = held_out_return(&summary, "final model");
+    // Measured here with record seeds 5000, 6000 and 7000: 0 % -> 100 % held-out
+    // success each time (mean return -178 -> 35 to 43).
+    let start = held_out(&summary, "start model", "success ");
+    let last = held_out(&summary, "final model", "success ");
     assert!(
-        last > start + 100.0,
+        last >= start + 50.0,
+        "held-out success {start} % -> {last} %:\n{summary}"
+    );
+    let (start, last) = (
+        held_out(&summary, "start model", "mean return "),
+        held_out(&summary, "final model", "mean return "),
+    );
+    assert!(
+        last > start,
         "held-out return {start} -> {last}:\n{summary}"
     );
     std::fs::remove_dir_all(&out).unwrap();

@@ -26,6 +26,7 @@ fn cli() -> clap::Command {
         .arg(Arg::new("resume").long("resume").action(ArgAction::SetTrue).help("continue the run in --out from its checkpoint"))
         .arg(Arg::new("total-steps").long("total-steps").value_parser(value_parser!(u64)).help("override ppo.total_steps"))
         .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("override seed"))
+        .arg(Arg::new("scenario").long("scenario").value_parser(value_parser!(PathBuf)).help("override scenario: train (and evaluate) in this scenario file"))
         .arg(Arg::new("stop-at-steps").long("stop-at-steps").value_parser(value_parser!(u64)).help("stop (checkpoint, export, evaluate) once this many env steps are done, keeping the learning-rate schedule of ppo.total_steps; --resume goes on from there"))
         .arg(Arg::new("model-version").long("model-version").help("override model_version (the model's auv.model_version, part of policy/step's model id)"))
         .arg(Arg::new("no-one-hot").long("no-one-hot").action(ArgAction::SetTrue).help("ablation: no one-hot waypoint code in the motion input"))
@@ -121,6 +122,9 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         }
         if let Some(&s) = args.get_one::<u64>("seed") {
             config.seed = s;
+        }
+        if let Some(p) = args.get_one::<PathBuf>("scenario") {
+            config.scenario = p.clone();
         }
         if let Some(v) = args.get_one::<String>("model-version") {
             config.model_version = v.clone();
