@@ -69,8 +69,40 @@ pub fn ros_command(program: impl Into<PathBuf>, domain: u16) -> Command {
     cmd
 }
 
-/// A child process killed on drop. Its stdout and stderr go to files, not pipes, so
-/// a chatty child can never block on a full pipe while the test waits for it.
+/// How long a child stopped by a [`Guard`] (dropped, or past its wait) has after SIGTERM
+/// before SIGKILL: a launch script's trap stops the nodes it started on TERM, which a
+/// SIGKILL would leave running after the test.
+const TERM_GRACE: Duration = Duration::from_secs(5);
+
+/// Sends the signal named `name` (INT, TERM, STOP, ...) to `pid`; whether it was delivered.
+fn send(pid: u32, name: &str) -> bool {
+    Command::new("kill")
+        .arg(format!("-{name}"))
+        .arg(pid.to_string())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// SIGTERM, then SIGKILL past [`TERM_GRACE`]; the exit status.
+fn stop(child: &mut Child) -> std::io::Result<std::process::ExitStatus> {
+    if let Some(status) = child.try_wait()? {
+        return Ok(status);
+    }
+    send(child.id(), "TERM");
+    let start = Instant::now();
+    while start.elapsed() < TERM_GRACE {
+        if let Some(status) = child.try_wait()? {
+            return Ok(status);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    child.wait()
+}
+
+/// A child process stopped on drop (SIGTERM, then SIGKILL). Its stdout and stderr go
+/// to files, not pipes, so a chatty child can never block on a full pipe while the
+/// test waits for it.
 pub struct Guard {
     pub child: Option<Child>,
     name: String,
@@ -122,7 +154,7 @@ impl Guard {
         out
     }
 
-    /// Waits up to `timeout` for exit; kills it past that. Panics naming the process
+    /// Waits up to `timeout` for exit; stops it past that. Panics naming the process
     /// and showing its output when it timed out.
     pub fn wait(mut self, timeout: Duration) -> Output {
         let mut child = self.child.take().expect("child present until waited");
@@ -132,8 +164,7 @@ impl Guard {
                 return self.collect(status);
             }
             if start.elapsed() > timeout {
-                let _ = child.kill();
-                let out = child.wait().map(|status| self.collect(status));
+                let out = stop(&mut child).map(|status| self.collect(status));
                 let text = out.map(|o| describe(&self.name, &o)).unwrap_or_default();
                 panic!("{} did not finish within {timeout:?}\n{text}", self.name);
             }
@@ -156,13 +187,9 @@ impl Guard {
 
     /// Sends the signal named `name` (INT, STOP, CONT, ...); whether it was delivered.
     pub fn signal(&self, name: &str) -> bool {
-        self.child.as_ref().is_some_and(|child| {
-            Command::new("kill")
-                .arg(format!("-{name}"))
-                .arg(child.id().to_string())
-                .status()
-                .is_ok_and(|s| s.success())
-        })
+        self.child
+            .as_ref()
+            .is_some_and(|child| send(child.id(), name))
     }
 
     /// Sends SIGINT (the way Ctrl-C stops a node) and waits for the exit.
@@ -175,8 +202,7 @@ impl Guard {
 impl Drop for Guard {
     fn drop(&mut self) {
         if let Some(child) = &mut self.child {
-            let _ = child.kill();
-            let _ = child.wait();
+            let _ = stop(child);
         }
         let _ = std::fs::remove_file(&self.stdout);
         let _ = std::fs::remove_file(&self.stderr);
