@@ -258,7 +258,7 @@ def clock(node, seconds):
         pub.publish(m)
         rclpy.spin_once(node, timeout_sec=0.01)
     wait_for(node, lambda: False, 0.5)
-    return {"last_s": seconds}
+    return {"last_s": seconds, "clock_types": dict(node.get_topic_names_and_types()).get("/clock")}
 
 
 def trigger(node, count, name):

@@ -110,6 +110,12 @@ fn rclpy_sees_namespaced_node_topics_params_and_logs() {
         g["topics"]["/test/heartbeat"],
         serde_json::json!(["std_msgs/msg/UInt32"])
     );
+    // Off sim time a node does not subscribe to /clock, as in rclcpp and rclpy.
+    assert!(
+        g["topics"].get("/clock").is_none(),
+        "/clock listed: {}",
+        g["topics"]
+    );
     for p in ["count", "rate_hz", "use_sim_time", "wait_s"] {
         assert!(
             g["parameters"].as_array().unwrap().iter().any(|n| n == p),
@@ -183,7 +189,13 @@ fn sim_time_follows_rosgraph_clock_from_rclpy() {
         "interop_probe follow_clock",
         &follower.wait(Duration::from_secs(60)),
     );
-    json_summary("rclpy clock", &clock.wait(Duration::from_secs(60)));
+    let published = json_summary("rclpy clock", &clock.wait(Duration::from_secs(60)));
+    // One type on /clock: the released ros2-client also subscribed it as
+    // builtin_interfaces/Time, so ROS 2 tools saw two (vendor/ros2-client/PATCHED.md).
+    assert_eq!(
+        published["clock_types"],
+        serde_json::json!(["rosgraph_msgs/msg/Clock"])
+    );
     assert_eq!(followed["sim"], true);
     let now = followed["now_ns"].as_i64().unwrap();
     assert!(

@@ -1,6 +1,7 @@
 //! Node time: wall time, or simulated time from /clock (rosgraph_msgs/Clock) when
-//! `use_sim_time` is true. ros2-client follows /clock only as builtin_interfaces/Time,
-//! which no standard publisher sends, so the node keeps its own clock.
+//! `use_sim_time` is true. ros2-client keeps a sim time too (vendor/ros2-client fixes
+//! its /clock type), but nothing can wait on it: this clock wakes its waiters when
+//! /clock moves, so sim-time sleeps pause with a paused simulation.
 
 use auv_msgs::builtin_interfaces::Time;
 use event_listener::Event;
