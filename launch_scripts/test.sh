@@ -15,6 +15,25 @@ if ! command -v ip >/dev/null || ! command -v unshare >/dev/null || ! command -v
     step "installing iproute2, util-linux and nftables (the lossy-link test)"
     apt-get update -qq && apt-get install -y -qq iproute2 util-linux nftables >/dev/null
 fi
+# Build folders outside the clone outlive it and keep every artifact they ever built:
+# past $AUV_TARGET_LIMIT_GB (default 40) their incremental caches go (only our crates
+# rebuild), and if that is not enough the folder is emptied. Only cargo's own build
+# folders (those with its CACHEDIR.TAG) are touched.
+limit_kb=$(( ${AUV_TARGET_LIMIT_GB:-40} * 1048576 ))
+size_kb() { du -sk "$1" | cut -f1; }
+prune() {
+    local dir=$1
+    [[ -f $dir/CACHEDIR.TAG ]] && (( $(size_kb "$dir") > limit_kb )) || return 0
+    step "pruning $dir ($(( $(size_kb "$dir") / 1048576 )) GB): incremental caches"
+    rm -rf "$dir"/*/incremental
+    if (( $(size_kb "$dir") > limit_kb )); then
+        step "emptying $dir ($(( $(size_kb "$dir") / 1048576 )) GB): it is rebuilt from nothing"
+        rm -rf "$dir"
+    fi
+}
+prune "$CARGO_TARGET_DIR"
+prune "${AUV_FUZZ_TARGET_DIR:-$HOME/.cache/auv/fuzz-target}"
+
 step "python venv"
 source launch_scripts/setup_venv.sh
 
