@@ -2,11 +2,16 @@
 //! and how far it strays from the track the trainer's in-process evaluation flies for
 //! the same seed.
 
-use crate::harness::{describe, fresh_domain, record_odometry, require_private_netns, spawn_node};
+use crate::harness::{
+    describe, fresh_domain, record_odometry, require_private_netns, spawn_node, test_node, wait_for,
+};
 use auv_bag::BagReader;
 use auv_msgs::RosMessage;
 use auv_msgs::cdr;
+use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
 use auv_msgs::nav_msgs::Odometry;
+use auv_msgs::sensor_msgs::{Image, Imu, LaserScan};
+use auv_runtime::{RosNode, qos};
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::path::Path;
@@ -51,7 +56,8 @@ pub fn track_errors(
     (sum / track.len().max(1) as f64, worst.1, worst.0)
 }
 
-/// What one lockstep episode over DDS left: girona_sim's log and the recorded track.
+/// What one lockstep episode over DDS left: girona_sim's log (then the other nodes')
+/// and the recorded track.
 pub struct GraphEpisode {
     pub log: String,
     pub track: BTreeMap<i64, (f64, f64)>,
@@ -61,7 +67,8 @@ impl GraphEpisode {
     /// How many episode events of `kind` (as girona_sim logs them: `Done`,
     /// `WaypointReached`, ...) the episode had.
     pub fn count(&self, kind: &str) -> usize {
-        self.log.matches(&format!(": {kind} (")).count()
+        let sim = self.log.split("\n--- ").next().unwrap_or_default();
+        sim.matches(&format!(": {kind} (")).count()
     }
 }
 
@@ -84,8 +91,8 @@ pub fn lockstep_episode(
         format!("scenario:={}", scenario.display()),
         format!("seed:={seed}"),
     ];
-    let _sensors: Vec<_> = sensors.iter().map(|s| node(s, &world)).collect();
-    let _policy = node(
+    let sensor_nodes: Vec<_> = sensors.iter().map(|s| node(s, &world)).collect();
+    let policy = node(
         "policy_node",
         &[
             format!("model:={}", model.display()),
@@ -95,7 +102,7 @@ pub fn lockstep_episode(
     let bag = std::env::temp_dir().join(format!("auv_lockstep_{}_{}", std::process::id(), domain));
     let _ = std::fs::remove_dir_all(&bag);
     let recorder = record_odometry(domain, &bag);
-    std::thread::sleep(Duration::from_millis(500));
+    wait_for_loop(domain, sensors, Duration::from_secs(60));
     let mut sim_params = world.to_vec();
     sim_params.extend(["mode:=lockstep".into(), "max_episodes:=1".into()]);
     let out = node("girona_sim", &sim_params).wait(timeout);
@@ -108,10 +115,79 @@ pub fn lockstep_episode(
     );
     let track = odometry_track(&bag);
     let _ = std::fs::remove_dir_all(&bag);
-    GraphEpisode {
-        log: String::from_utf8_lossy(&out.stderr).into_owned(),
-        track,
+    let mut log = String::from_utf8_lossy(&out.stderr).into_owned();
+    let others = sensors.iter().copied().zip(sensor_nodes);
+    for (name, guard) in others.chain([("policy_node", policy)]) {
+        let out = guard.interrupt(Duration::from_secs(10));
+        log.push_str(&format!(
+            "\n--- {name}:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
     }
+    GraphEpisode { log, track }
+}
+
+/// Whether the probes see one endpoint pair of the loop.
+type Seen = Box<dyn Fn(&RosNode, &RosNode) -> bool>;
+
+/// A sensor's output: its writer (seen by the `readers` probe) and policy_node's
+/// reader (seen by the `writers` probe; a probe's own endpoints would match each other).
+fn sensor_output<M: RosMessage + 'static>(
+    readers: &mut RosNode,
+    writers: &mut RosNode,
+    topic: &str,
+) -> Seen {
+    let from_sensor = readers.subscriber::<M>(topic, qos::reliable(10)).unwrap();
+    let to_policy = writers.publisher::<M>(topic, qos::reliable(10)).unwrap();
+    Box::new(move |r, w| {
+        from_sensor.publisher_count(r) >= 1 && to_policy.subscription_count(w) >= 1
+    })
+}
+
+/// Waits until two probe participants see every endpoint of the loop before girona_sim
+/// starts: a reader of the ground truth in each sensor node and bag_record, each
+/// sensor's output with its writer and policy_node's reader, and policy_node's readers
+/// of the twist and IMU. Nodes that the probes see have about as long found each
+/// other; a blind 0.5 s sleep was not enough on a loaded machine, where a beacon fix
+/// published before policy_node matched was lost and the track left the trainer's.
+fn wait_for_loop(domain: u16, sensors: &[&str], timeout: Duration) {
+    let mut readers = test_node("lockstep_probe_readers", domain);
+    let mut writers = test_node("lockstep_probe_writers", domain);
+    let odometry = writers
+        .publisher::<Odometry>("ground_truth/odometry", qos::reliable(10))
+        .unwrap();
+    let twist = writers
+        .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
+        .unwrap();
+    let imu = writers
+        .publisher::<Imu>("imu/data", qos::reliable(10))
+        .unwrap();
+    let outputs: Vec<Seen> = sensors
+        .iter()
+        .map(|&s| match s {
+            "sonar_publisher" => {
+                sensor_output::<LaserScan>(&mut readers, &mut writers, "sonar/scan")
+            }
+            "beacon_publisher" => {
+                sensor_output::<PointStamped>(&mut readers, &mut writers, "beacon/relative")
+            }
+            "camera_publisher" => {
+                sensor_output::<Image>(&mut readers, &mut writers, "camera/image_raw")
+            }
+            other => panic!("lockstep_episode: no probe for the outputs of {other}"),
+        })
+        .collect();
+    let seen = || {
+        odometry.subscription_count(&writers) > sensors.len()
+            && twist.subscription_count(&writers) >= 1
+            && imu.subscription_count(&writers) >= 1
+            && outputs.iter().all(|o| o(&readers, &writers))
+    };
+    assert!(
+        wait_for(&writers, timeout, seen),
+        "the loop's nodes did not discover each other within {timeout:?}"
+    );
+    std::thread::sleep(Duration::from_millis(500));
 }
 
 /// Asserts the graph's track stays within `tolerance_m` of the in-process `track`

@@ -16,7 +16,11 @@ use std::time::Duration;
 /// waypoint (not on the event, which may come after that pose), and policy_node's
 /// first steps decide without a fix instead of holding zero thrust until one comes.
 /// Measured: identical to the last bit (3 of 3 runs, 1 128 steps); the tolerance only
-/// allows for a different floating-point summation order.
+/// allows for a different floating-point summation order. The race left is load:
+/// a lockstep cycle takes about 3.5 ms, and with the 2 cores also busy elsewhere
+/// beacon_publisher falls a cycle behind and the track changes (2 of 2 runs with one
+/// core spinning). Closing it needs a report from beacon_publisher every cycle, lost
+/// fixes and cycles between fixes included, for policy_node to wait on.
 const TRACK_TOLERANCE_M: f64 = 1e-9;
 
 #[test]
