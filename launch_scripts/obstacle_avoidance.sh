@@ -29,7 +29,9 @@
 #   --beacon       the beacon variant: beacon_publisher ranges the current waypoint's
 #                  pinger for policy_node, and the defaults become a new generated
 #                  maze every episode (scenarios/maze_generated.yaml) and
-#                  nodes/policy/models/obstacle_beacon.onnx
+#                  nodes/policy/models/obstacle_beacon.onnx; reward_node pays that
+#                  model's reward (launch_scripts/params/obstacle_beacon.yaml, layered
+#                  over the params)
 set -euo pipefail
 script=obstacle_avoidance.sh
 source "$(dirname "$0")/graph_lib.sh"
@@ -96,11 +98,13 @@ params=$(realpath "$params")
 graph_start sonar_publisher sonar_publisher --ros-args --params-file "$params" \
     -p scenario:="$scenario" -p seed:="$seed"
 sensors=(sonar_publisher)
+reward=(-p mode:=obstacle)
 if [[ $beacon == 1 ]]; then
     graph_start beacon_publisher beacon_publisher --ros-args --params-file "$params" \
         -p scenario:="$scenario" -p seed:="$seed"
     sensors+=(beacon_publisher)
+    reward=(--params-file "$graph_repo/launch_scripts/params/obstacle_beacon.yaml" "${reward[@]}")
 fi
-graph_closed_loop "progress: .*" -p mode:=obstacle
+graph_closed_loop "progress: .*" "${reward[@]}"
 graph_closed_loop_wait "${sensors[@]}"
 echo "summary: $episodes episode(s) in $(graph_loop_wall) s wall: $(graph_count Done) done (all waypoints), $(graph_count Collision) collisions, $(graph_count Timeout) timeouts; $(graph_count WaypointReached) waypoints reached"

@@ -35,10 +35,6 @@ pub enum ConfigError {
     Extractor(#[from] ParamError),
     #[error(transparent)]
     Weight(#[from] WeightError),
-    #[error(
-        "obstacle.approach_per_m is {0}: reward_node does not read beacon fixes, so it cannot give the approach term; leave it at 0"
-    )]
-    Approach(f64),
 }
 
 impl RewardConfig {
@@ -90,9 +86,6 @@ impl RewardConfig {
         self.extractor.validate()?;
         self.pipeline.validate()?;
         self.obstacle.validate()?;
-        if self.obstacle.approach_per_m != 0.0 {
-            return Err(ConfigError::Approach(self.obstacle.approach_per_m));
-        }
         Ok(())
     }
 }
@@ -132,7 +125,13 @@ mod tests {
         assert!(c.validate().unwrap_err().to_string().contains("blur_ksize"));
         let mut c = RewardConfig::default();
         c.set("obstacle.approach_per_m", Value::from(2.0)).unwrap();
-        let err = c.validate().unwrap_err().to_string();
-        assert!(err.contains("does not read beacon fixes"), "{err}");
+        c.validate().unwrap();
+        c.set("obstacle.approach_per_m", Value::from(-2.0)).unwrap();
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("approach_per_m")
+        );
     }
 }

@@ -4,7 +4,8 @@
 //!   IV.C.1, Fig. 5): [`blur`], [`canny`] and [`hough`] with OpenCV's conventions,
 //!   written so the hot loops vectorise ([`simd`] picks AVX2 at run time), then the
 //!   angle histogram of [`centre_line`].
-//! - [`reward`]: eq. 5-6 (obstacle avoidance) and eq. 7 (pipeline following).
+//! - [`reward`]: eq. 5-6 (obstacle avoidance) and eq. 7 (pipeline following), and the
+//!   approach term of the beacon models (beyond the paper).
 //! - [`overlay`]: the debug image (edges and lines drawn over the frame).
 //!
 //! Pure and deterministic: reward_node wires it to topics, the trainer calls it

@@ -6,7 +6,7 @@
 
 use auv_msgs::auv::{CenterLine, EpisodeEvent, Reward};
 use auv_msgs::builtin_interfaces::Time;
-use auv_msgs::geometry_msgs::{Twist, TwistStamped, Vector3};
+use auv_msgs::geometry_msgs::{Point, PointStamped, Twist, TwistStamped, Vector3};
 use auv_msgs::sensor_msgs::{Image, LaserScan};
 use auv_msgs::std_msgs::Header;
 use auv_reward::reward::obstacle::{ObstacleRewardParams, ObstacleStep, obstacle_reward};
@@ -190,6 +190,113 @@ fn obstacle_rewards_equal_the_library_and_bad_scans_give_none() {
     assert!(log.contains("sonar range is NaN"), "{log}");
     assert!(log.contains("no twist within 50 ms"), "{log}");
     assert!(log.contains("fresh again"), "{log}");
+}
+
+/// A beacon fix `range_m` dead ahead, stamped like step `k`.
+fn fix(k: u32, range_m: f64) -> PointStamped {
+    PointStamped {
+        header: Header::new(stamp(k), "girona500/base_link"),
+        point: Point {
+            x: range_m,
+            y: 0.0,
+            z: 0.0,
+        },
+    }
+}
+
+#[test]
+fn the_approach_term_folds_beacon_fixes_with_the_episode_events() {
+    require_private_netns();
+    let domain = fresh_domain();
+    let child = Guard::spawn(
+        "reward_node",
+        &mut reward_node(domain, &["mode:=obstacle", "obstacle.approach_per_m:=2.0"]),
+    );
+    let mut node = test_node("reward_test", domain);
+    let twists = node
+        .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
+        .unwrap();
+    let scans = node
+        .publisher::<LaserScan>("sonar/scan", qos::reliable(10))
+        .unwrap();
+    let fixes = node
+        .publisher::<PointStamped>("beacon/relative", qos::reliable(10))
+        .unwrap();
+    let events = node
+        .publisher::<EpisodeEvent>("episode/events", qos::reliable(100))
+        .unwrap();
+    let rewards = node
+        .subscriber::<Reward>("reward", qos::reliable(100))
+        .unwrap();
+    assert!(
+        wait_for(&node, Duration::from_secs(20), || {
+            scans.subscription_count(&node) > 0
+                && fixes.subscription_count(&node) > 0
+                && rewards.publisher_count(&node) > 0
+        }),
+        "reward_node did not match"
+    );
+    // Step k's fix range, m, and the range closed that its reward pays for (as the
+    // trainer's environment counts it): step 3 has no fix (a dropout), a waypoint is
+    // reached at step 4 (a new pinger), step 5 also gets a late fix of the old
+    // pinger, step 6's fix comes after its scan, and step 7 starts a new episode.
+    let legs: [(u32, Option<f64>, f64); 8] = [
+        (1, Some(10.0), 0.0),
+        (2, Some(9.5), 0.5),
+        (3, None, 0.0),
+        (4, Some(20.0), 0.0),
+        (5, Some(19.0), 1.0),
+        (6, Some(18.5), 0.5),
+        (7, Some(5.0), 0.0),
+        (8, Some(4.0), 1.0),
+    ];
+    for &(k, range, _) in &legs {
+        twists.publish(twist(k)).unwrap();
+        match k {
+            4 => events
+                .publish(event(4, EpisodeEvent::WAYPOINT_REACHED))
+                .unwrap(),
+            7 => events.publish(event(7, EpisodeEvent::RESET)).unwrap(),
+            _ => {}
+        }
+        if let (Some(r), false) = (range, k == 6) {
+            fixes.publish(fix(k, r)).unwrap();
+        }
+        if k == 5 {
+            fixes.publish(fix(3, 1.0)).unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(30));
+        scans
+            .publish(scan(k, vec![4.0, 5.0, 6.0, 7.0, 8.0]))
+            .unwrap();
+        if k == 6 {
+            std::thread::sleep(Duration::from_millis(10));
+            fixes.publish(fix(6, 18.5)).unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(150));
+    }
+    let mut got = BTreeMap::new();
+    wait_for(&node, Duration::from_secs(5), || {
+        while let Ok(Some(r)) = rewards.try_recv() {
+            got.insert(r.header.stamp.to_nanos(), r);
+        }
+        got.len() >= legs.len()
+    });
+    let out = child.interrupt(Duration::from_secs(10));
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{}", describe("reward_node", &out));
+    assert!(log.contains("beacon/relative (approach term)"), "{log}");
+    for &(k, _, closed_m) in &legs {
+        let r = got
+            .get(&stamp(k).to_nanos())
+            .unwrap_or_else(|| panic!("no reward for step {k}: {got:?}\n{log}"));
+        let approach = r.terms.iter().find(|t| t.name == "approach");
+        assert_eq!(
+            approach.map(|t| t.value),
+            Some(2.0 * closed_m),
+            "step {k}: {r:?}\n{log}"
+        );
+    }
 }
 
 /// A bright vertical bar on a dark field, in `encoding` (rgb8, bgr8, rgba8, mono8).

@@ -9,6 +9,7 @@ use auv_policy::contract::{BeaconEncoderMeta, ObstacleEncoderMeta};
 use auv_policy::decision::setpoints;
 use auv_policy::encoder::{BeaconHold, EncodeError, Motion, ObstacleEncoder, tracked_after};
 use auv_reward::reward::InputError;
+use auv_reward::reward::approach::Approach;
 use auv_reward::reward::obstacle::{ObstacleRewardParams, ObstacleStep, obstacle_reward};
 use auv_sensors::beacon::{Beacon, BeaconConfig, BeaconError, BeaconNoise};
 use auv_sensors::follow::RateGate;
@@ -226,15 +227,22 @@ struct BeaconSensor {
     hold: BeaconHold,
     /// The fix the current observation uses.
     in_use: Option<[f64; 2]>,
-    /// Range of the last fix of the current target, m.
-    last_range_m: Option<f64>,
+    /// The fixes' ranges, folded into the approach term's progress.
+    approach: Approach,
 }
 
 impl BeaconSensor {
-    /// A new target from `stamp_ns` on (an episode start or a waypoint reached).
+    /// A new target from `stamp_ns` on (a waypoint reached).
     fn retarget(&mut self, stamp_ns: u64) {
         self.hold.retarget(stamp_ns);
-        self.last_range_m = None;
+        self.approach.retarget(stamp_ns);
+    }
+
+    /// A new episode from `stamp_ns` on.
+    fn reset(&mut self, stamp_ns: u64, episode_seed: u64) {
+        self.noise = BeaconNoise::new(episode_seed);
+        self.hold.retarget(stamp_ns);
+        self.approach.reset(stamp_ns);
     }
 
     /// The fix the step at the simulator's time uses, then this step's measurement;
@@ -255,10 +263,8 @@ impl BeaconSensor {
             return 0.0;
         };
         self.hold.push(t, fix);
-        let range = fix[0].hypot(fix[1]);
-        let progress = self.last_range_m.map_or(0.0, |last| last - range);
-        self.last_range_m = Some(range);
-        progress
+        self.approach.fix(t, fix[0].hypot(fix[1]));
+        self.approach.take()
     }
 }
 
@@ -310,7 +316,7 @@ impl ObstacleEnv {
                     noise: BeaconNoise::new(first),
                     hold: BeaconHold::new(b),
                     in_use: None,
-                    last_range_m: None,
+                    approach: Approach::new(),
                 })
             }
             None => None,
@@ -435,8 +441,7 @@ impl ObstacleEnv {
         let event = self.sim.reset(seed)?;
         self.noise = self.sonar.noise(seed);
         if let Some(b) = &mut self.beacon {
-            b.noise = BeaconNoise::new(seed);
-            b.retarget(event.time_ns);
+            b.reset(event.time_ns, seed);
         }
         self.waypoint = event.waypoint_index as usize;
         self.ep_return = 0.0;

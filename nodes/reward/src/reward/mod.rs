@@ -1,6 +1,7 @@
 //! The two tasks' shaped rewards (paper eq. 5-7): pure functions of one control
 //! step's inputs plus a little episode state, shared by reward_node and the trainer.
 
+pub mod approach;
 pub mod obstacle;
 pub mod pipeline;
 

@@ -8,17 +8,18 @@ use super::settings;
 use anyhow::{Result, bail};
 use auv_msgs::auv::{CenterLine, EpisodeEvent, Reward};
 use auv_msgs::builtin_interfaces::Time;
-use auv_msgs::geometry_msgs::TwistStamped;
+use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
 use auv_msgs::image::ImageView;
 use auv_msgs::sensor_msgs::{Image, LaserScan};
 use auv_msgs::std_msgs::Header;
+use auv_reward::reward::approach::Approach;
 use auv_reward::reward::obstacle::{ObstacleStep, obstacle_reward};
 use auv_reward::reward::pipeline::PipelineReward;
 use auv_reward::{Extraction, Extractor, RewardConfig, overlay};
 use auv_runtime::{
     Latest, NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Throttle, held_back, qos,
 };
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// How often a repeating warning is repeated.
 const WARN_PERIOD: Duration = Duration::from_secs(5);
@@ -64,7 +65,8 @@ pub fn print_help() {
          usage: reward_node [--ros-args -p name:=value ...]\n\
          \x20      reward_node extract IMAGE.png... [--json] [--debug-out DIR] [--set KEY=VALUE]...\n\n\
          topics (in the node namespace, default /girona500):\n\
-         \x20 in:  dvl/twist, episode/events, and camera/image_raw (pipeline) or sonar/scan (obstacle)\n\
+         \x20 in:  dvl/twist, episode/events, and camera/image_raw (pipeline) or sonar/scan (obstacle),\n\
+         \x20      and beacon/relative (obstacle, when obstacle.approach_per_m > 0)\n\
          \x20 out: reward (auv_msgs/Reward), hough/center_line (auv_msgs/CenterLine),\n\
          \x20      hough/debug_image (with debug_image:=true), episode/events (PIPELINE_LOST)\n\nparameters:"
     );
@@ -134,12 +136,15 @@ impl Common {
         loop {
             match sub.recv().await {
                 Ok(m) => return Ok(m),
-                Err(e) => {
-                    if let Some(n) = self.bad_input.hit() {
-                        log::warn!("{e}; message skipped{}", held_back(n));
-                    }
-                }
+                Err(e) => self.skip(&e),
             }
+        }
+    }
+
+    /// A message that cannot be used: warned about (rate limited) and skipped.
+    fn skip(&mut self, why: &dyn std::fmt::Display) {
+        if let Some(n) = self.bad_input.hit() {
+            log::warn!("{why}; message skipped{}", held_back(n));
         }
     }
 
@@ -332,34 +337,52 @@ struct Obstacle {
     params: auv_reward::reward::obstacle::ObstacleRewardParams,
     /// Events not yet attributed to a scan.
     pending: Vec<EpisodeEvent>,
+    /// The beacon fixes, when the approach term is on.
+    beacon: Option<BeaconFixes>,
 }
 
 impl Obstacle {
     fn new(node: &mut RosNode, config: &RewardConfig, common: Common) -> Result<Obstacle> {
+        let beacon = if config.obstacle.approach_per_m > 0.0 {
+            Some(BeaconFixes {
+                sub: node.subscriber("beacon/relative", qos::reliable(10))?,
+                pending: Vec::new(),
+                newest_ns: None,
+                approach: Approach::new(),
+                missing: Throttle::new(WARN_PERIOD),
+            })
+        } else {
+            None
+        };
         let task = Obstacle {
             scans: node.subscriber("sonar/scan", qos::reliable(10))?,
             params: config.obstacle.clone(),
             pending: Vec::new(),
+            beacon,
             common,
         };
         log::info!(
-            "obstacle mode: {} -> {}",
+            "obstacle mode: {}{} -> {}",
             task.scans.topic(),
+            task.beacon.as_ref().map_or(String::new(), |b| format!(
+                ", {} (approach term)",
+                b.sub.topic()
+            )),
             task.common.rewards.topic()
         );
         Ok(task)
     }
 
-    /// Whether a waypoint was reached and a collision happened by `stamp`: events
-    /// stamped at or before it are consumed, and those before the latest RESET among
-    /// them belonged to an episode whose scans are gone.
-    fn flags_until(&mut self, stamp: Time) -> (bool, bool) {
+    /// The events stamped at or before `stamp`, consumed: the last episode's come
+    /// after its RESET, which is returned too, since those before it belonged to an
+    /// episode whose scans are gone.
+    fn events_until(&mut self, stamp: Time) -> Vec<EpisodeEvent> {
         while let Ok(Some(e)) = self.common.events.try_recv() {
             self.common.progress.event(&e);
             self.pending.push(e);
         }
         let t = stamp.to_nanos();
-        let (due, later): (Vec<_>, Vec<_>) = self
+        let (mut due, later): (Vec<_>, Vec<_>) = self
             .pending
             .drain(..)
             .partition(|e| e.header.stamp.to_nanos() <= t);
@@ -367,14 +390,9 @@ impl Obstacle {
         let start = due
             .iter()
             .rposition(|e| e.kind == EpisodeEvent::RESET)
-            .map_or(0, |i| i + 1);
-        let current = &due[start..];
-        (
-            current
-                .iter()
-                .any(|e| e.kind == EpisodeEvent::WAYPOINT_REACHED),
-            current.iter().any(|e| e.kind == EpisodeEvent::COLLISION),
-        )
+            .unwrap_or(0);
+        due.drain(..start);
+        due
     }
 
     async fn run(mut self) -> Result<()> {
@@ -385,7 +403,16 @@ impl Obstacle {
             let Some((surge, sway, yaw_rate)) = self.common.twist.at(stamp).await else {
                 continue;
             };
-            let (waypoint_reached, hull_collision) = self.flags_until(stamp);
+            let events = self.events_until(stamp);
+            let has = |kind: u8| events.iter().any(|e| e.kind == kind);
+            let (waypoint_reached, hull_collision) = (
+                has(EpisodeEvent::WAYPOINT_REACHED),
+                has(EpisodeEvent::COLLISION),
+            );
+            let beacon_progress_m = match &mut self.beacon {
+                Some(b) => b.progress_until(stamp, &events, &mut self.common).await,
+                None => 0.0,
+            };
             ranges.clear();
             ranges.extend(scan.ranges.iter().map(|&r| f64::from(r)));
             let step = ObstacleStep {
@@ -396,7 +423,7 @@ impl Obstacle {
                 yaw_rate_rad_s: yaw_rate,
                 waypoint_reached,
                 hull_collision,
-                beacon_progress_m: 0.0,
+                beacon_progress_m,
             };
             match obstacle_reward(&self.params, &step) {
                 Ok(terms) => {
@@ -406,5 +433,104 @@ impl Obstacle {
                 Err(e) => self.common.reject(self.scans.topic(), &e),
             }
         }
+    }
+}
+
+/// beacon/relative, folded into the range closed between scans (the approach term).
+struct BeaconFixes {
+    sub: Subscriber<PointStamped>,
+    /// Fixes received and not yet folded: (stamp ns, range m).
+    pending: Vec<(u64, f64)>,
+    /// Stamp of the newest fix received, ns.
+    newest_ns: Option<u64>,
+    approach: Approach,
+    missing: Throttle,
+}
+
+/// No fix for this long (stamps) is warned about: the approach term is 0 meanwhile.
+const BEACON_SILENCE_NS: u64 = 2_000_000_000;
+
+fn stamp_ns(t: Time) -> u64 {
+    t.to_nanos().max(0) as u64
+}
+
+impl BeaconFixes {
+    /// The range closed by the fixes stamped at or before `stamp`, folded in stamp
+    /// order with this scan's `events` (a RESET drops the old episode's progress, a
+    /// WAYPOINT_REACHED starts a new leg). Waits up to [`TWIST_WAIT`] for the fix of
+    /// `stamp` itself, as the trainer counts it in that step; one that comes later
+    /// (or never, in a dropout) is counted at the next scan.
+    async fn progress_until(
+        &mut self,
+        stamp: Time,
+        events: &[EpisodeEvent],
+        common: &mut Common,
+    ) -> f64 {
+        let t = stamp_ns(stamp);
+        let deadline = Instant::now() + TWIST_WAIT;
+        while self.newest_ns.is_none_or(|n| n < t) {
+            let got = match self.sub.try_recv() {
+                Ok(None) => {
+                    let left = deadline.saturating_duration_since(Instant::now());
+                    if left.is_zero() {
+                        break;
+                    }
+                    self.sub.recv_timeout(left).await
+                }
+                other => other,
+            };
+            match got {
+                Ok(Some(m)) => self.offer(&m, common),
+                Ok(None) => break,
+                Err(e) => common.skip(&e),
+            }
+        }
+        while let Ok(Some(m)) = self.sub.try_recv() {
+            self.offer(&m, common);
+        }
+        if self.newest_ns.is_none_or(|n| n + BEACON_SILENCE_NS < t) {
+            if let Some(n) = self.missing.hit() {
+                log::warn!(
+                    "{}: no beacon fix in the 2 s before stamp {stamp:?}; approach term 0 until one comes{}",
+                    self.sub.topic(),
+                    held_back(n)
+                );
+            }
+        } else if self.missing.clear() {
+            log::info!("{}: fixes again", self.sub.topic());
+        }
+        self.pending.sort_by_key(|f| f.0);
+        let split = self.pending.partition_point(|f| f.0 <= t);
+        let mut fixes = self.pending.drain(..split).peekable();
+        for e in events {
+            let te = stamp_ns(e.header.stamp);
+            while let Some((s, r)) = fixes.next_if(|f| f.0 < te) {
+                self.approach.fix(s, r);
+            }
+            match e.kind {
+                EpisodeEvent::RESET => self.approach.reset(te),
+                EpisodeEvent::WAYPOINT_REACHED => self.approach.retarget(te),
+                _ => {}
+            }
+        }
+        for (s, r) in fixes {
+            self.approach.fix(s, r);
+        }
+        self.approach.take()
+    }
+
+    /// Holds a fix for folding; a non-finite one is warned about.
+    fn offer(&mut self, m: &PointStamped, common: &mut Common) {
+        let range = m.point.x.hypot(m.point.y);
+        if !range.is_finite() {
+            common.skip(&format!(
+                "{}: beacon fix at range {range} m",
+                self.sub.topic()
+            ));
+            return;
+        }
+        let s = stamp_ns(m.header.stamp);
+        self.pending.push((s, range));
+        self.newest_ns = Some(self.newest_ns.map_or(s, |n| n.max(s)));
     }
 }
