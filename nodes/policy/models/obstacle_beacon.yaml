@@ -3,17 +3,19 @@
 # waypoint instead of the one-hot code, so one policy works in mazes it never saw. It
 # trains on a new generated maze every episode and is evaluated on held-out ones.
 # The reward is the paper's shaped reward plus an approach term (the beacon range
-# closed, per metre). Otherwise the shipped obstacle config.
+# closed, per metre). Otherwise the shipped obstacle config, with a wider network
+# (hidden 128) fed by twice the environments (32; minibatch 128): 65 % held-out success
+# against 59 % for 16 environments and hidden 64.
 task: obstacle
 scenario: ../../../scenarios/maze_generated.yaml
 seed: 1
-model_version: obstacle_beacon-maze_generated-v1
+model_version: obstacle_beacon-maze_generated-v2
 ppo:
-  envs: 16
+  envs: 32
   steps_per_env: 256
   total_steps: 3000000
   epochs: 4
-  minibatch: 64
+  minibatch: 128
   learning_rate: 3.0e-4
   lr_decay: true
   adam_eps: 1.0e-5
@@ -25,7 +27,7 @@ ppo:
   max_grad_norm: 0.5
   obs_clip: 5.0
 network:
-  hidden: 64
+  hidden: 128
   init_log_std: -1.0
 action:
   names: [surge, yaw]
