@@ -10,7 +10,7 @@ use auv_msgs::geometry_msgs::{Point, PointStamped, Twist, TwistStamped, Vector3}
 use auv_msgs::sensor_msgs::{Image, LaserScan};
 use auv_msgs::std_msgs::Header;
 use auv_reward::reward::obstacle::{ObstacleRewardParams, ObstacleStep, obstacle_reward};
-use auv_runtime::qos;
+use auv_runtime::{Publisher, RosNode, qos};
 use auv_tests::harness::*;
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -22,6 +22,19 @@ fn reward_node(domain: u16, params: &[&str]) -> std::process::Command {
         cmd.args(["-p", p]);
     }
     cmd
+}
+
+/// reward_node started with `params` in a fresh domain, the test's own node there,
+/// and its dvl/twist publisher (every mode reads the twist).
+fn fed_reward_node(params: &[&str]) -> (Guard, RosNode, Publisher<TwistStamped>) {
+    require_private_netns();
+    let domain = fresh_domain();
+    let child = Guard::spawn("reward_node", &mut reward_node(domain, params));
+    let mut node = test_node("reward_test", domain);
+    let twists = node
+        .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
+        .unwrap();
+    (child, node, twists)
 }
 
 fn stamp(k: u32) -> Time {
@@ -73,23 +86,11 @@ fn event(k: u32, kind: u8) -> EpisodeEvent {
 
 #[test]
 fn obstacle_rewards_equal_the_library_and_bad_scans_give_none() {
-    require_private_netns();
-    let domain = fresh_domain();
-    let child = Guard::spawn(
-        "reward_node",
-        &mut reward_node(
-            domain,
-            &[
-                "mode:=obstacle",
-                "obstacle.arrival_bonus:=7.5",
-                "twist_timeout_s:=0.05",
-            ],
-        ),
-    );
-    let mut node = test_node("reward_test", domain);
-    let twists = node
-        .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
-        .unwrap();
+    let (child, mut node, twists) = fed_reward_node(&[
+        "mode:=obstacle",
+        "obstacle.arrival_bonus:=7.5",
+        "twist_timeout_s:=0.05",
+    ]);
     let scans = node
         .publisher::<LaserScan>("sonar/scan", qos::reliable(10))
         .unwrap();
@@ -206,16 +207,8 @@ fn fix(k: u32, range_m: f64) -> PointStamped {
 
 #[test]
 fn the_approach_term_folds_beacon_fixes_with_the_episode_events() {
-    require_private_netns();
-    let domain = fresh_domain();
-    let child = Guard::spawn(
-        "reward_node",
-        &mut reward_node(domain, &["mode:=obstacle", "obstacle.approach_per_m:=2.0"]),
-    );
-    let mut node = test_node("reward_test", domain);
-    let twists = node
-        .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
-        .unwrap();
+    let (child, mut node, twists) =
+        fed_reward_node(&["mode:=obstacle", "obstacle.approach_per_m:=2.0"]);
     let scans = node
         .publisher::<LaserScan>("sonar/scan", qos::reliable(10))
         .unwrap();
@@ -327,16 +320,7 @@ fn bar_image(k: u32, encoding: &str) -> Image {
 
 #[test]
 fn every_accepted_encoding_works_and_bad_images_are_named() {
-    require_private_netns();
-    let domain = fresh_domain();
-    let child = Guard::spawn(
-        "reward_node",
-        &mut reward_node(domain, &["mode:=pipeline", "debug_image:=true"]),
-    );
-    let mut node = test_node("reward_test", domain);
-    let twists = node
-        .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
-        .unwrap();
+    let (child, mut node, twists) = fed_reward_node(&["mode:=pipeline", "debug_image:=true"]);
     let images = node
         .publisher::<Image>("camera/image_raw", qos::reliable(10))
         .unwrap();
