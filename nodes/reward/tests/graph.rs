@@ -10,7 +10,7 @@ use auv_msgs::geometry_msgs::{Point, PointStamped, Twist, TwistStamped, Vector3}
 use auv_msgs::sensor_msgs::{Image, LaserScan};
 use auv_msgs::std_msgs::Header;
 use auv_reward::reward::obstacle::{ObstacleRewardParams, ObstacleStep, obstacle_reward};
-use auv_runtime::{Publisher, RosNode, qos};
+use auv_runtime::{Publisher, RosNode, Subscriber, qos};
 use auv_tests::harness::*;
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -35,6 +35,26 @@ fn fed_reward_node(params: &[&str]) -> (Guard, RosNode, Publisher<TwistStamped>)
         .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
         .unwrap();
     (child, node, twists)
+}
+
+/// The rewards received (by stamp, ns) once `count` came or 5 s passed, then
+/// reward_node stopped cleanly and its log.
+fn rewards_then_stop(
+    node: &RosNode,
+    rewards: &Subscriber<Reward>,
+    count: usize,
+    child: Guard,
+) -> (BTreeMap<i64, Reward>, String) {
+    let mut got = BTreeMap::new();
+    wait_for(node, Duration::from_secs(5), || {
+        while let Ok(Some(r)) = rewards.try_recv() {
+            got.insert(r.header.stamp.to_nanos(), r);
+        }
+        got.len() >= count
+    });
+    let out = child.interrupt(Duration::from_secs(10));
+    assert!(out.status.success(), "{}", describe("reward_node", &out));
+    (got, String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 fn stamp(k: u32) -> Time {
@@ -154,16 +174,7 @@ fn obstacle_rewards_equal_the_library_and_bad_scans_give_none() {
         }
         std::thread::sleep(Duration::from_millis(120));
     }
-    let mut got = BTreeMap::new();
-    wait_for(&node, Duration::from_secs(5), || {
-        while let Ok(Some(r)) = rewards.try_recv() {
-            got.insert(r.header.stamp.to_nanos(), r);
-        }
-        got.len() >= expected.len()
-    });
-    let out = child.interrupt(Duration::from_secs(10));
-    let log = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "{}", describe("reward_node", &out));
+    let (got, log) = rewards_then_stop(&node, &rewards, expected.len(), child);
     let stamps_got: Vec<i64> = got.keys().copied().collect();
     let stamps_expected: Vec<i64> = expected.keys().copied().collect();
     assert_eq!(stamps_got, stamps_expected, "{log}");
@@ -268,16 +279,7 @@ fn the_approach_term_folds_beacon_fixes_with_the_episode_events() {
         }
         std::thread::sleep(Duration::from_millis(150));
     }
-    let mut got = BTreeMap::new();
-    wait_for(&node, Duration::from_secs(5), || {
-        while let Ok(Some(r)) = rewards.try_recv() {
-            got.insert(r.header.stamp.to_nanos(), r);
-        }
-        got.len() >= legs.len()
-    });
-    let out = child.interrupt(Duration::from_secs(10));
-    let log = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "{}", describe("reward_node", &out));
+    let (got, log) = rewards_then_stop(&node, &rewards, legs.len(), child);
     assert!(log.contains("beacon/relative (approach term)"), "{log}");
     for &(k, _, closed_m) in &legs {
         let r = got
