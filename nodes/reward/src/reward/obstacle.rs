@@ -35,6 +35,14 @@ pub struct ObstacleRewardParams {
     /// such term, the paper's reward). Summed over a leg it telescopes to the distance
     /// closed, so range noise does not accumulate.
     pub approach_per_m: f64,
+    /// Beyond the paper: r_proximity = -proximity_weight * (1 - d_min /
+    /// proximity_range_m) while the nearest range d_min is below proximity_range_m, m
+    /// (default 0: no such term). It costs passing close at speed before a collision
+    /// does, which a policy whose beams miss what lies abeam otherwise learns only by
+    /// crashing.
+    pub proximity_range_m: f64,
+    /// The cost at range 0, per step (default 0).
+    pub proximity_weight: f64,
 }
 
 impl Default for ObstacleRewardParams {
@@ -50,6 +58,8 @@ impl Default for ObstacleRewardParams {
             arrival_bonus: 50.0,
             impatience_per_step: 0.05,
             approach_per_m: 0.0,
+            proximity_range_m: 0.0,
+            proximity_weight: 0.0,
         }
     }
 }
@@ -68,6 +78,8 @@ impl ObstacleRewardParams {
             ("arrival_bonus", self.arrival_bonus),
             ("impatience_per_step", self.impatience_per_step),
             ("approach_per_m", self.approach_per_m),
+            ("proximity_range_m", self.proximity_range_m),
+            ("proximity_weight", self.proximity_weight),
         ];
         let non_negative: Vec<&str> = all
             .iter()
@@ -136,6 +148,10 @@ pub fn obstacle_reward(
         name: "approach",
         value: p.approach_per_m * progress,
     });
+    let proximity = (p.proximity_weight > 0.0 && p.proximity_range_m > 0.0).then(|| Term {
+        name: "proximity",
+        value: -p.proximity_weight * (1.0 - nearest / p.proximity_range_m).max(0.0),
+    });
     Ok(Terms::of(
         vec![
             Term {
@@ -161,6 +177,7 @@ pub fn obstacle_reward(
         ]
         .into_iter()
         .chain(approach)
+        .chain(proximity)
         .collect(),
     ))
 }
@@ -244,6 +261,28 @@ mod tests {
             ..s
         };
         assert!(obstacle_reward(&p, &nan).is_err());
+    }
+
+    #[test]
+    fn proximity_costs_the_nearest_range_inside_its_radius() {
+        let p = ObstacleRewardParams {
+            proximity_range_m: 2.0,
+            proximity_weight: 0.5,
+            ..Default::default()
+        };
+        // Nearest 0.5 m of 2 m: -0.5 * (1 - 0.25) = -0.375.
+        let t = obstacle_reward(&p, &step(&[3.0, 0.5, 10.0, 10.0, 1.0])).unwrap();
+        assert!((t.get("proximity").unwrap() + 0.375).abs() < 1e-12, "{t:?}");
+        let clear = obstacle_reward(&p, &step(&[2.0; 5])).unwrap();
+        assert_eq!(clear.get("proximity"), Some(0.0));
+        let off = ObstacleRewardParams::default();
+        assert!(
+            obstacle_reward(&off, &step(&[0.5; 5]))
+                .unwrap()
+                .get("proximity")
+                .is_none(),
+            "no proximity term in the paper's reward"
+        );
     }
 
     #[test]
