@@ -16,6 +16,12 @@ scaled by 1/sqrt(fan_in) (tanh) or sqrt(2/fan_in) (relu) so activations stay O(1
              c_out [1,1,64]
     obstacle_mlp_v2.onnx    obstacle_mlp with seed+1 weights, model_version test-<seed+1>
                             (hot reload)
+    obstacle_mlp_lstm.onnx  obstacle actor-critic with memory: sonar encoder, LSTM 16,
+                            motion encoder, shared layer (the contract's recurrent
+                            obstacle model: h_in present)
+        in:  sensor [1,5], motion [1,9], h_in [1,1,16], c_in [1,1,16]
+        out: action_mean [1,3], action_log_std [1,3], value [1,1], h_out [1,1,16],
+             c_out [1,1,16]
 Broken variants (contract tests): bad_input_name.onnx (sensor renamed ranges),
 bad_shape.onnx (sensor [1,7]), missing_metadata.onnx (no auv.action),
 bad_metadata.onnx (auv.normalization not JSON), truncated.onnx (first half of
@@ -26,7 +32,7 @@ Metadata (metadata_props): auv.contract "1", auv.task, auv.model_version
 
 reference.json: {"<model>.onnx": {"steps": [{"inputs": {name: {"shape", "data"}},
 "outputs": {name: {"shape", "data"}}}, ...]}} for each good model; data are flat
-row-major lists of the float32 values. The pipeline model has two steps, the second
+row-major lists of the float32 values. The recurrent models have two steps, the second
 fed with the first one's h_out/c_out (same sensor and motion), so the recurrent state
 is checked to be carried. Inputs are given to the model as they are (already
 normalised: the contract's normalisation is the node's job, before the model).
@@ -53,6 +59,7 @@ PRODUCER = "auv make_policy_models.py"
 LOG_STD_OBSTACLE = [-0.5, -0.7, -0.9]
 LOG_STD_PIPELINE = [-0.5, -0.7]
 HIDDEN = 64
+OBSTACLE_LSTM = 16
 
 
 class Fail(Exception):
@@ -159,6 +166,46 @@ def obstacle_model(seed, sensor_len=5, sensor_name="sensor"):
                   metadata)
 
 
+def lstm_step(b, rng, x, n_in, hidden):
+    """One LSTM step on the [1, n_in] features x from h_in/c_in to h_out/c_out; returns
+    h_out as [1, hidden]."""
+    seq = b.node("Reshape", [x, b.const("lstm.in_shape", np.array([1, 1, n_in], np.int64))],
+                 ["lstm.x"], "lstm.reshape_in")
+    k = 1.0 / np.sqrt(hidden)
+    w = b.const("lstm.W", (rng.standard_normal((1, 4 * hidden, n_in)) / np.sqrt(n_in))
+                .astype(np.float32))
+    r = b.const("lstm.R", (rng.standard_normal((1, 4 * hidden, hidden)) * k).astype(np.float32))
+    bias = b.const("lstm.B", (0.01 * rng.standard_normal((1, 8 * hidden))).astype(np.float32))
+    # Y (the whole sequence) is left out: only the last state is used.
+    b.node("LSTM", [seq, w, r, bias, "", "h_in", "c_in"], ["", "h_out", "c_out"], "lstm",
+           hidden_size=hidden, direction="forward")
+    return b.node("Reshape", ["h_out", b.const("lstm.out_shape",
+                                               np.array([1, hidden], np.int64))],
+                  ["lstm.feature"], "lstm.reshape_out")
+
+
+def obstacle_lstm_model(seed):
+    rng = np.random.default_rng([seed, 4])
+    b = Builder(rng)
+    s = b.gemm("sensor", "sensor_enc", 5, 32, "Relu")
+    mem = lstm_step(b, rng, s, 32, OBSTACLE_LSTM)
+    m = b.gemm("motion", "motion_enc", 9, 32, "Tanh")
+    cat = b.node("Concat", [s, mem, m], ["features"], "concat", axis=1)
+    h = b.gemm(cat, "shared", 64 + OBSTACLE_LSTM, 64, "Relu")
+    b.node("Gemm", [h, b.weight("actor.weight", (3, 64), 64), b.bias("actor.bias", 3)],
+           ["action_mean"], "actor", transB=1)
+    b.log_std(LOG_STD_OBSTACLE)
+    b.node("Gemm", [h, b.weight("critic.weight", (1, 64), 64), b.bias("critic.bias", 1)],
+           ["value"], "critic", transB=1)
+    metadata = dict((p.key, p.value) for p in obstacle_model(seed).metadata_props)
+    state = lambda name: (name, [1, 1, OBSTACLE_LSTM])  # noqa: E731
+    return finish(b, "obstacle_mlp_lstm",
+                  [("sensor", [1, 5]), ("motion", [1, 9]), state("h_in"), state("c_in")],
+                  [("action_mean", [1, 3]), ("action_log_std", [1, 3]), ("value", [1, 1]),
+                   state("h_out"), state("c_out")],
+                  metadata)
+
+
 def pipeline_model(seed):
     rng = np.random.default_rng([seed, 2])
     b = Builder(rng)
@@ -167,18 +214,7 @@ def pipeline_model(seed):
     x = b.conv(x, "conv3", 64, 64, 3, 1)           # [1,64,7,7]
     x = b.node("Flatten", [x], ["cnn.flat"], "cnn.flatten", axis=1)  # [1,3136]
     f = b.gemm(x, "cnn.fc", 3136, 512, "Relu")     # [1,512]
-    seq = b.node("Reshape", [f, b.const("shape_1_1_512", np.array([1, 1, 512], np.int64))],
-                 ["lstm.x"], "lstm.reshape_in")
-    k = 1.0 / np.sqrt(HIDDEN)
-    w = b.const("lstm.W", (rng.standard_normal((1, 4 * HIDDEN, 512)) / np.sqrt(512))
-                .astype(np.float32))
-    r = b.const("lstm.R", (rng.standard_normal((1, 4 * HIDDEN, HIDDEN)) * k).astype(np.float32))
-    bias = b.const("lstm.B", (0.01 * rng.standard_normal((1, 8 * HIDDEN))).astype(np.float32))
-    # Y (the whole sequence) is left out: only the last state is used.
-    b.node("LSTM", [seq, w, r, bias, "", "h_in", "c_in"], ["", "h_out", "c_out"], "lstm",
-           hidden_size=HIDDEN, direction="forward")
-    lf = b.node("Reshape", ["h_out", b.const("shape_1_64", np.array([1, HIDDEN], np.int64))],
-                ["lstm.feature"], "lstm.reshape_out")
+    lf = lstm_step(b, rng, f, 512, HIDDEN)
     m = b.gemm("motion", "motion_enc", 5, 64, "Relu")
     cat = b.node("Concat", [f, lf, m], ["features"], "concat", axis=1)  # [1,640]
     h = b.gemm(cat, "shared", 640, 256, "Relu")
@@ -285,6 +321,15 @@ def obstacle_inputs():
     return {"sensor": sensor, "motion": motion}
 
 
+def lstm_state(hidden):
+    state = (0.1 * np.sin(np.arange(hidden))).astype(np.float32).reshape(1, 1, hidden)
+    return {"h_in": state, "c_in": state.copy()}
+
+
+def obstacle_lstm_inputs():
+    return {**obstacle_inputs(), **lstm_state(OBSTACLE_LSTM)}
+
+
 def pipeline_inputs():
     n = 84 * 84
     # A ramp (top to bottom) plus slanted stripes (61.7 periods over the flat image,
@@ -294,8 +339,7 @@ def pipeline_inputs():
     sensor = np.clip(img, 0.0, 1.0).astype(np.float32).reshape(1, 1, 84, 84)
     heading = 0.5
     motion = np.array([[0.3, -0.1, 0.05, np.cos(heading), np.sin(heading)]], np.float32)
-    state = (0.1 * np.sin(np.arange(HIDDEN))).astype(np.float32).reshape(1, 1, HIDDEN)
-    return {"sensor": sensor, "motion": motion, "h_in": state, "c_in": state.copy()}
+    return {"sensor": sensor, "motion": motion, **lstm_state(HIDDEN)}
 
 
 def save(model, path):
@@ -330,6 +374,7 @@ def main(argv=None):
 
         good = [("obstacle_mlp.onnx", obstacle_model(a.seed), obstacle_inputs),
                 ("obstacle_mlp_v2.onnx", obstacle_model(a.seed + 1), obstacle_inputs),
+                ("obstacle_mlp_lstm.onnx", obstacle_lstm_model(a.seed), obstacle_lstm_inputs),
                 ("pipeline_cnn_lstm.onnx", pipeline_model(a.seed), pipeline_inputs)]
         for name, model, inputs in good:
             size = save(model, out(name))

@@ -143,7 +143,8 @@ pub struct ModelMeta {
     pub encoder: EncoderMeta,
     pub normalization: NormalizationMeta,
     pub action: ActionMeta,
-    /// LSTM state size (pipeline models), 0 for feed-forward ones.
+    /// LSTM state size of a recurrent model (every pipeline model; an obstacle model
+    /// with `h_in`), 0 for feed-forward ones.
     pub hidden: usize,
 }
 
@@ -156,18 +157,24 @@ impl ModelMeta {
         self.action.names.len()
     }
 
+    /// Whether the model carries an LSTM state from step to step: the pipeline
+    /// task's always, an obstacle model's when it has `h_in`.
+    pub fn recurrent(&self) -> bool {
+        self.task == Task::Pipeline || self.hidden > 0
+    }
+
     /// Input names and shapes the contract requires, in order.
     pub fn inputs(&self) -> Vec<(&'static str, Vec<usize>)> {
-        let m = self.motion_len();
-        match &self.encoder {
-            EncoderMeta::Obstacle(e) => vec![("sensor", vec![1, e.beams]), ("motion", vec![1, m])],
-            EncoderMeta::Pipeline(e) => vec![
-                ("sensor", vec![1, 1, e.height, e.width]),
-                ("motion", vec![1, m]),
-                ("h_in", vec![1, 1, self.hidden]),
-                ("c_in", vec![1, 1, self.hidden]),
-            ],
+        let sensor = match &self.encoder {
+            EncoderMeta::Obstacle(e) => vec![1, e.beams],
+            EncoderMeta::Pipeline(e) => vec![1, 1, e.height, e.width],
+        };
+        let mut i = vec![("sensor", sensor), ("motion", vec![1, self.motion_len()])];
+        if self.recurrent() {
+            i.push(("h_in", vec![1, 1, self.hidden]));
+            i.push(("c_in", vec![1, 1, self.hidden]));
         }
+        i
     }
 
     /// Output names and shapes the contract requires, in order.
@@ -178,7 +185,7 @@ impl ModelMeta {
             ("action_log_std", vec![1, a]),
             ("value", vec![1, 1]),
         ];
-        if self.task == Task::Pipeline {
+        if self.recurrent() {
             o.push(("h_out", vec![1, 1, self.hidden]));
             o.push(("c_out", vec![1, 1, self.hidden]));
         }
@@ -332,15 +339,13 @@ pub fn check(model: &pb::ModelProto) -> Result<ModelMeta, ContractError> {
         .unwrap_or_default();
     let outputs: Vec<&pb::ValueInfoProto> =
         graph.map(|g| g.output.iter().collect()).unwrap_or_default();
-    if task == Task::Pipeline {
-        // The state size comes from h_in's last dimension.
-        meta.hidden = inputs
-            .iter()
-            .find(|i| i.name == "h_in")
-            .and_then(|i| describe(i).1)
-            .and_then(|s| s.last().copied())
-            .unwrap_or(0);
-    }
+    // The state size comes from h_in's last dimension.
+    meta.hidden = inputs
+        .iter()
+        .find(|i| i.name == "h_in")
+        .and_then(|i| describe(i).1)
+        .and_then(|s| s.last().copied())
+        .unwrap_or(0);
     check_values("input", &meta.inputs(), &inputs)?;
     check_values("output", &meta.outputs(), &outputs)?;
     check_stats("sensor", &meta.normalization.sensor, meta.sensor_len())?;

@@ -134,7 +134,7 @@ impl Model {
     }
 
     /// Runs the model on a normalised sensor and motion vector; `recurrent` is read
-    /// and replaced by the new state (pipeline models).
+    /// and replaced by the new state (recurrent models).
     pub fn run(
         &mut self,
         sensor: &[f32],

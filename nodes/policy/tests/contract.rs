@@ -25,6 +25,13 @@ fn good_models_load_with_their_metadata() {
         panic!("{meta:?}")
     };
     assert_eq!((e.beams, e.waypoints, e.range_max_m), (5, 4, 10.0));
+    assert!(!meta.recurrent());
+    // An obstacle model with h_in is recurrent, with the state size h_in gives.
+    let r = load("obstacle_mlp_lstm.onnx").unwrap();
+    assert_eq!(
+        (r.meta().task, r.meta().hidden, r.meta().recurrent()),
+        (Task::Obstacle, 16, true)
+    );
     let p = load("pipeline_cnn_lstm.onnx").unwrap();
     assert_eq!(
         (p.meta().task, p.meta().hidden, p.meta().actions()),
@@ -35,7 +42,11 @@ fn good_models_load_with_their_metadata() {
 #[test]
 fn outputs_equal_onnxruntimes() {
     let reference = models::reference();
-    for name in ["obstacle_mlp.onnx", "pipeline_cnn_lstm.onnx"] {
+    for name in [
+        "obstacle_mlp.onnx",
+        "obstacle_mlp_lstm.onnx",
+        "pipeline_cnn_lstm.onnx",
+    ] {
         let mut m = load(name).unwrap();
         let steps = reference[name]["steps"].as_array().unwrap();
         let mut state = Recurrent::zeros(m.meta());
@@ -47,7 +58,7 @@ fn outputs_equal_onnxruntimes() {
             }
             if k > 0 {
                 // The reference fed back its own h_out/c_out: so do we.
-                assert_eq!(state.h.len(), 64);
+                assert_eq!(state.h.len(), m.meta().hidden);
             }
             let out = m
                 .run(
@@ -112,17 +123,9 @@ fn frame() -> Vec<u8> {
     (0..84 * 84).map(|i| (i % 251) as u8).collect()
 }
 
-#[test]
-fn the_lstm_state_is_carried_and_reset() {
-    let model = load("pipeline_cnn_lstm.onnx").unwrap();
-    let mut runner = Runner::new(model, Sampler::new(Mode::Deterministic, 0));
-    let data = frame();
-    let image = ImageView::new("mono8", 84, 84, 84, &data).unwrap();
-    let motion = Motion {
-        surge_m_s: 0.4,
-        ..Default::default()
-    };
-    let obs = Observation::Pipeline { image, motion };
+/// Steps `runner` twice on `obs` (the state must change the action), resets it
+/// (the state is zeroed and the first action comes again); returns the first step.
+fn carries_and_resets(runner: &mut Runner, obs: Observation) -> auv_policy::Step {
     let first = runner.step(obs).unwrap();
     assert!(runner.recurrent().h.iter().any(|&v| v != 0.0));
     let second = runner.step(obs).unwrap();
@@ -137,6 +140,33 @@ fn the_lstm_state_is_carried_and_reset() {
         first.decision.action, again.decision.action,
         "reset to the episode start"
     );
+    first
+}
+
+#[test]
+fn the_lstm_state_is_carried_and_reset() {
+    let model = load("obstacle_mlp_lstm.onnx").unwrap();
+    let mut runner = Runner::new(model, Sampler::new(Mode::Deterministic, 0));
+    let ranges = [2.0, 4.0, 10.0, 6.0, 8.0];
+    let motion = Motion {
+        surge_m_s: 0.4,
+        ..Default::default()
+    };
+    let obs = Observation::Obstacle {
+        ranges: &ranges,
+        motion,
+        beacon: None,
+    };
+    assert_eq!(
+        carries_and_resets(&mut runner, obs).observation.len(),
+        5 + 9
+    );
+    let model = load("pipeline_cnn_lstm.onnx").unwrap();
+    let mut runner = Runner::new(model, Sampler::new(Mode::Deterministic, 0));
+    let data = frame();
+    let image = ImageView::new("mono8", 84, 84, 84, &data).unwrap();
+    let obs = Observation::Pipeline { image, motion };
+    let first = carries_and_resets(&mut runner, obs);
     assert_eq!(first.observation.len(), 84 * 84 + 5);
     // A wrong task's observation is refused without touching the state.
     let before = runner.recurrent().clone();

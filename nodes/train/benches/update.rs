@@ -8,8 +8,8 @@
 //! `AUV_TORCH_VENV=... cargo bench -p auv_train --bench update [-- --seconds S --rounds R]`.
 
 use auv_train::TrainConfig;
-use auv_train::cnn_lstm::{CnnLstmSizes, LstmState, PipelineNet};
 use auv_train::env::vectorised;
+use auv_train::lstm_net::{LstmNet, LstmSizes, LstmState, SensorShape};
 use auv_train::net::{MlpSizes, ObstacleNet};
 use auv_train::normalize::RunningStats;
 use auv_train::pipeline_env;
@@ -127,15 +127,17 @@ fn burn_updates(seconds: f64, rounds: usize) -> Vec<f64> {
 /// frames, backpropagation through the 8 steps), one value per round.
 fn burn_pipeline_updates(seconds: f64, rounds: usize) -> Vec<f64> {
     let d = Device::flex().autodiff();
-    let sizes = CnnLstmSizes {
-        width: 84,
-        height: 84,
+    let sizes = LstmSizes {
+        sensor: SensorShape::Frame {
+            width: 84,
+            height: 84,
+        },
         motion: 5,
         lstm: 64,
         hidden: 64,
         actions: 2,
     };
-    let net = PipelineNet::new(sizes, -0.5, 0, &d);
+    let net = LstmNet::new(sizes, -0.5, 0, &d);
     let mut optim = AdamConfig::new().with_epsilon(1e-5).init();
     let mut rng = Pcg64Mcg::seed_from_u64(0);
     let (seqs, steps) = (8, 8);
@@ -162,9 +164,9 @@ fn burn_pipeline_updates(seconds: f64, rounds: usize) -> Vec<f64> {
     let starts = vec![false; n];
     let t1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [n]), &d);
     let t2 = |v: Vec<f32>, w: usize| Tensor::<2>::from_data(TensorData::new(v, [n, w]), &d);
-    let one = |net: PipelineNet| {
+    let one = |net: LstmNet| {
         let (heads, _) = net.forward_sequences(
-            Tensor::from_data(TensorData::new(image.clone(), [n, 1, 84, 84]), &d),
+            Tensor::from_data(TensorData::new(image.clone(), [n, 84 * 84]), &d),
             t2(m.clone(), 5),
             LstmState::zeros(seqs, 64, &d),
             &starts,
@@ -264,15 +266,17 @@ fn pipeline_rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
     let scenario = auv_sim::Scenario::load(&config.scenario).unwrap();
     let mut envs = pipeline_env::vectorised(&scenario, &config, 0).unwrap();
     let d = Device::flex();
-    let sizes = CnnLstmSizes {
-        width: 84,
-        height: 84,
+    let sizes = LstmSizes {
+        sensor: SensorShape::Frame {
+            width: 84,
+            height: 84,
+        },
         motion: 5,
         lstm: 64,
         hidden: 64,
         actions: 2,
     };
-    let net = PipelineNet::new(sizes, -1.0, 0, &d).valid();
+    let net = LstmNet::new(sizes, -1.0, 0, &d).valid();
     let policy = RecurrentPolicy {
         net: &net,
         device: &d,

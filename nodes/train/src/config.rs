@@ -107,8 +107,11 @@ pub struct NetworkConfig {
     pub hidden: usize,
     /// The Gaussian's state-independent log standard deviation at the start.
     pub init_log_std: f64,
-    /// LSTM state size of the pipeline network (the authors' code: 64).
+    /// LSTM state size of a recurrent network (the authors' code: 64).
     pub lstm: usize,
+    /// The obstacle network carries an LSTM after its sonar encoder, as the pipeline
+    /// network always does: memory of obstacles the five beams no longer see.
+    pub recurrent: bool,
 }
 
 impl Default for NetworkConfig {
@@ -117,6 +120,7 @@ impl Default for NetworkConfig {
             hidden: 64,
             init_log_std: -0.5,
             lstm: 64,
+            recurrent: false,
         }
     }
 }
@@ -351,7 +355,7 @@ impl TrainConfig {
                 "must be at least 2^40 (training seeds stay below)",
             ));
         }
-        if self.task == TaskKind::Pipeline {
+        if self.recurrent() {
             if !p.steps_per_env.is_multiple_of(p.sequence)
                 || !p.minibatch.is_multiple_of(p.sequence)
             {
@@ -365,9 +369,11 @@ impl TrainConfig {
                 return Err(invalid(
                     "offline/init",
                     "set",
-                    "training from bags and from an earlier model are for the obstacle task; the pipeline task trains online from fresh weights",
+                    "training from bags and from an earlier model are for the feed-forward obstacle network; recurrent networks (the pipeline task, network.recurrent) train online from fresh weights",
                 ));
             }
+        }
+        if self.task == TaskKind::Pipeline {
             self.pipeline_reward
                 .validate()
                 .map_err(|e| invalid("pipeline_reward", e, "see the reward weights"))?;
@@ -401,6 +407,11 @@ impl TrainConfig {
         self.reward
             .validate()
             .map_err(|e| invalid("reward", e, "see the reward weights"))
+    }
+
+    /// Whether the network carries an LSTM (recurrent PPO).
+    pub fn recurrent(&self) -> bool {
+        self.task == TaskKind::Pipeline || self.network.recurrent
     }
 
     /// Whether iterations collect online rollouts.

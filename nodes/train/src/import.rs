@@ -33,6 +33,11 @@ pub enum ImportError {
     #[error("{path}: a {task} model; only obstacle models can be trained from a file yet")]
     Task { path: PathBuf, task: &'static str },
     #[error(
+        "{path}: a recurrent obstacle model (inputs h_in, c_in); training from a file or \
+         from bags needs a feed-forward one"
+    )]
+    Recurrent { path: PathBuf },
+    #[error(
         "{path}: initialiser {name}: {reason} (expected the layout auv_train writes: \
          encoders, hidden, heads .weight/.bias and log_std)"
     )]
@@ -63,6 +68,11 @@ pub fn obstacle_net(path: &Path, device: &Device) -> Result<(ObstacleNet, ModelM
             task: Task::Pipeline.name(),
         });
     };
+    if meta.recurrent() {
+        return Err(ImportError::Recurrent {
+            path: path.to_owned(),
+        });
+    }
     let initializers: BTreeMap<&str, &pb::TensorProto> = proto
         .graph
         .iter()

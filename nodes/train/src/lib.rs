@@ -3,11 +3,11 @@
 //! on all cores; ONNX export per the policy node's contract; evaluation of the
 //! exported file the way the vehicle runs it.
 
-pub mod cnn_lstm;
 pub mod config;
 pub mod env;
 pub mod eval;
 pub mod import;
+pub mod lstm_net;
 pub mod net;
 pub mod normalize;
 pub mod offline;

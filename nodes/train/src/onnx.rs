@@ -9,11 +9,9 @@
 //! function is the same; a runtime pays its per-operator cost 3 times instead of 7
 //! (tract: about half the decision latency at these sizes).
 
-use crate::cnn_lstm::{CNN_FEATURES, PipelineNet};
+use crate::lstm_net::{LstmNet, SensorEncoder};
 use crate::net::{MlpSizes, ObstacleNet};
-use auv_policy::contract::{
-    ActionMeta, CONTRACT_VERSION, NormalizationMeta, ObstacleEncoderMeta, PipelineEncoderMeta,
-};
+use auv_policy::contract::{ActionMeta, CONTRACT_VERSION, EncoderMeta, NormalizationMeta};
 use burn::module::Param;
 use burn::nn::Linear;
 use burn::nn::conv::Conv2d;
@@ -201,12 +199,29 @@ fn tensor_info(name: &str, dims: &[usize]) -> pb::ValueInfoProto {
     }
 }
 
-/// What the model's metadata says besides its weights.
-pub struct ObstacleModelInfo<'a> {
+/// What the model's metadata says besides its weights; the encoder names the task.
+pub struct ModelInfo<'a> {
     pub version: &'a str,
-    pub encoder: &'a ObstacleEncoderMeta,
+    pub encoder: EncoderMeta,
     pub normalization: &'a NormalizationMeta,
     pub action: &'a ActionMeta,
+}
+
+impl ModelInfo<'_> {
+    /// The contract's metadata entries besides its version.
+    fn metadata(&self) -> [(&'static str, String); 5] {
+        let (task, encoder) = match &self.encoder {
+            EncoderMeta::Obstacle(e) => ("obstacle", json(e)),
+            EncoderMeta::Pipeline(e) => ("pipeline", json(e)),
+        };
+        [
+            ("auv.task", task.to_owned()),
+            ("auv.model_version", self.version.to_owned()),
+            ("auv.encoder", encoder),
+            ("auv.normalization", json(self.normalization)),
+            ("auv.action", json(self.action)),
+        ]
+    }
 }
 
 fn json(v: &impl serde::Serialize) -> String {
@@ -268,7 +283,7 @@ pub fn obstacle_layers(net: &ObstacleNet) -> [&Linear; 6] {
 }
 
 /// The ONNX model of an obstacle network.
-pub fn obstacle_model(net: &ObstacleNet, info: &ObstacleModelInfo) -> pb::ModelProto {
+pub fn obstacle_model(net: &ObstacleNet, info: &ModelInfo) -> pb::ModelProto {
     let sizes = net.sizes();
     let mut g = Graph::default();
     let mut x = g.node(
@@ -302,13 +317,7 @@ pub fn obstacle_model(net: &ObstacleNet, info: &ObstacleModelInfo) -> pb::ModelP
             ("action_log_std", vec![1, a]),
             ("value", vec![1, 1]),
         ],
-        [
-            ("auv.task", "obstacle".to_owned()),
-            ("auv.model_version", info.version.to_owned()),
-            ("auv.encoder", json(info.encoder)),
-            ("auv.normalization", json(info.normalization)),
-            ("auv.action", json(info.action)),
-        ],
+        info.metadata(),
     )
 }
 
@@ -349,14 +358,6 @@ fn finish(
     }
 }
 
-/// What a pipeline model's metadata says besides its weights.
-pub struct PipelineModelInfo<'a> {
-    pub version: &'a str,
-    pub encoder: &'a PipelineEncoderMeta,
-    pub normalization: &'a NormalizationMeta,
-    pub action: &'a ActionMeta,
-}
-
 /// A [rows, cols] matrix transposed, row-major.
 fn transposed(m: &[f32], rows: usize, cols: usize) -> Vec<f32> {
     let mut t = vec![0.0; m.len()];
@@ -368,26 +369,38 @@ fn transposed(m: &[f32], rows: usize, cols: usize) -> Vec<f32> {
     t
 }
 
-/// The ONNX model of a pipeline network (paper Fig. 7): Conv/Relu x 3, Flatten,
-/// Gemm/Relu, one LSTM step from `h_in`/`c_in` (its gates already in ONNX's i, o,
-/// f, c order), the motion encoder, Concat and the shared layer, then the heads.
-pub fn pipeline_model(net: &PipelineNet, info: &PipelineModelInfo) -> pb::ModelProto {
+/// The ONNX model of a recurrent network (paper Fig. 7): the sensor encoder
+/// (Conv/Relu x 3, Flatten and Gemm/Relu for a frame; Gemm/Relu for a vector), one
+/// LSTM step from `h_in`/`c_in` (its gates already in ONNX's i, o, f, c order), the
+/// motion encoder, Concat and the shared layer, then the heads.
+pub fn lstm_model(net: &LstmNet, info: &ModelInfo) -> pb::ModelProto {
     let sizes = net.sizes();
-    let l = sizes.lstm;
+    let (l, f) = (sizes.lstm, sizes.features());
     let mut g = Graph::default();
-    let mut x = "sensor".to_owned();
-    for (k, conv) in [&net.conv1, &net.conv2, &net.conv3].into_iter().enumerate() {
-        x = g.conv(&x, &format!("conv{}", k + 1), conv);
-        x = g.node("Relu", &[&x], &format!("{x}.relu"), vec![]);
-    }
-    let flat = g.node("Flatten", &[&x], "cnn.flat", vec![int_attr("axis", 1)]);
-    let fc = g.linear(&flat, "cnn_fc", &net.cnn_fc);
+    let (fc, sensor_shape) = match &net.sensor_encoder {
+        SensorEncoder::Cnn(cnn) => {
+            let mut x = "sensor".to_owned();
+            for (k, conv) in cnn.convs().into_iter().enumerate() {
+                x = g.conv(&x, &format!("conv{}", k + 1), conv);
+                x = g.node("Relu", &[&x], &format!("{x}.relu"), vec![]);
+            }
+            let flat = g.node("Flatten", &[&x], "cnn.flat", vec![int_attr("axis", 1)]);
+            (
+                g.linear(&flat, "cnn_fc", &cnn.fc),
+                vec![1, 1, cnn.height, cnn.width],
+            )
+        }
+        SensorEncoder::Mlp(layer) => (
+            g.linear("sensor", "sensor_encoder", layer),
+            vec![1, sizes.sensor.row_len()],
+        ),
+    };
     let features = g.node("Relu", &[&fc], "features", vec![]);
-    let shape = g.int64s("lstm.in_shape", vec![1, 1, CNN_FEATURES as i64]);
+    let shape = g.int64s("lstm.in_shape", vec![1, 1, f as i64]);
     let seq = g.node("Reshape", &[&features, &shape], "lstm.x", vec![]);
     let w = transposed(
-        &values(net.lstm_input.weight.val().reshape([CNN_FEATURES * 4 * l])),
-        CNN_FEATURES,
+        &values(net.lstm_input.weight.val().reshape([f * 4 * l])),
+        f,
         4 * l,
     );
     let r = transposed(
@@ -396,7 +409,7 @@ pub fn pipeline_model(net: &PipelineNet, info: &PipelineModelInfo) -> pb::ModelP
         4 * l,
     );
     let bias = |layer: &Linear| values(layer.bias.as_ref().expect("LSTM biases").val());
-    let w = g.constant("lstm.W", &[1, 4 * l, CNN_FEATURES], w);
+    let w = g.constant("lstm.W", &[1, 4 * l, f], w);
     let r = g.constant("lstm.R", &[1, 4 * l, l], r);
     let b = g.constant(
         "lstm.B",
@@ -431,11 +444,15 @@ pub fn pipeline_model(net: &PipelineNet, info: &PipelineModelInfo) -> pb::ModelP
     g.node("Identity", &[&value], "value", vec![]);
     g.log_std(&net.log_std);
     let a = sizes.actions;
+    let name = match &net.sensor_encoder {
+        SensorEncoder::Cnn(_) => "pipeline_cnn_lstm",
+        SensorEncoder::Mlp(_) => "obstacle_mlp_lstm",
+    };
     finish(
         g,
-        "pipeline_cnn_lstm",
+        name,
         &[
-            ("sensor", vec![1, 1, sizes.height, sizes.width]),
+            ("sensor", sensor_shape),
             ("motion", vec![1, sizes.motion]),
             ("h_in", vec![1, 1, l]),
             ("c_in", vec![1, 1, l]),
@@ -447,13 +464,7 @@ pub fn pipeline_model(net: &PipelineNet, info: &PipelineModelInfo) -> pb::ModelP
             ("h_out", vec![1, 1, l]),
             ("c_out", vec![1, 1, l]),
         ],
-        [
-            ("auv.task", "pipeline".to_owned()),
-            ("auv.model_version", info.version.to_owned()),
-            ("auv.encoder", json(info.encoder)),
-            ("auv.normalization", json(info.normalization)),
-            ("auv.action", json(info.action)),
-        ],
+        info.metadata(),
     )
 }
 

@@ -1,10 +1,10 @@
-//! Recurrent PPO for the CNN-LSTM: the network as a rollout policy that carries
+//! Recurrent PPO for the LSTM networks: the network as a rollout policy that carries
 //! each environment's LSTM state, and updates by truncated backpropagation through
 //! time over the rollout cut into sequences of `sequence` steps, each starting
 //! from the state stored when it was sampled (zeroed where an episode starts inside
 //! it), as recurrent PPO implementations do.
 
-use crate::cnn_lstm::{LstmState, PipelineNet};
+use crate::lstm_net::{LstmNet, LstmState};
 use crate::ppo::{LossConfig, LossInputs, normalise_advantages, ppo_loss};
 use crate::rollout::{Rollout, RolloutPolicy, column, rows};
 use crate::update;
@@ -15,7 +15,7 @@ use rand_pcg::Pcg64Mcg;
 
 /// The network (without autodiff) sampling the rollouts.
 pub struct RecurrentPolicy<'a> {
-    pub net: &'a PipelineNet,
+    pub net: &'a LstmNet,
     pub device: &'a Device,
 }
 
@@ -23,14 +23,9 @@ fn floats<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_to_vec::<f32>().expect("f32")
 }
 
-/// Normalised frames [n, H*W] as the network's [n, 1, H, W] input.
-fn images(net: &PipelineNet, sensor: &[f32], device: &Device) -> Tensor<4> {
-    let s = net.sizes();
-    let n = sensor.len() / (s.width * s.height);
-    Tensor::from_data(
-        TensorData::new(sensor.to_vec(), [n, 1, s.height, s.width]),
-        device,
-    )
+/// Normalised sensor rows [n * len] as the network's [n, len] input.
+fn sensors(net: &LstmNet, sensor: &[f32], device: &Device) -> Tensor<2> {
+    rows(sensor, net.sizes().sensor.row_len(), device)
 }
 
 fn index(ix: &[usize], device: &Device) -> Tensor<1, Int> {
@@ -56,7 +51,7 @@ impl RolloutPolicy for RecurrentPolicy<'_> {
     ) -> (Vec<f32>, Vec<f32>) {
         let m = self.net.sizes().motion;
         let (heads, next) = self.net.forward_sequences(
-            images(self.net, sensor, self.device),
+            sensors(self.net, sensor, self.device),
             rows(motion, m, self.device),
             state.clone(),
             starts,
@@ -80,7 +75,7 @@ impl RolloutPolicy for RecurrentPolicy<'_> {
         };
         let m = self.net.sizes().motion;
         let (heads, _) = self.net.forward_sequences(
-            images(self.net, sensor, self.device),
+            sensors(self.net, sensor, self.device),
             rows(motion, m, self.device),
             picked,
             starts,
@@ -111,7 +106,7 @@ fn sequences(r: &Rollout) -> Vec<(usize, usize)> {
 }
 
 /// Rows of a minibatch of sequences, step-major (row j * S + s is step j of
-/// sequence s), as [`PipelineNet::forward_sequences`] reads them.
+/// sequence s), as [`LstmNet::forward_sequences`] reads them.
 fn minibatch_rows(r: &Rollout, picked: &[(usize, usize)]) -> Vec<usize> {
     (0..r.sequence)
         .flat_map(|j| {
@@ -138,14 +133,14 @@ pub struct UpdateConfig {
 /// network and the mean of the loss parts (policy, value, entropy, approx-KL, clip
 /// fraction), or the non-finite total loss that stopped it.
 pub fn update(
-    mut net: PipelineNet,
+    mut net: LstmNet,
     optim: &mut ModuleOptimizer,
     r: &Rollout,
     (advantages, returns): (&[f32], &[f32]),
     c: &UpdateConfig,
     rng: &mut Pcg64Mcg,
     device: &Device,
-) -> Result<(PipelineNet, [f64; 5]), f32> {
+) -> Result<(LstmNet, [f64; 5]), f32> {
     assert_eq!(r.steps % r.sequence, 0, "the rollout is whole sequences");
     let lstm = net.sizes().lstm;
     let mut order = sequences(r);
@@ -177,7 +172,7 @@ pub fn update(
             };
             let starts: Vec<bool> = ix.iter().map(|&row| r.starts[row]).collect();
             let (heads, _) = net.forward_sequences(
-                images(&net, &gather(&r.sensor, r.sensor_len), device),
+                sensors(&net, &gather(&r.sensor, r.sensor_len), device),
                 rows(&gather(&r.motion, r.motion_len), r.motion_len, device),
                 state,
                 &starts,

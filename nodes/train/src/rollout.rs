@@ -135,6 +135,24 @@ pub trait Environment: Send {
     fn step_action(&mut self, action: &[f32]) -> Result<Transition, EnvError>;
     /// The observation the last finished episode ended in.
     fn final_obs(&self) -> &Obs;
+    /// Starts afresh at episode `k` of the environment's seed sequence (a resumed run
+    /// goes on past the episodes already used).
+    fn start_at_episode(&mut self, k: u64) -> Result<(), EnvError>;
+}
+
+impl<E: Environment + ?Sized> Environment for Box<E> {
+    fn observe(&mut self, obs: &mut Obs) -> Result<(), EnvError> {
+        (**self).observe(obs)
+    }
+    fn step_action(&mut self, action: &[f32]) -> Result<Transition, EnvError> {
+        (**self).step_action(action)
+    }
+    fn final_obs(&self) -> &Obs {
+        (**self).final_obs()
+    }
+    fn start_at_episode(&mut self, k: u64) -> Result<(), EnvError> {
+        (**self).start_at_episode(k)
+    }
 }
 
 impl Environment for ObstacleEnv {
@@ -147,6 +165,9 @@ impl Environment for ObstacleEnv {
     fn final_obs(&self) -> &Obs {
         ObstacleEnv::final_obs(self)
     }
+    fn start_at_episode(&mut self, k: u64) -> Result<(), EnvError> {
+        ObstacleEnv::start_at_episode(self, k)
+    }
 }
 
 impl Environment for PipelineEnv {
@@ -158,6 +179,9 @@ impl Environment for PipelineEnv {
     }
     fn final_obs(&self) -> &Obs {
         PipelineEnv::final_obs(self)
+    }
+    fn start_at_episode(&mut self, k: u64) -> Result<(), EnvError> {
+        PipelineEnv::start_at_episode(self, k)
     }
 }
 

@@ -2,21 +2,21 @@
 //! GAE, epochs x shuffled minibatches, metrics; with checkpoints that resume and the
 //! ONNX export of the result.
 
-use crate::cnn_lstm::{CnnLstmSizes, LstmState, PipelineNet};
 use crate::config::TaskKind;
 use crate::config::{EVAL_SEED_FLOOR, TrainConfig};
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, encoder_meta, vectorised};
 use crate::import::{self, ImportError};
+use crate::lstm_net::{LstmNet, LstmSizes, LstmState, SensorShape};
 use crate::net::{MlpSizes, ObstacleNet};
 use crate::normalize::{RewardScale, RunningStats};
 use crate::offline::{OfflineData, OfflineError, OfflineReport};
-use crate::onnx::{ObstacleModelInfo, PipelineModelInfo, obstacle_model, pipeline_model, to_bytes};
-use crate::pipeline_env::{self, PipelineEnv, pipeline_encoder_meta};
+use crate::onnx::{ModelInfo, lstm_model, obstacle_model, to_bytes};
+use crate::pipeline_env::{self, pipeline_encoder_meta};
 use crate::ppo::{LossConfig, LossInputs, gae, normalise_advantages};
 use crate::recurrent::{self, RecurrentPolicy};
-use crate::rollout::{Batch, Carry, ObsStats, Rollout, column, rows};
+use crate::rollout::{Batch, Carry, Environment, ObsStats, Rollout, column, rows};
 use crate::update::{self, BurnPolicy};
-use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta, PipelineEncoderMeta};
+use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta};
 use auv_sim::{Ending, Scenario};
 use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer};
@@ -208,10 +208,11 @@ enum Learner {
         envs: Vec<ObstacleEnv>,
         offline: Option<Offline>,
     },
-    Pipeline {
-        encoder: PipelineEncoderMeta,
-        net: PipelineNet,
-        envs: Vec<PipelineEnv>,
+    /// An LSTM network: the pipeline task's, or the obstacle task's with memory.
+    Recurrent {
+        encoder: EncoderMeta,
+        net: LstmNet,
+        envs: Vec<Box<dyn Environment>>,
         /// The environments' LSTM states and episode starts between rollouts.
         carry: Carry<LstmState>,
     },
@@ -252,16 +253,32 @@ fn obstacle_learner(
         hidden: config.network.hidden,
         actions: config.action.names.len(),
     };
+    let fresh_stats = ObsStats {
+        sensor: RunningStats::new(sizes.sensor),
+        // u, v, r are normalised; cos, sin of the heading, the one-hot code and the
+        // beacon fix pass through.
+        motion: RunningStats::fixed_from(sizes.motion, 3),
+        clip: config.ppo.obs_clip as f32,
+    };
+    if config.network.recurrent {
+        let lstm = LstmSizes {
+            sensor: SensorShape::Vector(sizes.sensor),
+            motion: sizes.motion,
+            lstm: config.network.lstm,
+            hidden: sizes.hidden,
+            actions: sizes.actions,
+        };
+        let envs = vectorised(scenario, config, base)?
+            .into_iter()
+            .map(|e| Box::new(e) as Box<dyn Environment>)
+            .collect();
+        let learner = recurrent_learner(EncoderMeta::Obstacle(encoder), lstm, envs, config, device);
+        return Ok((learner, fresh_stats));
+    }
     let (net, stats, model) = match &config.init {
         None => (
             ObstacleNet::new(sizes, config.network.init_log_std, config.seed, device),
-            ObsStats {
-                sensor: RunningStats::new(sizes.sensor),
-                // u, v, r are normalised; cos, sin of the heading and the one-hot
-                // code pass through.
-                motion: RunningStats::fixed_from(sizes.motion, 3),
-                clip: config.ppo.obs_clip as f32,
-            },
+            fresh_stats,
             None,
         ),
         Some(path) => {
@@ -336,6 +353,27 @@ fn obstacle_learner(
     ))
 }
 
+/// A fresh LSTM network of `sizes` over `envs`.
+fn recurrent_learner(
+    encoder: EncoderMeta,
+    sizes: LstmSizes,
+    envs: Vec<Box<dyn Environment>>,
+    config: &TrainConfig,
+    device: &Device,
+) -> Learner {
+    let net = LstmNet::new(sizes, config.network.init_log_std, config.seed, device);
+    let carry = Carry {
+        state: LstmState::zeros(envs.len(), sizes.lstm, &Device::flex()),
+        starts: vec![true; envs.len()],
+    };
+    Learner::Recurrent {
+        encoder,
+        net,
+        envs,
+        carry,
+    }
+}
+
 /// The pipeline task's fresh network and environments.
 fn pipeline_learner(
     config: &TrainConfig,
@@ -344,30 +382,22 @@ fn pipeline_learner(
     device: &Device,
 ) -> Result<(Learner, ObsStats), TrainError> {
     let encoder = pipeline_encoder_meta(&Default::default());
-    let sizes = CnnLstmSizes {
-        width: encoder.width,
-        height: encoder.height,
+    let sizes = LstmSizes {
+        sensor: SensorShape::Frame {
+            width: encoder.width,
+            height: encoder.height,
+        },
         motion: 5,
         lstm: config.network.lstm,
         hidden: config.network.hidden,
         actions: config.action.names.len(),
     };
-    let net = PipelineNet::new(sizes, config.network.init_log_std, config.seed, device);
-    let envs = pipeline_env::vectorised(scenario, config, base)?;
-    let carry = Carry {
-        state: LstmState::zeros(envs.len(), sizes.lstm, &Device::flex()),
-        starts: vec![true; envs.len()],
-    };
-    let stats = pipeline_env::obs_stats(config.ppo.obs_clip as f32);
-    Ok((
-        Learner::Pipeline {
-            encoder,
-            net,
-            envs,
-            carry,
-        },
-        stats,
-    ))
+    let envs = pipeline_env::vectorised(scenario, config, base)?
+        .into_iter()
+        .map(|e| Box::new(e) as Box<dyn Environment>)
+        .collect();
+    let learner = recurrent_learner(EncoderMeta::Pipeline(encoder), sizes, envs, config, device);
+    Ok((learner, pipeline_env::obs_stats(config.ppo.obs_clip as f32)))
 }
 
 impl Trainer {
@@ -466,7 +496,7 @@ impl Trainer {
                     env.start_at_episode(first)?;
                 }
             }
-            Learner::Pipeline { net, envs, .. } => {
+            Learner::Recurrent { net, envs, .. } => {
                 *net = net.clone().try_load_file(&net_path).map_err(bad_net)?;
                 for env in envs {
                     env.start_at_episode(first)?;
@@ -553,7 +583,7 @@ impl Trainer {
                 *net = next;
                 (parts, sums)
             }
-            Learner::Pipeline {
+            Learner::Recurrent {
                 net, envs, carry, ..
             } => {
                 let inner = net.valid();
@@ -657,7 +687,7 @@ impl Trainer {
         let net_path = dir.join("net.bpk");
         match &self.learner {
             Learner::Obstacle { net, .. } => net.clone().save_file(&net_path),
-            Learner::Pipeline { net, .. } => net.clone().save_file(&net_path),
+            Learner::Recurrent { net, .. } => net.clone().save_file(&net_path),
         }
         .map_err(|e| ck(format!("{e:?}")))?;
         self.optim
@@ -673,25 +703,19 @@ impl Trainer {
         let version = &self.config.model_version;
         let normalization = &self.progress.stats.meta();
         let action = &self.config.action;
+        let info = |encoder: EncoderMeta| ModelInfo {
+            version,
+            encoder,
+            normalization,
+            action,
+        };
         let model = match &self.learner {
-            Learner::Obstacle { encoder, net, .. } => obstacle_model(
-                &net.valid(),
-                &ObstacleModelInfo {
-                    version,
-                    encoder,
-                    normalization,
-                    action,
-                },
-            ),
-            Learner::Pipeline { encoder, net, .. } => pipeline_model(
-                &net.valid(),
-                &PipelineModelInfo {
-                    version,
-                    encoder,
-                    normalization,
-                    action,
-                },
-            ),
+            Learner::Obstacle { encoder, net, .. } => {
+                obstacle_model(&net.valid(), &info(EncoderMeta::Obstacle(encoder.clone())))
+            }
+            Learner::Recurrent { encoder, net, .. } => {
+                lstm_model(&net.valid(), &info(encoder.clone()))
+            }
         };
         std::fs::write(path, to_bytes(&model)).map_err(io(path))
     }
@@ -700,18 +724,19 @@ impl Trainer {
         &self.scenario
     }
 
-    /// The obstacle network (for tests comparing it with its export).
+    /// The obstacle task's feed-forward network (for tests comparing it with its
+    /// export).
     pub fn obstacle_net(&self) -> Option<&ObstacleNet> {
         match &self.learner {
             Learner::Obstacle { net, .. } => Some(net),
-            Learner::Pipeline { .. } => None,
+            Learner::Recurrent { .. } => None,
         }
     }
 
-    /// The pipeline network (for tests comparing it with its export).
-    pub fn pipeline_net(&self) -> Option<&PipelineNet> {
+    /// The LSTM network (for tests comparing it with its export).
+    pub fn lstm_net(&self) -> Option<&LstmNet> {
         match &self.learner {
-            Learner::Pipeline { net, .. } => Some(net),
+            Learner::Recurrent { net, .. } => Some(net),
             Learner::Obstacle { .. } => None,
         }
     }

@@ -3,17 +3,17 @@
 //! exported CNN-LSTM equals the burn network in tract step by step, the LSTM state
 //! carried through the model's h/c inputs and outputs.
 
-use auv_policy::{Model, Recurrent};
+use auv_policy::Model;
 use auv_sim::{Ending, Scenario};
-use auv_train::cnn_lstm::LstmState;
 use auv_train::config::TrainConfig;
 use auv_train::env::Seeds;
 use auv_train::pipeline_env::PipelineEnv;
 use auv_train::pipeline_eval::evaluate_pipeline;
 use auv_train::trainer::files;
 use auv_train::{Metrics, Trainer};
-use burn::prelude::*;
 use std::path::{Path, PathBuf};
+
+mod support;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -125,44 +125,11 @@ fn recurrent_ppo_runs_resumes_and_exports_what_tract_runs() {
     // The export, step by step with its LSTM state, against the burn network.
     let path = out.join(files::MODEL);
     t.export(&path).unwrap();
-    let mut model = Model::load(&path).unwrap();
-    assert_eq!(model.meta().task, auv_policy::Task::Pipeline);
-    let net = t.pipeline_net().unwrap().valid();
-    let s = net.sizes();
-    let d = Device::flex();
-    let mut recurrent = Recurrent::zeros(model.meta());
-    let mut state = LstmState::zeros(1, s.lstm, &d);
-    let mut worst = 0.0f32;
-    for k in 0..4 {
-        let image: Vec<f32> = (0..s.width * s.height)
-            .map(|i| ((i * 31 + k * 17) % 97) as f32 / 96.0)
-            .collect();
-        let motion: Vec<f32> = (0..5)
-            .map(|i| ((i * 5 + k * 3) % 13) as f32 * 0.25 - 1.5)
-            .collect();
-        let o = model.run(&image, &motion, &mut recurrent).unwrap();
-        let (h, next) = net.forward_sequences(
-            Tensor::from_data(TensorData::new(image, [1, 1, s.height, s.width]), &d),
-            Tensor::from_data(TensorData::new(motion, [1, 5]), &d),
-            state,
-            &[false],
-        );
-        state = next;
-        let mean = h.mean.into_data().try_to_vec::<f32>().unwrap();
-        let value = h.value.into_data().try_to_vec::<f32>().unwrap();
-        let hs = state.h.clone().into_data().try_to_vec::<f32>().unwrap();
-        let cs = state.c.clone().into_data().try_to_vec::<f32>().unwrap();
-        for (a, b) in o
-            .action_mean
-            .iter()
-            .zip(&mean)
-            .chain(recurrent.h.iter().zip(&hs))
-            .chain(recurrent.c.iter().zip(&cs))
-        {
-            worst = worst.max((a - b).abs());
-        }
-        worst = worst.max((o.value - value[0]).abs());
-    }
+    assert_eq!(
+        Model::load(&path).unwrap().meta().task,
+        auv_policy::Task::Pipeline
+    );
+    let worst = support::lstm_export_gap(&t, &path, 4);
     assert!(worst < 1e-5, "tract vs burn over 4 steps: {worst}");
 
     // The evaluation runs the file as policy_node does, to the time limit or the

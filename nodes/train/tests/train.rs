@@ -9,6 +9,8 @@ use auv_train::{Metrics, Trainer};
 use burn::prelude::*;
 use std::path::{Path, PathBuf};
 
+mod support;
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -95,6 +97,46 @@ fn export_equals_the_burn_network_in_tract() {
         worst = worst.max((o.value - value[0]).abs());
     }
     assert!(worst < 1e-5, "tract vs burn: {worst}");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn a_recurrent_obstacle_network_trains_resumes_exports_and_evaluates() {
+    // network.recurrent puts an LSTM after the sonar encoder: recurrent PPO over
+    // sequences of 8 steps, an export with h_in/c_in that tract runs step by step
+    // like the burn network, and the evaluation carries the state per episode.
+    let out = tmp("recurrent");
+    let mut c = small(8 * 64 * 3);
+    c.network.recurrent = true;
+    c.network.lstm = 8;
+    c.ppo.sequence = 8;
+    let mut t = Trainer::new(c.clone(), &out).unwrap();
+    assert!(t.obstacle_net().is_none());
+    t.iterate().unwrap();
+    t.checkpoint().unwrap();
+    let path = out.join(files::MODEL);
+    t.export(&path).unwrap();
+    let gap = support::lstm_export_gap(&t, &path, 6);
+    assert!(gap < 1e-5, "tract vs burn over 6 steps: {gap}");
+    let model = Model::load(&path).unwrap();
+    assert_eq!(model.meta().task, auv_policy::Task::Obstacle);
+    assert_eq!(model.meta().hidden, 8);
+    drop(t);
+    let mut r = Trainer::resume(&out).unwrap();
+    let again = out.join("again.onnx");
+    r.export(&again).unwrap();
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+    r.iterate().unwrap();
+    let report =
+        auv_train::eval::evaluate_obstacle(&path, r.scenario(), &c.reward, 2, c.eval.seed).unwrap();
+    assert_eq!(report.per_episode.len(), 2);
+    // Recurrent networks train online from fresh weights only.
+    c.init = Some(root().join("nodes/policy/models/obstacle.onnx"));
+    let e = c.validate().unwrap_err().to_string();
+    assert!(e.contains("network.recurrent"), "{e}");
     std::fs::remove_dir_all(&out).unwrap();
 }
 
