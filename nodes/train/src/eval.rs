@@ -5,9 +5,12 @@
 
 use crate::config::Strategies;
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, Seeds};
+use auv_msgs::auv::EpisodeEvent;
 use auv_policy::contract::EncoderMeta;
 use auv_policy::{Mode, Model, ModelError, Observation, Runner, Sampler, StepError};
+use auv_report::recording::Recording;
 use auv_reward::reward::obstacle::ObstacleRewardParams;
+use auv_sim::world::World;
 use auv_sim::{Ending, Scenario};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -93,22 +96,93 @@ pub fn obstacle_track(
     reward: &ObstacleRewardParams,
     seed: u64,
 ) -> Result<Vec<(f64, f64, f64)>, EvalError> {
-    let mut track = Vec::new();
-    episode_with(model_path, scenario, reward, seed, &mut |sim| {
-        let p = sim.position_enu();
-        track.push((sim.time_ns() as f64 * 1e-9, p.x, p.y));
-    })?;
-    Ok(track)
+    Ok(obstacle_recording(model_path, scenario, reward, seed)?
+        .0
+        .track)
 }
 
-/// [`episode`], calling `after_step` with the simulator after every step but the
-/// last.
+/// The episode seeded `seed` as the evaluation flies it, in the form a report draws
+/// (`auv_report::figure::draw`): the track as [`obstacle_track`], each step's reward,
+/// the RESET, WAYPOINT_REACHED and ending events; with the world it ran in.
+pub fn obstacle_recording(
+    model_path: &Path,
+    scenario: &Scenario,
+    reward: &ObstacleRewardParams,
+    seed: u64,
+) -> Result<(Recording, World), EvalError> {
+    let event = |t: f64, kind: u8, waypoint: usize| {
+        let event = EpisodeEvent {
+            kind,
+            waypoint_index: waypoint as u32,
+            ..Default::default()
+        };
+        (t, event)
+    };
+    let mut rec = Recording {
+        episode: Some(0),
+        episodes: vec![0],
+        events: vec![event(0.0, EpisodeEvent::RESET, 0)],
+        ..Default::default()
+    };
+    let (mut world, mut last_reward) = (None, 0.0);
+    let stats = episode_with(model_path, scenario, reward, seed, &mut |step| {
+        let Some(sim) = step.sim else {
+            last_reward = f64::from(step.reward);
+            return;
+        };
+        let t = sim.time_ns() as f64 * 1e-9;
+        let p = sim.position_enu();
+        rec.track.push((t, p.x, p.y));
+        rec.rewards.push((t, f64::from(step.reward)));
+        if let Some(i) = step.reached {
+            rec.events.push(event(t, EpisodeEvent::WAYPOINT_REACHED, i));
+        }
+        world.get_or_insert_with(|| sim.world().clone());
+    })?;
+    let kind = match stats.ending {
+        Ending::Done => EpisodeEvent::DONE,
+        Ending::Collision => EpisodeEvent::COLLISION,
+        Ending::Timeout => EpisodeEvent::TIMEOUT,
+        Ending::PipelineLost => EpisodeEvent::PIPELINE_LOST,
+    };
+    let reached = stats.waypoints_reached as usize;
+    if kind == EpisodeEvent::DONE {
+        // The last step reached the last waypoint and ended the episode.
+        let last = reached.saturating_sub(1);
+        rec.events
+            .push(event(stats.time_s, EpisodeEvent::WAYPOINT_REACHED, last));
+    }
+    rec.events.push(event(stats.time_s, kind, reached));
+    rec.rewards.push((stats.time_s, last_reward));
+    // An episode over at its first step left no simulator to ask.
+    let world = match world {
+        Some(w) => w,
+        None => {
+            World::for_episode(&scenario.spec.world, seed)
+                .map_err(EnvError::from)?
+                .world
+        }
+    };
+    Ok((rec, world))
+}
+
+/// What a step of [`episode_with`] shows its caller.
+struct StepView<'a> {
+    /// The simulator after the step; none after the last one (the environment has
+    /// already reset for the next episode).
+    sim: Option<&'a auv_sim::Simulator>,
+    reward: f32,
+    /// The waypoint the step reached, if any (before the last step).
+    reached: Option<usize>,
+}
+
+/// [`episode`], calling `after_step` after every step.
 fn episode_with(
     model_path: &Path,
     scenario: &Scenario,
     reward: &ObstacleRewardParams,
     seed: u64,
-    after_step: &mut dyn FnMut(&auv_sim::Simulator),
+    after_step: &mut dyn FnMut(StepView),
 ) -> Result<EpisodeStats, EvalError> {
     let model = Model::load(model_path)?;
     // The environment's own encoder is not used (the runner encodes with the model's),
@@ -145,10 +219,20 @@ fn episode_with(
         let before = env.waypoint();
         let t = env.step(&decision.setpoints)?;
         if let Some(stats) = t.episode {
+            after_step(StepView {
+                sim: None,
+                reward: t.reward,
+                reached: None,
+            });
             return Ok(stats);
         }
-        after_step(env.simulator());
-        if env.waypoint() != before {
+        let reached = (env.waypoint() != before).then_some(before);
+        after_step(StepView {
+            sim: Some(env.simulator()),
+            reward: t.reward,
+            reached,
+        });
+        if reached.is_some() {
             runner.waypoint_reached(before);
         }
     }

@@ -2,6 +2,7 @@
 //! ONNX file equals the burn network in tract, a checkpoint resumes, and evaluation
 //! runs the exported file through the policy crate.
 
+use auv_msgs::auv::EpisodeEvent;
 use auv_policy::{Model, Recurrent};
 use auv_train::config::TrainConfig;
 use auv_train::trainer::files;
@@ -310,4 +311,56 @@ fn a_beacon_environment_sees_the_previous_steps_fix() {
     assert_eq!(obs.motion[8], 1.0, "a fix present");
     let r = obs.motion[5];
     assert!(r > 0.0 && r < 1.0, "range / 150 m: {r}");
+}
+
+#[test]
+fn an_evaluated_episode_is_drawn_as_it_was_flown() {
+    // The shipped beacon model on two held-out mazes: the first it crashes in, the
+    // second it finishes (nodes/policy/models/obstacle_beacon_eval.json).
+    let model = root().join("nodes/policy/models/obstacle_beacon.onnx");
+    let config =
+        TrainConfig::load(&root().join("nodes/train/configs/obstacle_beacon.yaml")).unwrap();
+    let scenario = auv_sim::Scenario::load(&root().join("scenarios/maze_generated.yaml")).unwrap();
+    let seed = auv_train::config::EVAL_SEED_FLOOR;
+    let report =
+        auv_train::eval::evaluate_obstacle(&model, &scenario, &config.reward, 2, seed).unwrap();
+    let out = tmp("drawn");
+    std::fs::create_dir_all(&out).unwrap();
+    for e in &report.per_episode {
+        let (rec, world) =
+            auv_train::eval::obstacle_recording(&model, &scenario, &config.reward, e.seed).unwrap();
+        let track =
+            auv_train::eval::obstacle_track(&model, &scenario, &config.reward, e.seed).unwrap();
+        assert_eq!(rec.track, track);
+        let kinds: Vec<u8> = rec.events.iter().map(|(_, ev)| ev.kind).collect();
+        let reached = kinds
+            .iter()
+            .filter(|&&k| k == EpisodeEvent::WAYPOINT_REACHED)
+            .count();
+        assert_eq!(reached as u32, e.waypoints_reached, "{kinds:?}");
+        let ending = match e.ending {
+            "done" => EpisodeEvent::DONE,
+            "collision" => EpisodeEvent::COLLISION,
+            _ => EpisodeEvent::TIMEOUT,
+        };
+        assert_eq!(
+            (kinds[0], *kinds.last().unwrap()),
+            (EpisodeEvent::RESET, ending)
+        );
+        let sum: f64 = rec.rewards.iter().map(|r| r.1).sum();
+        assert!(
+            (sum - e.return_).abs() < 1e-3 * e.return_.abs().max(1.0),
+            "{sum} vs {}",
+            e.return_
+        );
+        assert_eq!(rec.rewards.last().unwrap().0, e.time_s);
+        let png = out.join(format!("{}.png", e.seed));
+        auv_report::figure::draw("t", Some(&world), &rec)
+            .write_png(&png)
+            .unwrap();
+        assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    }
+    let endings: Vec<&str> = report.per_episode.iter().map(|e| e.ending).collect();
+    assert_eq!(endings, ["collision", "done"]);
+    std::fs::remove_dir_all(&out).unwrap();
 }

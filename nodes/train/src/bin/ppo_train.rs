@@ -7,7 +7,7 @@ use auv_reward::reward::obstacle::ObstacleRewardParams;
 use auv_reward::reward::pipeline::PipelineRewardParams;
 use auv_train::config::EVAL_SEED_FLOOR;
 use auv_train::config::TaskKind;
-use auv_train::eval::{ObstacleReport, evaluate_obstacle};
+use auv_train::eval::{ObstacleReport, evaluate_obstacle, obstacle_recording};
 use auv_train::offline::{OfflineData, OfflineReport};
 use auv_train::pipeline_eval::{PipelineReport, evaluate_pipeline};
 use auv_train::plot::learning_curve;
@@ -47,6 +47,7 @@ fn cli() -> clap::Command {
         .arg(Arg::new("config").long("config").value_parser(value_parser!(PathBuf)).help("take the reward weights from this training config"))
         .arg(Arg::new("perturb-vehicle").long("perturb-vehicle").value_parser(value_parser!(f64)).help("scale the vehicle's added mass, damping, thrust and propeller lag by factors in [1 - F, 1 + F] drawn per episode (overrides the scenario's vehicle_randomization)"))
         .arg(Arg::new("start-jitter").long("start-jitter").num_args(2).value_names(["M", "RAD"]).value_parser(value_parser!(f64)).help("start position and heading jitter in place of the scenario's (m, rad)"))
+        .arg(Arg::new("draw-failures").long("draw-failures").value_name("DIR").value_parser(value_parser!(PathBuf)).help("obstacle task: draw every episode that did not finish (track over the maze, rewards, events) as DIR/seed_<seed>_<ending>.png"))
         .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print the whole report as JSON"));
     let bags = clap::Command::new("bags")
         .about("What bags hold for offline training: transitions, episodes, success, return, model ids, damage, and the gap to MODEL's log-probabilities")
@@ -440,12 +441,40 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
     if episodes == 0 {
         bail!("--episodes must be at least 1");
     }
+    let draw = args.get_one::<PathBuf>("draw-failures");
+    if draw.is_some() && task != Task::Obstacle {
+        bail!("--draw-failures is for obstacle models (the track over the maze)");
+    }
     let report = Report::of(model, task, &scenario, &rewards, episodes, seed)?;
     if args.get_flag("json") {
         let mut out = std::io::stdout().lock();
         writeln!(out, "{}", report.json()?)?;
     } else {
         report.print_summary();
+    }
+    if let (Some(dir), Report::Obstacle(r)) = (draw, &report) {
+        draw_failures(model, &scenario, &rewards.0, r, dir)?;
+    }
+    Ok(())
+}
+
+/// One PNG per episode of `report` that did not finish, into `dir`.
+fn draw_failures(
+    model: &Path,
+    scenario: &auv_sim::Scenario,
+    reward: &ObstacleRewardParams,
+    report: &ObstacleReport,
+    dir: &Path,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("--draw-failures {}", dir.display()))?;
+    for e in report.per_episode.iter().filter(|e| e.ending != "done") {
+        let (rec, world) = obstacle_recording(model, scenario, reward, e.seed)?;
+        let path = dir.join(format!("seed_{}_{}.png", e.seed, e.ending));
+        let title = format!("{} seed {}", report.model_version, e.seed);
+        auv_report::figure::draw(&title, Some(&world), &rec)
+            .write_png(&path)
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("drew {}", path.display());
     }
     Ok(())
 }
