@@ -136,17 +136,22 @@ pub fn clock(sim: &Simulator) -> Clock {
     }
 }
 
+/// The `auv_msgs/EpisodeEvent` code of an event kind.
+pub fn event_kind(kind: EventKind) -> u8 {
+    match kind {
+        EventKind::Reset => EpisodeEvent::RESET,
+        EventKind::WaypointReached => EpisodeEvent::WAYPOINT_REACHED,
+        EventKind::Collision => EpisodeEvent::COLLISION,
+        EventKind::Timeout => EpisodeEvent::TIMEOUT,
+        EventKind::Done => EpisodeEvent::DONE,
+        EventKind::PipelineLost => EpisodeEvent::PIPELINE_LOST,
+    }
+}
+
 pub fn event(e: &Event, frames: &Frames) -> EpisodeEvent {
     EpisodeEvent {
         header: Header::new(stamp(e.time_ns), &frames.world),
-        kind: match e.kind {
-            EventKind::Reset => EpisodeEvent::RESET,
-            EventKind::WaypointReached => EpisodeEvent::WAYPOINT_REACHED,
-            EventKind::Collision => EpisodeEvent::COLLISION,
-            EventKind::Timeout => EpisodeEvent::TIMEOUT,
-            EventKind::Done => EpisodeEvent::DONE,
-            EventKind::PipelineLost => EpisodeEvent::PIPELINE_LOST,
-        },
+        kind: event_kind(e.kind),
         waypoint_index: e.waypoint_index,
         episode_id: e.episode_id,
     }

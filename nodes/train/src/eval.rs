@@ -124,7 +124,7 @@ pub fn obstacle_recording(
         events: vec![event(0.0, EpisodeEvent::RESET, 0)],
         ..Default::default()
     };
-    let (mut world, mut last_reward) = (None, 0.0);
+    let mut last_reward = 0.0;
     let stats = episode_with(model_path, scenario, reward, seed, &mut |step| {
         let Some(sim) = step.sim else {
             last_reward = f64::from(step.reward);
@@ -137,14 +137,8 @@ pub fn obstacle_recording(
         if let Some(i) = step.reached {
             rec.events.push(event(t, EpisodeEvent::WAYPOINT_REACHED, i));
         }
-        world.get_or_insert_with(|| sim.world().clone());
     })?;
-    let kind = match stats.ending {
-        Ending::Done => EpisodeEvent::DONE,
-        Ending::Collision => EpisodeEvent::COLLISION,
-        Ending::Timeout => EpisodeEvent::TIMEOUT,
-        Ending::PipelineLost => EpisodeEvent::PIPELINE_LOST,
-    };
+    let kind = auv_sim::ros::event_kind(stats.ending.kind());
     let reached = stats.waypoints_reached as usize;
     if kind == EpisodeEvent::DONE {
         // The last step reached the last waypoint and ended the episode.
@@ -154,15 +148,10 @@ pub fn obstacle_recording(
     }
     rec.events.push(event(stats.time_s, kind, reached));
     rec.rewards.push((stats.time_s, last_reward));
-    // An episode over at its first step left no simulator to ask.
-    let world = match world {
-        Some(w) => w,
-        None => {
-            World::for_episode(&scenario.spec.world, seed)
-                .map_err(EnvError::from)?
-                .world
-        }
-    };
+    // The world the simulator built for this episode seed, as bag_report rebuilds it.
+    let world = World::for_episode(&scenario.spec.world, seed)
+        .map_err(EnvError::from)?
+        .world;
     Ok((rec, world))
 }
 

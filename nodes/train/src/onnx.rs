@@ -377,7 +377,7 @@ pub fn lstm_model(net: &LstmNet, info: &ModelInfo) -> pb::ModelProto {
     let sizes = net.sizes();
     let (l, f) = (sizes.lstm, sizes.features());
     let mut g = Graph::default();
-    let (fc, sensor_shape) = match &net.sensor_encoder {
+    let (fc, sensor_shape, name) = match &net.sensor_encoder {
         SensorEncoder::Cnn(cnn) => {
             let mut x = "sensor".to_owned();
             for (k, conv) in cnn.convs().into_iter().enumerate() {
@@ -388,11 +388,13 @@ pub fn lstm_model(net: &LstmNet, info: &ModelInfo) -> pb::ModelProto {
             (
                 g.linear(&flat, "cnn_fc", &cnn.fc),
                 vec![1, 1, cnn.height, cnn.width],
+                "pipeline_cnn_lstm",
             )
         }
         SensorEncoder::Mlp(layer) => (
             g.linear("sensor", "sensor_encoder", layer),
             vec![1, sizes.sensor.row_len()],
+            "obstacle_mlp_lstm",
         ),
     };
     let features = g.node("Relu", &[&fc], "features", vec![]);
@@ -444,10 +446,6 @@ pub fn lstm_model(net: &LstmNet, info: &ModelInfo) -> pb::ModelProto {
     g.node("Identity", &[&value], "value", vec![]);
     g.log_std(&net.log_std);
     let a = sizes.actions;
-    let name = match &net.sensor_encoder {
-        SensorEncoder::Cnn(_) => "pipeline_cnn_lstm",
-        SensorEncoder::Mlp(_) => "obstacle_mlp_lstm",
-    };
     finish(
         g,
         name,

@@ -106,13 +106,7 @@ fn recurrent_ppo_runs_resumes_and_exports_what_tract_runs() {
     let before = out.join("before.onnx");
     t.export(&before).unwrap();
     drop(t);
-    let mut t = Trainer::resume(&out).unwrap();
-    let after = out.join("after.onnx");
-    t.export(&after).unwrap();
-    assert_eq!(
-        std::fs::read(&before).unwrap(),
-        std::fs::read(&after).unwrap()
-    );
+    let mut t = support::resume_exporting(&out, &before);
     t.iterate().unwrap();
     let rows = Metrics::read_csv(&out.join(files::METRICS)).unwrap();
     assert_eq!(rows.len(), 2);

@@ -123,13 +123,7 @@ fn a_recurrent_obstacle_network_trains_resumes_exports_and_evaluates() {
     assert_eq!(model.meta().task, auv_policy::Task::Obstacle);
     assert_eq!(model.meta().hidden, 8);
     drop(t);
-    let mut r = Trainer::resume(&out).unwrap();
-    let again = out.join("again.onnx");
-    r.export(&again).unwrap();
-    assert_eq!(
-        std::fs::read(&path).unwrap(),
-        std::fs::read(&again).unwrap()
-    );
+    let mut r = support::resume_exporting(&out, &path);
     r.iterate().unwrap();
     let report =
         auv_train::eval::evaluate_obstacle(&path, r.scenario(), &c.reward, 2, c.eval.seed).unwrap();
@@ -150,13 +144,7 @@ fn a_checkpoint_resumes_the_same_network() {
     let before = out.join("before.onnx");
     t.export(&before).unwrap();
     drop(t);
-    let mut r = Trainer::resume(&out).unwrap();
-    let after = out.join("after.onnx");
-    r.export(&after).unwrap();
-    assert_eq!(
-        std::fs::read(&before).unwrap(),
-        std::fs::read(&after).unwrap()
-    );
+    let mut r = support::resume_exporting(&out, &before);
     r.iterate().unwrap();
     let rows = Metrics::read_csv(&out.join(files::METRICS)).unwrap();
     assert_eq!(rows.iter().map(|m| m.iteration).collect::<Vec<_>>(), [1, 2]);

@@ -54,3 +54,16 @@ pub fn lstm_export_gap(t: &Trainer, path: &Path, steps: usize) -> f32 {
     }
     worst
 }
+
+/// Resumes the run in `out` and checks that its export is, byte for byte, the model
+/// at `exported` that the run wrote before it stopped; the resumed trainer.
+pub fn resume_exporting(out: &Path, exported: &Path) -> Trainer {
+    let r = Trainer::resume(out).unwrap();
+    let again = out.join("resumed.onnx");
+    r.export(&again).unwrap();
+    assert_eq!(
+        std::fs::read(exported).unwrap(),
+        std::fs::read(&again).unwrap()
+    );
+    r
+}
