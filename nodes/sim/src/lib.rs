@@ -10,6 +10,7 @@ pub mod current;
 pub mod dynamics;
 pub mod episode;
 pub mod frames;
+pub mod geodesic;
 pub mod geometry;
 pub mod maze;
 pub mod perturb;

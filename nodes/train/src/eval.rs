@@ -1,10 +1,12 @@
 //! Evaluation of an exported model the way the vehicle runs it: the ONNX file through
 //! auv_policy's Runner (contract check, encoder, normalisation, tract, mean action,
 //! mapping), on episodes whose seeds training never used (start jitter, sonar noise,
-//! currents), in parallel over all cores.
+//! currents), in parallel over all cores. The map pilot flies the same episodes as the
+//! reference a model is measured against.
 
 use crate::config::Strategies;
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, Seeds};
+use crate::pilot::{self, MapPilot};
 use auv_msgs::auv::EpisodeEvent;
 use auv_policy::contract::EncoderMeta;
 use auv_policy::{Mode, Model, ModelError, Observation, Runner, Sampler, StepError};
@@ -14,7 +16,38 @@ use auv_sim::world::World;
 use auv_sim::{Ending, Scenario};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// What flies an evaluated obstacle episode.
+#[derive(Debug, Clone, Copy)]
+pub enum Flyer<'a> {
+    /// An exported model, as policy_node runs it in deterministic mode.
+    Model(&'a Path),
+    /// The map pilot ([`crate::pilot`]), which knows where every obstacle is.
+    MapPilot,
+}
+
+impl<'a> From<&'a Path> for Flyer<'a> {
+    fn from(path: &'a Path) -> Flyer<'a> {
+        Flyer::Model(path)
+    }
+}
+
+impl<'a> From<&'a PathBuf> for Flyer<'a> {
+    fn from(path: &'a PathBuf) -> Flyer<'a> {
+        Flyer::Model(path)
+    }
+}
+
+impl Flyer<'_> {
+    /// What the report calls it: the model's path, or "map pilot".
+    fn name(&self) -> String {
+        match self {
+            Flyer::Model(p) => p.display().to_string(),
+            Flyer::MapPilot => "map pilot".into(),
+        }
+    }
+}
 
 #[derive(Debug, thiserror::Error)]
 pub enum EvalError {
@@ -76,36 +109,34 @@ pub(crate) fn ending_name(e: Ending) -> &'static str {
     }
 }
 
-/// Runs one episode seeded `seed` with the model's mean actions.
+/// Runs one episode seeded `seed` with the model's mean actions (or the pilot's).
 fn episode(
-    model_path: &Path,
+    flyer: Flyer,
     scenario: &Scenario,
     reward: &ObstacleRewardParams,
     seed: u64,
 ) -> Result<EpisodeStats, EvalError> {
-    episode_with(model_path, scenario, reward, seed, &mut |_| {})
+    episode_with(flyer, scenario, reward, seed, &mut |_| {})
 }
 
 /// Where the vehicle was after each control step of the episode seeded `seed` as
 /// the evaluation flies it: (sim time s, x m, y m) in world ENU, the step that ends
 /// the episode left out (the environment has reset by then). What a graph run of
 /// the same seed is compared with.
-pub fn obstacle_track(
-    model_path: &Path,
+pub fn obstacle_track<'a>(
+    flyer: impl Into<Flyer<'a>>,
     scenario: &Scenario,
     reward: &ObstacleRewardParams,
     seed: u64,
 ) -> Result<Vec<(f64, f64, f64)>, EvalError> {
-    Ok(obstacle_recording(model_path, scenario, reward, seed)?
-        .0
-        .track)
+    Ok(obstacle_recording(flyer, scenario, reward, seed)?.0.track)
 }
 
 /// The episode seeded `seed` as the evaluation flies it, in the form a report draws
 /// (`auv_report::figure::draw`): the track as [`obstacle_track`], each step's reward,
 /// the RESET, WAYPOINT_REACHED and ending events; with the world it ran in.
-pub fn obstacle_recording(
-    model_path: &Path,
+pub fn obstacle_recording<'a>(
+    flyer: impl Into<Flyer<'a>>,
     scenario: &Scenario,
     reward: &ObstacleRewardParams,
     seed: u64,
@@ -125,7 +156,7 @@ pub fn obstacle_recording(
         ..Default::default()
     };
     let mut last_reward = 0.0;
-    let stats = episode_with(model_path, scenario, reward, seed, &mut |step| {
+    let stats = episode_with(flyer.into(), scenario, reward, seed, &mut |step| {
         let Some(sim) = step.sim else {
             last_reward = f64::from(step.reward);
             return;
@@ -165,48 +196,70 @@ struct StepView<'a> {
     reached: Option<usize>,
 }
 
+/// What decides each step of an evaluated episode.
+enum Controller {
+    Model(Box<Runner>),
+    Pilot(MapPilot),
+}
+
 /// [`episode`], calling `after_step` after every step.
 fn episode_with(
-    model_path: &Path,
+    flyer: Flyer,
     scenario: &Scenario,
     reward: &ObstacleRewardParams,
     seed: u64,
     after_step: &mut dyn FnMut(StepView),
 ) -> Result<EpisodeStats, EvalError> {
-    let model = Model::load(model_path)?;
-    // The environment's own encoder is not used (the runner encodes with the model's),
-    // but a beacon model needs the environment to run the receiver.
-    let strategies = Strategies {
-        beacon: matches!(
-            &model.meta().encoder,
-            EncoderMeta::Obstacle(e) if e.beacon.is_some()
-        ),
-        ..Strategies::default()
+    let seeds = Seeds {
+        first: seed,
+        stride: 1,
     };
-    let mapping = model.meta().action.clone();
-    let mut env = ObstacleEnv::new(
-        scenario,
-        reward.clone(),
-        &strategies,
-        mapping,
-        Seeds {
-            first: seed,
-            stride: 1,
-        },
-    )?;
-    let mut runner = Runner::new(model, Sampler::new(Mode::Deterministic, seed));
-    runner.reset(env.waypoint());
+    let (mut env, mut controller) = match flyer {
+        Flyer::Model(path) => {
+            let model = Model::load(path)?;
+            // The environment's own encoder is not used (the runner encodes with the
+            // model's), but a beacon model needs the environment to run the receiver.
+            let strategies = Strategies {
+                beacon: matches!(
+                    &model.meta().encoder,
+                    EncoderMeta::Obstacle(e) if e.beacon.is_some()
+                ),
+                ..Strategies::default()
+            };
+            let mapping = model.meta().action.clone();
+            let env = ObstacleEnv::new(scenario, reward.clone(), &strategies, mapping, seeds)?;
+            let mut runner = Runner::new(model, Sampler::new(Mode::Deterministic, seed));
+            runner.reset(env.waypoint());
+            (env, Controller::Model(Box::new(runner)))
+        }
+        Flyer::MapPilot => {
+            let strategies = Strategies::default();
+            let mapping = pilot::action_meta();
+            let env = ObstacleEnv::new(scenario, reward.clone(), &strategies, mapping, seeds)?;
+            let mut pilot = MapPilot::default();
+            pilot.retarget(env.simulator());
+            (env, Controller::Pilot(pilot))
+        }
+    };
     for step in 0.. {
-        let decision = runner
-            .step(Observation::Obstacle {
-                ranges: env.ranges(),
-                motion: env.motion(),
-                beacon: env.beacon_in_use(),
-            })
-            .map_err(|error| EvalError::Step { seed, step, error })?
-            .decision;
+        let setpoints = match &mut controller {
+            Controller::Model(runner) => runner
+                .step(Observation::Obstacle {
+                    ranges: env.ranges(),
+                    motion: env.motion(),
+                    beacon: env.beacon_in_use(),
+                })
+                .map_err(|error| EvalError::Step { seed, step, error })?
+                .decision
+                .setpoints
+                .to_vec(),
+            Controller::Pilot(p) => {
+                let action = p.action(env.simulator()).unwrap_or([0.0; 2]);
+                auv_policy::decision::setpoints(&pilot::action_meta(), &action).to_vec()
+            }
+        };
         let before = env.waypoint();
-        let t = env.step(&decision.setpoints)?;
+        let t = env.step(&setpoints)?;
         if let Some(stats) = t.episode {
             after_step(StepView {
                 sim: None,
@@ -222,32 +275,42 @@ fn episode_with(
             reached,
         });
         if reached.is_some() {
-            runner.waypoint_reached(before);
+            match &mut controller {
+                Controller::Model(runner) => runner.waypoint_reached(before),
+                Controller::Pilot(p) => p.retarget(env.simulator()),
+            }
         }
     }
     unreachable!("an episode ends by its time limit")
 }
 
-/// Evaluates an obstacle model over `episodes` episodes seeded `first_seed`,
-/// `first_seed + 1`, ...
-pub fn evaluate_obstacle(
-    model_path: &Path,
+/// Evaluates an obstacle model (or the map pilot) over `episodes` episodes seeded
+/// `first_seed`, `first_seed + 1`, ...
+pub fn evaluate_obstacle<'a>(
+    flyer: impl Into<Flyer<'a>>,
     scenario: &Scenario,
     reward: &ObstacleRewardParams,
     episodes: usize,
     first_seed: u64,
 ) -> Result<ObstacleReport, EvalError> {
-    let model = Model::load(model_path)?;
-    if model.meta().task != auv_policy::Task::Obstacle {
-        return Err(EvalError::Task {
-            model: model_path.display().to_string(),
-            task: model.meta().task.name(),
-            expected: "obstacle",
-        });
-    }
+    let flyer = flyer.into();
+    let model_version = match flyer {
+        Flyer::Model(path) => {
+            let model = Model::load(path)?;
+            if model.meta().task != auv_policy::Task::Obstacle {
+                return Err(EvalError::Task {
+                    model: path.display().to_string(),
+                    task: model.meta().task.name(),
+                    expected: "obstacle",
+                });
+            }
+            model.meta().version.clone()
+        }
+        Flyer::MapPilot => "map-pilot".into(),
+    };
     let results: Vec<EpisodeStats> = (0..episodes as u64)
         .into_par_iter()
-        .map(|k| episode(model_path, scenario, reward, first_seed + k))
+        .map(|k| episode(flyer, scenario, reward, first_seed + k))
         .collect::<Result<_, _>>()?;
     let n = episodes.max(1) as f64;
     let rate = |e: Ending| results.iter().filter(|r| r.ending == e).count() as f64 / n;
@@ -257,8 +320,8 @@ pub fn evaluate_obstacle(
         .map(|r| r.time_s)
         .collect();
     Ok(ObstacleReport {
-        model: model_path.display().to_string(),
-        model_version: model.meta().version.clone(),
+        model: flyer.name(),
+        model_version,
         scenario: scenario.spec.name.clone(),
         episodes,
         first_seed,

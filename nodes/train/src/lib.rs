@@ -12,6 +12,7 @@ pub mod net;
 pub mod normalize;
 pub mod offline;
 pub mod onnx;
+pub mod pilot;
 pub mod pipeline_env;
 pub mod pipeline_eval;
 pub mod plot;

@@ -352,3 +352,32 @@ fn an_evaluated_episode_is_drawn_as_it_was_flown() {
     assert_eq!(endings, ["collision", "done"]);
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn the_map_pilot_finishes_the_default_maze_keeping_clear() {
+    use auv_sim::world::World;
+    use auv_train::eval::{Flyer, evaluate_obstacle, obstacle_track};
+    let scenario = auv_sim::Scenario::load(&root().join("scenarios/maze_simple.yaml")).unwrap();
+    let seed = auv_train::config::EVAL_SEED_FLOOR;
+    let reward = Default::default();
+    let report = evaluate_obstacle(Flyer::MapPilot, &scenario, &reward, 4, seed).unwrap();
+    assert_eq!(
+        (report.model.as_str(), report.model_version.as_str()),
+        ("map pilot", "map-pilot")
+    );
+    assert_eq!(report.success_rate, 1.0, "{report:?}");
+    // Its path keeps 2.5 m where it can; the track stays well clear of the hull's
+    // half-length (0.75 m) everywhere.
+    let track = obstacle_track(Flyer::MapPilot, &scenario, &reward, seed).unwrap();
+    let World::Obstacles(field) = World::for_episode(&scenario.spec.world, seed)
+        .unwrap()
+        .world
+    else {
+        panic!("maze_simple is a maze");
+    };
+    let nearest = track
+        .iter()
+        .map(|&(_, x, y)| field.index.clearance([x, y], 10.0))
+        .fold(f64::INFINITY, f64::min);
+    assert!(nearest > 1.5, "came within {nearest} m of an obstacle");
+}

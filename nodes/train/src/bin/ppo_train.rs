@@ -7,7 +7,7 @@ use auv_reward::reward::obstacle::ObstacleRewardParams;
 use auv_reward::reward::pipeline::PipelineRewardParams;
 use auv_train::config::EVAL_SEED_FLOOR;
 use auv_train::config::TaskKind;
-use auv_train::eval::{ObstacleReport, evaluate_obstacle, obstacle_recording};
+use auv_train::eval::{Flyer, ObstacleReport, evaluate_obstacle, obstacle_recording};
 use auv_train::offline::{OfflineData, OfflineReport};
 use auv_train::pipeline_eval::{PipelineReport, evaluate_pipeline};
 use auv_train::plot::learning_curve;
@@ -39,7 +39,8 @@ fn cli() -> clap::Command {
         .arg(Arg::new("behaviour-cloning").long("behaviour-cloning").action(ArgAction::SetTrue).help("offline: fit the recorded actions (maximum likelihood) instead of PPO"));
     let eval = clap::Command::new("eval")
         .about("Evaluate an ONNX model on held-out episodes (mean actions, as policy_node's deterministic mode)")
-        .arg(Arg::new("model").required(true).value_parser(value_parser!(PathBuf)))
+        .arg(Arg::new("model").required_unless_present("map-pilot").value_parser(value_parser!(PathBuf)))
+        .arg(Arg::new("map-pilot").long("map-pilot").action(ArgAction::SetTrue).conflicts_with_all(["model", "task"]).help("obstacle task: fly the map pilot instead of a model (it steers down the shortest free path on the simulator's map), the reference for what the vehicle can do in these mazes"))
         .arg(Arg::new("task").long("task").value_parser(["obstacle", "pipeline"]).help("the task the model must be for (default: the model's own)"))
         .arg(Arg::new("scenario").long("scenario").required(true).value_parser(value_parser!(PathBuf)))
         .arg(Arg::new("episodes").long("episodes").default_value("100").value_parser(value_parser!(usize)))
@@ -191,7 +192,7 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         // The scenario as written, without the training's vehicle randomisation.
         let scenario = auv_sim::Scenario::load(&c.scenario)?;
         let report = Report::of(
-            &model,
+            Flyer::Model(&model),
             task,
             &scenario,
             &rewards,
@@ -330,9 +331,10 @@ enum Report {
 }
 
 impl Report {
-    /// Evaluates `model` for `task` with these reward settings of the two tasks.
+    /// Evaluates `flyer` (a model, or the map pilot) for `task` with these reward
+    /// settings of the two tasks.
     fn of(
-        model: &Path,
+        flyer: Flyer,
         task: Task,
         scenario: &auv_sim::Scenario,
         (reward, pipeline_reward): &(ObstacleRewardParams, PipelineRewardParams),
@@ -341,10 +343,13 @@ impl Report {
     ) -> Result<Report> {
         Ok(match task {
             Task::Obstacle => {
-                Report::Obstacle(evaluate_obstacle(model, scenario, reward, episodes, seed)?)
+                Report::Obstacle(evaluate_obstacle(flyer, scenario, reward, episodes, seed)?)
             }
             Task::Pipeline => Report::Pipeline(evaluate_pipeline(
-                model,
+                match flyer {
+                    Flyer::Model(model) => model,
+                    Flyer::MapPilot => bail!("the map pilot flies the obstacle task only"),
+                },
                 scenario,
                 pipeline_reward,
                 episodes,
@@ -399,7 +404,10 @@ fn print_obstacle_summary(r: &ObstacleReport) {
 }
 
 fn eval(args: &clap::ArgMatches) -> Result<()> {
-    let model = args.get_one::<PathBuf>("model").expect("required");
+    let flyer = match args.get_one::<PathBuf>("model") {
+        Some(model) => Flyer::Model(model),
+        None => Flyer::MapPilot,
+    };
     let scenario_path = args.get_one::<PathBuf>("scenario").expect("required");
     let mut scenario = auv_sim::Scenario::load(scenario_path)?;
     if let Some(&f) = args.get_one::<f64>("perturb-vehicle") {
@@ -421,10 +429,10 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
         scenario.spec.start.position_jitter_m = j[0];
         scenario.spec.start.heading_jitter_rad = j[1];
     }
-    let task = match args.get_one::<String>("task").map(String::as_str) {
-        Some("pipeline") => Task::Pipeline,
-        Some(_) => Task::Obstacle,
-        None => auv_policy::Model::load(model)?.meta().task,
+    let task = match (args.get_one::<String>("task").map(String::as_str), flyer) {
+        (Some("pipeline"), _) => Task::Pipeline,
+        (Some(_), _) | (None, Flyer::MapPilot) => Task::Obstacle,
+        (None, Flyer::Model(model)) => auv_policy::Model::load(model)?.meta().task,
     };
     let rewards = match args.get_one::<PathBuf>("config") {
         Some(p) => {
@@ -445,7 +453,7 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
     if draw.is_some() && task != Task::Obstacle {
         bail!("--draw-failures is for obstacle models (the track over the maze)");
     }
-    let report = Report::of(model, task, &scenario, &rewards, episodes, seed)?;
+    let report = Report::of(flyer, task, &scenario, &rewards, episodes, seed)?;
     if args.get_flag("json") {
         let mut out = std::io::stdout().lock();
         writeln!(out, "{}", report.json()?)?;
@@ -453,14 +461,14 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
         report.print_summary();
     }
     if let (Some(dir), Report::Obstacle(r)) = (draw, &report) {
-        draw_failures(model, &scenario, &rewards.0, r, dir)?;
+        draw_failures(flyer, &scenario, &rewards.0, r, dir)?;
     }
     Ok(())
 }
 
 /// One PNG per episode of `report` that did not finish, into `dir`.
 fn draw_failures(
-    model: &Path,
+    flyer: Flyer,
     scenario: &auv_sim::Scenario,
     reward: &ObstacleRewardParams,
     report: &ObstacleReport,
@@ -468,7 +476,7 @@ fn draw_failures(
 ) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("--draw-failures {}", dir.display()))?;
     for e in report.per_episode.iter().filter(|e| e.ending != "done") {
-        let (rec, world) = obstacle_recording(model, scenario, reward, e.seed)?;
+        let (rec, world) = obstacle_recording(flyer, scenario, reward, e.seed)?;
         let path = dir.join(format!("seed_{}_{}.png", e.seed, e.ending));
         let title = format!("{} seed {}", report.model_version, e.seed);
         auv_report::figure::draw(&title, Some(&world), &rec)

@@ -1,0 +1,251 @@
+//! Distance to go along the shortest free path to a goal, over a grid of the obstacle
+//! field: the ground truth a training reward can measure progress with where the
+//! straight-line range would reward driving into a pocket between the vehicle and the
+//! goal. The vehicle never sees it; it needs the map.
+
+use crate::geometry::{Aabb, ObstacleIndex};
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// Cost of a metre inside an obstacle's clearance, on top of the metre itself, at the
+/// obstacle (falling linearly to none at the clearance), so the shortest path keeps
+/// its distance rather than cutting corners.
+const INSIDE_COST: f64 = 8.0;
+
+/// Grid margin around the obstacles and the goal, m, so a vehicle outside every
+/// obstacle's box still lies on the grid.
+const MARGIN_M: f64 = 10.0;
+
+/// Distances to one goal at the centres of a square grid, m.
+#[derive(Debug, Clone)]
+pub struct DistanceField {
+    origin_m: [f64; 2],
+    cell_m: f64,
+    nx: usize,
+    ny: usize,
+    distance_m: Vec<f64>,
+    /// The largest finite distance: what a point with no reachable cell around it gets
+    /// (deep inside an obstacle, past a collision).
+    worst_m: f64,
+}
+
+/// A grid cell in Dijkstra's queue, nearest first.
+#[derive(PartialEq)]
+struct Entry(f64, usize);
+
+impl Eq for Entry {}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.0.total_cmp(&self.0)
+    }
+}
+
+impl DistanceField {
+    /// The field of `goal_m` (world x-y, m) among `index`'s obstacles, for a vehicle
+    /// that needs `clearance_m` from them, on cells of `cell_m` (8-connected).
+    ///
+    /// A path never leaves a cell closer than `cell_m` to an obstacle, so no step
+    /// crosses a wall of no thickness; such a cell next to free water still gets a
+    /// distance (the way in, at the full inside cost), so the field is defined wherever
+    /// the vehicle's centre can be before its hull touches.
+    pub fn new(index: &ObstacleIndex, goal_m: [f64; 2], clearance_m: f64, cell_m: f64) -> Self {
+        let mut area = index.bounds();
+        let goal_box = Aabb::around(goal_m, 0.0);
+        for a in 0..2 {
+            area.min_m[a] = area.min_m[a].min(goal_box.min_m[a]) - MARGIN_M;
+            area.max_m[a] = area.max_m[a].max(goal_box.max_m[a]) + MARGIN_M;
+        }
+        let cells = |a: usize| ((area.max_m[a] - area.min_m[a]) / cell_m).ceil().max(1.0) as usize;
+        let (nx, ny) = (cells(0), cells(1));
+        let centre = |k: usize| {
+            [
+                area.min_m[0] + ((k % nx) as f64 + 0.5) * cell_m,
+                area.min_m[1] + ((k / nx) as f64 + 0.5) * cell_m,
+            ]
+        };
+        let clear: Vec<f64> = (0..nx * ny)
+            .map(|k| index.clearance(centre(k), clearance_m))
+            .collect();
+        let blocked: Vec<bool> = clear.iter().map(|&c| c < cell_m).collect();
+        let cost: Vec<f64> = clear
+            .iter()
+            .zip(&blocked)
+            .map(|(&c, &b)| match b {
+                true => 1.0 + INSIDE_COST,
+                false => 1.0 + INSIDE_COST * (1.0 - c / clearance_m).max(0.0),
+            })
+            .collect();
+        let mut field = DistanceField {
+            origin_m: area.min_m,
+            cell_m,
+            nx,
+            ny,
+            distance_m: vec![f64::INFINITY; nx * ny],
+            worst_m: 0.0,
+        };
+        let start = field.cell_of(goal_m);
+        let c = centre(start);
+        field.distance_m[start] = (c[0] - goal_m[0]).hypot(c[1] - goal_m[1]);
+        let mut queue = BinaryHeap::from([Entry(field.distance_m[start], start)]);
+        while let Some(Entry(d, k)) = queue.pop() {
+            if d > field.distance_m[k] || (blocked[k] && k != start) {
+                continue;
+            }
+            let (ix, iy) = ((k % nx) as isize, (k / nx) as isize);
+            for (dx, dy) in [
+                (-1, 0),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (1, -1),
+                (-1, 1),
+                (1, 1),
+            ] {
+                let (jx, jy) = (ix + dx, iy + dy);
+                if jx < 0 || jy < 0 || jx >= nx as isize || jy >= ny as isize {
+                    continue;
+                }
+                let j = jy as usize * nx + jx as usize;
+                let step = cell_m * f64::from((dx * dx + dy * dy) as u8).sqrt();
+                let next = d + step * (cost[k] + cost[j]) / 2.0;
+                if next < field.distance_m[j] {
+                    field.distance_m[j] = next;
+                    queue.push(Entry(next, j));
+                }
+            }
+        }
+        field.worst_m = field
+            .distance_m
+            .iter()
+            .copied()
+            .filter(|d| d.is_finite())
+            .fold(0.0, f64::max);
+        field
+    }
+
+    /// The cell holding `p`, clamped to the grid.
+    fn cell_of(&self, p: [f64; 2]) -> usize {
+        let axis = |a: usize, n: usize| {
+            let k = ((p[a] - self.origin_m[a]) / self.cell_m).floor();
+            k.clamp(0.0, (n - 1) as f64) as usize
+        };
+        axis(1, self.ny) * self.nx + axis(0, self.nx)
+    }
+
+    /// Distance to go from `p` (world x-y, m), bilinear between cell centres; a point
+    /// off the grid adds its straight distance to the grid's edge.
+    pub fn distance_m(&self, p: [f64; 2]) -> f64 {
+        let mut off = 0.0f64;
+        let mut at = [0usize; 2];
+        let mut frac = [0.0; 2];
+        for (a, n) in [(0, self.nx), (1, self.ny)] {
+            let u = (p[a] - self.origin_m[a]) / self.cell_m - 0.5;
+            let top = (n - 1) as f64;
+            let clamped = u.clamp(0.0, top);
+            off = off.hypot((u - clamped) * self.cell_m);
+            let base = clamped.floor().min((n.max(2) - 2) as f64);
+            at[a] = base as usize;
+            frac[a] = clamped - base;
+        }
+        // Bilinear over the corners that have a distance, reweighted.
+        let (mut sum, mut weight) = (0.0, 0.0);
+        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            let x = (at[0] + dx).min(self.nx - 1);
+            let y = (at[1] + dy).min(self.ny - 1);
+            let d = self.distance_m[y * self.nx + x];
+            let w = match dx {
+                0 => 1.0 - frac[0],
+                _ => frac[0],
+            } * match dy {
+                0 => 1.0 - frac[1],
+                _ => frac[1],
+            };
+            if d.is_finite() && w > 0.0 {
+                sum += w * d;
+                weight += w;
+            }
+        }
+        off + if weight > 0.0 {
+            sum / weight
+        } else {
+            self.worst_m
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Obstacle;
+
+    fn wall_field() -> DistanceField {
+        // A wall from (10, -10) to (10, 10) between the vehicle and a goal at (20, 0).
+        let index = ObstacleIndex::new(vec![Obstacle::Segment {
+            a_m: [10.0, -10.0],
+            b_m: [10.0, 10.0],
+        }])
+        .unwrap();
+        DistanceField::new(&index, [20.0, 0.0], 1.0, 0.25)
+    }
+
+    #[test]
+    fn open_water_is_the_straight_distance() {
+        let index = ObstacleIndex::new(vec![Obstacle::Circle {
+            center_m: [-12.0, -12.0],
+            radius_m: 1.0,
+        }])
+        .unwrap();
+        let field = DistanceField::new(&index, [0.0, 0.0], 1.0, 0.25);
+        for p in [[5.0f64, 0.0], [3.0, 4.0], [-6.0, 8.0]] {
+            let straight = p[0].hypot(p[1]);
+            let d = field.distance_m(p);
+            // 8-connected paths are at most 8 % longer than straight ones.
+            assert!(
+                d >= straight - 0.3 && d <= straight * 1.09 + 0.3,
+                "{p:?}: {d}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_wall_in_the_way_is_gone_around() {
+        let field = wall_field();
+        // Straight through: 20 m; round an end: 2 * hypot(10, 10) = 28.3 m and a little
+        // more for the clearance.
+        let d = field.distance_m([0.0, 0.0]);
+        assert!((28.3..32.0).contains(&d), "{d}");
+        // Next to the wall's end the way round is short; behind its middle it is long.
+        assert!(field.distance_m([9.0, 11.5]) < field.distance_m([9.0, 0.0]) - 8.0);
+    }
+
+    #[test]
+    fn inside_the_clearance_costs_more_than_outside() {
+        let field = wall_field();
+        // 0.2 m from the wall (a touch of the hull) the way out through the clearance
+        // costs metres more than from 2 m, though the way round is about as long; and
+        // no distance leaks through the wall from the goal's side.
+        let inside = field.distance_m([9.8, 0.0]);
+        let outside = field.distance_m([8.0, 0.0]);
+        assert!(
+            inside.is_finite() && inside > outside + 2.0,
+            "{inside} {outside}"
+        );
+        assert!(field.distance_m([10.2, 0.0]) < inside - 10.0);
+    }
+
+    #[test]
+    fn points_off_the_grid_add_their_distance_to_it() {
+        let field = wall_field();
+        let edge = field.distance_m([20.0, 16.0]);
+        let beyond = field.distance_m([20.0, 116.0]);
+        assert!((beyond - edge - 100.0).abs() < 1.0, "{edge} {beyond}");
+    }
+}

@@ -1,0 +1,93 @@
+//! The map pilot: a reference controller for the obstacle task that reads the map the
+//! vehicle never has (the simulator's obstacles) and steers down the shortest free
+//! path to the current waypoint. It says how hard a scenario is for this vehicle and
+//! its dynamics, apart from what a policy can see: `ppo_train eval --map-pilot` flies
+//! it on the same held-out episodes as a model.
+
+use auv_policy::contract::ActionMeta;
+use auv_sim::geodesic::DistanceField;
+use auv_sim::world::World;
+use auv_sim::{Simulator, frames};
+use std::f64::consts::{PI, TAU};
+
+/// Clearance the pilot's path keeps from obstacles, m: a metre closer costs as much
+/// as going round (see [`DistanceField`]); 2.5 m measured best of 1.5 to 4.
+const CLEARANCE_M: f64 = 2.5;
+
+/// Cell of the distance grid, m: the hull's half-width.
+const CELL_M: f64 = 0.5;
+
+/// How far down the path the pilot aims, m.
+const LOOKAHEAD_M: f64 = 2.0;
+
+/// Step of the walk down the field towards the aim point, m, and the directions
+/// tried at each step.
+const WALK_M: f64 = 0.25;
+const WALK_DIRECTIONS: usize = 32;
+
+/// Surge action when heading straight at the aim point (about 0.6 m/s); less as the
+/// heading error grows, none from 1 rad. 0.3 times out in pockets, 0.7 collides more.
+const SURGE: f64 = 0.4;
+
+/// Yaw action per rad of heading error, and per rad/s of yaw rate (damping).
+const YAW_GAIN: f64 = 2.0;
+const YAW_RATE_GAIN: f64 = 1.0;
+
+/// The pilot's actions and their thruster mapping: surge on both horizontal
+/// thrusters, yaw as their difference.
+pub fn action_meta() -> ActionMeta {
+    ActionMeta {
+        names: vec!["surge".into(), "yaw".into()],
+        thrusters: vec![
+            vec![1.0, -1.0],
+            vec![1.0, 1.0],
+            vec![0.0, 0.0],
+            vec![0.0, 0.0],
+            vec![0.0, 0.0],
+        ],
+    }
+}
+
+/// The pilot of one episode: the distance field of its current waypoint.
+#[derive(Default)]
+pub struct MapPilot {
+    field: Option<DistanceField>,
+}
+
+impl MapPilot {
+    /// Builds the field of the simulator's current target (at an episode's start, and
+    /// after each waypoint reached).
+    pub fn retarget(&mut self, sim: &Simulator) {
+        self.field = match sim.world() {
+            World::Obstacles(o) => o
+                .waypoints_m
+                .get(sim.episode().target)
+                .map(|&w| DistanceField::new(&o.index, w, CLEARANCE_M, CELL_M)),
+            World::Pipeline(_) => None,
+        };
+    }
+
+    /// The [surge, yaw] action at the simulator's state (see [`action_meta`]): walk
+    /// `LOOKAHEAD_M` down the field and turn towards where the walk ends. None without
+    /// a target.
+    pub fn action(&self, sim: &Simulator) -> Option<[f32; 2]> {
+        let field = self.field.as_ref()?;
+        let p = sim.position_enu();
+        let mut at = [p.x, p.y];
+        for _ in 0..(LOOKAHEAD_M / WALK_M).ceil() as usize {
+            let from = at;
+            at = (0..WALK_DIRECTIONS)
+                .map(|i| {
+                    let a = i as f64 * TAU / WALK_DIRECTIONS as f64;
+                    [from[0] + WALK_M * a.cos(), from[1] + WALK_M * a.sin()]
+                })
+                .min_by(|a, b| field.distance_m(*a).total_cmp(&field.distance_m(*b)))
+                .unwrap_or(from);
+        }
+        let aim = (at[1] - p.y).atan2(at[0] - p.x);
+        let error = (aim - frames::yaw_of(&sim.attitude_enu()) + PI).rem_euclid(TAU) - PI;
+        let turn = (YAW_GAIN * error - YAW_RATE_GAIN * sim.twist_flu()[5]).clamp(-1.0, 1.0);
+        let surge = SURGE * (1.0 - error.abs().min(1.0));
+        Some([surge as f32, turn as f32])
+    }
+}
