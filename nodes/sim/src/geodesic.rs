@@ -3,7 +3,7 @@
 //! straight-line range would reward driving into a pocket between the vehicle and the
 //! goal. The vehicle never sees it; it needs the map.
 
-use crate::geometry::{Aabb, ObstacleIndex};
+use crate::geometry::ObstacleIndex;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -49,18 +49,30 @@ impl Ord for Entry {
 
 impl DistanceField {
     /// The field of `goal_m` (world x-y, m) among `index`'s obstacles, for a vehicle
-    /// that needs `clearance_m` from them, on cells of `cell_m` (8-connected).
+    /// that needs `clearance_m` from them, on cells of `cell_m` (8-connected), over a
+    /// grid holding the obstacles, the goal and the points of `cover_m`.
     ///
     /// A path never leaves a cell closer than `cell_m` to an obstacle, so no step
     /// crosses a wall of no thickness; such a cell next to free water still gets a
     /// distance (the way in, at the full inside cost), so the field is defined wherever
     /// the vehicle's centre can be before its hull touches.
-    pub fn new(index: &ObstacleIndex, goal_m: [f64; 2], clearance_m: f64, cell_m: f64) -> Self {
+    pub fn new(
+        index: &ObstacleIndex,
+        goal_m: [f64; 2],
+        cover_m: &[[f64; 2]],
+        clearance_m: f64,
+        cell_m: f64,
+    ) -> Self {
         let mut area = index.bounds();
-        let goal_box = Aabb::around(goal_m, 0.0);
+        for p in cover_m.iter().chain([&goal_m]) {
+            for a in 0..2 {
+                area.min_m[a] = area.min_m[a].min(p[a]);
+                area.max_m[a] = area.max_m[a].max(p[a]);
+            }
+        }
         for a in 0..2 {
-            area.min_m[a] = area.min_m[a].min(goal_box.min_m[a]) - MARGIN_M;
-            area.max_m[a] = area.max_m[a].max(goal_box.max_m[a]) + MARGIN_M;
+            area.min_m[a] -= MARGIN_M;
+            area.max_m[a] += MARGIN_M;
         }
         let cells = |a: usize| ((area.max_m[a] - area.min_m[a]) / cell_m).ceil().max(1.0) as usize;
         let (nx, ny) = (cells(0), cells(1));
@@ -193,17 +205,17 @@ mod tests {
             b_m: [10.0, 10.0],
         }])
         .unwrap();
-        DistanceField::new(&index, [20.0, 0.0], 1.0, 0.25)
+        DistanceField::new(&index, [20.0, 0.0], &[], 1.0, 0.25)
     }
 
     #[test]
     fn open_water_is_the_straight_distance() {
         let index = ObstacleIndex::new(vec![Obstacle::Circle {
-            center_m: [-12.0, -12.0],
+            center_m: [-30.0, -30.0],
             radius_m: 1.0,
         }])
         .unwrap();
-        let field = DistanceField::new(&index, [0.0, 0.0], 1.0, 0.25);
+        let field = DistanceField::new(&index, [0.0, 0.0], &[[-8.0, 10.0]], 1.0, 0.25);
         for p in [[5.0f64, 0.0], [3.0, 4.0], [-6.0, 8.0]] {
             let straight = p[0].hypot(p[1]);
             let d = field.distance_m(p);

@@ -23,8 +23,9 @@ use std::path::{Path, PathBuf};
 pub enum Flyer<'a> {
     /// An exported model, as policy_node runs it in deterministic mode.
     Model(&'a Path),
-    /// The map pilot ([`crate::pilot`]), which knows where every obstacle is.
-    MapPilot,
+    /// The map pilot ([`crate::pilot`]), which knows where every obstacle is, or
+    /// with a sight limit (m) only those that came that close.
+    MapPilot { sight_m: Option<f64> },
 }
 
 impl<'a> From<&'a Path> for Flyer<'a> {
@@ -44,7 +45,8 @@ impl Flyer<'_> {
     fn name(&self) -> String {
         match self {
             Flyer::Model(p) => p.display().to_string(),
-            Flyer::MapPilot => "map pilot".into(),
+            Flyer::MapPilot { sight_m: None } => "map pilot".into(),
+            Flyer::MapPilot { sight_m: Some(s) } => format!("map pilot (sight {s} m)"),
         }
     }
 }
@@ -232,12 +234,12 @@ fn episode_with(
             runner.reset(env.waypoint());
             (env, Controller::Model(Box::new(runner)))
         }
-        Flyer::MapPilot => {
+        Flyer::MapPilot { sight_m } => {
             let strategies = Strategies::default();
             let mapping = pilot::action_meta();
             let env = ObstacleEnv::new(scenario, reward.clone(), &strategies, mapping, seeds)?;
-            let mut pilot = MapPilot::default();
-            pilot.retarget(env.simulator());
+            let mut pilot = MapPilot::new(sight_m);
+            pilot.reset(env.simulator());
             (env, Controller::Pilot(pilot))
         }
     };
@@ -306,7 +308,7 @@ pub fn evaluate_obstacle<'a>(
             }
             model.meta().version.clone()
         }
-        Flyer::MapPilot => "map-pilot".into(),
+        Flyer::MapPilot { .. } => "map-pilot".into(),
     };
     let results: Vec<EpisodeStats> = (0..episodes as u64)
         .into_par_iter()

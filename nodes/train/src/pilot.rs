@@ -2,10 +2,13 @@
 //! vehicle never has (the simulator's obstacles) and steers down the shortest free
 //! path to the current waypoint. It says how hard a scenario is for this vehicle and
 //! its dynamics, apart from what a policy can see: `ppo_train eval --map-pilot` flies
-//! it on the same held-out episodes as a model.
+//! it on the same held-out episodes as a model. With a sight limit it knows only the
+//! obstacles that came that close: what a vehicle that remembers everything its
+//! sensors ever showed it could do at best.
 
 use auv_policy::contract::ActionMeta;
 use auv_sim::geodesic::DistanceField;
+use auv_sim::geometry::{Obstacle, ObstacleIndex, distance};
 use auv_sim::world::World;
 use auv_sim::{Simulator, frames};
 use std::f64::consts::{PI, TAU};
@@ -51,29 +54,89 @@ pub fn action_meta() -> ActionMeta {
     }
 }
 
-/// The pilot of one episode: the distance field of its current waypoint.
+/// The pilot of one episode: what it knows of the map, and the distance field of its
+/// current waypoint over that.
 #[derive(Default)]
 pub struct MapPilot {
+    /// Only obstacles that came within this distance of the vehicle are known, m;
+    /// none: the whole map is.
+    sight_m: Option<f64>,
+    /// Which of the world's obstacles the pilot knows.
+    known: Vec<bool>,
     field: Option<DistanceField>,
 }
 
 impl MapPilot {
-    /// Builds the field of the simulator's current target (at an episode's start, and
-    /// after each waypoint reached).
+    /// A pilot that knows every obstacle, or with `sight_m` only those that came
+    /// that close to the vehicle (in any direction: more than a 5-beam sonar sees).
+    pub fn new(sight_m: Option<f64>) -> MapPilot {
+        MapPilot {
+            sight_m,
+            ..MapPilot::default()
+        }
+    }
+
+    /// Starts an episode: nothing is known yet with a sight limit.
+    pub fn reset(&mut self, sim: &Simulator) {
+        self.known.clear();
+        self.retarget(sim);
+    }
+
+    /// Builds the field of the simulator's current target over the known obstacles
+    /// (at an episode's start, after each waypoint reached, and whenever an obstacle
+    /// comes into sight).
     pub fn retarget(&mut self, sim: &Simulator) {
-        self.field = match sim.world() {
-            World::Obstacles(o) => o
-                .waypoints_m
-                .get(sim.episode().target)
-                .map(|&w| DistanceField::new(&o.index, w, CLEARANCE_M, CELL_M)),
-            World::Pipeline(_) => None,
+        let World::Obstacles(o) = sim.world() else {
+            self.field = None;
+            return;
         };
+        let all = o.index.obstacles();
+        self.known.resize(all.len(), self.sight_m.is_none());
+        let known: Vec<Obstacle> = all
+            .iter()
+            .zip(&self.known)
+            .filter(|(_, k)| **k)
+            .map(|(ob, _)| ob.clone())
+            .collect();
+        let area = o.index.bounds();
+        self.field = match (
+            o.waypoints_m.get(sim.episode().target),
+            ObstacleIndex::new(known),
+        ) {
+            (Some(&w), Ok(index)) => Some(DistanceField::new(
+                &index,
+                w,
+                &[area.min_m, area.max_m],
+                CLEARANCE_M,
+                CELL_M,
+            )),
+            _ => None,
+        };
+    }
+
+    /// Learns the obstacles now in sight; rebuilds the field if there are new ones.
+    fn look(&mut self, sim: &Simulator) {
+        let (Some(sight), World::Obstacles(o)) = (self.sight_m, sim.world()) else {
+            return;
+        };
+        let p = sim.position_enu();
+        let mut new = false;
+        for (k, ob) in self.known.iter_mut().zip(o.index.obstacles()) {
+            if !*k && distance(ob, [p.x, p.y]) <= sight {
+                *k = true;
+                new = true;
+            }
+        }
+        if new {
+            self.retarget(sim);
+        }
     }
 
     /// The [surge, yaw] action at the simulator's state (see [`action_meta`]): walk
     /// `LOOKAHEAD_M` down the field and turn towards where the walk ends. None without
     /// a target.
-    pub fn action(&self, sim: &Simulator) -> Option<[f32; 2]> {
+    pub fn action(&mut self, sim: &Simulator) -> Option<[f32; 2]> {
+        self.look(sim);
         let field = self.field.as_ref()?;
         let p = sim.position_enu();
         let mut at = [p.x, p.y];
