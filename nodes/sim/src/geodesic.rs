@@ -65,9 +65,9 @@ impl DistanceField {
     ) -> Self {
         let mut area = index.bounds();
         for p in cover_m.iter().chain([&goal_m]) {
-            for a in 0..2 {
-                area.min_m[a] = area.min_m[a].min(p[a]);
-                area.max_m[a] = area.max_m[a].max(p[a]);
+            for (a, &v) in p.iter().enumerate() {
+                area.min_m[a] = area.min_m[a].min(v);
+                area.max_m[a] = area.max_m[a].max(v);
             }
         }
         for a in 0..2 {
