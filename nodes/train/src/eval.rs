@@ -6,12 +6,13 @@
 
 use crate::config::Strategies;
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, Seeds};
-use crate::pilot::{self, MapPilot};
+use crate::pilot::{self, MapPilot, Sight};
 use auv_msgs::auv::EpisodeEvent;
 use auv_policy::contract::EncoderMeta;
 use auv_policy::{Mode, Model, ModelError, Observation, Runner, Sampler, StepError};
 use auv_report::recording::Recording;
 use auv_reward::reward::obstacle::ObstacleRewardParams;
+use auv_sensors::sonar::Sonar;
 use auv_sim::world::World;
 use auv_sim::{Ending, Scenario};
 use rayon::prelude::*;
@@ -23,9 +24,8 @@ use std::path::{Path, PathBuf};
 pub enum Flyer<'a> {
     /// An exported model, as policy_node runs it in deterministic mode.
     Model(&'a Path),
-    /// The map pilot ([`crate::pilot`]), which knows where every obstacle is, or
-    /// with a sight limit (m) only those that came that close.
-    MapPilot { sight_m: Option<f64> },
+    /// The map pilot ([`crate::pilot`]), knowing what its sight says.
+    MapPilot(Sight),
 }
 
 impl<'a> From<&'a Path> for Flyer<'a> {
@@ -45,8 +45,10 @@ impl Flyer<'_> {
     fn name(&self) -> String {
         match self {
             Flyer::Model(p) => p.display().to_string(),
-            Flyer::MapPilot { sight_m: None } => "map pilot".into(),
-            Flyer::MapPilot { sight_m: Some(s) } => format!("map pilot (sight {s} m)"),
+            Flyer::MapPilot(Sight::Map) => "map pilot".into(),
+            Flyer::MapPilot(Sight::Within(m)) => format!("map pilot (sight {m} m)"),
+            Flyer::MapPilot(Sight::Sonar) => "map pilot (obstacles echoed)".into(),
+            Flyer::MapPilot(Sight::Echoes) => "map pilot (echo points)".into(),
         }
     }
 }
@@ -201,7 +203,7 @@ struct StepView<'a> {
 /// What decides each step of an evaluated episode.
 enum Controller {
     Model(Box<Runner>),
-    Pilot(MapPilot),
+    Pilot(Box<MapPilot>),
 }
 
 /// [`episode`], calling `after_step` after every step.
@@ -234,13 +236,15 @@ fn episode_with(
             runner.reset(env.waypoint());
             (env, Controller::Model(Box::new(runner)))
         }
-        Flyer::MapPilot { sight_m } => {
+        Flyer::MapPilot(sight) => {
             let strategies = Strategies::default();
             let mapping = pilot::action_meta();
             let env = ObstacleEnv::new(scenario, reward.clone(), &strategies, mapping, seeds)?;
-            let mut pilot = MapPilot::new(sight_m);
+            let sonar = Sonar::new(crate::env::sonar_config(scenario).map_err(EnvError::from)?)
+                .map_err(EnvError::from)?;
+            let mut pilot = MapPilot::new(sight, Some(sonar));
             pilot.reset(env.simulator());
-            (env, Controller::Pilot(pilot))
+            (env, Controller::Pilot(Box::new(pilot)))
         }
     };
     for step in 0.. {
@@ -256,7 +260,7 @@ fn episode_with(
                 .setpoints
                 .to_vec(),
             Controller::Pilot(p) => {
-                let action = p.action(env.simulator()).unwrap_or([0.0; 2]);
+                let action = p.action(env.simulator(), env.ranges()).unwrap_or([0.0; 2]);
                 auv_policy::decision::setpoints(&pilot::action_meta(), &action).to_vec()
             }
         };
@@ -308,7 +312,7 @@ pub fn evaluate_obstacle<'a>(
             }
             model.meta().version.clone()
         }
-        Flyer::MapPilot { .. } => "map-pilot".into(),
+        Flyer::MapPilot(_) => "map-pilot".into(),
     };
     let results: Vec<EpisodeStats> = (0..episodes as u64)
         .into_par_iter()

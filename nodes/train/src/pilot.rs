@@ -3,10 +3,11 @@
 //! path to the current waypoint. It says how hard a scenario is for this vehicle and
 //! its dynamics, apart from what a policy can see: `ppo_train eval --map-pilot` flies
 //! it on the same held-out episodes as a model. With a sight limit it knows only the
-//! obstacles that came that close: what a vehicle that remembers everything its
-//! sensors ever showed it could do at best.
+//! obstacles that came that close, or that the sonar has echoed from: what a vehicle
+//! that remembers everything its sensors ever showed it could do at best.
 
 use auv_policy::contract::ActionMeta;
+use auv_sensors::sonar::Sonar;
 use auv_sim::geodesic::DistanceField;
 use auv_sim::geometry::{Obstacle, ObstacleIndex, distance};
 use auv_sim::world::World;
@@ -54,31 +55,70 @@ pub fn action_meta() -> ActionMeta {
     }
 }
 
+/// What the pilot knows of the obstacles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Sight {
+    /// Every obstacle, from the start.
+    Map,
+    /// Those that came within this distance of the vehicle, m (in any direction:
+    /// more than a 5-beam sonar sees); remembered.
+    Within(f64),
+    /// Those a sonar beam has echoed from, whole; remembered (the vehicle's own
+    /// sonar, but one echo shows all of an obstacle).
+    Sonar,
+    /// Only the points the sonar's echoes came from, remembered: an occupancy map of
+    /// the echoes (at the true pose, so without the drift dead reckoning would add).
+    Echoes,
+}
+
+/// Radius of the obstacle an echo point stands for, m, and how far apart the kept
+/// echo points are at least, m.
+const ECHO_RADIUS_M: f64 = 0.25;
+const ECHO_SPACING_M: f64 = 0.5;
+
+/// With [`Sight::Echoes`], the field is rebuilt at most this often (control steps)
+/// while new echo points come in.
+const ECHO_REBUILD_STEPS: u32 = 5;
+
+/// An obstacle is echoed from if an echo point lies this close to it, m: the range
+/// noise and the beam's cone (3 deg, 0.26 m across at 10 m).
+const ECHO_TOLERANCE_M: f64 = 0.3;
+
 /// The pilot of one episode: what it knows of the map, and the distance field of its
 /// current waypoint over that.
-#[derive(Default)]
 pub struct MapPilot {
-    /// Only obstacles that came within this distance of the vehicle are known, m;
-    /// none: the whole map is.
-    sight_m: Option<f64>,
+    sight: Sight,
+    /// The vehicle's sonar, for [`Sight::Sonar`].
+    sonar: Option<Sonar>,
     /// Which of the world's obstacles the pilot knows.
     known: Vec<bool>,
+    /// The echo points kept, world x-y, m ([`Sight::Echoes`]).
+    echoes: Vec<[f64; 2]>,
+    /// Steps since the field was last rebuilt, and whether echo points came since.
+    since_rebuild: u32,
+    stale: bool,
     field: Option<DistanceField>,
 }
 
 impl MapPilot {
-    /// A pilot that knows every obstacle, or with `sight_m` only those that came
-    /// that close to the vehicle (in any direction: more than a 5-beam sonar sees).
-    pub fn new(sight_m: Option<f64>) -> MapPilot {
+    /// A pilot that knows what `sight` says; `sonar` is the vehicle's (needed for
+    /// [`Sight::Sonar`]).
+    pub fn new(sight: Sight, sonar: Option<Sonar>) -> MapPilot {
         MapPilot {
-            sight_m,
-            ..MapPilot::default()
+            sight,
+            sonar,
+            known: Vec::new(),
+            echoes: Vec::new(),
+            since_rebuild: 0,
+            stale: false,
+            field: None,
         }
     }
 
-    /// Starts an episode: nothing is known yet with a sight limit.
+    /// Starts an episode: with a sight limit nothing is known yet.
     pub fn reset(&mut self, sim: &Simulator) {
         self.known.clear();
+        self.echoes.clear();
         self.retarget(sim);
     }
 
@@ -91,13 +131,18 @@ impl MapPilot {
             return;
         };
         let all = o.index.obstacles();
-        self.known.resize(all.len(), self.sight_m.is_none());
-        let known: Vec<Obstacle> = all
-            .iter()
-            .zip(&self.known)
-            .filter(|(_, k)| **k)
-            .map(|(ob, _)| ob.clone())
-            .collect();
+        self.known.resize(all.len(), self.sight == Sight::Map);
+        let known: Vec<Obstacle> = match self.sight {
+            Sight::Echoes => (self.echoes.iter())
+                .map(|e| Obstacle::circle(e[0], e[1], ECHO_RADIUS_M))
+                .collect(),
+            _ => (all.iter().zip(&self.known))
+                .filter(|(_, k)| **k)
+                .map(|(ob, _)| ob.clone())
+                .collect(),
+        };
+        self.since_rebuild = 0;
+        self.stale = false;
         let area = o.index.bounds();
         self.field = match (
             o.waypoints_m.get(sim.episode().target),
@@ -114,15 +159,42 @@ impl MapPilot {
         };
     }
 
-    /// Learns the obstacles now in sight; rebuilds the field if there are new ones.
-    fn look(&mut self, sim: &Simulator) {
-        let (Some(sight), World::Obstacles(o)) = (self.sight_m, sim.world()) else {
+    /// Learns the obstacles now in sight (`ranges`: the sonar's current scan);
+    /// rebuilds the field if there are new ones.
+    fn look(&mut self, sim: &Simulator, ranges: &[f32]) {
+        let World::Obstacles(o) = sim.world() else {
             return;
         };
         let p = sim.position_enu();
+        let echoes: Vec<[f64; 2]> = match (self.sight, &self.sonar) {
+            (Sight::Sonar | Sight::Echoes, Some(sonar)) => {
+                let yaw = frames::yaw_of(&sim.attitude_enu());
+                sonar.echo_points(p.x, p.y, yaw, ranges).collect()
+            }
+            _ => Vec::new(),
+        };
+        if self.sight == Sight::Echoes {
+            for e in echoes {
+                let far = |k: &[f64; 2]| (k[0] - e[0]).hypot(k[1] - e[1]) >= ECHO_SPACING_M;
+                if self.echoes.iter().all(far) {
+                    self.echoes.push(e);
+                    self.stale = true;
+                }
+            }
+            self.since_rebuild += 1;
+            if self.stale && self.since_rebuild >= ECHO_REBUILD_STEPS {
+                self.retarget(sim);
+            }
+            return;
+        }
+        let seen = |ob: &Obstacle| match self.sight {
+            Sight::Map | Sight::Echoes => true,
+            Sight::Within(m) => distance(ob, [p.x, p.y]) <= m,
+            Sight::Sonar => echoes.iter().any(|e| distance(ob, *e) <= ECHO_TOLERANCE_M),
+        };
         let mut new = false;
         for (k, ob) in self.known.iter_mut().zip(o.index.obstacles()) {
-            if !*k && distance(ob, [p.x, p.y]) <= sight {
+            if !*k && seen(ob) {
                 *k = true;
                 new = true;
             }
@@ -132,11 +204,11 @@ impl MapPilot {
         }
     }
 
-    /// The [surge, yaw] action at the simulator's state (see [`action_meta`]): walk
-    /// `LOOKAHEAD_M` down the field and turn towards where the walk ends. None without
-    /// a target.
-    pub fn action(&mut self, sim: &Simulator) -> Option<[f32; 2]> {
-        self.look(sim);
+    /// The [surge, yaw] action at the simulator's state with the sonar reading
+    /// `ranges` (see [`action_meta`]): walk `LOOKAHEAD_M` down the field and turn
+    /// towards where the walk ends. None without a target.
+    pub fn action(&mut self, sim: &Simulator, ranges: &[f32]) -> Option<[f32; 2]> {
+        self.look(sim, ranges);
         let field = self.field.as_ref()?;
         let p = sim.position_enu();
         let mut at = [p.x, p.y];

@@ -357,17 +357,12 @@ fn an_evaluated_episode_is_drawn_as_it_was_flown() {
 fn the_map_pilot_finishes_the_default_maze_keeping_clear_and_needs_to_see_ahead() {
     use auv_sim::world::World;
     use auv_train::eval::{Flyer, evaluate_obstacle, obstacle_track};
+    use auv_train::pilot::Sight;
     let scenario = auv_sim::Scenario::load(&root().join("scenarios/maze_simple.yaml")).unwrap();
     let seed = auv_train::config::EVAL_SEED_FLOOR;
     let reward = Default::default();
-    let report = evaluate_obstacle(
-        Flyer::MapPilot { sight_m: None },
-        &scenario,
-        &reward,
-        4,
-        seed,
-    )
-    .unwrap();
+    let report =
+        evaluate_obstacle(Flyer::MapPilot(Sight::Map), &scenario, &reward, 4, seed).unwrap();
     assert_eq!(
         (report.model.as_str(), report.model_version.as_str()),
         ("map pilot", "map-pilot")
@@ -375,8 +370,7 @@ fn the_map_pilot_finishes_the_default_maze_keeping_clear_and_needs_to_see_ahead(
     assert_eq!(report.success_rate, 1.0, "{report:?}");
     // Its path keeps 2.5 m where it can; the track stays well clear of the hull's
     // half-length (0.75 m) everywhere.
-    let track =
-        obstacle_track(Flyer::MapPilot { sight_m: None }, &scenario, &reward, seed).unwrap();
+    let track = obstacle_track(Flyer::MapPilot(Sight::Map), &scenario, &reward, seed).unwrap();
     let World::Obstacles(field) = World::for_episode(&scenario.spec.world, seed)
         .unwrap()
         .world
@@ -388,13 +382,15 @@ fn the_map_pilot_finishes_the_default_maze_keeping_clear_and_needs_to_see_ahead(
         .map(|&(_, x, y)| field.index.clearance([x, y], 10.0))
         .fold(f64::INFINITY, f64::min);
     assert!(nearest > 1.5, "came within {nearest} m of an obstacle");
-    // Knowing only what came within 10 m it still finishes; within 2 m it learns of
-    // the rocks too late to turn away (the hull turns at about 0.5 rad/s).
-    let sighted = |sight_m| {
-        evaluate_obstacle(Flyer::MapPilot { sight_m }, &scenario, &reward, 4, seed)
+    // Knowing only what came within 10 m, or only the points its sonar's echoes came
+    // from, it still finishes; within 2 m it learns of the rocks too late to turn away
+    // (the hull turns at about 0.5 rad/s).
+    let sighted = |sight| {
+        evaluate_obstacle(Flyer::MapPilot(sight), &scenario, &reward, 4, seed)
             .unwrap()
             .success_rate
     };
-    assert_eq!(sighted(Some(10.0)), 1.0);
-    assert_eq!(sighted(Some(2.0)), 0.0);
+    assert_eq!(sighted(Sight::Within(10.0)), 1.0);
+    assert_eq!(sighted(Sight::Echoes), 1.0);
+    assert_eq!(sighted(Sight::Within(2.0)), 0.0);
 }

@@ -734,3 +734,42 @@ fn laser_scan_message() {
         (msg.angle_min, msg.angle_min, 0.0)
     );
 }
+
+#[test]
+fn echo_points_lie_on_what_the_beams_hit() {
+    // A wall along x = 6 and a rock off to port; a mount ahead and to starboard,
+    // yawed; the vehicle off the origin heading 20 deg.
+    let obstacles = vec![
+        Obstacle::Segment {
+            a_m: [6.0, -20.0],
+            b_m: [6.0, 20.0],
+        },
+        Obstacle::circle(1.0, 6.0, 1.0),
+    ];
+    let world = index(obstacles.clone());
+    let sonar = Sonar::new(SonarConfig {
+        position_m: [0.5, 0.3, 0.0],
+        yaw_deg: 10.0,
+        ..pencil(&[-60.0, -30.0, 0.0, 30.0, 60.0, 90.0])
+    })
+    .unwrap();
+    let (x, y, yaw) = (0.5, -0.5, 20f64.to_radians());
+    let ranges: Vec<f32> = scan(&sonar, &world, x, y, yaw)
+        .iter()
+        .map(|&r| r as f32)
+        .collect();
+    let echoes: Vec<[f64; 2]> = sonar.echo_points(x, y, yaw, &ranges).collect();
+    let hits = ranges.iter().filter(|&&r| r < 10.0).count();
+    assert!(hits >= 3 && hits < ranges.len(), "{ranges:?}");
+    assert_eq!(echoes.len(), hits);
+    for p in echoes {
+        let nearest = obstacles
+            .iter()
+            .map(|o| auv_sim::geometry::distance(o, p))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest < 1e-5,
+            "echo {p:?} is {nearest} m from every obstacle"
+        );
+    }
+}

@@ -9,6 +9,7 @@ use auv_train::config::EVAL_SEED_FLOOR;
 use auv_train::config::TaskKind;
 use auv_train::eval::{Flyer, ObstacleReport, evaluate_obstacle, obstacle_recording};
 use auv_train::offline::{OfflineData, OfflineReport};
+use auv_train::pilot::Sight;
 use auv_train::pipeline_eval::{PipelineReport, evaluate_pipeline};
 use auv_train::plot::learning_curve;
 use auv_train::trainer::files;
@@ -41,7 +42,7 @@ fn cli() -> clap::Command {
         .about("Evaluate an ONNX model on held-out episodes (mean actions, as policy_node's deterministic mode)")
         .arg(Arg::new("model").required_unless_present("map-pilot").value_parser(value_parser!(PathBuf)))
         .arg(Arg::new("map-pilot").long("map-pilot").action(ArgAction::SetTrue).conflicts_with_all(["model", "task"]).help("obstacle task: fly the map pilot instead of a model (it steers down the shortest free path on the simulator's map), the reference for what the vehicle can do in these mazes"))
-        .arg(Arg::new("pilot-sight").long("pilot-sight").value_name("M").allow_negative_numbers(true).value_parser(value_parser!(f64)).help("the map pilot knows only the obstacles that came within M metres of the vehicle (it remembers them)"))
+        .arg(Arg::new("pilot-sight").long("pilot-sight").value_name("M|sonar|echoes").allow_hyphen_values(true).help("the map pilot knows only the obstacles that came within M metres of the vehicle, with 'sonar' those its sonar echoed from, with 'echoes' only the points the echoes came from (it remembers them)"))
         .arg(Arg::new("task").long("task").value_parser(["obstacle", "pipeline"]).help("the task the model must be for (default: the model's own)"))
         .arg(Arg::new("scenario").long("scenario").required(true).value_parser(value_parser!(PathBuf)))
         .arg(Arg::new("episodes").long("episodes").default_value("100").value_parser(value_parser!(usize)))
@@ -349,7 +350,7 @@ impl Report {
             Task::Pipeline => Report::Pipeline(evaluate_pipeline(
                 match flyer {
                     Flyer::Model(model) => model,
-                    Flyer::MapPilot { .. } => bail!("the map pilot flies the obstacle task only"),
+                    Flyer::MapPilot(_) => bail!("the map pilot flies the obstacle task only"),
                 },
                 scenario,
                 pipeline_reward,
@@ -405,14 +406,19 @@ fn print_obstacle_summary(r: &ObstacleReport) {
 }
 
 fn eval(args: &clap::ArgMatches) -> Result<()> {
-    let sight_m = args.get_one::<f64>("pilot-sight").copied();
-    if let Some(s) = sight_m.filter(|s| !(s.is_finite() && *s > 0.0)) {
-        bail!("--pilot-sight {s}: a distance above 0 m");
-    }
-    let flyer = match (args.get_one::<PathBuf>("model"), sight_m) {
+    let sight = match args.get_one::<String>("pilot-sight").map(String::as_str) {
+        None => None,
+        Some("sonar") => Some(Sight::Sonar),
+        Some("echoes") => Some(Sight::Echoes),
+        Some(m) => match m.parse::<f64>() {
+            Ok(m) if m.is_finite() && m > 0.0 => Some(Sight::Within(m)),
+            _ => bail!("--pilot-sight {m}: a distance above 0 m, 'sonar' or 'echoes'"),
+        },
+    };
+    let flyer = match (args.get_one::<PathBuf>("model"), sight) {
         (Some(_), Some(_)) => bail!("--pilot-sight is for --map-pilot, not a model"),
         (Some(model), None) => Flyer::Model(model),
-        (None, _) => Flyer::MapPilot { sight_m },
+        (None, sight) => Flyer::MapPilot(sight.unwrap_or(Sight::Map)),
     };
     let scenario_path = args.get_one::<PathBuf>("scenario").expect("required");
     let mut scenario = auv_sim::Scenario::load(scenario_path)?;
@@ -437,7 +443,7 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
     }
     let task = match (args.get_one::<String>("task").map(String::as_str), flyer) {
         (Some("pipeline"), _) => Task::Pipeline,
-        (Some(_), _) | (None, Flyer::MapPilot { .. }) => Task::Obstacle,
+        (Some(_), _) | (None, Flyer::MapPilot(_)) => Task::Obstacle,
         (None, Flyer::Model(model)) => auv_policy::Model::load(model)?.meta().task,
     };
     let rewards = match args.get_one::<PathBuf>("config") {
