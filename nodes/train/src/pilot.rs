@@ -204,10 +204,10 @@ impl MapPilot {
         }
     }
 
-    /// The [surge, yaw] action at the simulator's state with the sonar reading
-    /// `ranges` (see [`action_meta`]): walk `LOOKAHEAD_M` down the field and turn
-    /// towards where the walk ends. None without a target.
-    pub fn action(&mut self, sim: &Simulator, ranges: &[f32]) -> Option<[f32; 2]> {
+    /// The bearing of the pilot's aim point from the vehicle's heading, rad (ENU,
+    /// to port positive), with the sonar reading `ranges`: walk `LOOKAHEAD_M` down the
+    /// field; where the walk ends is the aim. None without a target.
+    pub fn heading_error(&mut self, sim: &Simulator, ranges: &[f32]) -> Option<f64> {
         self.look(sim, ranges);
         let field = self.field.as_ref()?;
         let p = sim.position_enu();
@@ -223,7 +223,14 @@ impl MapPilot {
                 .unwrap_or(from);
         }
         let aim = (at[1] - p.y).atan2(at[0] - p.x);
-        let error = (aim - frames::yaw_of(&sim.attitude_enu()) + PI).rem_euclid(TAU) - PI;
+        Some((aim - frames::yaw_of(&sim.attitude_enu()) + PI).rem_euclid(TAU) - PI)
+    }
+
+    /// The [surge, yaw] action at the simulator's state with the sonar reading
+    /// `ranges` (see [`action_meta`]): turn towards the aim point of
+    /// [`MapPilot::heading_error`], slower the further off it is.
+    pub fn action(&mut self, sim: &Simulator, ranges: &[f32]) -> Option<[f32; 2]> {
+        let error = self.heading_error(sim, ranges)?;
         let turn = (YAW_GAIN * error - YAW_RATE_GAIN * sim.twist_flu()[5]).clamp(-1.0, 1.0);
         let surge = SURGE * (1.0 - error.abs().min(1.0));
         Some([surge as f32, turn as f32])
