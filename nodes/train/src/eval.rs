@@ -242,7 +242,7 @@ fn episode_with(
             let env = ObstacleEnv::new(scenario, reward.clone(), &strategies, mapping, seeds)?;
             let sonar = Sonar::new(crate::env::sonar_config(scenario).map_err(EnvError::from)?)
                 .map_err(EnvError::from)?;
-            let mut pilot = MapPilot::new(sight, Some(sonar));
+            let mut pilot = MapPilot::new(sight, sonar);
             pilot.reset(env.simulator());
             (env, Controller::Pilot(Box::new(pilot)))
         }

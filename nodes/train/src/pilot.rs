@@ -88,8 +88,9 @@ const ECHO_TOLERANCE_M: f64 = 0.3;
 /// current waypoint over that.
 pub struct MapPilot {
     sight: Sight,
-    /// The vehicle's sonar, for [`Sight::Sonar`].
-    sonar: Option<Sonar>,
+    /// The vehicle's sonar, whose echoes [`Sight::Sonar`] and [`Sight::Echoes`] learn
+    /// from.
+    sonar: Sonar,
     /// Which of the world's obstacles the pilot knows.
     known: Vec<bool>,
     /// The echo points kept, world x-y, m ([`Sight::Echoes`]).
@@ -101,9 +102,8 @@ pub struct MapPilot {
 }
 
 impl MapPilot {
-    /// A pilot that knows what `sight` says; `sonar` is the vehicle's (needed for
-    /// [`Sight::Sonar`]).
-    pub fn new(sight: Sight, sonar: Option<Sonar>) -> MapPilot {
+    /// A pilot that knows what `sight` says, of a vehicle with this sonar.
+    pub fn new(sight: Sight, sonar: Sonar) -> MapPilot {
         MapPilot {
             sight,
             sonar,
@@ -166,12 +166,12 @@ impl MapPilot {
             return;
         };
         let p = sim.position_enu();
-        let echoes: Vec<[f64; 2]> = match (self.sight, &self.sonar) {
-            (Sight::Sonar | Sight::Echoes, Some(sonar)) => {
+        let echoes: Vec<[f64; 2]> = match self.sight {
+            Sight::Sonar | Sight::Echoes => {
                 let yaw = frames::yaw_of(&sim.attitude_enu());
-                sonar.echo_points(p.x, p.y, yaw, ranges).collect()
+                self.sonar.echo_points(p.x, p.y, yaw, ranges).collect()
             }
-            _ => Vec::new(),
+            Sight::Map | Sight::Within(_) => Vec::new(),
         };
         if self.sight == Sight::Echoes {
             for e in echoes {
