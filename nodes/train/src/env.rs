@@ -349,6 +349,11 @@ impl ObstacleEnv {
         &self.sim
     }
 
+    /// The vehicle's sonar, as the scenario configures it.
+    pub fn sonar(&self) -> &Sonar {
+        &self.sonar
+    }
+
     /// The current sonar ranges, m.
     pub fn ranges(&self) -> &[f32] {
         &self.ranges

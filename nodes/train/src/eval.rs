@@ -12,7 +12,6 @@ use auv_policy::contract::EncoderMeta;
 use auv_policy::{Mode, Model, ModelError, Observation, Runner, Sampler, StepError};
 use auv_report::recording::Recording;
 use auv_reward::reward::obstacle::ObstacleRewardParams;
-use auv_sensors::sonar::Sonar;
 use auv_sim::world::World;
 use auv_sim::{Ending, Scenario};
 use rayon::prelude::*;
@@ -240,32 +239,31 @@ fn episode_with(
             let strategies = Strategies::default();
             let mapping = pilot::action_meta();
             let env = ObstacleEnv::new(scenario, reward.clone(), &strategies, mapping, seeds)?;
-            let sonar = Sonar::new(crate::env::sonar_config(scenario).map_err(EnvError::from)?)
-                .map_err(EnvError::from)?;
-            let mut pilot = MapPilot::new(sight, sonar);
+            let mut pilot = MapPilot::new(sight, env.sonar().clone());
             pilot.reset(env.simulator());
             (env, Controller::Pilot(Box::new(pilot)))
         }
     };
     for step in 0.. {
-        let setpoints = match &mut controller {
-            Controller::Model(runner) => runner
-                .step(Observation::Obstacle {
-                    ranges: env.ranges(),
-                    motion: env.motion(),
-                    beacon: env.beacon_in_use(),
-                })
-                .map_err(|error| EvalError::Step { seed, step, error })?
-                .decision
-                .setpoints
-                .to_vec(),
+        let before = env.waypoint();
+        let t = match &mut controller {
+            Controller::Model(runner) => {
+                let decision = runner
+                    .step(Observation::Obstacle {
+                        ranges: env.ranges(),
+                        motion: env.motion(),
+                        beacon: env.beacon_in_use(),
+                    })
+                    .map_err(|error| EvalError::Step { seed, step, error })?
+                    .decision;
+                env.step(&decision.setpoints)?
+            }
             Controller::Pilot(p) => {
+                // The environment maps it through the pilot's own action mapping.
                 let action = p.action(env.simulator(), env.ranges()).unwrap_or([0.0; 2]);
-                auv_policy::decision::setpoints(&pilot::action_meta(), &action).to_vec()
+                env.step_action(&action)?
             }
         };
-        let before = env.waypoint();
-        let t = env.step(&setpoints)?;
         if let Some(stats) = t.episode {
             after_step(StepView {
                 sim: None,

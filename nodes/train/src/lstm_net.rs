@@ -6,7 +6,7 @@
 //! gates are stored in ONNX's order (input, output, forget, cell), so the export
 //! copies them as they are.
 
-use crate::net::orthogonal;
+use crate::net::{Heads, orthogonal};
 use burn::module::{Module, Param};
 use burn::nn::conv::Conv2d;
 use burn::nn::{Linear, PaddingConfig2d};
@@ -138,14 +138,6 @@ pub struct LstmNet {
     pub policy_mean: Linear,
     pub value_out: Linear,
     pub log_std: Param<Tensor<1>>,
-}
-
-/// One forward pass over a batch of steps.
-pub struct RecurrentHeads {
-    /// [N, A]
-    pub mean: Tensor<2>,
-    /// [N]
-    pub value: Tensor<1>,
 }
 
 fn tensor<const D: usize>(data: Vec<f64>, shape: [usize; D], device: &Device) -> Tensor<D> {
@@ -289,7 +281,7 @@ impl LstmNet {
         motion: Tensor<2>,
         state: LstmState,
         starts: &[bool],
-    ) -> (RecurrentHeads, LstmState) {
+    ) -> (Heads, LstmState) {
         let n = state.h.dims()[0];
         let rows = starts.len();
         assert_eq!(rows % n, 0, "rows are whole steps of every sequence");
@@ -325,7 +317,7 @@ impl LstmNet {
             self.shared
                 .forward(Tensor::cat(vec![features, lstm_out, m], 1)),
         );
-        let heads = RecurrentHeads {
+        let heads = Heads {
             mean: self.policy_mean.forward(shared.clone()),
             value: self.value_out.forward(shared).squeeze_dim(1),
         };

@@ -159,19 +159,20 @@ impl MapPilot {
         };
     }
 
-    /// Learns the obstacles now in sight (`ranges`: the sonar's current scan);
-    /// rebuilds the field if there are new ones.
+    /// Learns what is now in sight (`ranges`: the sonar's current scan); rebuilds the
+    /// field if there is anything new.
     fn look(&mut self, sim: &Simulator, ranges: &[f32]) {
         let World::Obstacles(o) = sim.world() else {
             return;
         };
         let p = sim.position_enu();
         let echoes: Vec<[f64; 2]> = match self.sight {
+            Sight::Map => return,
+            Sight::Within(_) => Vec::new(),
             Sight::Sonar | Sight::Echoes => {
                 let yaw = frames::yaw_of(&sim.attitude_enu());
                 self.sonar.echo_points(p.x, p.y, yaw, ranges).collect()
             }
-            Sight::Map | Sight::Within(_) => Vec::new(),
         };
         if self.sight == Sight::Echoes {
             for e in echoes {
@@ -188,9 +189,8 @@ impl MapPilot {
             return;
         }
         let seen = |ob: &Obstacle| match self.sight {
-            Sight::Map | Sight::Echoes => true,
             Sight::Within(m) => distance(ob, [p.x, p.y]) <= m,
-            Sight::Sonar => echoes.iter().any(|e| distance(ob, *e) <= ECHO_TOLERANCE_M),
+            _ => echoes.iter().any(|e| distance(ob, *e) <= ECHO_TOLERANCE_M),
         };
         let mut new = false;
         for (k, ob) in self.known.iter_mut().zip(o.index.obstacles()) {
