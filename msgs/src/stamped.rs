@@ -26,3 +26,11 @@ stamped!(
     crate::sensor_msgs::Image,
     crate::nav_msgs::Odometry
 );
+
+/// A bare header on a topic of its own says "everything up to this stamp is sent"
+/// (beacon/progress).
+impl Stamped for crate::std_msgs::Header {
+    fn stamp(&self) -> Time {
+        self.stamp
+    }
+}

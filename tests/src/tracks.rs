@@ -11,6 +11,7 @@ use auv_msgs::cdr;
 use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
 use auv_msgs::nav_msgs::Odometry;
 use auv_msgs::sensor_msgs::{Image, Imu, LaserScan};
+use auv_msgs::std_msgs::Header;
 use auv_runtime::{RosNode, qos};
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
@@ -146,8 +147,8 @@ fn sensor_output<M: RosMessage + 'static>(
 
 /// Waits until two probe participants see every endpoint of the loop before girona_sim
 /// starts: a reader of the ground truth in each sensor node and bag_record, each
-/// sensor's output with its writer and policy_node's reader, and policy_node's readers
-/// of the twist and IMU. Nodes that the probes see have about as long found each
+/// sensor's output with its writer and policy_node's reader (beacon_publisher's fixes
+/// and progress), and policy_node's readers of the twist and IMU. Nodes that the probes see have about as long found each
 /// other; a blind 0.5 s sleep was not enough on a loaded machine, where a beacon fix
 /// published before policy_node matched was lost and the track left the trainer's.
 fn wait_for_loop(domain: u16, sensors: &[&str], timeout: Duration) {
@@ -169,7 +170,11 @@ fn wait_for_loop(domain: u16, sensors: &[&str], timeout: Duration) {
                 sensor_output::<LaserScan>(&mut readers, &mut writers, "sonar/scan")
             }
             "beacon_publisher" => {
-                sensor_output::<PointStamped>(&mut readers, &mut writers, "beacon/relative")
+                let fixes =
+                    sensor_output::<PointStamped>(&mut readers, &mut writers, "beacon/relative");
+                let progress =
+                    sensor_output::<Header>(&mut readers, &mut writers, "beacon/progress");
+                Box::new(move |r: &RosNode, w: &RosNode| fixes(r, w) && progress(r, w))
             }
             "camera_publisher" => {
                 sensor_output::<Image>(&mut readers, &mut writers, "camera/image_raw")

@@ -9,18 +9,15 @@ use auv_tests::tracks::{assert_on_track, lockstep_episode};
 use std::time::Duration;
 
 /// How far the graph's track may stray from the in-process one of the same seed, m.
-/// A step uses the newest fix stamped before it; in lockstep that fix was published a
-/// whole control cycle earlier, so the graph sees the trainer's fixes unless
-/// beacon_publisher falls more than a cycle behind. Two races that did change the
-/// track are closed: beacon_publisher switches pingers on the pose that reaches a
-/// waypoint (not on the event, which may come after that pose), and policy_node's
-/// first steps decide without a fix instead of holding zero thrust until one comes.
-/// Measured: identical to the last bit (3 of 3 runs, 1 128 steps); the tolerance only
-/// allows for a different floating-point summation order. The race left is load:
-/// a lockstep cycle takes about 3.5 ms, and with the 2 cores also busy elsewhere
-/// beacon_publisher falls a cycle behind and the track changes (2 of 2 runs with one
-/// core spinning). Closing it needs a report from beacon_publisher every cycle, lost
-/// fixes and cycles between fixes included, for policy_node to wait on.
+/// A step uses the newest fix stamped before it, and policy_node waits (up to its
+/// sync_wait_s) until beacon_publisher's progress reaches the step's stamp, so a
+/// beacon_publisher that falls behind (a loaded machine: a lockstep cycle takes about
+/// 3.5 ms) delays the step instead of changing it. Before that wait the track left the
+/// trainer's in 2 of 2 runs with one core spinning, and once in CI. Two other races
+/// that did change the track are closed: beacon_publisher switches pingers on the pose
+/// that reaches a waypoint (not on the event, which may come after that pose), and
+/// policy_node's first steps decide without a fix instead of holding zero thrust until
+/// one comes. The tolerance only allows for a different floating-point summation order.
 const TRACK_TOLERANCE_M: f64 = 1e-9;
 
 #[test]

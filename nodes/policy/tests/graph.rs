@@ -3,7 +3,8 @@
 //! for the same inputs and carry the observation's stamp; an episode event applies from
 //! the observation of its stamp on, even when it arrives earlier; a stale input drives zero
 //! thrust and control resumes when it returns; the model file is hot-reloaded while
-//! the node runs, and a corrupt file keeps the running model.
+//! the node runs, and a corrupt file keeps the running model; a beacon model decides
+//! on the fix before its step, waiting for a receiver that tells its progress.
 
 mod models;
 
@@ -289,87 +290,129 @@ fn fix(k: u32) -> [f64; 2] {
     [30.0 - f64::from(k) * 0.1, 5.0]
 }
 
-#[test]
-fn a_beacon_model_decides_on_the_previous_fix_and_holds_without_fixes() {
-    use auv_msgs::geometry_msgs::{Point, PointStamped};
-    require_private_netns();
-    let domain = fresh_domain();
-    let model = repo_root().join("nodes/policy/models/obstacle_beacon.onnx");
-    let mut cmd = ros_command(env!("CARGO_BIN_EXE_policy_node"), domain);
-    cmd.args(["--ros-args", "-p"])
-        .arg(format!("model:={}", model.display()))
-        .args(["-p", "beacon_timeout_s:=0.4"]);
-    let child = Guard::spawn("policy_node", &mut cmd);
-    let mut node = test_node("policy_beacon_test", domain);
-    let scans = node
-        .publisher::<LaserScan>("sonar/scan", qos::reliable(10))
-        .unwrap();
-    let twists = node
-        .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
-        .unwrap();
-    let imus = node
-        .publisher::<Imu>("imu/data", qos::reliable(10))
-        .unwrap();
-    let fixes = node
-        .publisher::<PointStamped>("beacon/relative", qos::reliable(10))
-        .unwrap();
-    let events = node
-        .publisher::<EpisodeEvent>("episode/events", qos::reliable(10))
-        .unwrap();
-    let setpoints = node
-        .subscriber::<Float64MultiArray>("thrusters/setpoints", qos::reliable(100))
-        .unwrap();
-    assert!(
-        wait_for(&node, Duration::from_secs(20), || {
-            fixes.subscription_count(&node) > 0 && setpoints.publisher_count(&node) > 0
-        }),
-        "policy_node did not match"
-    );
-    events
-        .publish(EpisodeEvent {
-            header: Header::new(stamp(0), ""),
-            kind: EpisodeEvent::RESET,
-            waypoint_index: 0,
-            episode_id: 0,
-        })
-        .unwrap();
-    // Fixes for k 1..=10 and 26..=35; none for 11..=25 (older than 0.4 s from about 16).
-    let with_fix = |k: u32| !(11..=25).contains(&k);
-    let mut received: Vec<Setpoints> = Vec::new();
-    for k in 1..=35u32 {
-        if with_fix(k) {
-            let [x, y] = fix(k);
-            fixes
-                .publish(PointStamped {
-                    header: Header::new(stamp(k), "girona500/base_link"),
-                    point: Point { x, y, z: 0.0 },
-                })
-                .unwrap();
+/// policy_node running the shipped beacon model, fed by this test's publishers; the
+/// episode has been reset at stamp 0.
+struct BeaconRig {
+    child: Guard,
+    node: RosNode,
+    scans: auv_runtime::Publisher<LaserScan>,
+    twists: auv_runtime::Publisher<TwistStamped>,
+    imus: auv_runtime::Publisher<Imu>,
+    fixes: auv_runtime::Publisher<auv_msgs::geometry_msgs::PointStamped>,
+    progress: auv_runtime::Publisher<Header>,
+    setpoints: auv_runtime::Subscriber<Float64MultiArray>,
+    received: Vec<Setpoints>,
+}
+
+impl BeaconRig {
+    fn start(params: &[&str]) -> BeaconRig {
+        require_private_netns();
+        let domain = fresh_domain();
+        let mut cmd = ros_command(env!("CARGO_BIN_EXE_policy_node"), domain);
+        cmd.args(["--ros-args", "-p"])
+            .arg(format!("model:={}", beacon_model().display()));
+        for p in params {
+            cmd.args(["-p", p]);
         }
-        twists.publish(twist(k)).unwrap();
-        imus.publish(imu(k)).unwrap();
+        let child = Guard::spawn("policy_node", &mut cmd);
+        let mut node = test_node("policy_beacon_test", domain);
+        let reliable = qos::reliable(10);
+        let mut rig = BeaconRig {
+            child,
+            scans: node.publisher("sonar/scan", reliable.clone()).unwrap(),
+            twists: node.publisher("dvl/twist", reliable.clone()).unwrap(),
+            imus: node.publisher("imu/data", reliable.clone()).unwrap(),
+            fixes: node.publisher("beacon/relative", reliable.clone()).unwrap(),
+            progress: node.publisher("beacon/progress", reliable.clone()).unwrap(),
+            setpoints: node
+                .subscriber("thrusters/setpoints", qos::reliable(100))
+                .unwrap(),
+            received: Vec::new(),
+            node,
+        };
+        let events = rig
+            .node
+            .publisher::<EpisodeEvent>("episode/events", reliable)
+            .unwrap();
+        assert!(
+            wait_for(&rig.node, Duration::from_secs(20), || {
+                rig.fixes.subscription_count(&rig.node) > 0
+                    && rig.progress.subscription_count(&rig.node) > 0
+                    && events.subscription_count(&rig.node) > 0
+                    && rig.setpoints.publisher_count(&rig.node) > 0
+            }),
+            "policy_node did not match"
+        );
+        events
+            .publish(EpisodeEvent {
+                header: Header::new(stamp(0), ""),
+                kind: EpisodeEvent::RESET,
+                waypoint_index: 0,
+                episode_id: 0,
+            })
+            .unwrap();
+        rig
+    }
+
+    fn fix(&self, k: u32) {
+        let [x, y] = fix(k);
+        self.fixes
+            .publish(auv_msgs::geometry_msgs::PointStamped {
+                header: Header::new(stamp(k), "girona500/base_link"),
+                point: auv_msgs::geometry_msgs::Point { x, y, z: 0.0 },
+            })
+            .unwrap();
+    }
+
+    /// Step k's twist and IMU, then its scan (clear ranges of 8 m).
+    fn observe(&self, k: u32) {
+        self.twists.publish(twist(k)).unwrap();
+        self.imus.publish(imu(k)).unwrap();
         std::thread::sleep(Duration::from_millis(10));
         let mut clean = scan(k);
         clean.ranges = vec![8.0; 5];
-        scans.publish(clean).unwrap();
-        wait_for(&node, Duration::from_millis(100), || {
+        self.scans.publish(clean).unwrap();
+    }
+
+    /// Takes the setpoints that come within `wait`.
+    fn collect(&mut self, wait: Duration) {
+        let (node, setpoints, received) = (&self.node, &self.setpoints, &mut self.received);
+        wait_for(node, wait, || {
             while let Ok(Some(m)) = setpoints.try_recv() {
                 received.push(Setpoints::from_msg(&m));
             }
             false
         });
     }
-    let out = child.interrupt(Duration::from_secs(10));
-    let log = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "{}", describe("policy_node", &out));
-    let by_stamp = |k: u32| received.iter().find(|s| s.stamp == Some(stamp(k)));
-    let loaded = Model::load(&model).unwrap();
+
+    /// Stops the node (which must exit cleanly) and returns its log.
+    fn stop(self) -> (Vec<Setpoints>, String) {
+        let out = self.child.interrupt(Duration::from_secs(10));
+        assert!(out.status.success(), "{}", describe("policy_node", &out));
+        (
+            self.received,
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    }
+}
+
+fn beacon_model() -> std::path::PathBuf {
+    repo_root().join("nodes/policy/models/obstacle_beacon.onnx")
+}
+
+/// Asserts the setpoints of each step k in `steps` are the library runner's on clear
+/// ranges, step k's motion and the fix of step k - 1 (as training decides).
+fn assert_decided_on_previous_fix(
+    received: &[Setpoints],
+    steps: impl Iterator<Item = u32>,
+    log: &str,
+) {
+    let loaded = Model::load(&beacon_model()).unwrap();
     // u v r, cos and sin of the heading, then range, cos and sin of the bearing and
     // the fix flag: no one-hot code.
     assert_eq!(loaded.meta().motion_len(), 9);
     let mut reference = Runner::new(loaded, Sampler::new(Mode::Deterministic, 0));
-    // Each decision uses the fix of the step before (k - 1), as training does.
-    for k in (2..=10).chain(27..=35) {
+    for k in steps {
         let want = reference
             .step(Observation::Obstacle {
                 ranges: &[8.0; 5],
@@ -377,14 +420,37 @@ fn a_beacon_model_decides_on_the_previous_fix_and_holds_without_fixes() {
                 beacon: Some(fix(k - 1)),
             })
             .unwrap();
-        let got = by_stamp(k).unwrap_or_else(|| panic!("no setpoints for step {k}\n{log}"));
+        let got = received
+            .iter()
+            .find(|s| s.stamp == Some(stamp(k)))
+            .unwrap_or_else(|| panic!("no setpoints for step {k}\n{log}"));
         for (a, b) in got.values.iter().zip(want.decision.setpoints) {
             assert!((a - b).abs() < 1e-6, "step {k}: {:?} vs {b}", got.values);
         }
     }
+}
+
+#[test]
+fn a_beacon_model_decides_on_the_previous_fix_and_holds_without_fixes() {
+    let mut rig = BeaconRig::start(&["beacon_timeout_s:=0.4"]);
+    // Fixes for k 1..=10 and 26..=35; none for 11..=25 (older than 0.4 s from about 16).
+    // No progress is published: a receiver that does not tell it is not waited for.
+    let with_fix = |k: u32| !(11..=25).contains(&k);
+    for k in 1..=35u32 {
+        if with_fix(k) {
+            rig.fix(k);
+        }
+        rig.observe(k);
+        rig.collect(Duration::from_millis(100));
+    }
+    let (received, log) = rig.stop();
+    assert_decided_on_previous_fix(&received, (2..=10).chain(27..=35), &log);
     // No fix for 0.4 s: zero thrust, said so, and control again once fixes return.
     for k in 17..=25 {
-        let got = by_stamp(k).unwrap_or_else(|| panic!("no setpoints for step {k}\n{log}"));
+        let got = received
+            .iter()
+            .find(|s| s.stamp == Some(stamp(k)))
+            .unwrap_or_else(|| panic!("no setpoints for step {k}\n{log}"));
         assert!(got.values.iter().all(|v| *v == 0.0), "step {k}: {got:?}");
     }
     assert!(
@@ -392,4 +458,27 @@ fn a_beacon_model_decides_on_the_previous_fix_and_holds_without_fixes() {
         "{log}"
     );
     assert!(log.contains("inputs usable again"), "{log}");
+}
+
+#[test]
+fn a_beacon_model_waits_for_the_receivers_progress() {
+    // A receiver a whole step behind: step k - 1's fix (and step k's progress) come
+    // 150 ms after step k's scan. Waiting on beacon/progress, every step still decides
+    // on the fix of the step before, as in training; deciding at the scan would use
+    // the fix of two steps before.
+    let mut rig = BeaconRig::start(&["sync_wait_s:=2.0"]);
+    rig.progress.publish(Header::new(stamp(0), "")).unwrap();
+    for k in 1..=8u32 {
+        rig.observe(k);
+        std::thread::sleep(Duration::from_millis(150));
+        if k > 1 {
+            rig.fix(k - 1);
+        }
+        rig.progress
+            .publish(Header::new(stamp(k), "girona500/base_link"))
+            .unwrap();
+        rig.collect(Duration::from_millis(100));
+    }
+    let (received, log) = rig.stop();
+    assert_decided_on_previous_fix(&received, 2..=8, &log);
 }

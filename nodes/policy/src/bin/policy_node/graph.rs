@@ -57,8 +57,9 @@ fn params() -> Vec<ParamSpec> {
             "sync_wait_s",
             0.05,
             "how long a decision waits for the twist and IMU stamped like its observation \
-             before using older ones (wall clock); lockstep runs can wait as long as the \
-             simulator does (its lockstep_timeout_s), so a late message never changes the run, s",
+             (and, for beacon models, for beacon/progress to reach that stamp) before using \
+             older ones (wall clock); lockstep runs can wait as long as the simulator does \
+             (its lockstep_timeout_s), so a late message never changes the run, s",
         )
         .range(0.0, 3600.0),
         ParamSpec::double(
@@ -87,7 +88,8 @@ pub fn print_help() {
          usage: policy_node --ros-args -p model:=FILE.onnx [-p name:=value ...]\n\n\
          topics (in the node namespace, default /girona500):\n\
          \x20 in:  dvl/twist, imu/data, episode/events, and sonar/scan (obstacle models)\n\
-         \x20      or camera/image_raw (pipeline models); beacon/relative (beacon models)\n\
+         \x20      or camera/image_raw (pipeline models); beacon/relative and\n\
+         \x20      beacon/progress (beacon models)\n\
          \x20 out: thrusters/setpoints (stamped with the observation), policy/step\n\nparameters:"
     );
     print!("{}", auv_runtime::params::help_table(&params()));
@@ -130,11 +132,14 @@ impl Primary {
     }
 }
 
-/// The beacon input of a beacon model: the fixes received, and since when the input
-/// has been silent: the last fix of this episode, or the first decision of the
-/// episode that wanted one (an episode starts without a fix, as in training).
+/// The beacon input of a beacon model: the fixes received, how far the receiver has
+/// got, and since when the input has been silent: the last fix of this episode, or
+/// the first decision of the episode that wanted one (an episode starts without a fix,
+/// as in training).
 struct BeaconInput {
     sub: Subscriber<PointStamped>,
+    /// beacon/progress: the stamps of the poses the receiver has handled, fix or not.
+    progress: Latest<Header>,
     hold: BeaconHold,
     silent_since: Option<std::time::Instant>,
     seen: bool,
@@ -150,6 +155,17 @@ impl BeaconInput {
             self.silent_since = None;
             self.seen = false;
         }
+    }
+
+    /// Waits up to `wait` until the receiver has handled the pose stamped `stamp`, so
+    /// every fix stamped before it is in; a receiver that has not told its progress
+    /// (one that publishes only fixes) is not waited for.
+    async fn reach(&mut self, stamp: Time, wait: Duration) -> Vec<auv_runtime::RuntimeError> {
+        let mut errors = self.progress.drain();
+        if self.progress.newest().is_some() {
+            errors.extend(self.progress.reach(stamp, wait).await);
+        }
+        errors
     }
 
     /// Takes every waiting fix (what was wrong with unusable ones goes into `bad`);
@@ -254,6 +270,7 @@ pub fn run() -> Result<()> {
             beacon: Some(meta), ..
         }) => Some(BeaconInput {
             sub: node.subscriber("beacon/relative", qos::reliable(10))?,
+            progress: Latest::new(node.subscriber("beacon/progress", qos::reliable(10))?),
             hold: BeaconHold::new(meta),
             silent_since: None,
             seen: false,
@@ -346,6 +363,9 @@ impl Control {
             self.last_decided = Some((stamp, self.last_primary));
             let mut errors = self.twist.reach(stamp, self.sync_wait).await;
             errors.extend(self.imu.reach(stamp, self.sync_wait).await);
+            if let Some(b) = &mut self.beacon {
+                errors.extend(b.reach(stamp, self.sync_wait).await);
+            }
             for e in errors {
                 self.bad(&e);
             }
