@@ -354,6 +354,11 @@ impl ObstacleEnv {
         &self.sonar
     }
 
+    /// The beacon receiver's configuration, for environments that run one.
+    pub fn beacon_config(&self) -> Option<&BeaconConfig> {
+        self.beacon.as_ref().map(|b| b.beacon.config())
+    }
+
     /// The current sonar ranges, m.
     pub fn ranges(&self) -> &[f32] {
         &self.ranges

@@ -48,6 +48,9 @@ impl Flyer<'_> {
             Flyer::MapPilot(Sight::Within(m)) => format!("map pilot (sight {m} m)"),
             Flyer::MapPilot(Sight::Sonar) => "map pilot (obstacles echoed)".into(),
             Flyer::MapPilot(Sight::Echoes) => "map pilot (echo points)".into(),
+            Flyer::MapPilot(Sight::Onboard) => {
+                "map pilot (onboard: echo points, dead reckoning, beacon)".into()
+            }
         }
     }
 }
@@ -82,6 +85,9 @@ pub struct EpisodeReport {
     pub time_s: f64,
     #[serde(rename = "return")]
     pub return_: f64,
+    /// The onboard pilot's worst dead-reckoning error in the episode, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub worst_reckoning_error_m: Option<f64>,
 }
 
 /// The evaluation of one model on one scenario.
@@ -100,6 +106,9 @@ pub struct ObstacleReport {
     pub mean_time_to_finish_s: Option<f64>,
     pub mean_waypoints_reached: f64,
     pub mean_return: f64,
+    /// The onboard pilot's worst dead-reckoning error over all episodes, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub worst_reckoning_error_m: Option<f64>,
     pub per_episode: Vec<EpisodeReport>,
 }
 
@@ -112,14 +121,21 @@ pub(crate) fn ending_name(e: Ending) -> &'static str {
     }
 }
 
-/// Runs one episode seeded `seed` with the model's mean actions (or the pilot's).
+/// Runs one episode seeded `seed` with the model's mean actions (or the pilot's);
+/// with the onboard pilot, also its worst dead-reckoning error, m.
 fn episode(
     flyer: Flyer,
     scenario: &Scenario,
     reward: &ObstacleRewardParams,
     seed: u64,
-) -> Result<EpisodeStats, EvalError> {
-    episode_with(flyer, scenario, reward, seed, &mut |_| {})
+) -> Result<(EpisodeStats, Option<f64>), EvalError> {
+    let mut worst: Option<f64> = None;
+    let stats = episode_with(flyer, scenario, reward, seed, &mut |step| {
+        if let Some(e) = step.reckoning_error_m {
+            worst = Some(worst.map_or(e, |w| w.max(e)));
+        }
+    })?;
+    Ok((stats, worst))
 }
 
 /// Where the vehicle was after each control step of the episode seeded `seed` as
@@ -197,6 +213,8 @@ struct StepView<'a> {
     reward: f32,
     /// The waypoint the step reached, if any (before the last step).
     reached: Option<usize>,
+    /// How far the onboard pilot's dead reckoning was off before the step, m.
+    reckoning_error_m: Option<f64>,
 }
 
 /// What decides each step of an evaluated episode.
@@ -236,16 +254,20 @@ fn episode_with(
             (env, Controller::Model(Box::new(runner)))
         }
         Flyer::MapPilot(sight) => {
-            let strategies = Strategies::default();
+            let strategies = Strategies {
+                beacon: sight.needs_beacon(),
+                ..Strategies::default()
+            };
             let mapping = pilot::action_meta();
             let env = ObstacleEnv::new(scenario, reward.clone(), &strategies, mapping, seeds)?;
-            let mut pilot = MapPilot::new(sight, env.sonar().clone());
-            pilot.reset(env.simulator());
+            let mut pilot = MapPilot::new(sight, &env);
+            pilot.reset(&env);
             (env, Controller::Pilot(Box::new(pilot)))
         }
     };
     for step in 0.. {
         let before = env.waypoint();
+        let mut reckoning_error_m = None;
         let t = match &mut controller {
             Controller::Model(runner) => {
                 let decision = runner
@@ -260,7 +282,8 @@ fn episode_with(
             }
             Controller::Pilot(p) => {
                 // The environment maps it through the pilot's own action mapping.
-                let action = p.action(env.simulator(), env.ranges()).unwrap_or([0.0; 2]);
+                let action = p.action(&env).unwrap_or([0.0; 2]);
+                reckoning_error_m = p.reckoning_error_m(env.simulator());
                 env.step_action(&action)?
             }
         };
@@ -269,6 +292,7 @@ fn episode_with(
                 sim: None,
                 reward: t.reward,
                 reached: None,
+                reckoning_error_m,
             });
             return Ok(stats);
         }
@@ -277,11 +301,12 @@ fn episode_with(
             sim: Some(env.simulator()),
             reward: t.reward,
             reached,
+            reckoning_error_m,
         });
         if reached.is_some() {
             match &mut controller {
                 Controller::Model(runner) => runner.waypoint_reached(before),
-                Controller::Pilot(p) => p.retarget(env.simulator()),
+                Controller::Pilot(p) => p.retarget(&env),
             }
         }
     }
@@ -312,10 +337,12 @@ pub fn evaluate_obstacle<'a>(
         }
         Flyer::MapPilot(_) => "map-pilot".into(),
     };
-    let results: Vec<EpisodeStats> = (0..episodes as u64)
+    let (results, reckoning): (Vec<EpisodeStats>, Vec<Option<f64>>) = (0..episodes as u64)
         .into_par_iter()
         .map(|k| episode(flyer, scenario, reward, first_seed + k))
-        .collect::<Result<_, _>>()?;
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .unzip();
     let n = episodes.max(1) as f64;
     let rate = |e: Ending| results.iter().filter(|r| r.ending == e).count() as f64 / n;
     let done: Vec<f64> = results
@@ -340,14 +367,17 @@ pub fn evaluate_obstacle<'a>(
             .sum::<f64>()
             / n,
         mean_return: results.iter().map(|r| r.return_).sum::<f64>() / n,
+        worst_reckoning_error_m: reckoning.iter().flatten().copied().reduce(f64::max),
         per_episode: results
             .iter()
-            .map(|r| EpisodeReport {
+            .zip(&reckoning)
+            .map(|(r, &worst_reckoning_error_m)| EpisodeReport {
                 seed: r.seed,
                 ending: ending_name(r.ending),
                 waypoints_reached: r.waypoints_reached,
                 time_s: r.time_s,
                 return_: r.return_,
+                worst_reckoning_error_m,
             })
             .collect(),
     })

@@ -11,6 +11,7 @@ pub mod lstm_net;
 pub mod net;
 pub mod normalize;
 pub mod offline;
+pub mod onboard;
 pub mod onnx;
 pub mod pilot;
 pub mod pipeline_env;

@@ -354,7 +354,7 @@ fn an_evaluated_episode_is_drawn_as_it_was_flown() {
 }
 
 #[test]
-fn the_map_pilot_finishes_the_default_maze_keeping_clear_and_needs_to_see_ahead() {
+fn the_map_pilot_finishes_the_default_maze_keeping_clear_and_needs_to_see_ahead_or_onboard() {
     use auv_sim::world::World;
     use auv_train::eval::{Flyer, evaluate_obstacle, obstacle_track};
     use auv_train::pilot::Sight;
@@ -393,4 +393,16 @@ fn the_map_pilot_finishes_the_default_maze_keeping_clear_and_needs_to_see_ahead(
     assert_eq!(sighted(Sight::Within(10.0)), 1.0);
     assert_eq!(sighted(Sight::Echoes), 1.0);
     assert_eq!(sighted(Sight::Within(2.0)), 0.0);
+    // Onboard (echo points at the dead-reckoned pose, waypoints from the beacon's
+    // fixes) it finishes too. The simulator's DVL and IMU are exact, so the reckoning
+    // is off only by its integration: millimetres.
+    let onboard =
+        evaluate_obstacle(Flyer::MapPilot(Sight::Onboard), &scenario, &reward, 4, seed).unwrap();
+    assert_eq!(onboard.success_rate, 1.0, "{onboard:?}");
+    let drift = onboard.worst_reckoning_error_m.unwrap();
+    assert!(
+        drift > 0.0 && drift < 0.05,
+        "dead reckoning off by {drift} m"
+    );
+    assert!(report.worst_reckoning_error_m.is_none());
 }

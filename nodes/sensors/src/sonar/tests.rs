@@ -758,11 +758,11 @@ fn echo_points_lie_on_what_the_beams_hit() {
         .iter()
         .map(|&r| r as f32)
         .collect();
-    let echoes: Vec<[f64; 2]> = sonar.echo_points(x, y, yaw, &ranges).collect();
-    let hits = ranges.iter().filter(|&&r| r < 10.0).count();
-    assert!(hits >= 3 && hits < ranges.len(), "{ranges:?}");
-    assert_eq!(echoes.len(), hits);
-    for p in echoes {
+    let echoes: Vec<(usize, [f64; 2])> = sonar.echo_points(x, y, yaw, &ranges).collect();
+    let hits: Vec<usize> = (0..ranges.len()).filter(|&b| ranges[b] < 10.0).collect();
+    assert!(hits.len() >= 3 && hits.len() < ranges.len(), "{ranges:?}");
+    assert_eq!(echoes.iter().map(|e| e.0).collect::<Vec<_>>(), hits);
+    for (_, p) in echoes {
         let nearest = obstacles
             .iter()
             .map(|o| auv_sim::geometry::distance(o, p))

@@ -42,7 +42,7 @@ fn cli() -> clap::Command {
         .about("Evaluate an ONNX model on held-out episodes (mean actions, as policy_node's deterministic mode)")
         .arg(Arg::new("model").required_unless_present("map-pilot").value_parser(value_parser!(PathBuf)))
         .arg(Arg::new("map-pilot").long("map-pilot").action(ArgAction::SetTrue).conflicts_with_all(["model", "task"]).help("obstacle task: fly the map pilot instead of a model (it steers down the shortest free path on the simulator's map), the reference for what the vehicle can do in these mazes"))
-        .arg(Arg::new("pilot-sight").long("pilot-sight").value_name("M|sonar|echoes").allow_hyphen_values(true).help("the map pilot knows only the obstacles that came within M metres of the vehicle, with 'sonar' those its sonar echoed from, with 'echoes' only the points the echoes came from (it remembers them)"))
+        .arg(Arg::new("pilot-sight").long("pilot-sight").value_name("M|sonar|echoes|onboard").allow_hyphen_values(true).help("the map pilot knows only the obstacles that came within M metres of the vehicle, with 'sonar' those its sonar echoed from, with 'echoes' only the points the echoes came from (it remembers them); 'onboard' places those points at its dead-reckoned pose (DVL and IMU) and locates the waypoint from the beacon's fixes: only what the vehicle's own sensors give"))
         .arg(Arg::new("task").long("task").value_parser(["obstacle", "pipeline"]).help("the task the model must be for (default: the model's own)"))
         .arg(Arg::new("scenario").long("scenario").required(true).value_parser(value_parser!(PathBuf)))
         .arg(Arg::new("episodes").long("episodes").default_value("100").value_parser(value_parser!(usize)))
@@ -403,6 +403,9 @@ fn print_obstacle_summary(r: &ObstacleReport) {
         r.mean_waypoints_reached,
         r.mean_return
     );
+    if let Some(e) = r.worst_reckoning_error_m {
+        println!("dead reckoning off by at most {e:.3} m over the episodes");
+    }
 }
 
 fn eval(args: &clap::ArgMatches) -> Result<()> {
@@ -410,9 +413,10 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
         None => None,
         Some("sonar") => Some(Sight::Sonar),
         Some("echoes") => Some(Sight::Echoes),
+        Some("onboard") => Some(Sight::Onboard),
         Some(m) => match m.parse::<f64>() {
             Ok(m) if m.is_finite() && m > 0.0 => Some(Sight::Within(m)),
-            _ => bail!("--pilot-sight {m}: a distance above 0 m, 'sonar' or 'echoes'"),
+            _ => bail!("--pilot-sight {m}: a distance above 0 m, 'sonar', 'echoes' or 'onboard'"),
         },
     };
     let flyer = match (args.get_one::<PathBuf>("model"), sight) {
