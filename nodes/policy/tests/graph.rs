@@ -91,6 +91,16 @@ fn imu(k: u32) -> Imu {
 }
 
 /// Replaces `to` atomically with the bytes of `from` (write beside, then rename).
+/// The RESET of episode 0 at stamp 0, tracking waypoint 0.
+fn reset_at_start() -> EpisodeEvent {
+    EpisodeEvent {
+        header: Header::new(stamp(0), ""),
+        kind: EpisodeEvent::RESET,
+        waypoint_index: 0,
+        episode_id: 0,
+    }
+}
+
 fn replace(from: &[u8], to: &Path) {
     let tmp = to.with_extension("onnx.partial");
     std::fs::write(&tmp, from).unwrap();
@@ -135,14 +145,7 @@ fn decisions_watchdog_and_hot_reload() {
         }),
         "policy_node did not match"
     );
-    events
-        .publish(EpisodeEvent {
-            header: Header::new(stamp(0), ""),
-            kind: EpisodeEvent::RESET,
-            waypoint_index: 0,
-            episode_id: 0,
-        })
-        .unwrap();
+    events.publish(reset_at_start()).unwrap();
     // Phase 1 (k 1..=10): all inputs. Phase 2 (11..=20): no twist (stale after 0.4 s).
     // Phase 3 (21..=30): all inputs again. Phase 4 (31..=45): the model file is first
     // corrupted, then replaced by v2.
@@ -343,14 +346,7 @@ impl BeaconRig {
             }),
             "policy_node did not match"
         );
-        events
-            .publish(EpisodeEvent {
-                header: Header::new(stamp(0), ""),
-                kind: EpisodeEvent::RESET,
-                waypoint_index: 0,
-                episode_id: 0,
-            })
-            .unwrap();
+        events.publish(reset_at_start()).unwrap();
         rig
     }
 
