@@ -28,6 +28,8 @@ pub enum ContractError {
         expected: Vec<String>,
         found: Vec<String>,
     },
+    #[error("graph output `{name}` is not computed by any node, input or initializer")]
+    Unwired { name: String },
     #[error("{kind} `{name}`: expected shape {expected:?} float32, found {found}")]
     Shape {
         kind: &'static str,
@@ -348,6 +350,9 @@ pub fn check(model: &pb::ModelProto) -> Result<ModelMeta, ContractError> {
         .unwrap_or(0);
     check_values("input", &meta.inputs(), &inputs)?;
     check_values("output", &meta.outputs(), &outputs)?;
+    if let Some(g) = graph {
+        check_wired(g)?;
+    }
     check_stats("sensor", &meta.normalization.sensor, meta.sensor_len())?;
     check_stats("motion", &meta.normalization.motion, meta.motion_len())?;
     if !(meta.normalization.clip.is_finite() && meta.normalization.clip > 0.0) {
@@ -402,6 +407,22 @@ fn check_stats(name: &str, s: &Stats, len: usize) -> Result<(), ContractError> {
         ));
     }
     Ok(())
+}
+
+/// Every graph output is some node's output, a graph input or an initializer (tract
+/// panics on one that is not, instead of refusing the file).
+fn check_wired(g: &pb::GraphProto) -> Result<(), ContractError> {
+    let defined = |name: &str| {
+        g.node.iter().any(|n| n.output.iter().any(|o| o == name))
+            || g.input.iter().any(|i| i.name == name)
+            || g.initializer.iter().any(|t| t.name == name)
+    };
+    match g.output.iter().find(|o| !defined(&o.name)) {
+        Some(o) => Err(ContractError::Unwired {
+            name: o.name.clone(),
+        }),
+        None => Ok(()),
+    }
 }
 
 fn check_values(

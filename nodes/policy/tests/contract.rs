@@ -90,6 +90,29 @@ fn outputs_equal_onnxruntimes() {
 }
 
 #[test]
+fn a_graph_output_no_node_computes_is_refused() {
+    // Fuzzing found that tract panics on such a file; the contract refuses it first.
+    use tract_onnx::prelude::Framework;
+    let shipped = auv_tests::harness::repo_root().join("nodes/policy/models/obstacle.onnx");
+    let bytes = std::fs::read(shipped).unwrap();
+    let mut proto = tract_onnx::onnx()
+        .proto_model_for_read(&mut &bytes[..])
+        .unwrap();
+    assert!(auv_policy::contract::check(&proto).is_ok());
+    let graph = proto.graph.as_mut().unwrap();
+    for output in graph.node.iter_mut().flat_map(|n| n.output.iter_mut()) {
+        if output == "value" {
+            *output = "value_renamed".into();
+        }
+    }
+    let err = auv_policy::contract::check(&proto).unwrap_err().to_string();
+    assert_eq!(
+        err,
+        "graph output `value` is not computed by any node, input or initializer"
+    );
+}
+
+#[test]
 fn mismatched_models_are_refused_with_what_was_expected() {
     let cases = [
         (
