@@ -84,14 +84,15 @@ graph_wait() {
 graph_closed_loop() {
     local live=$1
     shift
-    # In lockstep the decision waits for the twist and IMU of its scan as long as the
-    # simulator waits for the decision, so a late message cannot change the run.
+    # In lockstep the decision waits for the twist and IMU of its scan (and the reward
+    # for its twist and beacon fixes) as long as the simulator waits for the decision,
+    # so a late message cannot change the run.
     local sync_wait=0.05
     [[ $mode == lockstep ]] && sync_wait=2.0
     graph_start policy_node policy_node --ros-args --params-file "$params" -p model:="$model" \
         -p mode:="$policy_mode" -p seed:="$seed" -p sync_wait_s:=$sync_wait
     graph_start reward_node reward_node --ros-args --params-file "$params" "$@" \
-        -p progress_period_s:="$progress"
+        -p progress_period_s:="$progress" -p sync_wait_s:=$sync_wait
     if [[ -n $record ]]; then
         graph_start bag_record bag_record -a -o "$record" --compression zstd --stats-period 0
     fi

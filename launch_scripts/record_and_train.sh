@@ -115,7 +115,8 @@ record() {
     local k=$1 first=$((seed + $1 * episodes))
     graph_start sonar_publisher sonar_publisher --ros-args --params-file "$params" \
         -p scenario:="$scenario" -p seed:="$first"
-    graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=obstacle
+    graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=obstacle \
+        -p sync_wait_s:=2.0
     graph_start bag_record bag_record -a -o "$out/bags/round_$k" --compression zstd --stats-period 0
     sleep 1
     graph_start girona_sim girona_sim --ros-args --params-file "$params" \

@@ -218,13 +218,32 @@ fn fix(k: u32, range_m: f64) -> PointStamped {
 
 #[test]
 fn the_approach_term_folds_beacon_fixes_with_the_episode_events() {
-    let (child, mut node, twists) =
-        fed_reward_node(&["mode:=obstacle", "obstacle.approach_per_m:=2.0"]);
+    approach_legs(false);
+}
+
+#[test]
+fn the_approach_term_waits_for_the_receivers_progress() {
+    approach_legs(true);
+}
+
+/// Feeds reward_node eight steps of fixes and events and checks each step's approach
+/// term. With `progress`, the fixes are followed by beacon/progress, `sync_wait_s` is
+/// 1 s, and step 6's fix comes 200 ms after its scan (four times the default wait),
+/// yet counts in step 6; without, it comes 10 ms after.
+fn approach_legs(progress: bool) {
+    let mut params = vec!["mode:=obstacle", "obstacle.approach_per_m:=2.0"];
+    if progress {
+        params.push("sync_wait_s:=1.0");
+    }
+    let (child, mut node, twists) = fed_reward_node(&params);
     let scans = node
         .publisher::<LaserScan>("sonar/scan", qos::reliable(10))
         .unwrap();
     let fixes = node
         .publisher::<PointStamped>("beacon/relative", qos::reliable(10))
+        .unwrap();
+    let progressed = node
+        .publisher::<Header>("beacon/progress", qos::reliable(10))
         .unwrap();
     let events = node
         .publisher::<EpisodeEvent>("episode/events", qos::reliable(100))
@@ -236,10 +255,19 @@ fn the_approach_term_folds_beacon_fixes_with_the_episode_events() {
         wait_for(&node, Duration::from_secs(20), || {
             scans.subscription_count(&node) > 0
                 && fixes.subscription_count(&node) > 0
+                && progressed.subscription_count(&node) > 0
                 && rewards.publisher_count(&node) > 0
         }),
         "reward_node did not match"
     );
+    let tell = |k: u32| {
+        if progress {
+            progressed
+                .publish(Header::new(stamp(k), "girona500/base_link"))
+                .unwrap();
+        }
+    };
+    tell(0);
     // Step k's fix range, m, and the range closed that its reward pays for (as the
     // trainer's environment counts it): step 3 has no fix (a dropout), a waypoint is
     // reached at step 4 (a new pinger), step 5 also gets a late fix of the old
@@ -269,13 +297,17 @@ fn the_approach_term_folds_beacon_fixes_with_the_episode_events() {
         if k == 5 {
             fixes.publish(fix(3, 1.0)).unwrap();
         }
+        if k != 6 {
+            tell(k);
+        }
         std::thread::sleep(Duration::from_millis(30));
         scans
             .publish(scan(k, vec![4.0, 5.0, 6.0, 7.0, 8.0]))
             .unwrap();
         if k == 6 {
-            std::thread::sleep(Duration::from_millis(10));
+            std::thread::sleep(Duration::from_millis(if progress { 200 } else { 10 }));
             fixes.publish(fix(6, 18.5)).unwrap();
+            tell(6);
         }
         std::thread::sleep(Duration::from_millis(150));
     }

@@ -23,9 +23,6 @@ use std::time::{Duration, Instant};
 
 /// How often a repeating warning is repeated.
 const WARN_PERIOD: Duration = Duration::from_secs(5);
-/// How long to wait for the twist of a sensor message's stamp before using the
-/// latest one (wall time; lockstep publishes both within milliseconds).
-const TWIST_WAIT: Duration = Duration::from_millis(50);
 /// Twists held for sensor messages that arrive behind the state (the simulator does
 /// not wait for this node, so its queue can lag): 10 s at the 10 Hz control rate.
 const TWIST_HISTORY: usize = 100;
@@ -46,6 +43,16 @@ fn params() -> Vec<ParamSpec> {
             "twist_timeout_s",
             0.5,
             "a twist further than this from a sensor stamp is stale: no reward, s",
+        )
+        .range(0.0, 3600.0),
+        ParamSpec::double(
+            "sync_wait_s",
+            0.05,
+            "how long a reward waits for the twist stamped like its sensor message (and, with \
+             the approach term, for beacon/progress to reach that stamp, or without it for \
+             that stamp's fix) before using what it has (wall clock); lockstep runs can wait \
+             as long as the simulator does, so a late message never moves a term to another \
+             step, s",
         )
         .range(0.0, 3600.0),
         ParamSpec::double(
@@ -96,6 +103,7 @@ pub fn run() -> Result<()> {
                 TWIST_HISTORY,
             ),
             timeout: Duration::from_secs_f64(node.param_f64("twist_timeout_s")?),
+            wait: Duration::from_secs_f64(node.param_f64("sync_wait_s")?),
             stale: Throttle::new(WARN_PERIOD),
             bad: Throttle::new(WARN_PERIOD),
         },
@@ -174,6 +182,9 @@ struct TwistSource {
     latest: Latest<TwistStamped>,
     /// How far a twist's stamp may be from the sensor stamp it is used for.
     timeout: Duration,
+    /// How long to wait for the twist of a sensor message's stamp (and the beacon's
+    /// fixes) before using what is held (wall time).
+    wait: Duration,
     stale: Throttle,
     bad: Throttle,
 }
@@ -185,7 +196,7 @@ impl TwistSource {
     /// The velocities at `stamp`: waits briefly for a twist at least that recent,
     /// then takes the held twist stamped closest to it, if within the timeout.
     async fn at(&mut self, stamp: Time) -> Option<Velocities> {
-        for e in self.latest.reach(stamp, TWIST_WAIT).await {
+        for e in self.latest.reach(stamp, self.wait).await {
             if let Some(n) = self.bad.hit() {
                 log::warn!("{e}; message skipped{}", held_back(n));
             }
@@ -346,6 +357,7 @@ impl Obstacle {
         let beacon = if config.obstacle.approach_per_m > 0.0 {
             Some(BeaconFixes {
                 sub: node.subscriber("beacon/relative", qos::reliable(10))?,
+                progress: Latest::new(node.subscriber("beacon/progress", qos::reliable(10))?),
                 pending: Vec::new(),
                 newest_ns: None,
                 approach: Approach::new(),
@@ -439,6 +451,8 @@ impl Obstacle {
 /// beacon/relative, folded into the range closed between scans (the approach term).
 struct BeaconFixes {
     sub: Subscriber<PointStamped>,
+    /// beacon/progress: the stamps of the poses the receiver has handled, fix or not.
+    progress: Latest<Header>,
     /// Fixes received and not yet folded: (stamp ns, range m).
     pending: Vec<(u64, f64)>,
     /// Stamp of the newest fix received, ns.
@@ -457,9 +471,11 @@ fn stamp_ns(t: Time) -> u64 {
 impl BeaconFixes {
     /// The range closed by the fixes stamped at or before `stamp`, folded in stamp
     /// order with this scan's `events` (a RESET drops the old episode's progress, a
-    /// WAYPOINT_REACHED starts a new leg). Waits up to [`TWIST_WAIT`] for the fix of
-    /// `stamp` itself, as the trainer counts it in that step; one that comes later
-    /// (or never, in a dropout) is counted at the next scan.
+    /// WAYPOINT_REACHED starts a new leg). Waits up to `sync_wait_s` for the fix of
+    /// `stamp` itself, as the trainer counts it in that step: until beacon/progress
+    /// reaches `stamp` (a dropout then costs no wait), or for a receiver that does not
+    /// tell its progress, until a fix that new comes. One that comes later is counted
+    /// at the next scan.
     async fn progress_until(
         &mut self,
         stamp: Time,
@@ -467,8 +483,16 @@ impl BeaconFixes {
         common: &mut Common,
     ) -> f64 {
         let t = stamp_ns(stamp);
-        let deadline = Instant::now() + TWIST_WAIT;
-        while self.newest_ns.is_none_or(|n| n < t) {
+        let wait = common.twist.wait;
+        let mut errors = self.progress.drain();
+        if self.progress.newest().is_some() {
+            errors.extend(self.progress.reach(stamp, wait).await);
+        }
+        for e in errors {
+            common.skip(&e);
+        }
+        let deadline = Instant::now() + wait;
+        while self.progress.newest().is_none() && self.newest_ns.is_none_or(|n| n < t) {
             let got = match self.sub.try_recv() {
                 Ok(None) => {
                     let left = deadline.saturating_duration_since(Instant::now());
