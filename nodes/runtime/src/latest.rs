@@ -149,6 +149,16 @@ impl<M: RosMessage + Stamped> Latest<M> {
         errors
     }
 
+    /// As [`Self::reach`], but only once the topic has been heard from: a publisher
+    /// that never sends (an optional input) costs no wait.
+    pub async fn reach_if_heard(&mut self, stamp: Time, wait: Duration) -> Vec<RuntimeError> {
+        let mut errors = self.drain();
+        if self.newest().is_some() {
+            errors.extend(self.reach(stamp, wait).await);
+        }
+        errors
+    }
+
     /// The newest message if it arrived within `timeout`.
     pub fn fresh(&self, timeout: Duration) -> Option<&M> {
         self.newest().filter(|_| {

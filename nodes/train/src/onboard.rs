@@ -14,13 +14,15 @@ pub struct Pose {
     pub heading_rad: f64,
 }
 
+/// A body-frame (FLU) x-y vector in the frame, for a vehicle heading `heading_rad`.
+fn to_frame(heading_rad: f64, v: [f64; 2]) -> [f64; 2] {
+    let (s, c) = heading_rad.sin_cos();
+    [v[0] * c - v[1] * s, v[0] * s + v[1] * c]
+}
+
 /// The velocity over ground in the frame: body surge and sway rotated by the heading, m/s.
 fn ground_velocity(m: &Motion) -> [f64; 2] {
-    let (s, c) = m.heading_rad.sin_cos();
-    [
-        m.surge_m_s * c - m.sway_m_s * s,
-        m.surge_m_s * s + m.sway_m_s * c,
-    ]
+    to_frame(m.heading_rad, [m.surge_m_s, m.sway_m_s])
 }
 
 /// Trapezoidal integration of the motion samples, one per control step.
@@ -89,11 +91,8 @@ impl BeaconGoal {
 
     /// A fix taken at `from`.
     pub fn add(&mut self, from: Pose, fix: [f64; 2]) {
-        let (s, c) = from.heading_rad.sin_cos();
-        let p = [
-            from.at_m[0] + fix[0] * c - fix[1] * s,
-            from.at_m[1] + fix[0] * s + fix[1] * c,
-        ];
+        let d = to_frame(from.heading_rad, fix);
+        let p = [from.at_m[0] + d[0], from.at_m[1] + d[1]];
         let r = fix[0].hypot(fix[1]);
         let w = 1.0 / (self.range_std_m.powi(2) + (r * self.bearing_std_rad).powi(2));
         self.sum_w += w;

@@ -133,11 +133,10 @@ pub struct MapPilot {
     field: Option<DistanceField>,
     /// The goal the field was built for, in the pilot's frame, m.
     field_goal: Option<[f64; 2]>,
-    /// [`Sight::Onboard`]: the reckoning, its pose at this step and the last, and the
-    /// waypoint's estimate.
+    /// [`Sight::Onboard`]: the reckoning, its pose at this step, and the waypoint's
+    /// estimate.
     reckoning: DeadReckoning,
     pose: Option<Pose>,
-    last_pose: Option<Pose>,
     goal: BeaconGoal,
     /// Where the episode started, m: only to measure the reckoning's error.
     start_m: [f64; 2],
@@ -164,7 +163,6 @@ impl MapPilot {
             field_goal: None,
             reckoning: DeadReckoning::default(),
             pose: None,
-            last_pose: None,
             goal: BeaconGoal::new(beacon.range_noise_std_m, beacon.bearing_noise_std_deg),
             start_m: [0.0; 2],
             links: Vec::new(),
@@ -180,7 +178,6 @@ impl MapPilot {
         self.sweeps.clear();
         self.reckoning.reset();
         self.pose = None;
-        self.last_pose = None;
         let p = env.simulator().position_enu();
         self.start_m = [p.x, p.y];
         self.retarget(env);
@@ -192,19 +189,16 @@ impl MapPilot {
         self.rebuild(env);
     }
 
-    /// Where the pilot thinks the vehicle is: the dead-reckoned pose onboard, else
-    /// the simulator's.
+    /// Where the pilot thinks the vehicle is: the dead-reckoned pose onboard (once
+    /// reckoned), else the simulator's.
     fn where_am_i(&self, sim: &Simulator) -> Pose {
-        match (self.sight, self.pose) {
-            (Sight::Onboard, Some(pose)) => pose,
-            _ => {
-                let p = sim.position_enu();
-                Pose {
-                    at_m: [p.x, p.y],
-                    heading_rad: frames::yaw_of(&sim.attitude_enu()),
-                }
+        self.pose.unwrap_or_else(|| {
+            let p = sim.position_enu();
+            Pose {
+                at_m: [p.x, p.y],
+                heading_rad: frames::yaw_of(&sim.attitude_enu()),
             }
-        }
+        })
     }
 
     /// Builds the field of the current goal over the known obstacles (after each
@@ -266,16 +260,15 @@ impl MapPilot {
         if self.sight != Sight::Onboard {
             return;
         }
-        self.last_pose = self.pose;
         let pose = self
             .reckoning
             .advance(env.simulator().time_ns(), env.motion());
-        self.pose = Some(pose);
+        let taken_at = self.pose.replace(pose).unwrap_or(pose);
         if let Some(fix) = env.beacon_in_use() {
-            self.goal.add(self.last_pose.unwrap_or(pose), fix);
+            self.goal.add(taken_at, fix);
         }
         let moved = match (self.goal.estimate_m(), self.field_goal) {
-            (Some(g), Some(f)) => (g[0] - f[0]).hypot(g[1] - f[1]) > GOAL_SHIFT_M,
+            (Some(g), Some(f)) => apart(g, f) > GOAL_SHIFT_M,
             (Some(_), None) => true,
             _ => false,
         };
@@ -306,15 +299,14 @@ impl MapPilot {
             let mut last = vec![None; self.sweeps.len()];
             for (beam, e) in echoes {
                 if let Some(prev) = self.sweeps[beam]
-                    && (prev[0] - e[0]).hypot(prev[1] - e[1]) < SWEEP_LINK_M
+                    && apart(prev, e) < SWEEP_LINK_M
                     && prev != e
                 {
                     self.links.push((prev, e));
                     self.stale = true;
                 }
                 last[beam] = Some(e);
-                let far = |k: &[f64; 2]| (k[0] - e[0]).hypot(k[1] - e[1]) >= ECHO_SPACING_M;
-                if self.echoes.iter().all(far) {
+                if self.echoes.iter().all(|k| apart(*k, e) >= ECHO_SPACING_M) {
                     self.echoes.push(e);
                     self.stale = true;
                 }
@@ -376,14 +368,20 @@ impl MapPilot {
         Some([surge as f32, turn as f32])
     }
 
-    /// Onboard, how far the dead-reckoned position is from the true one, m.
+    /// Onboard, how far the dead-reckoned position is from the true one, m (the pose
+    /// is only reckoned onboard).
     pub fn reckoning_error_m(&self, sim: &Simulator) -> Option<f64> {
-        let pose = self.pose.filter(|_| self.sight == Sight::Onboard)?;
+        let pose = self.pose?;
         let p = sim.position_enu();
-        let [x, y] = [
+        let at = [
             pose.at_m[0] + self.start_m[0],
             pose.at_m[1] + self.start_m[1],
         ];
-        Some((x - p.x).hypot(y - p.y))
+        Some(apart(at, [p.x, p.y]))
     }
+}
+
+/// The distance between two points, m.
+fn apart(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
 }

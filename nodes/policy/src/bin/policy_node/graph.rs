@@ -161,11 +161,7 @@ impl BeaconInput {
     /// every fix stamped before it is in; a receiver that has not told its progress
     /// (one that publishes only fixes) is not waited for.
     async fn reach(&mut self, stamp: Time, wait: Duration) -> Vec<auv_runtime::RuntimeError> {
-        let mut errors = self.progress.drain();
-        if self.progress.newest().is_some() {
-            errors.extend(self.progress.reach(stamp, wait).await);
-        }
-        errors
+        self.progress.reach_if_heard(stamp, wait).await
     }
 
     /// Takes every waiting fix (what was wrong with unusable ones goes into `bad`);

@@ -484,11 +484,7 @@ impl BeaconFixes {
     ) -> f64 {
         let t = stamp_ns(stamp);
         let wait = common.twist.wait;
-        let mut errors = self.progress.drain();
-        if self.progress.newest().is_some() {
-            errors.extend(self.progress.reach(stamp, wait).await);
-        }
-        for e in errors {
+        for e in self.progress.reach_if_heard(stamp, wait).await {
             common.skip(&e);
         }
         let deadline = Instant::now() + wait;
