@@ -3,7 +3,7 @@
 //! straight-line range would reward driving into a pocket between the vehicle and the
 //! goal. The vehicle never sees it; it needs the map.
 
-use crate::geometry::ObstacleIndex;
+use crate::geometry::{Aabb, ObstacleIndex, distance};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -15,6 +15,49 @@ const INSIDE_COST: f64 = 8.0;
 /// Grid margin around the obstacles and the goal, m, so a vehicle outside every
 /// obstacle's box still lies on the grid.
 const MARGIN_M: f64 = 10.0;
+
+/// Each cell's distance to the nearest obstacle, capped at `max_m`, m (as
+/// [`ObstacleIndex::clearance`] at the cell centres): each obstacle visits the cells
+/// within `max_m` of its box, which costs far less than a query per cell.
+fn clearances(
+    index: &ObstacleIndex,
+    area: &Aabb,
+    cell_m: f64,
+    n: [usize; 2],
+    max_m: f64,
+) -> Vec<f64> {
+    let max_m = max_m.max(0.0);
+    let mut clear = vec![max_m; n[0] * n[1]];
+    if max_m == 0.0 {
+        return clear;
+    }
+    for (ob, b) in index.obstacles().iter().zip(index.aabbs()) {
+        // Cells whose centre min + (i + 0.5) cell lies within max_m of the box.
+        let range = |a: usize| {
+            let to_cell = |v: f64| (v - area.min_m[a]) / cell_m - 0.5;
+            let lo = to_cell(b.min_m[a] - max_m).ceil().max(0.0) as usize;
+            let hi = to_cell(b.max_m[a] + max_m).floor();
+            (hi >= 0.0).then(|| lo..=(hi as usize).min(n[a] - 1))
+        };
+        let (Some(xs), Some(ys)) = (range(0), range(1)) else {
+            continue;
+        };
+        for iy in ys {
+            let y = area.min_m[1] + (iy as f64 + 0.5) * cell_m;
+            let out_y = (b.min_m[1] - y).max(y - b.max_m[1]).max(0.0);
+            for ix in xs.clone() {
+                let k = iy * n[0] + ix;
+                let x = area.min_m[0] + (ix as f64 + 0.5) * cell_m;
+                // The box is never farther than the obstacle: skip what cannot be nearer.
+                let out_x = (b.min_m[0] - x).max(x - b.max_m[0]).max(0.0);
+                if out_x * out_x + out_y * out_y < clear[k] * clear[k] {
+                    clear[k] = clear[k].min(distance(ob, [x, y]));
+                }
+            }
+        }
+    }
+    clear
+}
 
 /// Distances to one goal at the centres of a square grid, m.
 #[derive(Debug, Clone)]
@@ -82,9 +125,7 @@ impl DistanceField {
                 area.min_m[1] + ((k / nx) as f64 + 0.5) * cell_m,
             ]
         };
-        let clear: Vec<f64> = (0..nx * ny)
-            .map(|k| index.clearance(centre(k), clearance_m))
-            .collect();
+        let clear = clearances(index, &area, cell_m, [nx, ny], clearance_m);
         let blocked: Vec<bool> = clear.iter().map(|&c| c < cell_m).collect();
         let cost: Vec<f64> = clear
             .iter()
@@ -206,6 +247,41 @@ mod tests {
         }])
         .unwrap();
         DistanceField::new(&index, [20.0, 0.0], &[], 1.0, 0.25)
+    }
+
+    #[test]
+    fn the_clearance_grid_is_the_index_query_at_every_cell() {
+        let index = ObstacleIndex::new(vec![
+            Obstacle::circle(1.0, 2.0, 0.25),
+            Obstacle::circle(1.3, 2.1, 0.25),
+            Obstacle::Segment {
+                a_m: [-4.0, -1.0],
+                b_m: [3.0, -2.5],
+            },
+            Obstacle::Polygon {
+                points_m: vec![[5.0, 5.0], [8.0, 5.0], [6.0, 9.0]],
+            },
+        ])
+        .unwrap();
+        let area = Aabb {
+            min_m: [-9.0, -7.0],
+            max_m: [12.0, 14.0],
+        };
+        let (cell, n) = (0.5, [42, 42]);
+        for max_m in [0.0, 0.7, 2.5] {
+            let grid = clearances(&index, &area, cell, n, max_m);
+            for (k, got) in grid.iter().enumerate() {
+                let c = [
+                    area.min_m[0] + ((k % n[0]) as f64 + 0.5) * cell,
+                    area.min_m[1] + ((k / n[0]) as f64 + 0.5) * cell,
+                ];
+                assert_eq!(
+                    *got,
+                    index.clearance(c, max_m),
+                    "cell {k} at {c:?}, max {max_m}"
+                );
+            }
+        }
     }
 
     #[test]
