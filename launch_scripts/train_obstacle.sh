@@ -5,9 +5,13 @@
 # obstacle_eval.json). With --ablations it also trains the paper's two ablations (no
 # one-hot target code; arrival and collision reward only) on the same budget and writes
 # their evaluations to nodes/policy/models/obstacle_ablations.json. With --beacon it
-# trains the beacon variant instead (nodes/train/configs/obstacle_beacon.yaml, a new
-# generated maze every episode, evaluated on 100 held-out mazes) into
-# obstacle_beacon.onnx, .yaml, _curve.png and _eval.json.
+# trains the beacon variant instead, in two stages: PPO with
+# nodes/train/configs/obstacle_beacon.yaml (a new generated maze every episode; its
+# curve ships as obstacle_beacon_curve.png, its held-out evaluation as
+# obstacle_beacon_ppo_eval.json), then behaviour cloning of 150 demonstrations of the
+# onboard pilot starting from that model (6 iterations); the clone, evaluated on 100
+# held-out mazes, ships as obstacle_beacon.onnx with the clone run's full config
+# (obstacle_beacon.yaml) and obstacle_beacon_eval.json.
 #
 #   launch_scripts/train_obstacle.sh [--ablations | --beacon] [--out DIR] [--total-steps N]
 set -euo pipefail
@@ -30,6 +34,16 @@ done
 [[ $ablations == 1 && $name == obstacle_beacon ]] && { echo "train_obstacle.sh: --ablations and --beacon do not go together" >&2; exit 2; }
 out=${out:-runs/$name}
 config=nodes/train/configs/$name.yaml
+if [[ $name == obstacle_beacon ]]; then
+    train_and_ship "$name" "$config" "$out/ppo" "${extra[@]}"
+    mv "$models/${name}_eval.json" "$models/${name}_ppo_eval.json"
+    "$train_bin" train --config "$config" --out "$out/clone" --init "$out/ppo/model.onnx" \
+        --pilot-episodes 150 --behaviour-cloning --iterations 6
+    cp "$out/clone/model.onnx" "$models/$name.onnx"
+    cp "$out/clone/config.yaml" "$models/$name.yaml"
+    cp "$out/clone/eval.json" "$models/${name}_eval.json"
+    exit 0
+fi
 train_and_ship "$name" "$config" "$out/paper" "${extra[@]}"
 if [[ $ablations == 1 ]]; then
     "$train_bin" train --config "$config" --out "$out/no_one_hot" --no-one-hot "${extra[@]}"

@@ -17,6 +17,7 @@ pub fn run(data: &[u8]) -> bool {
     let pixels = [90u8; 2 * 2 * 3];
     let step = match encoder {
         EncoderMeta::Obstacle(e) => runner.step(Observation::Obstacle {
+            stamp_ns: 0,
             ranges: &vec![5.0; e.beams],
             motion,
             beacon: None,
@@ -29,7 +30,13 @@ pub fn run(data: &[u8]) -> bool {
     step.is_ok()
 }
 
+/// The shipped obstacle models: the paper's, and the beacon model with the planner.
 pub fn seeds() -> Vec<Vec<u8>> {
-    let shipped = crate::repo_root().join("nodes/policy/models/obstacle.onnx");
-    vec![std::fs::read(shipped).expect("read the shipped obstacle model")]
+    ["obstacle.onnx", "obstacle_beacon.onnx"]
+        .iter()
+        .map(|m| {
+            let shipped = crate::repo_root().join("nodes/policy/models").join(m);
+            std::fs::read(shipped).expect("read a shipped obstacle model")
+        })
+        .collect()
 }

@@ -26,7 +26,7 @@ fn the_beacon_policy_flies_a_maze_it_never_saw_over_dds() {
     let scenario = root.join("scenarios/maze_generated.yaml");
     let model = root.join("nodes/policy/models/obstacle_beacon.onnx");
     // A maze training never drew (training seeds stay below 2^40): the fourth of the
-    // held-out evaluation's, one it finishes (it succeeds in 65 of 100).
+    // held-out evaluation's, one it finishes (it succeeds in 92 of 100).
     let seed = 1099511627779;
     let run = lockstep_episode(
         &scenario,

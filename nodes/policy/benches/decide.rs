@@ -120,6 +120,7 @@ fn main() {
         let mut step = || {
             let obs = if name.starts_with("obstacle") {
                 Observation::Obstacle {
+                    stamp_ns: 0,
                     ranges: &ranges,
                     motion,
                     beacon: None,

@@ -1,24 +1,16 @@
-# The beacon variant (nodes/policy/models/obstacle_beacon.onnx), beyond the paper: the
-# motion input carries the range and bearing to an acoustic beacon at the current
-# waypoint instead of the one-hot code, so one policy works in mazes it never saw. It
-# trains on a new generated maze every episode and is evaluated on held-out ones.
-# The reward is the paper's shaped reward plus an approach term (the beacon range
-# closed, per metre). Otherwise the shipped obstacle config, with a wider network
-# (hidden 128) fed by twice the environments (32; minibatch 128): 65 % held-out success
-# against 59 % for 16 environments and hidden 64.
 task: obstacle
 scenario: ../../../scenarios/maze_generated.yaml
 seed: 1
-model_version: obstacle_beacon-maze_generated-v2
+model_version: obstacle_beacon-maze_generated-v3
 ppo:
   envs: 32
   steps_per_env: 256
-  total_steps: 3000000
+  total_steps: 2000000
   epochs: 4
   minibatch: 128
-  learning_rate: 3.0e-4
+  learning_rate: 0.0003
   lr_decay: true
-  adam_eps: 1.0e-5
+  adam_eps: 0.00001
   gamma: 0.995
   gae_lambda: 0.95
   clip: 0.2
@@ -26,16 +18,29 @@ ppo:
   entropy_coef: 0.0
   max_grad_norm: 0.5
   obs_clip: 5.0
+  norm_adv: true
+  norm_reward: true
+  sequence: 8
 network:
   hidden: 128
   init_log_std: -1.0
+  lstm: 64
+  recurrent: false
 action:
-  names: [surge, yaw]
-  thrusters: [[1.0, -1.0], [1.0, 1.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]
-# Every per-step cost adds up over the discount horizon (about 200 steps at gamma
-# 0.995): with the default maze's weights, crashing (-20) was cheaper than living in a
-# crowded maze, and the policy learnt to crash. The approach term gives the urge to
-# move that impatience gave; the alive term is off, since it paid for hovering.
+  names:
+  - surge
+  - yaw
+  thrusters:
+  - - 1.0
+    - -1.0
+  - - 1.0
+    - 1.0
+  - - 0.0
+    - 0.0
+  - - 0.0
+    - 0.0
+  - - 0.0
+    - 0.0
 reward:
   collision_range_m: 0.3
   collision_penalty: 100.0
@@ -47,10 +52,23 @@ reward:
   arrival_bonus: 50.0
   impatience_per_step: 0.01
   approach_per_m: 2.0
+  proximity_range_m: 0.0
+  proximity_weight: 0.0
+pipeline_reward:
+  lost_penalty: 1.0
+  lost_frames: 10
 strategies:
   one_hot_target: false
   shaped_reward: true
   beacon: true
+  planner: true
 eval:
   episodes: 100
   seed: 1099511627776
+init: runs/obstacle_beacon/ppo/model.onnx
+offline:
+  bags: []
+  iterations: 6
+  online: false
+  behaviour_cloning: true
+  pilot_episodes: 150

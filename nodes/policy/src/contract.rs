@@ -70,13 +70,19 @@ pub struct ObstacleEncoderMeta {
     /// the paper's models.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub beacon: Option<BeaconEncoderMeta>,
+    /// The onboard planner's heading in the motion input (beacon models only; see
+    /// [`crate::planner`]); absent in models without it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planner: Option<PlannerMeta>,
 }
 
 impl ObstacleEncoderMeta {
     /// Length of the motion vector: u, v, r, cos and sin of the heading, the one-hot
-    /// waypoint code, then the beacon fix.
+    /// waypoint code, the beacon fix, then the planner's heading.
     pub fn motion_len(&self) -> usize {
-        5 + self.waypoints + self.beacon.as_ref().map_or(0, |_| BEACON_INPUTS)
+        5 + self.waypoints
+            + self.beacon.as_ref().map_or(0, |_| BEACON_INPUTS)
+            + self.planner.as_ref().map_or(0, |_| PLANNER_INPUTS)
     }
 }
 
@@ -92,6 +98,27 @@ pub struct BeaconEncoderMeta {
 
 /// Motion elements a beacon fix adds: range, cos and sin of the bearing, fix present.
 pub const BEACON_INPUTS: usize = 4;
+
+/// What the onboard planner needs to know of the vehicle's sensors: where its sonar's
+/// echoes come from, and how far to trust each beacon fix.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerMeta {
+    /// The sonar's origin in body FLU x-y, m.
+    pub sonar_mount_flu_m: [f64; 2],
+    /// Each beam's centre ray from the body's forward axis (to port positive), deg,
+    /// in scan order.
+    pub beam_bearings_deg: Vec<f64>,
+    /// A range at or beyond this is no echo, m (with range noise, a beam with nothing
+    /// in it reads a little under its maximum).
+    pub echo_max_m: f64,
+    /// The beacon receiver's Gaussian range and bearing errors, m and deg.
+    pub beacon_range_std_m: f64,
+    pub beacon_bearing_std_deg: f64,
+}
+
+/// Motion elements the planner adds: cos and sin of its heading error, heading present.
+pub const PLANNER_INPUTS: usize = 3;
 
 /// `auv.encoder` of a pipeline model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -304,6 +331,9 @@ pub fn check(model: &pb::ModelProto) -> Result<ModelMeta, ContractError> {
                     ));
                 }
             }
+            if let Some(p) = &e.planner {
+                check_planner(p, &e)?;
+            }
             EncoderMeta::Obstacle(e)
         }
         Task::Pipeline => {
@@ -359,6 +389,29 @@ pub fn check(model: &pb::ModelProto) -> Result<ModelMeta, ContractError> {
         return Err(bad("auv.normalization", "clip must be > 0"));
     }
     Ok(meta)
+}
+
+fn check_planner(p: &PlannerMeta, e: &ObstacleEncoderMeta) -> Result<(), ContractError> {
+    let why = if e.beacon.is_none() {
+        "a planner needs the beacon input (it locates the waypoint from the fixes)"
+    } else if p.beam_bearings_deg.len() != e.beams {
+        "planner beam_bearings_deg must give one bearing per beam"
+    } else if !(p.sonar_mount_flu_m.iter())
+        .chain(&p.beam_bearings_deg)
+        .all(|v| v.is_finite())
+    {
+        "planner sonar_mount_flu_m and beam_bearings_deg must be finite"
+    } else if !(p.echo_max_m.is_finite() && p.echo_max_m > 0.0) {
+        "planner echo_max_m must be > 0"
+    } else if ![p.beacon_range_std_m, p.beacon_bearing_std_deg]
+        .iter()
+        .all(|v| v.is_finite() && *v >= 0.0)
+    {
+        "planner beacon_range_std_m and beacon_bearing_std_deg must be >= 0"
+    } else {
+        return Ok(());
+    };
+    Err(bad("auv.encoder", why))
 }
 
 fn check_action(a: &ActionMeta) -> Result<(), ContractError> {

@@ -25,7 +25,7 @@ pub enum EncodeError {
     Image(#[from] ImageError),
 }
 
-fn finite(what: &'static str, v: f64) -> Result<f64, EncodeError> {
+pub(crate) fn finite(what: &'static str, v: f64) -> Result<f64, EncodeError> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -70,6 +70,18 @@ impl Motion {
     }
 }
 
+/// What an obstacle step steers for, besides what the sonar and the motion give.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Guidance {
+    /// The waypoint tracked (its one-hot code).
+    pub waypoint: usize,
+    /// The beacon fix in use (body FLU x-y, m), for beacon models.
+    pub beacon: Option<[f64; 2]>,
+    /// The onboard planner's heading error (rad, to port positive), for models with
+    /// the planner input.
+    pub planner: Option<f64>,
+}
+
 /// The obstacle task's encoder: ranges / range_max in [0, 1] (+inf, no return, is 1;
 /// -inf, too close to measure, is 0), and motion followed by the one-hot code of the
 /// waypoint being tracked (none for a model of 0 waypoints: the paper's ablation
@@ -89,17 +101,20 @@ impl ObstacleEncoder {
         self.meta.waypoints
     }
 
-    /// Encodes one step into `sensor` and `motion` (both cleared first); `beacon` is
-    /// the fix in use (body FLU x-y, m), ignored by models without the beacon input.
+    /// Encodes one step into `sensor` and `motion` (both cleared first).
     pub fn encode(
         &self,
         ranges: &[f32],
         motion: &Motion,
-        waypoint: usize,
-        beacon: Option<[f64; 2]>,
+        guidance: Guidance,
         sensor: &mut Vec<f32>,
         motion_out: &mut Vec<f32>,
     ) -> Result<(), EncodeError> {
+        let Guidance {
+            waypoint,
+            beacon,
+            planner,
+        } = guidance;
         sensor.clear();
         motion_out.clear();
         if ranges.len() != self.meta.beams {
@@ -138,6 +153,15 @@ impl ObstacleEncoder {
                     ]);
                 }
                 None => motion_out.extend([0.0; 4]),
+            }
+        }
+        if self.meta.planner.is_some() {
+            match planner {
+                Some(e) => {
+                    let e = finite("planner heading error", e)?;
+                    motion_out.extend([e.cos() as f32, e.sin() as f32, 1.0]);
+                }
+                None => motion_out.extend([0.0; 3]),
             }
         }
         Ok(())
@@ -332,6 +356,14 @@ mod tests {
         }
     }
 
+    fn at(waypoint: usize, beacon: Option<[f64; 2]>) -> Guidance {
+        Guidance {
+            waypoint,
+            beacon,
+            planner: None,
+        }
+    }
+
     #[test]
     fn obstacle_vectors_by_hand() {
         let e = ObstacleEncoder::new(ObstacleEncoderMeta {
@@ -339,13 +371,13 @@ mod tests {
             range_max_m: 10.0,
             waypoints: 3,
             beacon: None,
+            planner: None,
         });
         let (mut s, mut m) = (Vec::new(), Vec::new());
         e.encode(
             &[2.5, 10.0, f32::INFINITY, f32::NEG_INFINITY, 12.0],
             &motion(),
-            1,
-            None,
+            at(1, None),
             &mut s,
             &mut m,
         )
@@ -354,14 +386,14 @@ mod tests {
         let cos = std::f64::consts::FRAC_PI_2.cos() as f32;
         assert_eq!(m, [0.5, -0.1, 0.2, cos, 1.0, 0.0, 1.0, 0.0]);
         assert_eq!(
-            e.encode(&[1.0; 4], &motion(), 0, None, &mut s, &mut m),
+            e.encode(&[1.0; 4], &motion(), at(0, None), &mut s, &mut m),
             Err(EncodeError::Beams {
                 found: 4,
                 expected: 5
             })
         );
         assert_eq!(
-            e.encode(&[1.0; 5], &motion(), 3, None, &mut s, &mut m)
+            e.encode(&[1.0; 5], &motion(), at(3, None), &mut s, &mut m)
                 .unwrap_err()
                 .to_string(),
             "waypoint index 3 is beyond the model's 3 waypoints"
@@ -369,8 +401,7 @@ mod tests {
         let err = e.encode(
             &[1.0, f32::NAN, 1.0, 1.0, 1.0],
             &motion(),
-            0,
-            None,
+            at(0, None),
             &mut s,
             &mut m,
         );
@@ -382,22 +413,26 @@ mod tests {
             surge_m_s: f64::INFINITY,
             ..motion()
         };
-        assert!(e.encode(&[1.0; 5], &bad, 0, None, &mut s, &mut m).is_err());
+        assert!(
+            e.encode(&[1.0; 5], &bad, at(0, None), &mut s, &mut m)
+                .is_err()
+        );
         let no_code = ObstacleEncoder::new(ObstacleEncoderMeta {
             beams: 5,
             range_max_m: 10.0,
             waypoints: 0,
             beacon: None,
+            planner: None,
         });
         no_code
-            .encode(&[1.0; 5], &motion(), 2, None, &mut s, &mut m)
+            .encode(&[1.0; 5], &motion(), at(2, None), &mut s, &mut m)
             .unwrap();
         assert_eq!(m.len(), 5);
     }
 
-    #[test]
-    fn beacon_fixes_by_hand() {
-        let e = ObstacleEncoder::new(ObstacleEncoderMeta {
+    /// A one-beam beacon model's encoder, with this planner input.
+    fn one_beam_beacon(planner: Option<crate::contract::PlannerMeta>) -> ObstacleEncoder {
+        ObstacleEncoder::new(ObstacleEncoderMeta {
             beams: 1,
             range_max_m: 10.0,
             waypoints: 0,
@@ -405,20 +440,67 @@ mod tests {
                 range_max_m: 100.0,
                 max_age_s: 0.5,
             }),
-        });
+            planner,
+        })
+    }
+
+    #[test]
+    fn beacon_fixes_by_hand() {
+        let e = one_beam_beacon(None);
         let (mut s, mut m) = (Vec::new(), Vec::new());
-        e.encode(&[1.0], &motion(), 0, Some([30.0, -40.0]), &mut s, &mut m)
-            .unwrap();
+        e.encode(
+            &[1.0],
+            &motion(),
+            at(0, Some([30.0, -40.0])),
+            &mut s,
+            &mut m,
+        )
+        .unwrap();
         assert_eq!(m[5..], [0.5, 0.6, -0.8, 1.0]);
-        e.encode(&[1.0], &motion(), 0, Some([300.0, 0.0]), &mut s, &mut m)
+        e.encode(&[1.0], &motion(), at(0, Some([300.0, 0.0])), &mut s, &mut m)
             .unwrap();
         assert_eq!(m[5..], [1.0, 1.0, 0.0, 1.0], "range clipped to 1");
-        e.encode(&[1.0], &motion(), 0, None, &mut s, &mut m)
+        e.encode(&[1.0], &motion(), at(0, None), &mut s, &mut m)
             .unwrap();
         assert_eq!(m[5..], [0.0; 4]);
         assert!(
-            e.encode(&[1.0], &motion(), 0, Some([f64::NAN, 0.0]), &mut s, &mut m)
-                .is_err()
+            e.encode(
+                &[1.0],
+                &motion(),
+                at(0, Some([f64::NAN, 0.0])),
+                &mut s,
+                &mut m
+            )
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn the_planner_heading_by_hand() {
+        let e = one_beam_beacon(Some(crate::contract::PlannerMeta {
+            sonar_mount_flu_m: [0.0; 2],
+            beam_bearings_deg: vec![0.0],
+            echo_max_m: 10.0,
+            beacon_range_std_m: 0.0,
+            beacon_bearing_std_deg: 0.0,
+        }));
+        let (mut s, mut m) = (Vec::new(), Vec::new());
+        let with = |planner| Guidance {
+            planner,
+            ..at(0, None)
+        };
+        let half = std::f64::consts::FRAC_PI_2;
+        e.encode(&[1.0], &motion(), with(Some(-half)), &mut s, &mut m)
+            .unwrap();
+        assert_eq!(m.len(), 12);
+        assert_eq!(m[9..], [(-half).cos() as f32, -1.0, 1.0]);
+        e.encode(&[1.0], &motion(), with(None), &mut s, &mut m)
+            .unwrap();
+        assert_eq!(m[9..], [0.0; 3]);
+        let err = e.encode(&[1.0], &motion(), with(Some(f64::NAN)), &mut s, &mut m);
+        assert_eq!(
+            err.unwrap_err().to_string(),
+            "planner heading error is NaN (must be finite)"
         );
     }
 

@@ -1,17 +1,19 @@
 //! The PPO policy as the vehicle runs it: observation encoders shared with the
 //! trainer ([`encoder`]), the ONNX model contract checked at load ([`contract`],
 //! docs/policy_contract.md), tract inference with a plan built once ([`model`]), and
-//! the Gaussian policy's decision and action mapping ([`decision`]). Pure: policy_node
+//! the Gaussian policy's decision and action mapping ([`decision`]), and the onboard
+//! planner whose heading a beacon model may take ([`planner`]). Pure: policy_node
 //! wires it to topics.
 
 pub mod contract;
 pub mod decision;
 pub mod encoder;
 pub mod model;
+pub mod planner;
 pub mod runner;
 
 pub use contract::{ContractError, ModelMeta, Task};
 pub use decision::{Decision, Mode, Sampler};
-pub use encoder::{Motion, ObstacleEncoder, PipelineEncoder};
+pub use encoder::{Guidance, Motion, ObstacleEncoder, PipelineEncoder};
 pub use model::{Model, ModelError, Outputs, Recurrent};
 pub use runner::{Observation, Runner, Step, StepError};

@@ -5,9 +5,11 @@
 use crate::contract::{EncoderMeta, Task};
 use crate::decision::{Decision, OutputError, Sampler};
 use crate::encoder::{
-    EncodeError, Motion, ObstacleEncoder, PipelineEncoder, normalize_observation, tracked_after,
+    EncodeError, Guidance, Motion, ObstacleEncoder, PipelineEncoder, normalize_observation,
+    tracked_after,
 };
 use crate::model::{Model, ModelError, Recurrent};
+use crate::planner::Planner;
 use auv_msgs::image::ImageView;
 use thiserror::Error;
 
@@ -15,6 +17,8 @@ use thiserror::Error;
 #[derive(Debug, Clone, Copy)]
 pub enum Observation<'a> {
     Obstacle {
+        /// The scan's stamp, ns (the planner's clock).
+        stamp_ns: u64,
         ranges: &'a [f32],
         motion: Motion,
         /// The beacon fix in use (see [`crate::encoder::BeaconHold`]), for beacon models.
@@ -52,15 +56,26 @@ pub struct SwapError {
 }
 
 enum Encoder {
-    Obstacle(ObstacleEncoder),
+    /// With the onboard planner, for models that take its heading.
+    Obstacle(ObstacleEncoder, Option<Box<Planner>>),
     Pipeline(PipelineEncoder),
 }
 
 impl Encoder {
     fn for_model(model: &Model) -> Encoder {
         match &model.meta().encoder {
-            EncoderMeta::Obstacle(e) => Encoder::Obstacle(ObstacleEncoder::new(e.clone())),
+            EncoderMeta::Obstacle(e) => Encoder::Obstacle(
+                ObstacleEncoder::new(e.clone()),
+                e.planner.as_ref().map(|p| Box::new(Planner::new(p))),
+            ),
             EncoderMeta::Pipeline(e) => Encoder::Pipeline(PipelineEncoder::new(e.clone())),
+        }
+    }
+
+    fn planner(&mut self) -> Option<&mut Planner> {
+        match self {
+            Encoder::Obstacle(_, p) => p.as_deref_mut(),
+            Encoder::Pipeline(_) => None,
         }
     }
 }
@@ -111,10 +126,14 @@ impl Runner {
         &self.recurrent
     }
 
-    /// A new episode: zero LSTM state, tracking `target` (the RESET event's waypoint).
+    /// A new episode: zero LSTM state, tracking `target` (the RESET event's waypoint);
+    /// the planner starts again.
     pub fn reset(&mut self, target: usize) {
         self.recurrent = Recurrent::zeros(self.model.meta());
         self.waypoint = target;
+        if let Some(p) = self.encoder.planner() {
+            p.reset();
+        }
     }
 
     /// Waypoint `index` was reached: track the next one (the last one stays tracked
@@ -122,14 +141,18 @@ impl Runner {
     /// fail with that error).
     pub fn waypoint_reached(&mut self, index: usize) {
         let count = match &self.encoder {
-            Encoder::Obstacle(e) => e.waypoints(),
+            Encoder::Obstacle(e, _) => e.waypoints(),
             Encoder::Pipeline(_) => 0,
         };
         self.waypoint = tracked_after(index, count);
+        if let Some(p) = self.encoder.planner() {
+            p.retarget();
+        }
     }
 
     /// Replaces the model by one for the same task and observation encoding; the LSTM
-    /// state restarts from zero (it belongs to the old weights). Returns the old one.
+    /// state restarts from zero (it belongs to the old weights), the planner goes on
+    /// (what it knows is of the world). Returns the old one.
     pub fn swap(&mut self, model: Model) -> Result<Model, SwapError> {
         let (old, new) = (self.model.meta(), model.meta());
         let why = if old.task != new.task {
@@ -146,31 +169,61 @@ impl Runner {
                 why,
             });
         }
-        self.encoder = Encoder::for_model(&model);
         self.recurrent = Recurrent::zeros(model.meta());
         Ok(std::mem::replace(&mut self.model, model))
     }
 
-    /// One decision. On an error the episode state is unchanged (the LSTM state is
-    /// only advanced by a successful step).
+    /// A step the caller holds on (zero thrust, an input unusable) instead of
+    /// deciding: a model with the planner input still steps its planner, since the
+    /// vehicle moves while it holds; others do nothing.
+    pub fn track(&mut self, observation: Observation) -> Result<(), StepError> {
+        if let (
+            Encoder::Obstacle(_, Some(p)),
+            Observation::Obstacle {
+                stamp_ns,
+                ranges,
+                motion,
+                beacon,
+            },
+        ) = (&mut self.encoder, observation)
+        {
+            p.step(stamp_ns, &motion, ranges, beacon)?;
+        }
+        Ok(())
+    }
+
+    /// One decision. On an error the LSTM state is unchanged (it is only advanced by a
+    /// successful step); the planner takes every step whose motion is finite, since
+    /// the vehicle moved whether or not a decision came of it.
     pub fn step(&mut self, observation: Observation) -> Result<Step, StepError> {
         let task = self.model.meta().task;
         match (&mut self.encoder, observation) {
             (
-                Encoder::Obstacle(e),
+                Encoder::Obstacle(e, planner),
                 Observation::Obstacle {
+                    stamp_ns,
                     ranges,
                     motion,
                     beacon,
                 },
-            ) => e.encode(
-                ranges,
-                &motion,
-                self.waypoint,
-                beacon,
-                &mut self.sensor,
-                &mut self.motion,
-            )?,
+            ) => {
+                let planner = match planner {
+                    Some(p) => p.step(stamp_ns, &motion, ranges, beacon)?,
+                    None => None,
+                };
+                let guidance = Guidance {
+                    waypoint: self.waypoint,
+                    beacon,
+                    planner,
+                };
+                e.encode(
+                    ranges,
+                    &motion,
+                    guidance,
+                    &mut self.sensor,
+                    &mut self.motion,
+                )?
+            }
             (Encoder::Pipeline(e), Observation::Pipeline { image, motion }) => {
                 e.encode(&image, &motion, &mut self.sensor, &mut self.motion)?
             }

@@ -112,6 +112,73 @@ fn a_graph_output_no_node_computes_is_refused() {
     );
 }
 
+/// A change to a model's `auv.encoder` JSON.
+type Edit<'a> = dyn Fn(&mut serde_json::Value) + 'a;
+
+#[test]
+fn a_planner_the_model_cannot_run_is_refused() {
+    use tract_onnx::prelude::Framework;
+    let shipped = auv_tests::harness::repo_root().join("nodes/policy/models/obstacle_beacon.onnx");
+    let bytes = std::fs::read(shipped).unwrap();
+    let proto = tract_onnx::onnx()
+        .proto_model_for_read(&mut &bytes[..])
+        .unwrap();
+    let planner = serde_json::json!({
+        "sonar_mount_flu_m": [0.6, 0.0],
+        "beam_bearings_deg": [-60.0, -30.0, 0.0, 30.0, 60.0],
+        "echo_max_m": 9.85,
+        "beacon_range_std_m": 0.5,
+        "beacon_bearing_std_deg": 2.0,
+    });
+    let with_encoder = |edit: &Edit<'_>| {
+        let mut proto = proto.clone();
+        let entry = (proto.metadata_props.iter_mut())
+            .find(|p| p.key == "auv.encoder")
+            .unwrap();
+        let mut encoder: serde_json::Value = serde_json::from_str(&entry.value).unwrap();
+        edit(&mut encoder);
+        entry.value = encoder.to_string();
+        auv_policy::contract::check(&proto)
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    let set = |e: &mut serde_json::Value, key: &str, value: serde_json::Value| {
+        e["planner"] = planner.clone();
+        e["planner"][key] = value;
+    };
+    let cases: [(&Edit<'_>, &str); 4] = [
+        (
+            &|e| {
+                e["planner"] = planner.clone();
+                e.as_object_mut().unwrap().remove("beacon");
+            },
+            "a planner needs the beacon input",
+        ),
+        (
+            &|e| set(e, "beam_bearings_deg", serde_json::json!([0.0, 30.0])),
+            "planner beam_bearings_deg must give one bearing per beam",
+        ),
+        (
+            &|e| set(e, "echo_max_m", serde_json::json!(-1.0)),
+            "planner echo_max_m must be > 0",
+        ),
+        // The planner's three motion inputs are part of the graph's shape: a model
+        // trained with (without) them is refused without (with) them.
+        (
+            &|e| match e.as_object_mut().unwrap().remove("planner") {
+                Some(_) => {}
+                None => e["planner"] = planner.clone(),
+            },
+            "input `motion`: expected shape [1, ",
+        ),
+    ];
+    for (edit, expected) in cases {
+        let err = with_encoder(edit);
+        assert!(err.contains(expected), "{expected}: {err}");
+    }
+}
+
 #[test]
 fn mismatched_models_are_refused_with_what_was_expected() {
     let cases = [
@@ -176,6 +243,7 @@ fn the_lstm_state_is_carried_and_reset() {
         ..Default::default()
     };
     let obs = Observation::Obstacle {
+        stamp_ns: 0,
         ranges: &ranges,
         motion,
         beacon: None,
@@ -195,6 +263,7 @@ fn the_lstm_state_is_carried_and_reset() {
     let before = runner.recurrent().clone();
     let err = runner
         .step(Observation::Obstacle {
+            stamp_ns: 0,
             ranges: &[1.0; 5],
             motion,
             beacon: None,
@@ -213,6 +282,7 @@ fn obstacle_runner_tracks_waypoints_and_swaps_models() {
     let mut runner = Runner::new(model, Sampler::new(Mode::Stochastic, 3));
     let motion = Motion::default();
     let obs = Observation::Obstacle {
+        stamp_ns: 0,
         ranges: &[2.0, 4.0, 10.0, 6.0, 8.0],
         motion,
         beacon: None,
@@ -244,6 +314,7 @@ fn obstacle_runner_tracks_waypoints_and_swaps_models() {
     // A scan with the wrong beam count: a named error.
     let err = runner
         .step(Observation::Obstacle {
+            stamp_ns: 0,
             ranges: &[1.0; 3],
             motion,
             beacon: None,

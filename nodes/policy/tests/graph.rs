@@ -14,6 +14,8 @@ use auv_msgs::geometry_msgs::{Quaternion, Twist, TwistStamped, Vector3};
 use auv_msgs::sensor_msgs::{Imu, LaserScan};
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
+use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta};
+use auv_policy::encoder::BeaconHold;
 use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler};
 use auv_runtime::{RosNode, qos};
 use auv_tests::harness::*;
@@ -216,6 +218,7 @@ fn decisions_watchdog_and_hot_reload() {
         }
         let r = ranges(k);
         let observation = Observation::Obstacle {
+            stamp_ns: stamp(k).to_nanos() as u64,
             ranges: &r,
             motion: motion(k),
             beacon: None,
@@ -396,26 +399,47 @@ fn beacon_model() -> std::path::PathBuf {
     repo_root().join("nodes/policy/models/obstacle_beacon.onnx")
 }
 
-/// Asserts the setpoints of each step k in `steps` are the library runner's on clear
-/// ranges, step k's motion and the fix of step k - 1 (as training decides).
+/// Asserts the setpoints of each step k in `compared` are the library runner's on
+/// clear ranges, step k's motion and the newest fix stamped before it (`fixed(j)`:
+/// whether the test published step j's fix), as training decides. The runner takes
+/// every step from 1 to the last compared, as the node does (it steps the planner on
+/// the steps it holds on too).
 fn assert_decided_on_previous_fix(
     received: &[Setpoints],
-    steps: impl Iterator<Item = u32>,
+    compared: &[u32],
+    fixed: impl Fn(u32) -> bool,
     log: &str,
 ) {
     let loaded = Model::load(&beacon_model()).unwrap();
-    // u v r, cos and sin of the heading, then range, cos and sin of the bearing and
-    // the fix flag: no one-hot code.
-    assert_eq!(loaded.meta().motion_len(), 9);
+    // u v r, cos and sin of the heading, range, cos and sin of the bearing and the fix
+    // flag, then cos and sin of the planner's heading error and its flag: no one-hot
+    // code.
+    assert_eq!(loaded.meta().motion_len(), 12);
+    let EncoderMeta::Obstacle(ObstacleEncoderMeta {
+        beacon: Some(beacon),
+        ..
+    }) = &loaded.meta().encoder
+    else {
+        panic!("not a beacon model");
+    };
+    let mut hold = BeaconHold::new(beacon);
     let mut reference = Runner::new(loaded, Sampler::new(Mode::Deterministic, 0));
-    for k in steps {
+    let last = compared.iter().copied().max().unwrap_or(0);
+    for k in 1..=last {
+        if k > 1 && fixed(k - 1) {
+            hold.push(stamp(k - 1).to_nanos() as u64, fix(k - 1));
+        }
         let want = reference
             .step(Observation::Obstacle {
+                stamp_ns: stamp(k).to_nanos() as u64,
                 ranges: &[8.0; 5],
                 motion: motion(k),
-                beacon: Some(fix(k - 1)),
+                beacon: hold.at(stamp(k).to_nanos() as u64),
             })
             .unwrap();
+        if !compared.contains(&k) {
+            continue;
+        }
         let got = received
             .iter()
             .find(|s| s.stamp == Some(stamp(k)))
@@ -440,7 +464,8 @@ fn a_beacon_model_decides_on_the_previous_fix_and_holds_without_fixes() {
         rig.collect(Duration::from_millis(100));
     }
     let (received, log) = rig.stop();
-    assert_decided_on_previous_fix(&received, (2..=10).chain(27..=35), &log);
+    let compared: Vec<u32> = (2..=10).chain(27..=35).collect();
+    assert_decided_on_previous_fix(&received, &compared, with_fix, &log);
     // No fix for 0.4 s: zero thrust, said so, and control again once fixes return.
     for k in 17..=25 {
         let got = received
@@ -476,5 +501,6 @@ fn a_beacon_model_waits_for_the_receivers_progress() {
         rig.collect(Duration::from_millis(100));
     }
     let (received, log) = rig.stop();
-    assert_decided_on_previous_fix(&received, 2..=8, &log);
+    let compared: Vec<u32> = (2..=8).collect();
+    assert_decided_on_previous_fix(&received, &compared, |_| true, &log);
 }

@@ -1,19 +1,24 @@
 # The beacon variant (nodes/policy/models/obstacle_beacon.onnx), beyond the paper: the
 # motion input carries the range and bearing to an acoustic beacon at the current
-# waypoint instead of the one-hot code, so one policy works in mazes it never saw. It
-# trains on a new generated maze every episode and is evaluated on held-out ones.
+# waypoint instead of the one-hot code, and the onboard planner's heading error
+# (strategies.planner: auv_policy::planner, the shortest path round the sonar echoes
+# heard, to where the beacon's fixes put the waypoint; dead-reckoned, no position), so
+# one policy works in mazes it never saw. It trains on a new generated maze every
+# episode and is evaluated on held-out ones. Two stages
+# (launch_scripts/train_obstacle.sh --beacon): PPO with this config (2 M steps: 56 %
+# held-out success; its normalisation statistics and weights are the start), then
+# behaviour cloning of 150 onboard-pilot demonstrations on training seeds
+# (--init STAGE1 --pilot-episodes 150 --behaviour-cloning --iterations 6: 92 %).
 # The reward is the paper's shaped reward plus an approach term (the beacon range
-# closed, per metre). Otherwise the shipped obstacle config, with a wider network
-# (hidden 128) fed by twice the environments (32; minibatch 128): 65 % held-out success
-# against 59 % for 16 environments and hidden 64.
+# closed, per metre), with a wider network (hidden 128) fed by 32 environments.
 task: obstacle
 scenario: ../../../scenarios/maze_generated.yaml
 seed: 1
-model_version: obstacle_beacon-maze_generated-v2
+model_version: obstacle_beacon-maze_generated-v3
 ppo:
   envs: 32
   steps_per_env: 256
-  total_steps: 3000000
+  total_steps: 2000000
   epochs: 4
   minibatch: 128
   learning_rate: 3.0e-4
@@ -51,6 +56,7 @@ strategies:
   one_hot_target: false
   shaped_reward: true
   beacon: true
+  planner: true
 eval:
   episodes: 100
   seed: 1099511627776

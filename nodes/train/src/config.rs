@@ -136,6 +136,10 @@ pub struct Strategies {
     /// Beyond the paper: the beacon fix (range and bearing to the current waypoint)
     /// in the motion input, for policies that must work in places they never saw.
     pub beacon: bool,
+    /// With the beacon: the onboard planner's heading error in the motion input (the
+    /// shortest path round the echoes heard, to where the fixes put the waypoint; see
+    /// `auv_policy::planner`).
+    pub planner: bool,
 }
 
 impl Default for Strategies {
@@ -144,6 +148,7 @@ impl Default for Strategies {
             one_hot_target: true,
             shaped_reward: true,
             beacon: false,
+            planner: false,
         }
     }
 }
@@ -186,6 +191,11 @@ pub struct OfflineConfig {
     /// controller, deterministic runs included) instead of PPO's clipped surrogate.
     #[serde(default)]
     pub behaviour_cloning: bool,
+    /// Also this many demonstrations of the onboard pilot (`ppo_train eval
+    /// --map-pilot --pilot-sight onboard`), flown in-process on training seeds after
+    /// the bags' (obstacle task; the model's actions must be the pilot's).
+    #[serde(default)]
+    pub pilot_episodes: u64,
 }
 
 /// A training configuration file as written.
@@ -383,8 +393,12 @@ impl TrainConfig {
                 .map_err(|e| invalid("vehicle_randomization", e, "fractions in [0, 1)"))?;
         }
         if let Some(o) = &self.offline {
-            if o.bags.is_empty() {
-                return Err(invalid("offline.bags", "[]", "needs at least one bag"));
+            if o.bags.is_empty() && o.pilot_episodes == 0 {
+                return Err(invalid(
+                    "offline.bags",
+                    "[]",
+                    "needs at least one bag (or offline.pilot_episodes)",
+                ));
             }
             if o.iterations == 0 {
                 return Err(invalid("offline.iterations", 0, "must be at least 1"));

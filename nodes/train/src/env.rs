@@ -5,9 +5,12 @@
 
 use crate::config::{Strategies, TrainConfig};
 use auv_policy::contract::ActionMeta;
-use auv_policy::contract::{BeaconEncoderMeta, ObstacleEncoderMeta};
+use auv_policy::contract::{BeaconEncoderMeta, ObstacleEncoderMeta, PlannerMeta};
 use auv_policy::decision::setpoints;
-use auv_policy::encoder::{BeaconHold, EncodeError, Motion, ObstacleEncoder, tracked_after};
+use auv_policy::encoder::{
+    BeaconHold, EncodeError, Guidance, Motion, ObstacleEncoder, tracked_after,
+};
+use auv_policy::planner::Planner;
 use auv_reward::reward::InputError;
 use auv_reward::reward::approach::Approach;
 use auv_reward::reward::obstacle::{ObstacleRewardParams, ObstacleStep, obstacle_reward};
@@ -30,6 +33,8 @@ pub enum EnvError {
     Reward(#[from] InputError),
     #[error(transparent)]
     Encode(#[from] EncodeError),
+    #[error("strategies: the planner input needs the beacon input (beacon: true)")]
+    PlannerWithoutBeacon,
     #[error("scenario {0}: the obstacle task needs a maze or generated maze world")]
     NotAMaze(String),
     #[error("scenario {0}: the pipeline task needs a pipeline world")]
@@ -190,7 +195,29 @@ pub fn encoder_meta(
             }),
             false => None,
         },
+        planner: match (strategies.planner, strategies.beacon) {
+            (true, true) => Some(planner_meta(&sonar, &beacon_config(scenario)?)),
+            (true, false) => return Err(EnvError::PlannerWithoutBeacon),
+            (false, _) => None,
+        },
     })
+}
+
+/// What the onboard planner needs of this sonar and beacon receiver: the beams' centre
+/// rays in the body frame, and the echo limit three noise deviations under the
+/// maximum range (a beam with no echo reads a little under it).
+pub fn planner_meta(sonar: &SonarConfig, beacon: &BeaconConfig) -> PlannerMeta {
+    let [x, y_frd, _] = sonar.position_m;
+    PlannerMeta {
+        // FRD -> FLU flips y, and a mount yaw to starboard is negative in FLU.
+        sonar_mount_flu_m: [x, -y_frd],
+        beam_bearings_deg: (sonar.beam_angles_deg.iter())
+            .map(|b| b - sonar.yaw_deg)
+            .collect(),
+        echo_max_m: sonar.max_range_m - 3.0 * sonar.range_noise_std_m,
+        beacon_range_std_m: beacon.range_noise_std_m,
+        beacon_bearing_std_deg: beacon.bearing_noise_std_deg,
+    }
 }
 
 /// A config's `ppo.envs` environments: environment i's episode k is seeded
@@ -293,6 +320,10 @@ pub struct ObstacleEnv {
     beacon: Option<BeaconSensor>,
     /// How far the beacon's range shrank over the last step, m.
     beacon_progress_m: f64,
+    /// The onboard planner, for models with its input, and its heading error for the
+    /// current observation.
+    planner: Option<Box<Planner>>,
+    planned: Option<f64>,
 }
 
 impl ObstacleEnv {
@@ -321,7 +352,10 @@ impl ObstacleEnv {
             }
             None => None,
         };
+        let planner = meta.planner.as_ref().map(|p| Box::new(Planner::new(p)));
         let mut env = ObstacleEnv {
+            planner,
+            planned: None,
             noise: sonar.noise(first),
             ranges: vec![0.0; sonar.beam_count()],
             ranges_f64: vec![0.0; sonar.beam_count()],
@@ -341,7 +375,7 @@ impl ObstacleEnv {
             beacon,
             beacon_progress_m: 0.0,
         };
-        env.scan();
+        env.scan()?;
         Ok(env)
     }
 
@@ -381,11 +415,15 @@ impl ObstacleEnv {
 
     /// The current observation, encoded.
     pub fn observe(&self, obs: &mut Obs) -> Result<(), EnvError> {
-        self.encoder.encode(
+        let guidance = Guidance {
+            waypoint: self.waypoint,
+            beacon: self.beacon_in_use(),
+            planner: self.planned,
+        };
+        (self.encoder).encode(
             &self.ranges,
             &self.motion(),
-            self.waypoint,
-            self.beacon_in_use(),
+            guidance,
             &mut obs.sensor,
             &mut obs.motion,
         )?;
@@ -411,7 +449,10 @@ impl ObstacleEnv {
         if let (Some(e), Some(b)) = (reached, &mut self.beacon) {
             b.retarget(e.time_ns);
         }
-        self.scan();
+        if let (Some(_), Some(p)) = (reached, &mut self.planner) {
+            p.retarget();
+        }
+        self.scan()?;
         let hull_collision = events.iter().any(|e| e.kind == EventKind::Collision);
         let r = self.reward_for(reached.is_some(), hull_collision)?;
         if let Some(e) = reached {
@@ -453,11 +494,14 @@ impl ObstacleEnv {
         if let Some(b) = &mut self.beacon {
             b.reset(event.time_ns, seed);
         }
+        if let Some(p) = &mut self.planner {
+            p.reset();
+        }
         self.waypoint = event.waypoint_index as usize;
         self.ep_return = 0.0;
         self.ep_steps = 0;
         self.ep_reached = 0;
-        self.scan();
+        self.scan()?;
         Ok(())
     }
 
@@ -492,8 +536,8 @@ impl ObstacleEnv {
     }
 
     /// Casts the sonar at the current pose and adds the episode's noise; takes the
-    /// beacon's fix.
-    fn scan(&mut self) {
+    /// beacon's fix; steps the planner (as policy_node's runner does).
+    fn scan(&mut self) -> Result<(), EnvError> {
         self.beacon_progress_m = match &mut self.beacon {
             Some(b) => b.update(&self.sim),
             None => 0.0,
@@ -511,6 +555,64 @@ impl ObstacleEnv {
         for (o, r) in self.ranges.iter_mut().zip(&mut self.ranges_f64) {
             *o = *r as f32;
             *r = f64::from(*o);
+        }
+        let (t, m, fix) = (self.sim.time_ns(), self.motion(), self.beacon_in_use());
+        self.planned = match &mut self.planner {
+            Some(p) => p.step(t, &m, &self.ranges, fix)?,
+            None => None,
+        };
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use auv_policy::planner::echo_map::EchoMap;
+    use auv_policy::planner::reckoning::Pose;
+    use auv_sim::geometry::{Obstacle, ObstacleIndex, distance};
+
+    #[test]
+    fn the_planners_echo_points_lie_on_what_the_beams_hit() {
+        // A wall along x = 6 and a rock off to port; a mount ahead and to starboard,
+        // yawed; the vehicle off the origin heading 20 deg.
+        let obstacles = vec![
+            Obstacle::Segment {
+                a_m: [6.0, -20.0],
+                b_m: [6.0, 20.0],
+            },
+            Obstacle::circle(1.0, 6.0, 1.0),
+        ];
+        let world = ObstacleIndex::new(obstacles.clone()).unwrap();
+        let config = SonarConfig {
+            position_m: [0.5, 0.3, 0.0],
+            yaw_deg: 10.0,
+            beam_angles_deg: vec![-60.0, -30.0, 0.0, 30.0, 60.0, 90.0],
+            rays_per_beam: 1,
+            beam_width_deg: 0.0,
+            ..SonarConfig::default()
+        };
+        let sonar = Sonar::new(config.clone()).unwrap();
+        let pose = Pose {
+            at_m: [0.5, -0.5],
+            heading_rad: 20f64.to_radians(),
+        };
+        let mut scan = vec![0.0; sonar.beam_count()];
+        sonar.scan(&world, 0.5, -0.5, pose.heading_rad, &mut scan);
+        let ranges: Vec<f32> = scan.iter().map(|&r| r as f32).collect();
+        let map = EchoMap::new(&planner_meta(&config, &BeaconConfig::default()));
+        let echoes: Vec<(usize, [f64; 2])> = map.echo_points(pose, &ranges).collect();
+        let hits: Vec<usize> = (0..ranges.len()).filter(|&b| ranges[b] < 10.0).collect();
+        assert!(hits.len() >= 3 && hits.len() < ranges.len(), "{ranges:?}");
+        assert_eq!(echoes.iter().map(|e| e.0).collect::<Vec<_>>(), hits);
+        for (_, p) in echoes {
+            let nearest = (obstacles.iter())
+                .map(|o| distance(o, p))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                nearest < 1e-5,
+                "echo {p:?} is {nearest} m from every obstacle"
+            );
         }
     }
 }

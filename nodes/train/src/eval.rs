@@ -272,6 +272,7 @@ fn episode_with(
             Controller::Model(runner) => {
                 let decision = runner
                     .step(Observation::Obstacle {
+                        stamp_ns: env.simulator().time_ns(),
                         ranges: env.ranges(),
                         motion: env.motion(),
                         beacon: env.beacon_in_use(),

@@ -4,6 +4,7 @@
 //! exported file the way the vehicle runs it.
 
 pub mod config;
+pub mod demonstrations;
 pub mod env;
 pub mod eval;
 pub mod import;
@@ -11,7 +12,6 @@ pub mod lstm_net;
 pub mod net;
 pub mod normalize;
 pub mod offline;
-pub mod onboard;
 pub mod onnx;
 pub mod pilot;
 pub mod pipeline_env;

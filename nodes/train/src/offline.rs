@@ -24,7 +24,9 @@ use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
 use auv_policy::contract::{EncoderMeta, ModelMeta};
 use auv_policy::decision::{action_for, gaussian_log_prob};
-use auv_policy::encoder::{Motion, ObstacleEncoder, normalize_observation, tracked_after};
+use auv_policy::encoder::{
+    Guidance, Motion, ObstacleEncoder, normalize_observation, tracked_after,
+};
 use auv_sim::Ending;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
@@ -406,8 +408,12 @@ fn rebuild_decisions(r: &mut Recorded, model: &ModelMeta) -> Result<(), OfflineE
             continue;
         };
         let m = Motion::from_messages(twist, imu);
+        let guidance = Guidance {
+            waypoint,
+            ..Guidance::default()
+        };
         if encoder
-            .encode(ranges, &m, waypoint, None, &mut sensor, &mut motion)
+            .encode(ranges, &m, guidance, &mut sensor, &mut motion)
             .is_err()
         {
             unencodable += 1;
@@ -534,6 +540,26 @@ impl OfflineData {
 
     pub fn len(&self) -> usize {
         self.rewards.len()
+    }
+
+    /// Appends `other`'s transitions (of the same shapes) after these.
+    pub fn append(&mut self, other: OfflineData) {
+        debug_assert_eq!(
+            (self.sensor_len, self.motion_len, self.actions_len),
+            (other.sensor_len, other.motion_len, other.actions_len)
+        );
+        self.sensor.extend(other.sensor);
+        self.motion.extend(other.motion);
+        self.actions.extend(other.actions);
+        self.log_probs.extend(other.log_probs);
+        self.rewards.extend(other.rewards);
+        self.terminal.extend(other.terminal);
+        self.truncated.extend(other.truncated);
+        self.episodes.extend(other.episodes);
+        for (id, n) in other.model_ids {
+            *self.model_ids.entry(id).or_default() += n;
+        }
+        self.problems.extend(other.problems);
     }
 
     pub fn is_empty(&self) -> bool {

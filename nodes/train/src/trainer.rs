@@ -4,6 +4,7 @@
 
 use crate::config::TaskKind;
 use crate::config::{EVAL_SEED_FLOOR, TrainConfig};
+use crate::demonstrations::pilot_demonstrations;
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, encoder_meta, vectorised};
 use crate::import::{self, ImportError};
 use crate::lstm_net::{LstmNet, LstmSizes, LstmState, SensorShape};
@@ -39,6 +40,8 @@ pub enum TrainError {
     Import(#[from] ImportError),
     #[error(transparent)]
     Offline(#[from] OfflineError),
+    #[error("pilot demonstrations: {0}")]
+    Demo(#[from] crate::demonstrations::DemoError),
     #[error("init model {path}: {reason}")]
     Init { path: PathBuf, reason: String },
     #[error("{path}: {error}")]
@@ -319,7 +322,11 @@ fn obstacle_learner(
             });
         }
         (Some(o), Some(meta)) => {
-            let data = OfflineData::read_for(&o.bags, meta, false)?;
+            let mut data = OfflineData::read_for(&o.bags, meta, false)?;
+            if o.pilot_episodes > 0 {
+                let demos = pilot_demonstrations(scenario, config, meta, o.pilot_episodes, base)?;
+                data.append(demos);
+            }
             if !o.behaviour_cloning && data.deterministic() {
                 return Err(TrainError::Init {
                     path: o.bags[0].clone(),

@@ -247,6 +247,7 @@ fn offline(iterations: u64, online: bool, behaviour_cloning: bool) -> TrainConfi
         iterations,
         online,
         behaviour_cloning,
+        pilot_episodes: 0,
     });
     c.validate().unwrap();
     c

@@ -303,8 +303,8 @@ fn a_beacon_environment_sees_the_previous_steps_fix() {
 
 #[test]
 fn an_evaluated_episode_is_drawn_as_it_was_flown() {
-    // The shipped beacon model on two held-out mazes: the first it crashes in, the
-    // second it finishes (nodes/policy/models/obstacle_beacon_eval.json).
+    // The shipped beacon model on two held-out mazes: the first it finishes, the
+    // second it crashes in (nodes/policy/models/obstacle_beacon_eval.json).
     let model = root().join("nodes/policy/models/obstacle_beacon.onnx");
     let config =
         TrainConfig::load(&root().join("nodes/train/configs/obstacle_beacon.yaml")).unwrap();
@@ -349,7 +349,7 @@ fn an_evaluated_episode_is_drawn_as_it_was_flown() {
         assert!(std::fs::metadata(&png).unwrap().len() > 1000);
     }
     let endings: Vec<&str> = report.per_episode.iter().map(|e| e.ending).collect();
-    assert_eq!(endings, ["collision", "done"]);
+    assert_eq!(endings, ["done", "collision"]);
     std::fs::remove_dir_all(&out).unwrap();
 }
 
@@ -405,4 +405,64 @@ fn the_map_pilot_finishes_the_default_maze_keeping_clear_and_needs_to_see_ahead_
         "dead reckoning off by {drift} m"
     );
     assert!(report.worst_reckoning_error_m.is_none());
+}
+
+#[test]
+fn onboard_pilot_demonstrations_are_its_episodes_encoded_for_the_model() {
+    use auv_train::demonstrations::pilot_demonstrations;
+    use auv_train::eval::evaluate_obstacle;
+    use auv_train::pilot::Sight;
+    let mut scenario =
+        auv_sim::Scenario::load(&root().join("scenarios/maze_generated.yaml")).unwrap();
+    // 8 s episodes: long enough for fixes and echoes, short for a debug build.
+    scenario.spec.episode.timeout_s = 8.0;
+    let config =
+        TrainConfig::load(&root().join("nodes/train/configs/obstacle_beacon.yaml")).unwrap();
+    let model =
+        auv_policy::Model::load(&root().join("nodes/policy/models/obstacle_beacon.onnx")).unwrap();
+    let meta = model.meta();
+    let seed = 77;
+    let d = pilot_demonstrations(&scenario, &config, meta, 2, seed).unwrap();
+    // The same episodes as the pilot's evaluation on those seeds.
+    let flown = evaluate_obstacle(
+        auv_train::eval::Flyer::MapPilot(Sight::Onboard),
+        &scenario,
+        &config.reward,
+        2,
+        seed,
+    )
+    .unwrap();
+    assert_eq!(d.episodes.len(), 2);
+    for (demo, eval) in d.episodes.iter().zip(&flown.per_episode) {
+        let ending = demo.ending.map(|e| format!("{e:?}").to_lowercase());
+        assert_eq!(ending.as_deref(), Some(eval.ending), "{demo:?} vs {eval:?}");
+        assert_eq!(demo.waypoints_reached, eval.waypoints_reached);
+        assert!(
+            (demo.return_ - eval.return_).abs() < 1e-3,
+            "{demo:?} vs {eval:?}"
+        );
+        assert!(
+            (f64::from(demo.steps) * 0.1 - eval.time_s).abs() < 0.15,
+            "{demo:?} vs {eval:?}"
+        );
+    }
+    assert_eq!(
+        d.len(),
+        d.episodes.iter().map(|e| e.steps as usize).sum::<usize>()
+    );
+    assert_eq!(d.motion.len(), d.len() * meta.motion_len());
+    assert_eq!(d.actions.len(), d.len() * 2);
+    // The pilot moves: surge on most steps, and it turns.
+    let surges = d.actions.chunks(2).filter(|a| a[0] > 0.1).count();
+    assert!(surges > d.len() / 2, "{surges} of {}", d.len());
+    assert!(d.actions.chunks(2).any(|a| a[1].abs() > 0.1));
+    // A model whose actions are not the pilot's is refused.
+    let mut other = meta.clone();
+    other.action.thrusters[0][0] = 0.5;
+    let e = pilot_demonstrations(&scenario, &config, &other, 1, seed).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("behaviour cloning needs the same actions"),
+        "{e}"
+    );
 }

@@ -337,37 +337,6 @@ impl Sonar {
         }
     }
 
-    /// Where each beam's echo came from, as (beam index, world x-y m), for a vehicle at
-    /// (`x_m`, `y_m`) heading `yaw_rad` (ENU) that read `ranges`: along the beam's
-    /// centre ray, at the range. Beams within three noise deviations of max range give
-    /// none: with range noise, a beam with no echo reads a little under max range.
-    pub fn echo_points<'a>(
-        &'a self,
-        x_m: f64,
-        y_m: f64,
-        yaw_rad: f64,
-        ranges: &'a [f32],
-    ) -> impl Iterator<Item = (usize, [f64; 2])> + 'a {
-        let (s, c) = yaw_rad.sin_cos();
-        let [mx, my] = self.mount_flu_m;
-        let origin = [x_m + c * mx - s * my, y_m + s * mx + c * my];
-        let max_m = self.config.max_range_m - 3.0 * self.config.range_noise_std_m;
-        self.rays_flu
-            .chunks_exact(self.config.rays_per_beam)
-            .zip(ranges)
-            .enumerate()
-            .filter(move |(_, (_, r))| f64::from(**r) < max_m)
-            .map(move |(beam, (rays, &r))| {
-                let [dx, dy] = rays[0];
-                let r = f64::from(r);
-                let at = [
-                    origin[0] + r * (c * dx - s * dy),
-                    origin[1] + r * (s * dx + c * dy),
-                ];
-                (beam, at)
-            })
-    }
-
     /// The ROS message for one scan: beam angles in the sensor frame `frame_id` (the
     /// mount yaw lives in its transform), range limits, scan_time = 1 / rate_hz, ranges
     /// as f32, no intensities.

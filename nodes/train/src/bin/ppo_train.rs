@@ -37,7 +37,8 @@ fn cli() -> clap::Command {
         .arg(Arg::new("bag").long("bag").action(ArgAction::Append).value_parser(value_parser!(PathBuf)).help("train offline on this bag (policy/step, reward, episode/events; repeatable); needs --init, the model that recorded it"))
         .arg(Arg::new("iterations").long("iterations").value_parser(value_parser!(u64)).help("offline: updates over the bags (default 10)"))
         .arg(Arg::new("online").long("online").action(ArgAction::SetTrue).help("offline: also collect online rollouts each iteration and update on both"))
-        .arg(Arg::new("behaviour-cloning").long("behaviour-cloning").action(ArgAction::SetTrue).help("offline: fit the recorded actions (maximum likelihood) instead of PPO"));
+        .arg(Arg::new("behaviour-cloning").long("behaviour-cloning").action(ArgAction::SetTrue).help("offline: fit the recorded actions (maximum likelihood) instead of PPO"))
+        .arg(Arg::new("pilot-episodes").long("pilot-episodes").value_name("N").value_parser(value_parser!(u64)).help("offline, obstacle task: also N demonstrations of the onboard pilot flown in-process on training seeds (with --behaviour-cloning: learn to fly as it does; needs --init)"));
     let eval = clap::Command::new("eval")
         .about("Evaluate an ONNX model on held-out episodes (mean actions, as policy_node's deterministic mode)")
         .arg(Arg::new("model").required_unless_present("map-pilot").value_parser(value_parser!(PathBuf)))
@@ -277,9 +278,13 @@ fn offline_args(args: &clap::ArgMatches, config: &mut TrainConfig) -> Result<()>
     let used = switches
         .iter()
         .find(|s| args.value_source(s) == Some(clap::parser::ValueSource::CommandLine));
-    if bags.is_empty() {
+    let pilot = args.get_one::<u64>("pilot-episodes").copied();
+    if bags.is_empty() && pilot.is_none() {
         if let (Some(s), None) = (used, &config.offline) {
-            bail!("--{s} is for offline training: give the bags with --bag DIR");
+            bail!(
+                "--{s} is for offline training: give the bags with --bag DIR (or \
+                 --pilot-episodes N)"
+            );
         }
     } else {
         let o = config
@@ -289,8 +294,14 @@ fn offline_args(args: &clap::ArgMatches, config: &mut TrainConfig) -> Result<()>
                 iterations: 10,
                 online: false,
                 behaviour_cloning: false,
+                pilot_episodes: 0,
             });
-        o.bags = bags;
+        if !bags.is_empty() {
+            o.bags = bags;
+        }
+        if let Some(n) = pilot {
+            o.pilot_episodes = n;
+        }
     }
     if let Some(o) = &mut config.offline {
         if let Some(&n) = args.get_one::<u64>("iterations") {

@@ -165,8 +165,13 @@ impl BeaconInput {
     }
 
     /// Takes every waiting fix (what was wrong with unusable ones goes into `bad`);
-    /// the fix the step stamped `stamp` uses, or why the input is unusable.
-    fn fix_for(&mut self, stamp: Time, bad: &mut Vec<String>) -> Result<Option<[f64; 2]>, String> {
+    /// the fix the step stamped `stamp` uses, and why the input is unusable if it is
+    /// (the planner still takes the step: the vehicle moves while it holds).
+    fn fix_for(
+        &mut self,
+        stamp: Time,
+        bad: &mut Vec<String>,
+    ) -> (Option<[f64; 2]>, Option<String>) {
         loop {
             match self.sub.try_recv() {
                 Ok(Some(p)) => {
@@ -189,15 +194,30 @@ impl BeaconInput {
             .silent_since
             .get_or_insert_with(std::time::Instant::now)
             .elapsed();
-        if silent > self.timeout {
-            return Err(format!(
+        let unusable = (silent > self.timeout).then(|| {
+            format!(
                 "{}: no fix {} {:.2} s",
                 self.sub.topic(),
                 if self.seen { "for" } else { "received in" },
                 silent.as_secs_f64()
-            ));
-        }
-        Ok(self.hold.at(stamp.to_nanos().max(0) as u64))
+            )
+        });
+        (self.hold.at(stamp.to_nanos().max(0) as u64), unusable)
+    }
+}
+
+/// The obstacle observation of a scan, with the twist and heading and the fix in use.
+fn obstacle(
+    stamp: Time,
+    scan: &LaserScan,
+    motion: Motion,
+    beacon: Option<[f64; 2]>,
+) -> Observation<'_> {
+    Observation::Obstacle {
+        stamp_ns: stamp.to_nanos().max(0) as u64,
+        ranges: &scan.ranges,
+        motion,
+        beacon,
     }
 }
 
@@ -393,26 +413,24 @@ impl Control {
             }
             let motion = Motion::from_messages(twist, imu);
             let mut bad = Vec::new();
-            let beacon = match &mut self.beacon {
+            let (beacon, unusable) = match &mut self.beacon {
                 Some(input) => input.fix_for(stamp, &mut bad),
-                None => Ok(None),
+                None => (None, None),
             };
             for e in bad {
                 self.bad(&e);
             }
-            let beacon = match beacon {
-                Ok(fix) => fix,
-                Err(why) => {
-                    self.hold(&why, Some(stamp))?;
-                    continue;
+            if let Some(why) = unusable {
+                if let Received::Scan(scan) = &received
+                    && let Err(e) = self.runner.track(obstacle(stamp, scan, motion, beacon))
+                {
+                    self.bad(&e);
                 }
-            };
+                self.hold(&why, Some(stamp))?;
+                continue;
+            }
             let result = match &received {
-                Received::Scan(scan) => self.runner.step(Observation::Obstacle {
-                    ranges: &scan.ranges,
-                    motion,
-                    beacon,
-                }),
+                Received::Scan(scan) => self.runner.step(obstacle(stamp, scan, motion, beacon)),
                 Received::Image(image) => match ImageView::of(image) {
                     Ok(view) => self.runner.step(Observation::Pipeline {
                         image: view,
