@@ -10,6 +10,7 @@ pub mod qos;
 pub mod reader;
 mod record_bounds;
 pub mod reindex;
+#[cfg(feature = "ros")]
 pub mod ros;
 pub mod sample;
 mod scan;

@@ -2,10 +2,12 @@
 //! trainer ([`encoder`]), the ONNX model contract checked at load ([`contract`],
 //! docs/policy_contract.md), tract inference with a plan built once ([`model`]), and
 //! the Gaussian policy's decision and action mapping ([`decision`]), and the onboard
-//! planner whose heading a beacon model may take ([`planner`]). Pure: policy_node
-//! wires it to topics.
+//! planner whose heading a beacon model may take ([`planner`]), and the node's rules
+//! of which inputs a decision uses and when it holds zero thrust ([`core`]). Pure:
+//! policy_node only moves messages between DDS and [`core::PolicyCore`].
 
 pub mod contract;
+pub mod core;
 pub mod decision;
 pub mod encoder;
 pub mod model;

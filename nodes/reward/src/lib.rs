@@ -8,16 +8,22 @@
 //!   approach term of the beacon models (beyond the paper).
 //! - [`overlay`]: the debug image (edges and lines drawn over the frame).
 //!
-//! Pure and deterministic: reward_node wires it to topics, the trainer calls it
-//! in-process.
+//! - [`core`]: reward_node's rules (which twist, events and fixes a reward uses, and
+//!   when none is given) as a state machine with time injected; [`progress`]: its
+//!   progress line.
+//!
+//! Pure and deterministic: reward_node only moves messages between DDS and
+//! [`core::RewardCore`]; the trainer calls the rewards in-process.
 
 pub mod blur;
 pub mod canny;
 pub mod centre_line;
 pub mod config;
+pub mod core;
 pub mod extractor;
 pub mod hough;
 pub mod overlay;
+pub mod progress;
 pub mod reward;
 mod simd;
 

@@ -17,20 +17,19 @@ pub mod qos;
 pub mod recv_delay;
 mod service;
 pub mod shutdown;
-pub mod throttle;
 
 pub use args::{ArgsError, RosArgs};
+pub use auv_timing::{Throttle, held_back, supersedes};
 pub use clock::NodeClock;
 pub use discovery::{DiscoveryRange, EnvError, RosEnv};
 pub use gaps::SequenceGaps;
-pub use latest::{Latest, supersedes};
+pub use latest::Latest;
 pub use names::NameError;
 pub use node::{NodeConfig, Publisher, RosNode, SampleInfo, Subscriber};
 pub use params::{ParamError, ParamSpec};
 pub use ros2_client::{ParameterValue, QosProfile};
 pub use service::{RequestId, RosService, ServiceClient, ServiceServer};
 pub use shutdown::Shutdown;
-pub use throttle::{Throttle, held_back};
 
 /// Why a node could not start or a topic or service operation failed.
 #[derive(Debug, thiserror::Error)]

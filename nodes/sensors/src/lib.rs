@@ -5,6 +5,7 @@
 pub mod beacon;
 pub mod camera;
 pub mod follow;
+#[cfg(feature = "ros")]
 pub mod node;
 pub mod sonar;
 pub mod tf;

@@ -10,8 +10,6 @@ pub mod current;
 pub mod dynamics;
 pub mod episode;
 pub mod frames;
-pub mod geodesic;
-pub mod geometry;
 pub mod maze;
 pub mod perturb;
 pub mod pipe_gen;
@@ -22,6 +20,8 @@ pub mod thrusters;
 pub mod vehicle;
 pub mod world;
 
+pub use auv_geometry as geometry;
+pub use auv_geometry::geodesic;
 pub use episode::{Ending, Event, EventKind};
 pub use scenario::Scenario;
 pub use simulator::{Command, Simulator};

@@ -4,7 +4,7 @@
 
 use super::reckoning::Pose;
 use crate::contract::PlannerMeta;
-use auv_sim::geometry::Obstacle;
+use auv_geometry::Obstacle;
 
 /// Radius of the obstacle an echo point stands for, m, and how far apart the kept
 /// echo points are at least, m.

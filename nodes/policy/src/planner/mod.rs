@@ -2,7 +2,7 @@
 //! dead-reckons its pose from the DVL and IMU ([`reckoning`]), locates the waypoint
 //! from the beacon's fixes ([`beacon_goal`]), maps the sonar's echoes ([`echo_map`])
 //! and steers down the shortest path that keeps clear of them (a distance field of the
-//! goal, `auv_sim::geodesic`). No absolute position and no map enter. A beacon model
+//! goal, `auv_geometry::geodesic`). No absolute position and no map enter. A beacon model
 //! with the planner input gets its heading error each step; the trainer's reference
 //! pilot flies it directly. Deterministic, so policy_node and the trainer agree on
 //! every step.
@@ -13,8 +13,8 @@ pub mod reckoning;
 
 use crate::contract::PlannerMeta;
 use crate::encoder::{EncodeError, Motion, finite};
-use auv_sim::geodesic::DistanceField;
-use auv_sim::geometry::{Obstacle, ObstacleIndex};
+use auv_geometry::geodesic::DistanceField;
+use auv_geometry::{Obstacle, ObstacleIndex};
 use beacon_goal::BeaconGoal;
 use echo_map::{EchoMap, apart};
 use reckoning::{DeadReckoning, Pose};

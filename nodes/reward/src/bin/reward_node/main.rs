@@ -4,7 +4,6 @@
 
 mod extract;
 mod graph;
-mod progress;
 mod settings;
 
 fn main() -> anyhow::Result<()> {

@@ -1,9 +1,10 @@
 //! Distance to go along the shortest free path to a goal, over a grid of the obstacle
 //! field: the ground truth a training reward can measure progress with where the
 //! straight-line range would reward driving into a pocket between the vehicle and the
-//! goal. The vehicle never sees it; it needs the map.
+//! goal (the simulator's ground truth, over the true obstacles), and the onboard
+//! planner's route over the obstacles its own sonar has echoed.
 
-use crate::geometry::{Aabb, ObstacleIndex, distance};
+use crate::{Aabb, ObstacleIndex, distance};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -237,7 +238,7 @@ impl DistanceField {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Obstacle;
+    use crate::Obstacle;
 
     fn wall_field() -> DistanceField {
         // A wall from (10, -10) to (10, 10) between the vehicle and a goal at (20, 0).

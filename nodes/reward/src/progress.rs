@@ -1,7 +1,7 @@
 //! The live progress line the launch scripts show: sim time, episode, return so far,
 //! waypoints reached and collisions, and in pipeline mode the centre line's heading
-//! error and how often the pipe is in view; logged every `progress_period_s` of wall
-//! time (0: never).
+//! error and how often the pipe is in view; a line every `progress_period_s` of wall
+//! time (0: never), with time injected.
 
 use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::builtin_interfaces::Time;
@@ -23,11 +23,11 @@ pub struct Progress {
 }
 
 impl Progress {
-    /// `period_s`: wall seconds between lines; 0 turns them off.
-    pub fn new(period_s: f64) -> Progress {
+    /// Started at `now`; `period`: wall time between lines, `None` for none.
+    pub fn new(period: Option<Duration>, now: Instant) -> Progress {
         Progress {
-            period: (period_s > 0.0).then(|| Duration::from_secs_f64(period_s)),
-            last: Instant::now(),
+            period,
+            last: now,
             episode: 0,
             sim_s: 0.0,
             return_: 0.0,
@@ -47,7 +47,7 @@ impl Progress {
                     period: self.period,
                     last: self.last,
                     episode: e.episode_id,
-                    ..Progress::new(0.0)
+                    ..Progress::new(None, self.last)
                 }
             }
             EpisodeEvent::WAYPOINT_REACHED => self.waypoints += 1,
@@ -65,18 +65,16 @@ impl Progress {
         }
     }
 
-    /// Adds a published reward and logs the line when one is due.
-    pub fn reward(&mut self, stamp: Time, total: f64) {
+    /// Adds a published reward at `now`; the line when one is due.
+    pub fn reward(&mut self, stamp: Time, total: f64, now: Instant) -> Option<String> {
         self.sim_s = stamp.as_secs_f64();
         self.return_ += total;
-        let Some(period) = self.period else {
-            return;
-        };
-        if self.last.elapsed() < period {
-            return;
+        let period = self.period?;
+        if now.saturating_duration_since(self.last) < period {
+            return None;
         }
-        self.last = Instant::now();
-        log::info!("progress: {}", self.line());
+        self.last = now;
+        Some(format!("progress: {}", self.line()))
     }
 
     /// Waypoints and collisions for the obstacle task; for the pipeline task (frames
@@ -109,14 +107,15 @@ mod tests {
 
     #[test]
     fn the_line_sums_one_episode() {
-        let mut p = Progress::new(0.0);
+        let t0 = Instant::now();
+        let mut p = Progress::new(Some(Duration::from_secs(1)), t0);
         let event = |kind, episode_id| EpisodeEvent {
             kind,
             episode_id,
             ..Default::default()
         };
         p.event(&event(EpisodeEvent::WAYPOINT_REACHED, 0));
-        p.reward(Time::from_nanos(1_000_000_000), 5.0);
+        assert_eq!(p.reward(Time::from_nanos(1_000_000_000), 5.0, t0), None);
         p.event(&event(EpisodeEvent::RESET, 1));
         p.event(&event(EpisodeEvent::WAYPOINT_REACHED, 1));
         p.event(&event(EpisodeEvent::COLLISION, 1));
@@ -128,11 +127,17 @@ mod tests {
         p.frame(Some(-0.3));
         p.frame(None);
         p.frame(None);
-        p.reward(Time::from_nanos(2_500_000_000), -1.5);
-        p.reward(Time::from_nanos(2_600_000_000), -1.0);
+        p.reward(Time::from_nanos(2_500_000_000), -1.5, t0);
+        let line = p.reward(
+            Time::from_nanos(2_600_000_000),
+            -1.0,
+            t0 + Duration::from_secs(1),
+        );
         assert_eq!(
-            p.line(),
-            "sim 2.6 s, episode 1, return -2.5, heading error 11.5 deg, pipe in view 50 %"
+            line.as_deref(),
+            Some(
+                "progress: sim 2.6 s, episode 1, return -2.5, heading error 11.5 deg, pipe in view 50 %"
+            )
         );
     }
 }

@@ -28,7 +28,8 @@ impl Throttle {
         self.hit_at(Instant::now())
     }
 
-    fn hit_at(&mut self, now: Instant) -> Option<u64> {
+    /// As [`Self::hit`], at `now` (a core with time injected).
+    pub fn hit_at(&mut self, now: Instant) -> Option<u64> {
         self.active = true;
         if self
             .last
