@@ -15,6 +15,7 @@ pub mod image;
 pub mod nav_msgs;
 pub mod rosgraph_msgs;
 pub mod schema;
+pub mod sensor_frame;
 pub mod sensor_msgs;
 pub mod setpoints;
 pub mod stamped;

@@ -11,11 +11,13 @@
 use crate::contract::{EncoderMeta, ObstacleEncoderMeta, THRUSTERS, Task};
 use crate::encoder::BeaconHold;
 use crate::{Model, Motion, Observation, Runner, StepError};
+use auv_msgs::Stamped;
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
 use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
 use auv_msgs::image::ImageView;
-use auv_msgs::sensor_msgs::{Image, Imu, LaserScan};
+use auv_msgs::sensor_frame::SensorFrame;
+use auv_msgs::sensor_msgs::{Imu, LaserScan};
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::Header;
 use auv_timing::{EventQueue, Recent, Throttle, held_back, supersedes};
@@ -70,22 +72,6 @@ impl Topics {
     }
 }
 
-/// A primary observation: what a decision is made on.
-#[derive(Debug, Clone)]
-pub enum Primary {
-    Scan(LaserScan),
-    Image(Image),
-}
-
-impl Primary {
-    pub fn stamp(&self) -> Time {
-        match self {
-            Primary::Scan(s) => s.header.stamp,
-            Primary::Image(i) => i.header.stamp,
-        }
-    }
-}
-
 /// A secondary input a decision can wait for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Input {
@@ -107,7 +93,7 @@ pub enum Output {
 
 /// An observation taken, waiting for its other inputs.
 struct Pending {
-    observation: Primary,
+    observation: SensorFrame,
     stamp: Time,
     deadline: Instant,
 }
@@ -283,7 +269,7 @@ impl PolicyCore {
     /// decided on last, arriving within a second of it, was overtaken in transit and
     /// is skipped; otherwise it waits for its other inputs (a decision still waiting
     /// is made first, with what it has).
-    pub fn on_observation(&mut self, observation: Primary, now: Instant) {
+    pub fn on_observation(&mut self, observation: SensorFrame, now: Instant) {
         if self.pending.is_some() {
             self.decide(now);
         }
@@ -460,7 +446,7 @@ impl PolicyCore {
             self.on_bad_input(&e, now);
         }
         if let Some(why) = unusable {
-            if let Primary::Scan(scan) = &observation
+            if let SensorFrame::Scan(scan) = &observation
                 && let Err(e) = self.runner.track(obstacle(stamp, scan, motion, beacon))
             {
                 self.on_bad_input(&e, now);
@@ -468,8 +454,8 @@ impl PolicyCore {
             return self.hold(&why, Some(stamp), now);
         }
         let result = match &observation {
-            Primary::Scan(scan) => self.runner.step(obstacle(stamp, scan, motion, beacon)),
-            Primary::Image(image) => match ImageView::of(image) {
+            SensorFrame::Scan(scan) => self.runner.step(obstacle(stamp, scan, motion, beacon)),
+            SensorFrame::Image(image) => match ImageView::of(image) {
                 Ok(view) => self.runner.step(Observation::Pipeline {
                     image: view,
                     motion,

@@ -12,15 +12,19 @@ use auv_bag::BagReader;
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
 use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::cdr;
-use auv_msgs::geometry_msgs::{Point, PointStamped, Quaternion, Twist, TwistStamped, Vector3};
+use auv_msgs::geometry_msgs::{Point, PointStamped, TwistStamped};
+use auv_msgs::sensor_frame::SensorFrame;
 use auv_msgs::sensor_msgs::{Imu, LaserScan};
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
-use auv_policy::core::{Input, Output, PolicyCore, Primary, Settings, Topics};
+use auv_policy::core::{Input, Output, PolicyCore, Settings, Topics};
 use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler, Task};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use steps::{imu, motion, ranges, scan_of, stamp, twist};
+
+mod steps;
 
 fn shipped(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -54,69 +58,8 @@ fn core(name: &str, t0: Instant) -> PolicyCore {
     )
 }
 
-/// Step k's stamp: 0.1 s of sim time a step.
-fn stamp(k: u32) -> Time {
-    Time::from_nanos(i64::from(k) * 100_000_000)
-}
-
-fn ranges(k: u32) -> Vec<f32> {
-    (0..5).map(|i| 1.0 + ((k + i) % 9) as f32).collect()
-}
-
-fn motion(k: u32) -> Motion {
-    Motion {
-        surge_m_s: 0.05 * f64::from(k % 10),
-        sway_m_s: 0.01,
-        yaw_rate_rad_s: -0.02,
-        heading_rad: 0.3,
-    }
-}
-
-fn scan(k: u32) -> Primary {
-    Primary::Scan(LaserScan {
-        header: Header::new(stamp(k), "girona500/sonar"),
-        angle_min: -1.05,
-        angle_max: 1.05,
-        angle_increment: 0.52,
-        scan_time: 0.1,
-        range_min: 0.1,
-        range_max: 10.0,
-        ranges: ranges(k),
-        ..LaserScan::default()
-    })
-}
-
-fn twist(k: u32) -> TwistStamped {
-    let m = motion(k);
-    TwistStamped {
-        header: Header::new(stamp(k), "girona500/base_link"),
-        twist: Twist {
-            linear: Vector3 {
-                x: m.surge_m_s,
-                y: m.sway_m_s,
-                z: 0.0,
-            },
-            angular: Vector3 {
-                x: 0.0,
-                y: 0.0,
-                z: m.yaw_rate_rad_s,
-            },
-        },
-    }
-}
-
-fn imu(k: u32) -> Imu {
-    let h = motion(k).heading_rad;
-    Imu {
-        header: Header::new(stamp(k), "girona500/base_link"),
-        orientation: Quaternion {
-            x: 0.0,
-            y: 0.0,
-            z: (h / 2.0).sin(),
-            w: (h / 2.0).cos(),
-        },
-        ..Default::default()
-    }
+fn scan(k: u32) -> SensorFrame {
+    SensorFrame::Scan(scan_of(k, ranges(k)))
 }
 
 fn event(at: Time, kind: u8, waypoint: u32) -> EpisodeEvent {
@@ -360,7 +303,7 @@ fn an_unusable_observation_holds_zero_thrust_for_its_stamp() {
     c.on_twist(twist(1), t0);
     c.on_imu(imu(1), t0);
     let mut bad = scan(1);
-    if let Primary::Scan(s) = &mut bad {
+    if let SensorFrame::Scan(s) = &mut bad {
         s.ranges[2] = f32::NAN;
     }
     // Past WARN_PERIOD after the initial hold, so this one is said.
@@ -597,7 +540,7 @@ fn the_core_fed_a_recorded_run_decides_exactly_as_the_graph_did() {
             take(c.poll(due));
         }
         match message {
-            Recorded::Scan(s) => c.on_observation(Primary::Scan(s), now),
+            Recorded::Scan(s) => c.on_observation(SensorFrame::Scan(s), now),
             Recorded::Twist(m) => c.on_twist(m, now),
             Recorded::Imu(m) => c.on_imu(*m, now),
             Recorded::Event(e) => c.on_event(e),

@@ -7,89 +7,33 @@
 //! on the fix before its step, waiting for a receiver that tells its progress.
 
 mod models;
+mod steps;
 
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
-use auv_msgs::builtin_interfaces::Time;
-use auv_msgs::geometry_msgs::{Quaternion, Twist, TwistStamped, Vector3};
+use auv_msgs::geometry_msgs::TwistStamped;
 use auv_msgs::sensor_msgs::{Imu, LaserScan};
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
 use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta};
 use auv_policy::encoder::BeaconHold;
-use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler};
+use auv_policy::{Mode, Model, Observation, Runner, Sampler};
 use auv_runtime::{RosNode, qos};
 use auv_tests::harness::*;
 use std::path::Path;
 use std::time::{Duration, Instant};
-
-fn stamp(k: u32) -> Time {
-    Time::from_nanos(i64::from(k) * 100_000_000)
-}
+use steps::{imu, motion, scan_of, stamp, twist};
 
 /// Step k's sonar ranges; step 5 has a NaN (unusable: zero thrust for it).
 fn ranges(k: u32) -> Vec<f32> {
-    let mut r: Vec<f32> = (0..5).map(|i| 1.0 + ((k + i) % 9) as f32).collect();
+    let mut r = steps::ranges(k);
     if k == 5 {
         r[2] = f32::NAN;
     }
     r
 }
 
-fn motion(k: u32) -> Motion {
-    Motion {
-        surge_m_s: 0.05 * f64::from(k % 10),
-        sway_m_s: 0.01,
-        yaw_rate_rad_s: -0.02,
-        heading_rad: 0.3,
-    }
-}
-
 fn scan(k: u32) -> LaserScan {
-    LaserScan {
-        header: Header::new(stamp(k), "girona500/sonar"),
-        angle_min: -1.05,
-        angle_max: 1.05,
-        angle_increment: 0.52,
-        time_increment: 0.0,
-        scan_time: 0.1,
-        range_min: 0.1,
-        range_max: 10.0,
-        ranges: ranges(k),
-        intensities: vec![],
-    }
-}
-
-fn twist(k: u32) -> TwistStamped {
-    let m = motion(k);
-    TwistStamped {
-        header: Header::new(stamp(k), "girona500/base_link"),
-        twist: Twist {
-            linear: Vector3 {
-                x: m.surge_m_s,
-                y: m.sway_m_s,
-                z: 0.0,
-            },
-            angular: Vector3 {
-                x: 0.0,
-                y: 0.0,
-                z: m.yaw_rate_rad_s,
-            },
-        },
-    }
-}
-
-fn imu(k: u32) -> Imu {
-    let h = motion(k).heading_rad;
-    Imu {
-        header: Header::new(stamp(k), "girona500/base_link"),
-        orientation: Quaternion {
-            x: 0.0,
-            y: 0.0,
-            z: (h / 2.0).sin(),
-            w: (h / 2.0).cos(),
-        },
-        ..Default::default()
-    }
+    scan_of(k, ranges(k))
 }
 
 /// Replaces `to` atomically with the bytes of `from` (write beside, then rename).

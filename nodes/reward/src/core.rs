@@ -14,7 +14,8 @@ use auv_msgs::auv::{CenterLine, EpisodeEvent, Reward};
 use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
 use auv_msgs::image::ImageView;
-use auv_msgs::sensor_msgs::{Image, LaserScan};
+use auv_msgs::sensor_frame::SensorFrame;
+use auv_msgs::sensor_msgs::Image;
 use auv_msgs::std_msgs::Header;
 use auv_timing::{EventQueue, Recent, Throttle, held_back};
 use std::time::{Duration, Instant};
@@ -65,13 +66,6 @@ impl Topics {
     }
 }
 
-/// A sensor message: what a reward is given for.
-#[derive(Debug, Clone)]
-pub enum Sensor {
-    Scan(LaserScan),
-    Image(Image),
-}
-
 /// An input a reward can wait for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Input {
@@ -109,7 +103,7 @@ enum Task {
 
 /// A sensor message taken, waiting for its twist (and beacon input).
 struct Pending {
-    sensor: Sensor,
+    sensor: SensorFrame,
     header: Header,
     deadline: Instant,
 }
@@ -264,15 +258,12 @@ impl RewardCore {
     /// A sensor message arrived at `now`. A camera frame's centre line is extracted
     /// and published at once; the reward waits for the twist of its stamp (a reward
     /// still waiting is given first, with what it has).
-    pub fn on_sensor(&mut self, sensor: Sensor, now: Instant) {
+    pub fn on_sensor(&mut self, sensor: SensorFrame, now: Instant) {
         if self.pending.is_some() {
             self.finish(now);
         }
-        let header = match &sensor {
-            Sensor::Scan(s) => s.header.clone(),
-            Sensor::Image(i) => i.header.clone(),
-        };
-        if let Sensor::Image(image) = &sensor
+        let header = sensor.header().clone();
+        if let SensorFrame::Image(image) = &sensor
             && !self.extract(image, now)
         {
             return;
@@ -395,7 +386,7 @@ impl RewardCore {
                     extraction,
                     ..
                 },
-                Sensor::Image(_),
+                SensorFrame::Image(_),
             ) => {
                 let outcome = match reward.step(
                     &extraction.centre,
@@ -427,7 +418,7 @@ impl RewardCore {
                 }
                 outcome.terms
             }
-            (Task::Obstacle { params, beacon }, Sensor::Scan(scan)) => {
+            (Task::Obstacle { params, beacon }, SensorFrame::Scan(scan)) => {
                 let events = self.events.take_due(header.stamp);
                 let has = |kind: u8| events.iter().any(|e| e.kind == kind);
                 let beacon_progress_m = match beacon {

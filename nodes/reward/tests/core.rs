@@ -7,13 +7,17 @@
 
 use auv_msgs::auv::{EpisodeEvent, Reward};
 use auv_msgs::builtin_interfaces::Time;
-use auv_msgs::geometry_msgs::{Point, PointStamped, Twist, TwistStamped, Vector3};
-use auv_msgs::sensor_msgs::{Image, LaserScan};
+use auv_msgs::geometry_msgs::{Point, PointStamped};
+use auv_msgs::sensor_frame::SensorFrame;
+use auv_msgs::sensor_msgs::Image;
 use auv_msgs::std_msgs::Header;
 use auv_reward::RewardConfig;
-use auv_reward::core::{Input, Output, RewardCore, Sensor, Settings, Topics};
+use auv_reward::core::{Input, Output, RewardCore, Settings, Topics};
 use auv_reward::reward::obstacle::{ObstacleStep, obstacle_reward};
 use std::time::{Duration, Instant};
+use steps::{scan, stamp, twist};
+
+mod steps;
 
 fn settings() -> Settings {
     Settings {
@@ -24,49 +28,16 @@ fn settings() -> Settings {
     }
 }
 
-fn stamp(k: u32) -> Time {
-    Time::from_nanos(i64::from(k) * 100_000_000)
-}
-
 fn ms(t0: Instant, ms: u64) -> Instant {
     t0 + Duration::from_millis(ms)
-}
-
-fn twist(k: u32) -> TwistStamped {
-    let v = f64::from(k);
-    TwistStamped {
-        header: Header::new(stamp(k), "girona500/base_link"),
-        twist: Twist {
-            linear: Vector3 {
-                x: 0.1 * v,
-                y: -0.05,
-                z: 0.0,
-            },
-            angular: Vector3 {
-                x: 0.0,
-                y: 0.0,
-                z: 0.02 * v,
-            },
-        },
-    }
 }
 
 fn ranges(k: u32) -> Vec<f32> {
     vec![1.0 + k as f32, 2.0, f32::INFINITY, 4.0, 5.0]
 }
 
-fn scan(k: u32, ranges: Vec<f32>) -> Sensor {
-    Sensor::Scan(LaserScan {
-        header: Header::new(stamp(k), "girona500/sonar"),
-        angle_min: -1.05,
-        angle_max: 1.05,
-        angle_increment: 0.52,
-        scan_time: 0.1,
-        range_min: 0.1,
-        range_max: 10.0,
-        ranges,
-        ..LaserScan::default()
-    })
+fn scan_sensor(k: u32, ranges: Vec<f32>) -> SensorFrame {
+    SensorFrame::Scan(scan(k, ranges))
 }
 
 fn event(at: Time, kind: u8) -> EpisodeEvent {
@@ -123,7 +94,7 @@ fn a_reward_waits_for_its_twist_and_gives_none_without_a_fresh_one() {
     let t0 = Instant::now();
     let mut c = obstacle_core(&config, t0);
     // The scan first: the reward waits for the twist of its stamp.
-    c.on_sensor(scan(1, ranges(1)), ms(t0, 100));
+    c.on_sensor(scan_sensor(1, ranges(1)), ms(t0, 100));
     assert_eq!(c.awaited(), Some(Input::Twist));
     assert_eq!(c.next_deadline(), Some(ms(t0, 150)));
     assert!(c.poll(ms(t0, 120)).is_empty());
@@ -135,7 +106,7 @@ fn a_reward_waits_for_its_twist_and_gives_none_without_a_fresh_one() {
     assert_eq!(got[0].total, expected(&config, 1, 1, false, false));
     // Step 2's twist never comes: at the deadline, step 1's is 100 ms away (more than
     // twist_timeout_s): no reward, and the node says so.
-    c.on_sensor(scan(2, ranges(2)), ms(t0, 200));
+    c.on_sensor(scan_sensor(2, ranges(2)), ms(t0, 200));
     let out = c.poll(ms(t0, 250));
     assert!(rewards(&out).is_empty());
     assert_eq!(
@@ -150,7 +121,7 @@ fn a_reward_waits_for_its_twist_and_gives_none_without_a_fresh_one() {
     let mut near = twist(3);
     near.header.stamp = Time::from_nanos(stamp(3).to_nanos() + 30_000_000);
     c.on_twist(near, ms(t0, 300));
-    c.on_sensor(scan(3, ranges(3)), ms(t0, 300));
+    c.on_sensor(scan_sensor(3, ranges(3)), ms(t0, 300));
     let out = c.poll(ms(t0, 300));
     assert_eq!(
         rewards(&out)[0].total,
@@ -170,7 +141,7 @@ fn events_count_in_the_reward_of_the_scan_of_their_stamp() {
     c.on_event(event(stamp(4), EpisodeEvent::COLLISION));
     for k in 1..=5 {
         c.on_twist(twist(k), ms(t0, 100 * u64::from(k)));
-        c.on_sensor(scan(k, ranges(k)), ms(t0, 100 * u64::from(k)));
+        c.on_sensor(scan_sensor(k, ranges(k)), ms(t0, 100 * u64::from(k)));
         let got = rewards(&c.poll(ms(t0, 100 * u64::from(k))));
         assert_eq!(got.len(), 1, "step {k}");
         assert_eq!(
@@ -187,7 +158,7 @@ fn a_bad_scan_gives_no_reward_and_says_which_topic() {
     let t0 = Instant::now();
     let mut c = obstacle_core(&config, t0);
     c.on_twist(twist(1), t0);
-    c.on_sensor(scan(1, vec![4.0, f32::NAN, 6.0, 7.0, 8.0]), t0);
+    c.on_sensor(scan_sensor(1, vec![4.0, f32::NAN, 6.0, 7.0, 8.0]), t0);
     let out = c.poll(t0);
     assert!(rewards(&out).is_empty());
     let said = logs(&out).join("\n");
@@ -198,7 +169,7 @@ fn a_bad_scan_gives_no_reward_and_says_which_topic() {
         "{said}"
     );
     c.on_twist(twist(2), ms(t0, 100));
-    c.on_sensor(scan(2, ranges(2)), ms(t0, 100));
+    c.on_sensor(scan_sensor(2, ranges(2)), ms(t0, 100));
     let out = c.poll(ms(t0, 100));
     assert_eq!(rewards(&out).len(), 1);
     assert_eq!(logs(&out), ["sonar/scan: usable input again"]);
@@ -239,7 +210,7 @@ fn the_approach_term_waits_for_the_receiver_and_folds_fixes_with_the_events() {
     // A receiver that does not tell its progress: the reward waits for its fix.
     c.on_twist(twist(1), ms(t0, 100));
     c.on_beacon_fix(fix(0, 30.0), ms(t0, 100));
-    c.on_sensor(scan(1, ranges(1)), ms(t0, 100));
+    c.on_sensor(scan_sensor(1, ranges(1)), ms(t0, 100));
     assert_eq!(c.awaited(), Some(Input::BeaconFix));
     c.on_beacon_fix(fix(1, 29.0), ms(t0, 110));
     let out = c.poll(ms(t0, 110));
@@ -247,7 +218,7 @@ fn the_approach_term_waits_for_the_receiver_and_folds_fixes_with_the_events() {
     // Once heard, the progress is waited for instead.
     c.on_beacon_progress(Header::new(stamp(1), ""), ms(t0, 120));
     c.on_twist(twist(2), ms(t0, 200));
-    c.on_sensor(scan(2, ranges(2)), ms(t0, 200));
+    c.on_sensor(scan_sensor(2, ranges(2)), ms(t0, 200));
     assert_eq!(c.awaited(), Some(Input::BeaconProgress));
     // The waypoint is reached at step 2's state: the fix after it starts a new leg
     // (towards the next pinger), so only the fix before it closes range.
@@ -263,7 +234,7 @@ fn the_approach_term_waits_for_the_receiver_and_folds_fixes_with_the_events() {
     c.on_twist(twist(3), ms(t0, 300));
     c.on_beacon_fix(fix(3, 58.5), ms(t0, 300));
     c.on_beacon_progress(Header::new(stamp(3), ""), ms(t0, 300));
-    c.on_sensor(scan(3, ranges(3)), ms(t0, 300));
+    c.on_sensor(scan_sensor(3, ranges(3)), ms(t0, 300));
     let got = rewards(&c.poll(ms(t0, 300)));
     assert_eq!(approach(&got[0]), 1.5);
 }
@@ -275,7 +246,7 @@ fn a_silent_beacon_is_reported_and_its_return_too() {
     let mut c = obstacle_core(&config, t0);
     c.on_beacon_progress(Header::new(stamp(30), ""), t0);
     c.on_twist(twist(30), t0);
-    c.on_sensor(scan(30, ranges(30)), t0);
+    c.on_sensor(scan_sensor(30, ranges(30)), t0);
     let out = c.poll(t0);
     assert_eq!(rewards(&out).len(), 1, "the reward is given, approach 0");
     assert_eq!(
@@ -289,7 +260,7 @@ fn a_silent_beacon_is_reported_and_its_return_too() {
     c.on_beacon_fix(fix(30, 10.0), ms(t0, 100));
     c.on_beacon_progress(Header::new(stamp(31), ""), ms(t0, 100));
     c.on_twist(twist(31), ms(t0, 100));
-    c.on_sensor(scan(31, ranges(31)), ms(t0, 100));
+    c.on_sensor(scan_sensor(31, ranges(31)), ms(t0, 100));
     assert_eq!(logs(&c.poll(ms(t0, 100))), ["beacon/relative: fixes again"]);
 }
 
@@ -332,7 +303,7 @@ fn a_frame_gives_its_centre_line_at_once_and_its_reward_with_the_twist() {
         t0,
     )
     .unwrap();
-    c.on_sensor(Sensor::Image(bar_image(1, 70, "rgb8")), t0);
+    c.on_sensor(SensorFrame::Image(bar_image(1, 70, "rgb8")), t0);
     assert_eq!(c.awaited(), Some(Input::Twist));
     let out = c.poll(t0);
     let line = out.iter().find_map(|o| match o {
@@ -351,7 +322,7 @@ fn a_frame_gives_its_centre_line_at_once_and_its_reward_with_the_twist() {
     assert_eq!(got.len(), 1);
     assert_eq!(got[0].header.stamp, stamp(1));
     // A frame in an encoding no one decodes: no line, no reward, the encoding named.
-    c.on_sensor(Sensor::Image(bar_image(2, 70, "rgb16")), ms(t0, 100));
+    c.on_sensor(SensorFrame::Image(bar_image(2, 70, "rgb16")), ms(t0, 100));
     let out = c.poll(ms(t0, 100));
     assert!(out.iter().all(|o| matches!(o, Output::Log(..))), "{out:?}");
     let said = logs(&out).join("\n");
@@ -377,7 +348,7 @@ fn a_pipe_out_of_view_is_announced_as_lost() {
         let mut water = bar_image(k, 0, "rgb8");
         water.data.fill(200);
         c.on_twist(twist(k), ms(t0, 100 * u64::from(k)));
-        c.on_sensor(Sensor::Image(water), ms(t0, 100 * u64::from(k)));
+        c.on_sensor(SensorFrame::Image(water), ms(t0, 100 * u64::from(k)));
         let out = c.poll(ms(t0, 100 * u64::from(k)));
         if let Some(e) = out.iter().find_map(|o| match o {
             Output::Event(e) => Some(e.clone()),

@@ -5,8 +5,7 @@
 //! ground truth.
 
 use auv_msgs::auv::{CenterLine, EpisodeEvent, Reward};
-use auv_msgs::builtin_interfaces::Time;
-use auv_msgs::geometry_msgs::{Point, PointStamped, Twist, TwistStamped, Vector3};
+use auv_msgs::geometry_msgs::{Point, PointStamped, TwistStamped};
 use auv_msgs::sensor_msgs::{Image, LaserScan};
 use auv_msgs::std_msgs::Header;
 use auv_reward::reward::obstacle::{ObstacleRewardParams, ObstacleStep, obstacle_reward};
@@ -14,6 +13,9 @@ use auv_runtime::{Publisher, RosNode, Subscriber, qos};
 use auv_tests::harness::*;
 use std::collections::BTreeMap;
 use std::time::Duration;
+use steps::{scan, stamp, twist};
+
+mod steps;
 
 fn reward_node(domain: u16, params: &[&str]) -> std::process::Command {
     let mut cmd = ros_command(env!("CARGO_BIN_EXE_reward_node"), domain);
@@ -55,44 +57,6 @@ fn rewards_then_stop(
     let out = child.interrupt(Duration::from_secs(10));
     assert!(out.status.success(), "{}", describe("reward_node", &out));
     (got, String::from_utf8_lossy(&out.stderr).into_owned())
-}
-
-fn stamp(k: u32) -> Time {
-    Time::from_nanos(i64::from(k) * 100_000_000)
-}
-
-fn twist(k: u32) -> TwistStamped {
-    let v = f64::from(k);
-    TwistStamped {
-        header: Header::new(stamp(k), "girona500/base_link"),
-        twist: Twist {
-            linear: Vector3 {
-                x: 0.1 * v,
-                y: -0.05,
-                z: 0.0,
-            },
-            angular: Vector3 {
-                x: 0.0,
-                y: 0.0,
-                z: 0.02 * v,
-            },
-        },
-    }
-}
-
-fn scan(k: u32, ranges: Vec<f32>) -> LaserScan {
-    LaserScan {
-        header: Header::new(stamp(k), "girona500/sonar"),
-        angle_min: -1.05,
-        angle_max: 1.05,
-        angle_increment: 0.52,
-        time_increment: 0.0,
-        scan_time: 0.1,
-        range_min: 0.1,
-        range_max: 10.0,
-        ranges,
-        intensities: vec![],
-    }
 }
 
 fn event(k: u32, kind: u8) -> EpisodeEvent {

@@ -7,6 +7,7 @@
 pub mod args;
 pub mod clock;
 pub mod discovery;
+pub mod feed;
 mod gaps;
 mod latest;
 pub mod logging;

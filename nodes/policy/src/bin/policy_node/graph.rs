@@ -8,11 +8,12 @@ use crate::reload::Reloader;
 use anyhow::{Context, Result, bail};
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
 use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
-use auv_msgs::sensor_msgs::{Image, Imu, LaserScan};
+use auv_msgs::sensor_msgs::Imu;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
-use auv_policy::core::{Input, Output, PolicyCore, Primary, Settings, Topics};
+use auv_policy::core::{Input, Output, PolicyCore, Settings, Topics};
 use auv_policy::{Mode, Model, Runner, Sampler, Task};
-use auv_runtime::{NodeConfig, ParamSpec, Publisher, RosNode, RuntimeError, Subscriber, qos};
+use auv_runtime::feed::{BadInput, FrameSub, drain_into, recv_into};
+use auv_runtime::{NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, qos};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 fn params() -> Vec<ParamSpec> {
@@ -83,27 +84,8 @@ pub fn print_help() {
     print!("{}", auv_runtime::params::help_table(&params()));
 }
 
-/// The primary observation topic of a task.
-enum PrimarySub {
-    Scan(Subscriber<LaserScan>),
-    Image(Subscriber<Image>),
-}
-
-impl PrimarySub {
-    fn topic(&self) -> &str {
-        match self {
-            PrimarySub::Scan(s) => s.topic(),
-            PrimarySub::Image(s) => s.topic(),
-        }
-    }
-
-    async fn next(&self, timeout: Duration) -> Result<Option<Primary>, RuntimeError> {
-        Ok(match self {
-            PrimarySub::Scan(s) => s.recv_timeout(timeout).await?.map(Primary::Scan),
-            PrimarySub::Image(s) => s.recv_timeout(timeout).await?.map(Primary::Image),
-        })
-    }
-}
+/// Undecodable messages go to the core's rate-limited warning.
+const BAD: BadInput<PolicyCore> = PolicyCore::on_bad_input;
 
 /// beacon/relative and beacon/progress, for beacon models.
 struct BeaconSubs {
@@ -113,7 +95,7 @@ struct BeaconSubs {
 
 struct Shell {
     core: PolicyCore,
-    primary: PrimarySub,
+    primary: FrameSub,
     twist: Subscriber<TwistStamped>,
     imu: Subscriber<Imu>,
     events: Subscriber<EpisodeEvent>,
@@ -151,10 +133,7 @@ pub fn run() -> Result<()> {
         mode
     );
     let sampler = Sampler::new(mode, node.param_i64("seed")? as u64);
-    let primary = match task {
-        Task::Obstacle => PrimarySub::Scan(node.subscriber("sonar/scan", qos::reliable(10))?),
-        Task::Pipeline => PrimarySub::Image(node.subscriber("camera/image_raw", qos::reliable(5))?),
-    };
+    let primary = FrameSub::new(&mut node, task == Task::Pipeline)?;
     let twist = node.subscriber("dvl/twist", qos::reliable(10))?;
     let imu = node.subscriber("imu/data", qos::reliable(10))?;
     let settings = Settings {
@@ -245,10 +224,13 @@ impl Shell {
     async fn wait_for(&mut self, input: Input, left: Duration) {
         let core = &mut self.core;
         match (input, &self.beacon) {
-            (Input::Twist, _) => recv_into(&self.twist, left, core, PolicyCore::on_twist).await,
-            (Input::Imu, _) => recv_into(&self.imu, left, core, PolicyCore::on_imu).await,
+            (Input::Twist, _) => {
+                recv_into(&self.twist, left, core, PolicyCore::on_twist, BAD).await
+            }
+            (Input::Imu, _) => recv_into(&self.imu, left, core, PolicyCore::on_imu, BAD).await,
             (Input::BeaconProgress, Some(b)) => {
-                recv_into(&b.progress, left, core, PolicyCore::on_beacon_progress).await
+                let feed = PolicyCore::on_beacon_progress;
+                recv_into(&b.progress, left, core, feed, BAD).await
             }
             (Input::BeaconProgress, None) => {}
         }
@@ -257,12 +239,12 @@ impl Shell {
     /// Gives the core every message waiting on the secondary topics.
     fn feed(&mut self) {
         let core = &mut self.core;
-        drain(&self.events, core, |c, m, _| c.on_event(m));
-        drain(&self.twist, core, PolicyCore::on_twist);
-        drain(&self.imu, core, PolicyCore::on_imu);
+        drain_into(&self.events, core, |c, m, _| c.on_event(m), BAD);
+        drain_into(&self.twist, core, PolicyCore::on_twist, BAD);
+        drain_into(&self.imu, core, PolicyCore::on_imu, BAD);
         if let Some(b) = &self.beacon {
-            drain(&b.fixes, core, |c, m, _| c.on_beacon_fix(m));
-            drain(&b.progress, core, PolicyCore::on_beacon_progress);
+            drain_into(&b.fixes, core, |c, m, _| c.on_beacon_fix(m), BAD);
+            drain_into(&b.progress, core, PolicyCore::on_beacon_progress, BAD);
         }
     }
 
@@ -271,35 +253,6 @@ impl Shell {
             None => {}
             Some(Ok(model)) => self.core.swap_model(model),
             Some(Err(e)) => self.core.reload_failed(&e),
-        }
-    }
-}
-
-/// Feeds the next message of `sub` within `left` to the core with its arrival time.
-async fn recv_into<M: auv_msgs::RosMessage>(
-    sub: &Subscriber<M>,
-    left: Duration,
-    core: &mut PolicyCore,
-    feed: impl Fn(&mut PolicyCore, M, Instant),
-) {
-    match sub.recv_timeout(left).await {
-        Ok(Some(m)) => feed(core, m, Instant::now()),
-        Ok(None) => {}
-        Err(e) => core.on_bad_input(&e, Instant::now()),
-    }
-}
-
-/// Feeds every waiting message of `sub` to the core with its arrival time.
-fn drain<M: auv_msgs::RosMessage>(
-    sub: &Subscriber<M>,
-    core: &mut PolicyCore,
-    feed: impl Fn(&mut PolicyCore, M, Instant),
-) {
-    loop {
-        match sub.try_recv() {
-            Ok(Some(m)) => feed(core, m, Instant::now()),
-            Ok(None) => return,
-            Err(e) => core.on_bad_input(&e, Instant::now()),
         }
     }
 }

@@ -6,12 +6,12 @@
 
 use super::settings;
 use anyhow::{Result, bail};
-use auv_msgs::RosMessage;
 use auv_msgs::auv::{CenterLine, EpisodeEvent, Reward};
 use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
-use auv_msgs::sensor_msgs::{Image, LaserScan};
+use auv_msgs::sensor_msgs::Image;
 use auv_msgs::std_msgs::Header;
-use auv_reward::core::{Input, Output, RewardCore, Sensor, Settings, Topics};
+use auv_reward::core::{Input, Output, RewardCore, Settings, Topics};
+use auv_runtime::feed::{BadInput, FrameSub, drain_into, recv_into};
 use auv_runtime::{NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, qos};
 use std::time::{Duration, Instant};
 
@@ -94,10 +94,7 @@ pub fn run() -> Result<()> {
         debug_image: pipeline && debug_image,
         progress_period: (period_s > 0.0).then(|| Duration::from_secs_f64(period_s)),
     };
-    let sensor = match pipeline {
-        true => SensorSub::Image(node.subscriber("camera/image_raw", qos::reliable(5))?),
-        false => SensorSub::Scan(node.subscriber("sonar/scan", qos::reliable(10))?),
-    };
+    let sensor = FrameSub::new(&mut node, pipeline)?;
     let twist = node.subscriber("dvl/twist", qos::reliable(10))?;
     let topics = Topics {
         sensor: sensor.topic().to_owned(),
@@ -160,27 +157,8 @@ pub fn run() -> Result<()> {
     result.unwrap_or(Ok(()))
 }
 
-/// The sensor topic of the mode.
-enum SensorSub {
-    Scan(Subscriber<LaserScan>),
-    Image(Subscriber<Image>),
-}
-
-impl SensorSub {
-    fn topic(&self) -> &str {
-        match self {
-            SensorSub::Scan(s) => s.topic(),
-            SensorSub::Image(s) => s.topic(),
-        }
-    }
-
-    async fn next(&self, timeout: Duration) -> Result<Option<Sensor>, auv_runtime::RuntimeError> {
-        Ok(match self {
-            SensorSub::Scan(s) => s.recv_timeout(timeout).await?.map(Sensor::Scan),
-            SensorSub::Image(s) => s.recv_timeout(timeout).await?.map(Sensor::Image),
-        })
-    }
-}
+/// Undecodable messages go to the core's rate-limited warning.
+const BAD: BadInput<RewardCore> = RewardCore::on_bad_input;
 
 /// beacon/relative and beacon/progress, for the approach term.
 struct BeaconSubs {
@@ -190,7 +168,7 @@ struct BeaconSubs {
 
 struct Shell {
     core: RewardCore,
-    sensor: SensorSub,
+    sensor: FrameSub,
     twist: Subscriber<TwistStamped>,
     events: Subscriber<EpisodeEvent>,
     beacon: Option<BeaconSubs>,
@@ -247,12 +225,15 @@ impl Shell {
     async fn wait_for(&mut self, input: Input, left: Duration) {
         let core = &mut self.core;
         match (input, &self.beacon) {
-            (Input::Twist, _) => recv_into(&self.twist, left, core, RewardCore::on_twist).await,
+            (Input::Twist, _) => {
+                recv_into(&self.twist, left, core, RewardCore::on_twist, BAD).await
+            }
             (Input::BeaconProgress, Some(b)) => {
-                recv_into(&b.progress, left, core, RewardCore::on_beacon_progress).await
+                let feed = RewardCore::on_beacon_progress;
+                recv_into(&b.progress, left, core, feed, BAD).await
             }
             (Input::BeaconFix, Some(b)) => {
-                recv_into(&b.fixes, left, core, RewardCore::on_beacon_fix).await
+                recv_into(&b.fixes, left, core, RewardCore::on_beacon_fix, BAD).await
             }
             (_, None) => {}
         }
@@ -261,40 +242,11 @@ impl Shell {
     /// Gives the core every message waiting on the other topics.
     fn feed(&mut self) {
         let core = &mut self.core;
-        drain(&self.events, core, |c, m, _| c.on_event(m));
-        drain(&self.twist, core, RewardCore::on_twist);
+        drain_into(&self.events, core, |c, m, _| c.on_event(m), BAD);
+        drain_into(&self.twist, core, RewardCore::on_twist, BAD);
         if let Some(b) = &self.beacon {
-            drain(&b.fixes, core, RewardCore::on_beacon_fix);
-            drain(&b.progress, core, RewardCore::on_beacon_progress);
-        }
-    }
-}
-
-/// Feeds the next message of `sub` within `left` to the core with its arrival time.
-async fn recv_into<M: RosMessage>(
-    sub: &Subscriber<M>,
-    left: Duration,
-    core: &mut RewardCore,
-    feed: impl Fn(&mut RewardCore, M, Instant),
-) {
-    match sub.recv_timeout(left).await {
-        Ok(Some(m)) => feed(core, m, Instant::now()),
-        Ok(None) => {}
-        Err(e) => core.on_bad_input(&e, Instant::now()),
-    }
-}
-
-/// Feeds every waiting message of `sub` to the core with its arrival time.
-fn drain<M: RosMessage>(
-    sub: &Subscriber<M>,
-    core: &mut RewardCore,
-    feed: impl Fn(&mut RewardCore, M, Instant),
-) {
-    loop {
-        match sub.try_recv() {
-            Ok(Some(m)) => feed(core, m, Instant::now()),
-            Ok(None) => return,
-            Err(e) => core.on_bad_input(&e, Instant::now()),
+            drain_into(&b.fixes, core, RewardCore::on_beacon_fix, BAD);
+            drain_into(&b.progress, core, RewardCore::on_beacon_progress, BAD);
         }
     }
 }
