@@ -6,6 +6,7 @@
 //! user sees (scenario files, ROS messages) is REP-103 ENU/FLU, converted in
 //! [`frames`].
 
+pub mod core;
 pub mod current;
 pub mod dynamics;
 pub mod episode;
