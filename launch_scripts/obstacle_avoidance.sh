@@ -88,7 +88,9 @@ if [[ $loss != 0 ]]; then
     command -v nft > /dev/null || { echo "$script: --loss needs nftables (apt-get install nftables)" >&2; exit 2; }
     nft add table inet auv_loss
     nft add chain inet auv_loss out '{ type filter hook output priority 0; policy accept; }'
-    nft add rule inet auv_loss out udp dport and 1 == 1 numgen random mod 100 "<" "$loss" drop
+    # Counted twice: every data packet, then the ones dropped (read back at the end).
+    nft add rule inet auv_loss out udp dport and 1 == 1 counter
+    nft add rule inet auv_loss out udp dport and 1 == 1 numgen random mod 100 "<" "$loss" counter drop
     echo "$script: dropping $loss % of the DDS data packets on loopback" >&2
 fi
 export ROS_DOMAIN_ID=$domain ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
@@ -107,4 +109,9 @@ if [[ $beacon == 1 ]]; then
 fi
 graph_closed_loop "progress: .*" "${reward[@]}"
 graph_closed_loop_wait "${sensors[@]}"
+if [[ $loss != 0 ]]; then
+    counts=($(nft list chain inet auv_loss out | grep -o 'packets [0-9]*' | cut -d' ' -f2))
+    sent=${counts[0]:-0} dropped=${counts[1]:-0}
+    echo "lossy link: nftables dropped $dropped of $sent DDS data packets ($(( sent > 0 ? 100 * dropped / sent : 0 )) %)"
+fi
 echo "summary: $episodes episode(s) in $(graph_loop_wall) s wall: $(graph_count Done) done (all waypoints), $(graph_count Collision) collisions, $(graph_count Timeout) timeouts; $(graph_count WaypointReached) waypoints reached"

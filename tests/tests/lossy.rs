@@ -3,7 +3,8 @@
 //! (samples, heartbeats and acknowledgements of every topic; discovery is spared), in
 //! lockstep, against the same run without loss. Every topic of the loop is reliable, so the lossy run
 //! must be the same run, only slower: every odometry message of the lossless run, bit
-//! for bit, and every decision.
+//! for bit, and every decision; nftables' counters show that about a fifth of the
+//! data packets were dropped.
 
 use auv_bag::BagReader;
 use auv_msgs::RosMessage;
@@ -100,6 +101,19 @@ fn scratch(name: &str) -> PathBuf {
     tmp
 }
 
+/// "lossy link: nftables dropped D of S DDS data packets" in the script's output: (D, S).
+fn nft_counts(out: &str) -> (u64, u64) {
+    let line = out
+        .lines()
+        .find_map(|l| l.strip_prefix("lossy link: nftables dropped "))
+        .unwrap_or_else(|| panic!("no nftables counters in {out}"));
+    let words: Vec<&str> = line.split(' ').collect();
+    match (words.first(), words.get(1), words.get(2)) {
+        (Some(d), Some(&"of"), Some(s)) => (d.parse().unwrap(), s.parse().unwrap()),
+        _ => panic!("unreadable nftables counters: {line}"),
+    }
+}
+
 #[test]
 fn twenty_percent_packet_loss_gives_the_same_lockstep_run() {
     require_private_netns();
@@ -112,12 +126,21 @@ fn twenty_percent_packet_loss_gives_the_same_lockstep_run() {
         assert!(out.contains("1 timeouts"), "{out}");
     }
     assert_eq!(clean_dropped, 0);
+    assert!(!clean_out.contains("lossy link:"), "{clean_out}");
+    // The loss happened: nftables' own counters, read back by the script.
+    let (packets_dropped, packets_sent) = nft_counts(&lossy_out);
+    let share = packets_dropped as f64 / packets_sent as f64;
+    assert!(
+        packets_sent > 1000 && (0.15..0.25).contains(&share),
+        "nftables dropped {packets_dropped} of {packets_sent} data packets"
+    );
     let (clean, clean_steps) = recorded(&tmp.join("clean"));
     let (lossy, lossy_steps) = recorded(&tmp.join("lossy"));
     eprintln!(
         "6 s episode in lockstep: {:.1} s wall without loss, {:.1} s with 20 % loss; \
-         odometry messages recorded {} and {}, decisions {} and {}; the recorder reports \
-         {lossy_dropped} messages missed under loss",
+         {packets_dropped} of {packets_sent} data packets dropped; odometry messages \
+         recorded {} and {}, decisions {} and {}; the recorder reports {lossy_dropped} \
+         messages missed under loss",
         clean_time.as_secs_f64(),
         lossy_time.as_secs_f64(),
         clean.len(),

@@ -12,6 +12,8 @@ const REMEMBERED: usize = 1024;
 
 #[derive(Debug, Clone)]
 struct Writer {
+    /// The lowest sequence number heard since the writer was (re)started.
+    first: i64,
     last: i64,
     missing: BTreeSet<i64>,
 }
@@ -20,6 +22,7 @@ impl Writer {
     /// A writer first heard at `seq`.
     fn at(seq: i64) -> Writer {
         Writer {
+            first: seq,
             last: seq,
             missing: BTreeSet::new(),
         }
@@ -36,7 +39,8 @@ impl SequenceGaps {
     /// Accounts for one received message; returns how many were missed just before
     /// it. A writer's first message counts nothing before it (the reader may have
     /// joined late); a sequence number counted missed that arrives after all is
-    /// taken back; any other going backwards (a restarted writer reusing its GID)
+    /// taken back; one from before the first heard (delivered after it) counts
+    /// nothing; a repeat of one already received (a restarted writer reusing its GID)
     /// starts that writer again.
     pub fn record(&mut self, info: &SampleInfo) -> u64 {
         let seq = info.sequence;
@@ -56,6 +60,8 @@ impl SequenceGaps {
         } else {
             if w.missing.remove(&seq) {
                 self.missed -= 1;
+            } else if seq < w.first {
+                w.first = seq;
             } else {
                 *w = Writer::at(seq);
             }
@@ -103,6 +109,11 @@ mod tests {
             assert_eq!(g.record(&info(1, seq)), missed_before, "at {seq}");
         }
         assert_eq!(g.missed(), 0, "every message arrived");
+        // The first two of a writer reordered: the one before the first heard is late.
+        for (seq, missed_before) in [(8, 0), (7, 0), (9, 0)] {
+            assert_eq!(g.record(&info(2, seq)), missed_before, "at {seq}");
+        }
+        assert_eq!(g.missed(), 0);
         // A repeat of one already received is not a late arrival: a restart.
         assert_eq!(g.record(&info(1, 3)), 0);
         assert_eq!(g.record(&info(1, 5)), 1);

@@ -177,7 +177,13 @@ pub fn run() -> Result<()> {
 
 impl Shell {
     async fn run(&mut self) -> Result<()> {
+        // The start's RESET and first state go out at once, not with the first step.
+        let mut now = Instant::now();
         loop {
+            let outputs = self.core.poll(now)?;
+            if self.publish(outputs)? {
+                return Ok(());
+            }
             while let Some((id, _)) = self.reset.try_next_request()? {
                 let message = self.core.on_reset_request();
                 self.reset.respond(
@@ -206,21 +212,27 @@ impl Shell {
                     Err(e) => self.core.on_bad_input(&e, Instant::now()),
                 }
             }
-            for output in self.core.poll(Instant::now())? {
-                match output {
-                    Output::State(s) => {
-                        self.outputs.clock.publish(s.clock)?;
-                        self.outputs.odometry.publish(s.odometry)?;
-                        self.outputs.dvl.publish(s.dvl)?;
-                        self.outputs.imu.publish(s.imu)?;
-                        self.outputs.tf.publish(s.tf)?;
-                    }
-                    Output::Event(e) => self.outputs.events.publish(e)?,
-                    Output::Log(level, line) => log::log!(level, "{line}"),
-                    Output::Stop => return Ok(()),
+            now = Instant::now();
+        }
+    }
+
+    /// Publishes and logs what the core returned; true when it says to stop.
+    fn publish(&self, outputs: Vec<Output>) -> Result<bool> {
+        for output in outputs {
+            match output {
+                Output::State(s) => {
+                    self.outputs.clock.publish(s.clock)?;
+                    self.outputs.odometry.publish(s.odometry)?;
+                    self.outputs.dvl.publish(s.dvl)?;
+                    self.outputs.imu.publish(s.imu)?;
+                    self.outputs.tf.publish(s.tf)?;
                 }
+                Output::Event(e) => self.outputs.events.publish(e)?,
+                Output::Log(level, line) => log::log!(level, "{line}"),
+                Output::Stop => return Ok(true),
             }
         }
+        Ok(false)
     }
 }
 
