@@ -7,8 +7,8 @@ train_bin=${CARGO_TARGET_DIR:-$repo/target}/release/ppo_train
 
 # train_and_ship NAME CONFIG RUN [ppo_train train options]: builds ppo_train, trains
 # CONFIG into the folder RUN (wall time into RUN/wall.txt) and copies the model, the
-# config, the curve and the held-out evaluation to NAME.onnx, NAME.yaml,
-# NAME_curve.png and NAME_eval.json in nodes/policy/models/.
+# config, the curve, its metrics and the held-out evaluation to NAME.onnx, NAME.yaml,
+# NAME_curve.png, NAME_metrics.csv and NAME_eval.json in nodes/policy/models/.
 train_and_ship() {
     local name=$1 config=$2 run=$3 start
     shift 3
@@ -20,6 +20,7 @@ train_and_ship() {
     cp "$run/model.onnx" "$models/$name.onnx"
     cp "$config" "$models/$name.yaml"
     cp "$run/curve.png" "$models/${name}_curve.png"
+    cp "$run/metrics.csv" "$models/${name}_metrics.csv"
     cp "$run/eval.json" "$models/${name}_eval.json"
 }
 

@@ -18,21 +18,30 @@ use std::ops::ControlFlow;
 use std::path::Path;
 use std::time::Duration;
 
-/// Odometry positions of a bag by stamp: ns -> (x, y), m.
-pub fn odometry_track(bag: &Path) -> BTreeMap<i64, (f64, f64)> {
-    let mut track = BTreeMap::new();
+/// Every message of type `M` in a bag, in log-time order.
+pub fn messages<M: RosMessage>(bag: &Path) -> Vec<M> {
+    let mut out = Vec::new();
     BagReader::open(bag)
         .unwrap()
         .read(|m| {
-            if m.type_name() == Odometry::TYPE_NAME {
-                let o = cdr::decode::<Odometry>(m.data).unwrap();
-                let p = o.pose.pose.position;
-                track.insert(o.header.stamp.to_nanos(), (p.x, p.y));
+            if m.type_name() == M::TYPE_NAME {
+                out.push(cdr::decode::<M>(m.data).unwrap());
             }
             ControlFlow::Continue(())
         })
         .unwrap();
-    track
+    out
+}
+
+/// Odometry positions of a bag by stamp: ns -> (x, y), m.
+pub fn odometry_track(bag: &Path) -> BTreeMap<i64, (f64, f64)> {
+    messages::<Odometry>(bag)
+        .into_iter()
+        .map(|o| {
+            let p = o.pose.pose.position;
+            (o.header.stamp.to_nanos(), (p.x, p.y))
+        })
+        .collect()
 }
 
 /// The graph's distance from each (sim time s, x m, y m) of `track` at the same stamp:

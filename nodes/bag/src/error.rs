@@ -18,8 +18,12 @@ pub enum BagError {
         #[source]
         source: mcap::McapError,
     },
-    #[error("{path}: metadata: {reason}")]
-    Metadata { path: PathBuf, reason: String },
+    #[error("{path}: metadata: {source}")]
+    Metadata {
+        path: PathBuf,
+        #[source]
+        source: serde_yaml_ng::Error,
+    },
     #[error("bag directory {0} exists and is not empty (ros2 bag record refuses it too)")]
     Exists(PathBuf),
     #[error("{0} is neither a bag directory nor an .mcap file")]

@@ -118,19 +118,16 @@ impl BagMetadata {
             path: path.clone(),
             source,
         })?;
-        BagMetadata::from_yaml(&text).map_err(|e| BagError::Metadata {
-            path,
-            reason: e.to_string(),
-        })
+        BagMetadata::from_yaml(&text).map_err(|source| BagError::Metadata { path, source })
     }
 
     /// Writes `dir/metadata.yaml` (through a temporary file, so a reader never sees
     /// half a document).
     pub fn write_dir(&self, dir: &Path) -> Result<(), BagError> {
         let path = dir.join(FILE_NAME);
-        let text = self.to_yaml().map_err(|e| BagError::Metadata {
+        let text = self.to_yaml().map_err(|source| BagError::Metadata {
             path: path.clone(),
-            reason: e.to_string(),
+            source,
         })?;
         let tmp = dir.join(format!(".{FILE_NAME}.tmp"));
         let io = |source| BagError::Io {

@@ -374,9 +374,9 @@ impl BagWriter {
         let record = self
             .metadata()
             .to_record_yaml()
-            .map_err(|e| BagError::Metadata {
+            .map_err(|source| BagError::Metadata {
                 path: path.clone(),
-                reason: e.to_string(),
+                source,
             })?;
         file.writer
             .write_metadata(&mcap::records::Metadata {

@@ -47,6 +47,19 @@ pub struct Settings {
     pub frame: String,
 }
 
+/// policy_node's parameter defaults (its `--help` shows them).
+impl Default for Settings {
+    fn default() -> Settings {
+        Settings {
+            input_timeout: Duration::from_millis(500),
+            beacon_timeout: Duration::from_secs(2),
+            sync_wait: Duration::from_millis(50),
+            period: Duration::from_millis(100),
+            frame: "girona500/base_link".to_owned(),
+        }
+    }
+}
+
 /// The names the inputs are reported by in warnings (the node's resolved topics).
 #[derive(Debug, Clone)]
 pub struct Topics {

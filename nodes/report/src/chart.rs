@@ -1,29 +1,34 @@
-//! Line charts: one or more series against a shared x axis, with the value range
-//! written at the axis ends and optional vertical markers (events).
+//! Line charts: one or more series against a shared x axis, with ticks, a grid and
+//! units on both axes, vertical markers (events), and a legend where a panel holds
+//! more than one kind of line.
 
-use crate::canvas::{BLACK, Canvas, Rgb, short, text_width};
-
-/// A pixel rectangle of a canvas.
-#[derive(Debug, Clone, Copy)]
-pub struct Area {
-    pub x: i64,
-    pub y: i64,
-    pub w: i64,
-    pub h: i64,
-}
+use crate::output::{FONT, Figure, Rgb, words};
+use plotters::coord::Shift;
+use plotters::prelude::*;
 
 /// One line of a panel.
 pub struct Series {
+    /// Its name in the legend.
+    pub name: String,
     pub colour: Rgb,
     /// (x, y) in data units; non-finite values are left out.
     pub points: Vec<(f64, f64)>,
 }
 
-/// A titled chart of series, and vertical marker lines at x positions.
+/// A vertical line at `x` (an event), named in the legend.
+#[derive(Debug, Clone, Copy)]
+pub struct Marker {
+    pub x: f64,
+    pub name: &'static str,
+    pub colour: Rgb,
+}
+
+/// A titled chart of series over markers; `y_label` names the quantity and its unit.
 pub struct Panel {
     pub title: String,
+    pub y_label: String,
     pub series: Vec<Series>,
-    pub markers: Vec<(f64, Rgb)>,
+    pub markers: Vec<Marker>,
 }
 
 /// The (min, max) of the finite `values`, if there is one.
@@ -37,7 +42,8 @@ pub fn min_max(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
         })
 }
 
-/// The finite (min, max) of the panel's y values, widened when flat.
+/// The finite (min, max) of the panel's y values with a twentieth of margin, widened
+/// when flat.
 fn y_range(panel: &Panel) -> (f64, f64) {
     let ys = panel
         .series
@@ -46,162 +52,206 @@ fn y_range(panel: &Panel) -> (f64, f64) {
     match min_max(ys) {
         None => (0.0, 1.0),
         Some((lo, hi)) if hi - lo < 1e-9 => (lo - 0.5, lo + 0.5),
-        Some(range) => range,
+        Some((lo, hi)) => (lo - (hi - lo) / 20.0, hi + (hi - lo) / 20.0),
     }
 }
 
-/// Axis labels of a value range, with as many decimals as tell its ends apart.
-fn range_labels(lo: f64, hi: f64) -> (String, String) {
-    let (a, b) = (short(hi), short(lo));
-    if a != b || hi.abs().max(lo.abs()) >= 1e3 {
-        return (a, b);
-    }
-    let decimals = (-(hi - lo).log10()).ceil().clamp(0.0, 8.0) as usize;
-    (format!("{hi:.decimals$}"), format!("{lo:.decimals$}"))
-}
-
-/// Draws `panel` into `area` (title above the axes, value range at the left) with the
-/// x axis spanning `x_range`.
-pub fn draw_panel(c: &mut Canvas, area: Area, panel: &Panel, (x0, x1): (f64, f64)) {
-    let left = (area.x + 56) as f64;
-    let right = (area.x + area.w - 10) as f64;
-    let top = (area.y + 18) as f64;
-    let bottom = (area.y + area.h - 6) as f64;
-    let (lo, hi) = y_range(panel);
-    let span_x = if x1 - x0 > 1e-12 { x1 - x0 } else { 1.0 };
-    let to_px = |(x, y): (f64, f64)| {
-        (
-            left + (right - left) * (x - x0) / span_x,
-            bottom - (bottom - top) * (y - lo) / (hi - lo),
-        )
+/// Tick labels of an axis spanning `lo`..`hi`: as many decimals as tell ticks a
+/// tenth of the span apart, thousands as k and millions as M (240000 as 240k).
+pub fn tick_labels(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+    let big = lo.abs().max(hi.abs());
+    let (scale, suffix) = match big {
+        b if b >= 1e6 => (1e6, "M"),
+        b if b >= 1e4 => (1e3, "k"),
+        _ => (1.0, ""),
     };
-    c.text(left as i64, area.y, &panel.title, 2, BLACK);
-    for &(x, colour) in &panel.markers {
-        let px = to_px((x, lo)).0;
-        if px >= left && px <= right {
-            c.line((px, top), (px, bottom), 1, colour);
+    let step = (hi - lo).abs() / scale / 10.0;
+    let decimals = match step > 0.0 && step.is_finite() {
+        true => (-step.log10()).ceil().clamp(0.0, 8.0) as usize,
+        false => 0,
+    };
+    move |v| {
+        let x = v / scale;
+        match x.abs() < 0.5 * 10f64.powi(-(decimals as i32)) {
+            true => "0".to_owned(),
+            false => format!("{x:.decimals$}{suffix}"),
         }
     }
+}
+
+fn colour([r, g, b]: Rgb) -> RGBColor {
+    RGBColor(r, g, b)
+}
+
+/// Draws `panel` into `area` with the x axis spanning `x_range` and named `x_label`.
+pub fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    (x0, x1): (f64, f64),
+    x_label: &str,
+) -> Result<(), String> {
+    let (lo, hi) = y_range(panel);
+    let x1 = if x1 - x0 > 1e-12 { x1 } else { x0 + 1.0 };
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, (FONT, 17))
+        .margin(6)
+        .margin_right(16)
+        .x_label_area_size(40)
+        .y_label_area_size(62)
+        .build_cartesian_2d(x0..x1, lo..hi)
+        .map_err(words)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(&panel.y_label)
+        .x_labels(8)
+        .y_labels(6)
+        .x_label_formatter(&tick_labels(x0, x1))
+        .y_label_formatter(&tick_labels(lo, hi))
+        .label_style((FONT, 12))
+        .axis_desc_style((FONT, 13))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .light_line_style(RGBColor(244, 244, 244))
+        .draw()
+        .map_err(words)?;
     if lo < 0.0 && hi > 0.0 {
-        let zero = to_px((x0, 0.0)).1;
-        c.line((left, zero), (right, zero), 1, [200, 200, 200]);
+        let zero = PathElement::new(vec![(x0, 0.0), (x1, 0.0)], RGBColor(150, 150, 150));
+        chart.draw_series(std::iter::once(zero)).map_err(words)?;
     }
-    c.line((left, top), (left, bottom), 1, BLACK);
-    c.line((left, bottom), (right, bottom), 1, BLACK);
-    let (hi_label, lo_label) = range_labels(lo, hi);
-    c.text(
-        left as i64 - 6 - text_width(&hi_label, 2),
-        top as i64,
-        &hi_label,
-        2,
-        BLACK,
-    );
-    c.text(
-        left as i64 - 6 - text_width(&lo_label, 2),
-        bottom as i64 - 10,
-        &lo_label,
-        2,
-        BLACK,
-    );
+    let mut named: Vec<&'static str> = Vec::new();
+    for m in panel.markers.iter().filter(|m| (x0..=x1).contains(&m.x)) {
+        let c = colour(m.colour);
+        let line = PathElement::new(vec![(m.x, lo), (m.x, hi)], c.stroke_width(1));
+        let drawn = chart.draw_series(std::iter::once(line)).map_err(words)?;
+        if !named.contains(&m.name) {
+            named.push(m.name);
+            drawn
+                .label(m.name)
+                .legend(move |(x, y)| PathElement::new(vec![(x + 10, y - 6), (x + 10, y + 6)], c));
+        }
+    }
     for s in &panel.series {
-        let finite = s
+        let c = colour(s.colour);
+        let points = s
             .points
             .iter()
+            .copied()
             .filter(|p| p.0.is_finite() && p.1.is_finite());
-        let mut last: Option<(f64, f64)> = None;
-        for &p in finite {
-            let q = to_px(p);
-            match last {
-                Some(l) => c.line(l, q, 2, s.colour),
-                None => c.put(q.0 as i64, q.1 as i64, s.colour),
-            }
-            last = Some(q);
+        // One pixel wide: plotters joins wider lines with mitres, which shoot far out
+        // of the chart at a reward's one-step spikes.
+        chart
+            .draw_series(LineSeries::new(points, c.stroke_width(1)))
+            .map_err(words)?
+            .label(s.name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    if panel.series.len() + named.len() > 1 {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(180, 180, 180))
+            .label_font((FONT, 12))
+            .draw()
+            .map_err(words)?;
+    }
+    Ok(())
+}
+
+/// A figure of panels stacked over one x axis, titled.
+pub struct Stacked {
+    pub title: String,
+    pub x_label: String,
+    pub panels: Vec<Panel>,
+    pub x_range: (f64, f64),
+}
+
+/// Height of one panel of a [`Stacked`] figure, px.
+const PANEL_HEIGHT: u32 = 230;
+
+impl Figure for Stacked {
+    fn size(&self) -> (u32, u32) {
+        (900, 50 + PANEL_HEIGHT * self.panels.len().max(1) as u32)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let body = root
+            .titled(&self.title, (FONT, 22))
+            .map_err(words)?
+            .margin(4, 4, 8, 8);
+        let areas = body.split_evenly((self.panels.len().max(1), 1));
+        for (area, panel) in areas.iter().zip(&self.panels) {
+            draw_panel(area, panel, self.x_range, &self.x_label)?;
         }
+        Ok(())
     }
-}
-
-/// Labels an x axis drawn by [`draw_panel`] in `area`: both ends and the name.
-pub fn x_axis(c: &mut Canvas, area: Area, (x0, x1): (f64, f64), name: &str) {
-    let y = area.y + area.h + 4;
-    let right = area.x + area.w - 10;
-    c.text(area.x + 56, y, &short(x0), 2, BLACK);
-    c.text(
-        area.x + area.w / 2 - text_width(name, 2) / 2,
-        y,
-        name,
-        2,
-        BLACK,
-    );
-    let end = short(x1);
-    c.text(right - text_width(&end, 2), y, &end, 2, BLACK);
-}
-
-/// A figure of `panels` stacked over one x axis, titled.
-pub fn stacked(title: &str, x_name: &str, panels: &[Panel], x_range: (f64, f64)) -> Canvas {
-    let (w, panel_h) = (900i64, 200i64);
-    let h = 40 + panel_h * panels.len() as i64 + 30;
-    let mut c = Canvas::new(w as usize, h as usize);
-    c.text(10, 10, title, 3, BLACK);
-    for (k, panel) in panels.iter().enumerate() {
-        let area = Area {
-            x: 0,
-            y: 40 + k as i64 * panel_h + 10,
-            w,
-            h: panel_h - 20,
-        };
-        draw_panel(&mut c, area, panel, x_range);
-    }
-    let last = Area {
-        x: 0,
-        y: 40 + (panels.len() as i64 - 1) * panel_h + 10,
-        w,
-        h: panel_h - 20,
-    };
-    x_axis(&mut c, last, x_range, x_name);
-    c
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::output::raster;
 
     #[test]
-    fn range_ends_are_told_apart() {
-        assert_eq!(range_labels(-0.25, 50.0), ("50".into(), "-0.25".into()));
+    fn ticks_tell_their_neighbours_apart_in_few_characters() {
+        let steps = tick_labels(0.0, 240_000.0);
         assert_eq!(
-            range_labels(-0.3712, -0.3705),
-            ("-0.3705".into(), "-0.3712".into())
+            (steps(&240_000.0), steps(&40_000.0)),
+            ("240k".into(), "40k".into())
         );
+        let millions = tick_labels(0.0, 3e6);
+        assert_eq!(millions(&1.5e6), "1.5M");
+        let fine = tick_labels(-0.373, -0.370);
+        assert_eq!(
+            (fine(&-0.3705), fine(&-0.3710)),
+            ("-0.3705".into(), "-0.3710".into())
+        );
+        let unit = tick_labels(-0.5, 1.0);
+        assert_eq!((unit(&0.25), unit(&1e-12)), ("0.2".into(), "0".into()));
+        let time = tick_labels(130.0, 222.0);
+        assert_eq!(time(&150.0), "150");
     }
 
     #[test]
-    fn a_series_is_drawn_inside_its_area_in_its_colour() {
+    fn a_series_is_drawn_inside_its_panel_in_its_colour_with_a_legend() {
         let red = [220, 0, 0];
-        let panel = Panel {
+        let blue = [0, 0, 220];
+        let fig = Stacked {
             title: "T".into(),
-            series: vec![Series {
-                colour: red,
-                points: vec![(0.0, 0.0), (1.0, 1.0), (2.0, f64::NAN), (3.0, 0.5)],
+            x_label: "time (s)".into(),
+            panels: vec![Panel {
+                title: "P".into(),
+                y_label: "value (m)".into(),
+                series: vec![
+                    Series {
+                        name: "a".into(),
+                        colour: red,
+                        points: vec![(0.0, 0.0), (1.0, 1.0), (2.0, f64::NAN), (3.0, 0.5)],
+                    },
+                    Series {
+                        name: "b".into(),
+                        colour: blue,
+                        points: vec![(0.0, 1.0), (3.0, 0.0)],
+                    },
+                ],
+                markers: vec![],
             }],
-            markers: vec![],
+            x_range: (0.0, 3.0),
         };
-        let mut c = Canvas::new(300, 120);
-        let area = Area {
-            x: 0,
-            y: 0,
-            w: 300,
-            h: 120,
+        let r = raster(&fig).unwrap();
+        let (w, h) = (r.width, r.height);
+        // Lines are anti-aliased: a pixel mostly of one colour counts as it.
+        let near = |p: Rgb, c: Rgb| p.iter().zip(c).all(|(a, b)| a.abs_diff(b) < 90);
+        let of = |c: Rgb| -> Vec<(u32, u32)> {
+            (0..h)
+                .flat_map(|y| (0..w).map(move |x| (x, y)))
+                .filter(|&(x, y)| r.pixel(x, y).is_some_and(|p| near(p, c)))
+                .collect()
         };
-        draw_panel(&mut c, area, &panel, (0.0, 3.0));
-        let red_px: Vec<(usize, usize)> = (0..120)
-            .flat_map(|y| (0..300).map(move |x| (x, y)))
-            .filter(|&(x, y)| c.pixel(x, y) == Some(red))
-            .collect();
-        assert!(red_px.len() > 100, "{} red pixels", red_px.len());
-        assert!(
-            red_px
-                .iter()
-                .all(|&(x, y)| (55..=291).contains(&x) && (17..=115).contains(&y))
-        );
+        let red_px = of(red);
+        assert!(red_px.len() > 400, "{} red pixels", red_px.len());
+        // Inside the plotting area: right of the y labels, above the x labels.
+        assert!(red_px.iter().all(|&(x, y)| x > 60 && y < h - 40));
+        assert!(of(blue).len() > 400, "{} blue pixels", of(blue).len());
     }
 }

@@ -1,14 +1,17 @@
 //! The report figure of one episode: the track over the world (obstacles,
-//! waypoints and their arrival circles, pipe), the reward over time with the
-//! episode's events, the centre-line offset where the bag has one, and a strip of
-//! camera frames with the detected (red) and true (green) centre lines.
+//! waypoints and their arrival circles, pipe) on east/north axes in metres, the
+//! reward, the return and the centre-line offset over sim time with the episode's
+//! events, and a strip of camera frames with the detected (red) and true (green)
+//! centre lines.
 
-use crate::canvas::{BLACK, Canvas, Rgb};
-use crate::chart::{Area, Panel, Series, draw_panel, min_max, x_axis};
+use crate::chart::{Marker, Panel, Series, draw_panel, min_max, tick_labels};
+use crate::output::{FONT, Figure, Placed, Rgb, words};
 use crate::recording::{Frame, Recording};
 use auv_msgs::auv::{CenterLine, EpisodeEvent};
 use auv_sim::geometry::Obstacle;
 use auv_sim::world::World;
+use plotters::coord::Shift;
+use plotters::prelude::*;
 
 const TRACK: Rgb = [31, 119, 180];
 const WAYPOINT: Rgb = [44, 160, 44];
@@ -20,41 +23,18 @@ const TRUE_LINE: Rgb = [40, 220, 40];
 /// Frames in the strip.
 pub const STRIP_FRAMES: usize = 6;
 
-/// World-to-pixel mapping of the map panel: equal scale on both axes, ENU y up.
-struct MapScale {
-    min: [f64; 2],
-    px_per_m: f64,
-    origin: (f64, f64),
-}
+const WIDTH: u32 = 1200;
+/// The map's side and where it starts, px.
+const MAP_SIDE: u32 = 600;
+const TOP: u32 = 64;
+/// Camera thumbnails, px.
+const THUMB: (u32, u32) = (186, 140);
+/// The map chart's label areas and margin, px: its plotting area is what is left.
+const MAP_LABELS: (u32, u32) = (44, 56);
+const MAP_MARGIN: u32 = 8;
 
-impl MapScale {
-    fn new(area: Area, mut lo: [f64; 2], mut hi: [f64; 2]) -> MapScale {
-        if !(lo[0].is_finite() && hi[0].is_finite()) {
-            (lo, hi) = ([-1.0, -1.0], [1.0, 1.0]);
-        }
-        let span = [(hi[0] - lo[0]).max(1.0), (hi[1] - lo[1]).max(1.0)];
-        let margin = 0.05 * span[0].max(span[1]);
-        let min = [lo[0] - margin, lo[1] - margin];
-        let size = [span[0] + 2.0 * margin, span[1] + 2.0 * margin];
-        let px_per_m = (area.w as f64 / size[0]).min(area.h as f64 / size[1]);
-        // Centred in the area.
-        let origin = (
-            area.x as f64 + (area.w as f64 - size[0] * px_per_m) / 2.0,
-            area.y as f64 + (area.h as f64 + size[1] * px_per_m) / 2.0,
-        );
-        MapScale {
-            min,
-            px_per_m,
-            origin,
-        }
-    }
-
-    fn px(&self, [x, y]: [f64; 2]) -> (f64, f64) {
-        (
-            self.origin.0 + (x - self.min[0]) * self.px_per_m,
-            self.origin.1 - (y - self.min[1]) * self.px_per_m,
-        )
-    }
+fn rgb([r, g, b]: Rgb) -> RGBColor {
+    RGBColor(r, g, b)
 }
 
 /// The (min, max) corners of the world and the track, m.
@@ -84,109 +64,201 @@ fn bounds(world: Option<&World>, rec: &Recording) -> ([f64; 2], [f64; 2]) {
     (lo, hi)
 }
 
-fn draw_world(c: &mut Canvas, s: &MapScale, world: &World) {
-    match world {
-        World::Obstacles(field) => {
-            for o in field.index.obstacles() {
-                match o {
-                    Obstacle::Circle { center_m, radius_m } => {
-                        c.disc(s.px(*center_m), radius_m * s.px_per_m, OBSTACLE)
-                    }
-                    Obstacle::Polygon { points_m } => {
-                        let pts: Vec<(f64, f64)> = points_m.iter().map(|&p| s.px(p)).collect();
-                        c.polygon(&pts, OBSTACLE);
-                    }
-                    Obstacle::Segment { a_m, b_m } => c.line(s.px(*a_m), s.px(*b_m), 3, OBSTACLE),
-                }
-            }
-            for (k, &w) in field.waypoints_m.iter().enumerate() {
-                let p = s.px(w);
-                c.ring(p, field.arrival_radius_m * s.px_per_m, WAYPOINT);
-                c.disc(p, 2.0, WAYPOINT);
-                c.text(
-                    p.0 as i64 + 5,
-                    p.1 as i64 - 14,
-                    &format!("W{k}"),
-                    2,
-                    WAYPOINT,
-                );
-            }
-        }
-        World::Pipeline(p) => {
-            let colour = p.pipe.color_rgb.map(|v| (v.clamp(0.0, 1.0) * 255.0) as u8);
-            let width = (p.pipe.diameter_m * s.px_per_m).clamp(2.0, 40.0) as i64;
-            for pair in p.pipe.points_m.windows(2) {
-                c.line(s.px(pair[0]), s.px(pair[1]), width, colour);
-            }
-        }
+/// East and north ranges of a map whose plotting area is `w` x `h` px, holding
+/// `lo`..`hi` with a margin, at the same metres per pixel on both axes.
+fn square_ranges(mut lo: [f64; 2], mut hi: [f64; 2], (w, h): (f64, f64)) -> [(f64, f64); 2] {
+    if !(lo[0].is_finite() && hi[0].is_finite()) {
+        (lo, hi) = ([-1.0, -1.0], [1.0, 1.0]);
     }
+    let span = [(hi[0] - lo[0]).max(1.0), (hi[1] - lo[1]).max(1.0)];
+    let margin = 0.05 * span[0].max(span[1]);
+    let m_per_px = ((span[0] + 2.0 * margin) / w).max((span[1] + 2.0 * margin) / h);
+    let centre = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0];
+    let half = [w * m_per_px / 2.0, h * m_per_px / 2.0];
+    [
+        (centre[0] - half[0], centre[0] + half[0]),
+        (centre[1] - half[1], centre[1] + half[1]),
+    ]
 }
 
 /// The track position closest in time to `t`, m.
-fn position_at(track: &[(f64, f64, f64)], t: f64) -> Option<[f64; 2]> {
+fn position_at(track: &[(f64, f64, f64)], t: f64) -> Option<(f64, f64)> {
     let i = track.partition_point(|p| p.0 < t);
     [i.checked_sub(1), Some(i)]
         .into_iter()
         .flatten()
         .filter_map(|k| track.get(k))
         .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
-        .map(|p| [p.1, p.2])
+        .map(|p| (p.1, p.2))
 }
 
-fn draw_map(c: &mut Canvas, area: Area, world: Option<&World>, rec: &Recording) {
-    let (lo, hi) = bounds(world, rec);
-    let s = MapScale::new(area, lo, hi);
-    c.line(
-        (area.x as f64, area.y as f64),
-        ((area.x + area.w) as f64, area.y as f64),
-        1,
-        BLACK,
-    );
-    if let Some(w) = world {
-        draw_world(c, &s, w);
-    }
-    for pair in rec.track.windows(2) {
-        c.line(
-            s.px([pair[0].1, pair[0].2]),
-            s.px([pair[1].1, pair[1].2]),
-            2,
-            TRACK,
-        );
-    }
-    if let Some(&(_, x, y)) = rec.track.first() {
-        c.disc(s.px([x, y]), 5.0, TRACK);
-    }
-    for (t, e) in &rec.events {
-        let colour = match e.kind {
-            EpisodeEvent::WAYPOINT_REACHED => WAYPOINT,
-            EpisodeEvent::COLLISION => COLLISION,
-            _ => continue,
-        };
-        if let Some(p) = position_at(&rec.track, *t) {
-            c.disc(s.px(p), 6.0, colour);
-            c.ring(s.px(p), 8.0, BLACK);
+type Map<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+fn draw_world<DB: DrawingBackend>(
+    chart: &mut Map<'_, DB>,
+    px_per_m: f64,
+    world: &World,
+) -> Result<(), String> {
+    let grey = rgb(OBSTACLE);
+    let pt = |p: [f64; 2]| (p[0], p[1]);
+    match world {
+        World::Obstacles(field) => {
+            for o in field.index.obstacles() {
+                match o {
+                    Obstacle::Circle { center_m, radius_m } => chart
+                        .draw_series(std::iter::once(Circle::new(
+                            pt(*center_m),
+                            radius_m * px_per_m,
+                            grey.filled(),
+                        )))
+                        .map(|_| ()),
+                    Obstacle::Polygon { points_m } => chart
+                        .draw_series(std::iter::once(Polygon::new(
+                            points_m.iter().map(|&p| pt(p)).collect::<Vec<_>>(),
+                            grey.filled(),
+                        )))
+                        .map(|_| ()),
+                    Obstacle::Segment { a_m, b_m } => chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![pt(*a_m), pt(*b_m)],
+                            grey.stroke_width(3),
+                        )))
+                        .map(|_| ()),
+                }
+                .map_err(words)?;
+            }
+            let green = rgb(WAYPOINT);
+            for (k, &w) in field.waypoints_m.iter().enumerate() {
+                let p = pt(w);
+                let r = field.arrival_radius_m * px_per_m;
+                chart
+                    .draw_series([
+                        Circle::new(p, r, green.stroke_width(1)),
+                        Circle::new(p, 2.0, green.filled()),
+                    ])
+                    .map_err(words)?;
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        format!("W{k}"),
+                        p,
+                        (FONT, 14).into_font().color(&green),
+                    )))
+                    .map_err(words)?;
+            }
+        }
+        World::Pipeline(p) => {
+            let [r, g, b] = p.pipe.color_rgb.map(|v| (v.clamp(0.0, 1.0) * 255.0) as u8);
+            let width = (p.pipe.diameter_m * px_per_m).clamp(2.0, 40.0) as u32;
+            let path: Vec<(f64, f64)> = p.pipe.points_m.iter().map(|&q| pt(q)).collect();
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    path,
+                    RGBColor(r, g, b).stroke_width(width),
+                )))
+                .map_err(words)?
+                .label("pipe")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(r, g, b).stroke_width(4))
+                });
         }
     }
-    // Scale bar: the largest of 1, 2, 5 x 10^k m under a fifth of the panel.
-    let target_m = area.w as f64 / 5.0 / s.px_per_m;
-    let decade = 10f64.powf(target_m.log10().floor());
-    let bar_m = [5.0, 2.0, 1.0]
-        .into_iter()
-        .map(|k| k * decade)
-        .find(|&m| m <= target_m)
-        .unwrap_or(decade);
-    let (x0, y0) = ((area.x + 10) as f64, (area.y + area.h - 12) as f64);
-    c.line((x0, y0), (x0 + bar_m * s.px_per_m, y0), 3, BLACK);
-    c.text(x0 as i64, y0 as i64 - 16, &format!("{bar_m} M"), 2, BLACK);
-    if world.is_none() {
-        c.text(
-            area.x + 10,
-            area.y + 8,
-            "NO WORLD: GIVE --SCENARIO",
-            2,
-            BLACK,
-        );
+    Ok(())
+}
+
+fn draw_map<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    world: Option<&World>,
+    rec: &Recording,
+) -> Result<(), String> {
+    let (w, h) = area.dim_in_pixel();
+    let plot = (
+        f64::from(w - 2 * MAP_MARGIN - MAP_LABELS.1),
+        f64::from(h - 2 * MAP_MARGIN - MAP_LABELS.0),
+    );
+    let (lo, hi) = bounds(world, rec);
+    let [east, north] = square_ranges(lo, hi, plot);
+    let px_per_m = plot.0 / (east.1 - east.0);
+    let mut chart = ChartBuilder::on(area)
+        .margin(MAP_MARGIN)
+        .x_label_area_size(MAP_LABELS.0)
+        .y_label_area_size(MAP_LABELS.1)
+        .build_cartesian_2d(east.0..east.1, north.0..north.1)
+        .map_err(words)?;
+    chart
+        .configure_mesh()
+        .x_desc("east (m)")
+        .y_desc("north (m)")
+        .x_label_formatter(&tick_labels(east.0, east.1))
+        .y_label_formatter(&tick_labels(north.0, north.1))
+        .label_style((FONT, 12))
+        .axis_desc_style((FONT, 13))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .light_line_style(RGBColor(244, 244, 244))
+        .draw()
+        .map_err(words)?;
+    match world {
+        Some(w) => draw_world(&mut chart, px_per_m, w)?,
+        None => {
+            let note = Text::new(
+                "no world: give --scenario",
+                (
+                    east.0 + 0.03 * (east.1 - east.0),
+                    north.1 - 0.03 * (north.1 - north.0),
+                ),
+                (FONT, 15),
+            );
+            chart.draw_series(std::iter::once(note)).map_err(words)?;
+        }
     }
+    let blue = rgb(TRACK);
+    let track = rec.track.iter().map(|&(_, x, y)| (x, y));
+    chart
+        .draw_series(LineSeries::new(track, blue.stroke_width(2)))
+        .map_err(words)?
+        .label("track")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2)));
+    if let Some(&(_, x, y)) = rec.track.first() {
+        chart
+            .draw_series(std::iter::once(Circle::new((x, y), 5.0, blue.filled())))
+            .map_err(words)?;
+    }
+    for (kind, colour, name) in [
+        (EpisodeEvent::WAYPOINT_REACHED, WAYPOINT, "waypoint reached"),
+        (EpisodeEvent::COLLISION, COLLISION, "collision"),
+    ] {
+        let at: Vec<(f64, f64)> = rec
+            .events
+            .iter()
+            .filter(|(_, e)| e.kind == kind)
+            .filter_map(|(t, _)| position_at(&rec.track, *t))
+            .collect();
+        if at.is_empty() {
+            continue;
+        }
+        let c = rgb(colour);
+        chart
+            .draw_series(at.iter().flat_map(|&p| {
+                [
+                    Circle::new(p, 6.0, c.filled()),
+                    Circle::new(p, 8.0, BLACK.stroke_width(1)),
+                ]
+            }))
+            .map_err(words)?
+            .label(name)
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font((FONT, 12))
+        .draw()
+        .map_err(words)
 }
 
 /// Where the Hough line x cos(theta) + y sin(theta) = rho crosses the border of a
@@ -219,29 +291,48 @@ fn line_ends(l: &CenterLine, w: f64, h: f64) -> Option<((f64, f64), (f64, f64))>
     ((b.0 - a.0).hypot(b.1 - a.1) > 1.0).then_some((a, b))
 }
 
-fn draw_frame(c: &mut Canvas, f: &Frame, (x, y): (i64, i64), (bw, bh): (usize, usize)) {
-    c.blit(&f.rgb, (f.width, f.height), (x, y), (bw, bh));
-    let (sx, sy) = (bw as f64 / f.width as f64, bh as f64 / f.height as f64);
+/// Where frame `k` of the strip goes, px.
+fn thumb_at(k: usize) -> (i32, i32) {
+    (
+        10 + k as i32 * (THUMB.0 as i32 + 10),
+        (TOP + MAP_SIDE + 40) as i32,
+    )
+}
+
+/// The detected and true centre lines over the thumbnail of `f` at `at`, and its
+/// caption.
+fn draw_frame<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    f: &Frame,
+    (x, y): (i32, i32),
+) -> Result<(), String> {
+    let (sx, sy) = (
+        f64::from(THUMB.0) / f.width as f64,
+        f64::from(THUMB.1) / f.height as f64,
+    );
     // The true line wide under the detected one, so both show where they agree.
     for (line, colour, width) in [(&f.truth, TRUE_LINE, 6), (&f.detected, DETECTED, 2)] {
         let Some(l) = line.as_ref().filter(|l| l.detected) else {
             continue;
         };
         if let Some((a, b)) = line_ends(l, f.width as f64, f.height as f64) {
-            let at = |p: (f64, f64)| (x as f64 + p.0 * sx, y as f64 + p.1 * sy);
-            c.line(at(a), at(b), width, colour);
+            let at = |p: (f64, f64)| (x + (p.0 * sx) as i32, y + (p.1 * sy) as i32);
+            root.draw(&PathElement::new(
+                vec![at(a), at(b)],
+                rgb(colour).stroke_width(width),
+            ))
+            .map_err(words)?;
         }
     }
     let caption = match &f.detected {
-        Some(l) if l.detected => format!("T {:.1} S", f.t_s),
-        Some(_) => format!("T {:.1} S NO LINE", f.t_s),
-        None => format!("T {:.1} S", f.t_s),
+        Some(l) if !l.detected => format!("t = {:.1} s, no line", f.t_s),
+        _ => format!("t = {:.1} s", f.t_s),
     };
-    c.text(x, y + bh as i64 + 4, &caption, 2, BLACK);
+    root.draw(&Text::new(caption, (x, y + THUMB.1 as i32 + 4), (FONT, 13)))
+        .map_err(words)
 }
 
-/// One-line account of the episode: outcome, duration, return, waypoints (upper
-/// case, for the built-in font).
+/// One-line account of the episode: outcome, duration, return, waypoints.
 pub fn summary(rec: &Recording) -> String {
     let outcome = rec
         .events
@@ -250,7 +341,7 @@ pub fn summary(rec: &Recording) -> String {
         .map(|(_, e)| e.kind)
         .find(|&k| k != EpisodeEvent::WAYPOINT_REACHED && k != EpisodeEvent::RESET)
         .and_then(EpisodeEvent::kind_name)
-        .unwrap_or("UNFINISHED IN BAG");
+        .map_or("unfinished in bag".to_owned(), str::to_lowercase);
     let waypoints = rec
         .events
         .iter()
@@ -265,131 +356,174 @@ pub fn summary(rec: &Recording) -> String {
     let ret: f64 = rec.rewards.iter().map(|r| r.1).sum();
     let episode = rec
         .episode
-        .map_or("WHOLE BAG".to_owned(), |e| format!("EPISODE {e}"));
-    format!("{episode}: {outcome}, {duration:.1} S, RETURN {ret:.1}, {waypoints} WAYPOINTS REACHED")
+        .map_or("whole bag".to_owned(), |e| format!("episode {e}"));
+    format!("{episode}: {outcome}, {duration:.1} s, return {ret:.1}, {waypoints} waypoints reached")
 }
 
-/// Draws the report of `rec` over `world`, titled `title`.
-pub fn draw(title: &str, world: Option<&World>, rec: &Recording) -> Canvas {
-    let (w, map_side) = (1200i64, 600i64);
-    let strip = !rec.frames.is_empty();
-    let thumb = (186usize, 140usize);
-    let h = 60 + map_side + 20 + if strip { thumb.1 as i64 + 50 } else { 0 };
-    let mut c = Canvas::new(w as usize, h as usize);
-    c.text(10, 8, title, 3, BLACK);
-    c.text(10, 32, &summary(rec), 2, BLACK);
-    let map = Area {
-        x: 10,
-        y: 60,
-        w: map_side,
-        h: map_side,
-    };
-    draw_map(&mut c, map, world, rec);
+/// The report of one episode of a recording, over its world when known.
+pub struct Report<'a> {
+    pub title: &'a str,
+    pub world: Option<&'a World>,
+    pub rec: &'a Recording,
+}
 
-    let times = rec
-        .track
-        .iter()
-        .map(|p| p.0)
-        .chain(rec.rewards.iter().map(|p| p.0))
-        .chain(rec.lines.iter().map(|p| p.0));
-    let x_range = min_max(times).unwrap_or((0.0, 1.0));
-    let markers: Vec<(f64, Rgb)> = rec
-        .events
-        .iter()
-        .filter_map(|(t, e)| match e.kind {
-            EpisodeEvent::WAYPOINT_REACHED => Some((*t, WAYPOINT)),
-            EpisodeEvent::COLLISION | EpisodeEvent::PIPELINE_LOST => Some((*t, COLLISION)),
-            _ => None,
-        })
-        .collect();
-    let mut sum = 0.0;
-    let returns = rec
-        .rewards
-        .iter()
-        .map(|&(t, r)| {
-            sum += r;
-            (t, sum)
-        })
-        .collect();
-    let mut panels = vec![
-        Panel {
-            title: "REWARD PER STEP".into(),
-            series: vec![Series {
-                colour: TRACK,
-                points: rec.rewards.clone(),
-            }],
-            markers: markers.clone(),
-        },
-        Panel {
-            title: "RETURN SO FAR".into(),
-            series: vec![Series {
-                colour: WAYPOINT,
-                points: returns,
-            }],
-            markers: markers.clone(),
-        },
-    ];
-    if !rec.lines.is_empty() {
-        let found = rec.lines.iter().filter(|l| l.1.detected).count();
-        panels.push(Panel {
-            title: format!(
-                "CENTRE LINE OFFSET (PX), DETECTED IN {:.0}% OF FRAMES",
-                100.0 * found as f64 / rec.lines.len() as f64
-            ),
-            series: vec![Series {
-                colour: DETECTED,
-                points: rec
-                    .lines
-                    .iter()
-                    .filter(|l| l.1.detected)
-                    .map(|l| (l.0, l.1.distance_to_center))
-                    .collect(),
-            }],
-            markers,
-        });
+impl Report<'_> {
+    /// The time panels: reward, return so far, and the centre-line offset when the
+    /// recording has one, each with the episode's events.
+    fn panels(&self) -> Vec<Panel> {
+        let rec = self.rec;
+        let markers: Vec<Marker> = rec
+            .events
+            .iter()
+            .filter_map(|(t, e)| {
+                let (name, colour) = match e.kind {
+                    EpisodeEvent::WAYPOINT_REACHED => ("waypoint reached", WAYPOINT),
+                    EpisodeEvent::COLLISION => ("collision", COLLISION),
+                    EpisodeEvent::PIPELINE_LOST => ("pipeline lost", COLLISION),
+                    _ => return None,
+                };
+                Some(Marker {
+                    x: *t,
+                    name,
+                    colour,
+                })
+            })
+            .collect();
+        let mut sum = 0.0;
+        let returns = rec
+            .rewards
+            .iter()
+            .map(|&(t, r)| {
+                sum += r;
+                (t, sum)
+            })
+            .collect();
+        let mut panels = vec![
+            Panel {
+                title: "reward per step".into(),
+                y_label: "reward".into(),
+                series: vec![Series {
+                    name: "reward".into(),
+                    colour: TRACK,
+                    points: rec.rewards.clone(),
+                }],
+                markers: markers.clone(),
+            },
+            Panel {
+                title: "return so far".into(),
+                y_label: "return".into(),
+                series: vec![Series {
+                    name: "return".into(),
+                    colour: WAYPOINT,
+                    points: returns,
+                }],
+                markers: markers.clone(),
+            },
+        ];
+        if !rec.lines.is_empty() {
+            let found = rec.lines.iter().filter(|l| l.1.detected).count();
+            panels.push(Panel {
+                title: format!(
+                    "centre-line offset, detected in {:.0} % of frames",
+                    100.0 * found as f64 / rec.lines.len() as f64
+                ),
+                y_label: "offset (px)".into(),
+                series: vec![Series {
+                    name: "detected".into(),
+                    colour: DETECTED,
+                    points: rec
+                        .lines
+                        .iter()
+                        .filter(|l| l.1.detected)
+                        .map(|l| (l.0, l.1.distance_to_center))
+                        .collect(),
+                }],
+                markers,
+            });
+        }
+        panels
     }
-    let right = Area {
-        x: 630,
-        y: 60,
-        w: w - 640,
-        h: map_side - 30,
-    };
-    let panel_h = right.h / panels.len() as i64;
-    for (k, panel) in panels.iter().enumerate() {
-        let area = Area {
-            y: right.y + k as i64 * panel_h,
-            h: panel_h - 24,
-            ..right
+
+    /// Frames that fit in the strip.
+    fn strip(&self) -> impl Iterator<Item = (usize, &Frame)> {
+        self.rec
+            .frames
+            .iter()
+            .enumerate()
+            .take_while(|(k, _)| thumb_at(*k).0 + THUMB.0 as i32 <= WIDTH as i32)
+    }
+}
+
+impl Figure for Report<'_> {
+    fn size(&self) -> (u32, u32) {
+        let strip = if self.rec.frames.is_empty() {
+            0
+        } else {
+            THUMB.1 + 64
         };
-        draw_panel(&mut c, area, panel, x_range);
-        x_axis(&mut c, area, x_range, "SIM TIME (S)");
+        (WIDTH, TOP + MAP_SIDE + 16 + strip)
     }
-    if strip {
-        let y = 60 + map_side + 30;
-        c.text(
-            10,
-            y - 16,
-            &format!(
-                "CAMERA: {} OF {} FRAMES, DETECTED LINE RED, TRUE LINE GREEN",
+
+    fn images(&self) -> Vec<Placed<'_>> {
+        self.strip()
+            .map(|(k, f)| Placed {
+                at: thumb_at(k),
+                size: THUMB,
+                width: f.width as u32,
+                height: f.height as u32,
+                rgb: &f.rgb,
+            })
+            .collect()
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let rec = self.rec;
+        root.draw(&Text::new(self.title, (10, 8), (FONT, 22)))
+            .map_err(words)?;
+        root.draw(&Text::new(summary(rec), (10, 36), (FONT, 15)))
+            .map_err(words)?;
+        let map = root.clone().shrink((0, TOP), (MAP_SIDE + 10, MAP_SIDE));
+        draw_map(&map, self.world, rec)?;
+
+        let times = rec
+            .track
+            .iter()
+            .map(|p| p.0)
+            .chain(rec.rewards.iter().map(|p| p.0))
+            .chain(rec.lines.iter().map(|p| p.0));
+        let x_range = min_max(times).unwrap_or((0.0, 1.0));
+        let right = root
+            .clone()
+            .shrink((MAP_SIDE + 20, TOP), (WIDTH - MAP_SIDE - 20, MAP_SIDE));
+        let panels = self.panels();
+        for (area, panel) in right.split_evenly((panels.len(), 1)).iter().zip(&panels) {
+            draw_panel(area, panel, x_range, "sim time (s)")?;
+        }
+        if !rec.frames.is_empty() {
+            let label = format!(
+                "camera: {} of {} frames; detected centre line red, true line green",
                 rec.frames.len(),
                 rec.frame_count
-            ),
-            2,
-            BLACK,
-        );
-        for (k, f) in rec.frames.iter().enumerate() {
-            let x = 10 + k as i64 * (thumb.0 as i64 + 10);
-            if x + thumb.0 as i64 > w {
-                break;
+            );
+            let y = thumb_at(0).1 - 22;
+            root.draw(&Text::new(label, (10, y), (FONT, 15)))
+                .map_err(words)?;
+            for (k, f) in self.strip() {
+                draw_frame(root, f, thumb_at(k))?;
             }
-            draw_frame(&mut c, f, (x, y), thumb);
         }
+        if let Some((topic, (n, first))) = rec.undecodable.iter().next() {
+            let text = format!("{n} undecodable on {topic}: {first}");
+            let (_, h) = self.size();
+            root.draw(&Text::new(
+                text,
+                (10, h as i32 - 16),
+                (FONT, 12).into_font().color(&rgb(COLLISION)),
+            ))
+            .map_err(words)?;
+        }
+        Ok(())
     }
-    if let Some((topic, (n, first))) = rec.undecodable.iter().next() {
-        let text = format!("{n} UNDECODABLE ON {topic}: {first}");
-        c.text(10, h - 10, &text, 1, COLLISION);
-    }
-    c
 }
 
 #[cfg(test)]
@@ -413,17 +547,10 @@ mod tests {
     }
 
     #[test]
-    fn the_map_keeps_metres_square_and_y_up() {
-        let area = Area {
-            x: 0,
-            y: 0,
-            w: 200,
-            h: 100,
-        };
-        let s = MapScale::new(area, [0.0, 0.0], [10.0, 10.0]);
-        let (a, b) = (s.px([0.0, 0.0]), s.px([10.0, 10.0]));
-        assert!((b.0 - a.0 - (a.1 - b.1)).abs() < 1e-9, "{a:?} {b:?}");
-        assert!(b.1 < a.1);
-        assert!(a.1 <= 100.0 && b.1 >= 0.0);
+    fn the_map_keeps_metres_square() {
+        let [east, north] = square_ranges([0.0, 0.0], [10.0, 4.0], (200.0, 100.0));
+        let (a, b) = ((east.1 - east.0) / 200.0, (north.1 - north.0) / 100.0);
+        assert!((a - b).abs() < 1e-12, "{a} m/px east, {b} north");
+        assert!(east.0 < 0.0 && east.1 > 10.0 && north.0 < 0.0 && north.1 > 4.0);
     }
 }

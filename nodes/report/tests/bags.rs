@@ -2,6 +2,7 @@
 //! track, the world and the camera strip, and that bad requests get clear errors.
 
 use auv_report::figure;
+use auv_report::output::{self, Raster};
 use auv_report::recording::{self, EpisodeChoice};
 use auv_sim::Scenario;
 use auv_sim::world::{World, episode_seed};
@@ -12,11 +13,13 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn count(c: &auv_report::canvas::Canvas, rgb: [u8; 3]) -> usize {
-    (0..c.height())
-        .flat_map(|y| (0..c.width()).map(move |x| (x, y)))
-        .filter(|&(x, y)| c.pixel(x, y) == Some(rgb))
-        .count()
+fn draw(world: Option<&World>, rec: &recording::Recording) -> Raster {
+    let report = figure::Report {
+        title: "T",
+        world,
+        rec,
+    };
+    output::raster(&report).unwrap()
 }
 
 #[test]
@@ -42,14 +45,14 @@ fn an_obstacle_episode_is_read_and_drawn_over_its_maze() {
     let world = World::for_episode(&scenario.spec.world, episode_seed(5000, 1))
         .unwrap()
         .world;
-    let c = figure::draw("T", Some(&world), &rec);
+    let c = draw(Some(&world), &rec);
     assert!(
-        count(&c, [31, 119, 180]) > 1000,
+        c.count([31, 119, 180]) > 1000,
         "the track (and reward) in blue"
     );
-    assert!(count(&c, [110, 110, 110]) > 1000, "the obstacles in grey");
-    assert!(count(&c, [214, 39, 40]) > 20, "the collision marker in red");
-    assert!(figure::summary(&rec).starts_with("EPISODE 1: COLLISION, 99.6 S"));
+    assert!(c.count([110, 110, 110]) > 1000, "the obstacles in grey");
+    assert!(c.count([214, 39, 40]) > 20, "the collision marker in red");
+    assert!(figure::summary(&rec).starts_with("episode 1: collision, 99.6 s"));
 }
 
 #[test]
@@ -64,10 +67,10 @@ fn a_pipeline_bag_gives_frames_with_both_centre_lines() {
         assert!(f.truth.as_ref().is_some_and(|l| l.detected));
     }
     assert_eq!(rec.lines.len(), 20);
-    let c = figure::draw("T", None, &rec);
-    assert!(count(&c, [230, 30, 30]) > 500, "detected lines in red");
+    let c = draw(None, &rec);
+    assert!(c.count([230, 30, 30]) > 500, "detected lines in red");
     assert!(
-        count(&c, [40, 220, 40]) > 500,
+        c.count([40, 220, 40]) > 500,
         "true lines in green beside them"
     );
 }

@@ -42,6 +42,18 @@ pub struct Settings {
     pub progress_period: Option<Duration>,
 }
 
+/// reward_node's parameter defaults (its `--help` shows them).
+impl Default for Settings {
+    fn default() -> Settings {
+        Settings {
+            twist_timeout: Duration::from_millis(500),
+            sync_wait: Duration::from_millis(50),
+            debug_image: false,
+            progress_period: None,
+        }
+    }
+}
+
 /// The names inputs are reported by (the node's resolved topics).
 #[derive(Debug, Clone)]
 pub struct Topics {

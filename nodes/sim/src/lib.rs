@@ -36,12 +36,21 @@ pub enum SimError {
     #[error("cannot read {path}: {error}")]
     Io {
         path: PathBuf,
+        #[source]
         error: std::io::Error,
     },
-    #[error("{path}: {message}")]
-    Yaml { path: PathBuf, message: String },
     #[error("{path}: {error}")]
-    File { path: PathBuf, error: Box<SimError> },
+    Yaml {
+        path: PathBuf,
+        #[source]
+        error: serde_yaml_ng::Error,
+    },
+    #[error("{path}: {error}")]
+    File {
+        path: PathBuf,
+        #[source]
+        error: Box<SimError>,
+    },
     #[error("vehicle: {0}")]
     Vehicle(String),
     #[error("scenario: {0}")]
@@ -58,8 +67,8 @@ pub(crate) fn read_yaml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T
         path: path.to_owned(),
         error: e,
     })?;
-    serde_yaml_ng::from_str(&text).map_err(|e| SimError::Yaml {
+    serde_yaml_ng::from_str(&text).map_err(|error| SimError::Yaml {
         path: path.to_owned(),
-        message: e.to_string(),
+        error,
     })
 }

@@ -15,10 +15,15 @@ pub enum ConfigError {
     #[error("cannot read {path}: {error}")]
     Io {
         path: PathBuf,
+        #[source]
         error: std::io::Error,
     },
-    #[error("{path}: {message}")]
-    Yaml { path: PathBuf, message: String },
+    #[error("{path}: {error}")]
+    Yaml {
+        path: PathBuf,
+        #[source]
+        error: serde_yaml_ng::Error,
+    },
     #[error("{field} = {value}: {requirement}")]
     Invalid {
         field: &'static str,
@@ -261,9 +266,9 @@ impl TrainConfig {
             error,
         })?;
         let mut config: TrainConfig =
-            serde_yaml_ng::from_str(&text).map_err(|e| ConfigError::Yaml {
+            serde_yaml_ng::from_str(&text).map_err(|error| ConfigError::Yaml {
                 path: path.to_owned(),
-                message: e.to_string(),
+                error,
             })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         // Absolute, so the copy in a run's folder (read on --resume) still points at

@@ -21,6 +21,7 @@ pub enum ImportError {
     #[error("{path}: {error}")]
     Io {
         path: PathBuf,
+        #[source]
         error: std::io::Error,
     },
     #[error("{path}: not an ONNX model: {reason}")]

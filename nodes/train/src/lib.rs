@@ -19,6 +19,7 @@ pub mod pipeline_eval;
 pub mod plot;
 pub mod ppo;
 pub mod recurrent;
+pub mod replay;
 pub mod rollout;
 pub mod trainer;
 pub mod update;

@@ -47,12 +47,29 @@ pub enum TrainError {
     #[error("{path}: {error}")]
     Io {
         path: PathBuf,
+        #[source]
         error: std::io::Error,
     },
-    #[error("checkpoint {path}: {reason}")]
-    Checkpoint { path: PathBuf, reason: String },
+    #[error("checkpoint {path}: {source}")]
+    Checkpoint {
+        path: PathBuf,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    #[error("{path}: line {line} is not a metrics row")]
+    Metrics { path: PathBuf, line: usize },
     #[error("the loss became {0} at iteration {1}: lower the learning rate")]
     Diverged(f32, u64),
+}
+
+/// A checkpoint file that could not be read or written, with why.
+fn checkpoint<E: std::error::Error + Send + Sync + 'static>(
+    path: &Path,
+) -> impl FnOnce(E) -> TrainError + '_ {
+    move |e| TrainError::Checkpoint {
+        path: path.to_owned(),
+        source: Box::new(e),
+    }
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> TrainError + '_ {
@@ -115,9 +132,9 @@ impl Metrics {
     /// Reads the rows of a metrics.csv (for the curve, and on resume).
     pub fn read_csv(path: &Path) -> Result<Vec<Metrics>, TrainError> {
         let text = std::fs::read_to_string(path).map_err(io(path))?;
-        let bad = |line: usize| TrainError::Checkpoint {
+        let bad = |line: usize| TrainError::Metrics {
             path: path.to_owned(),
-            reason: format!("line {line} is not a metrics row"),
+            line,
         };
         text.lines()
             .enumerate()
@@ -478,22 +495,14 @@ impl Trainer {
     /// Resumes the run in `out` from its last checkpoint, with its own config.
     pub fn resume(out: &Path) -> Result<Trainer, TrainError> {
         let cfg_path = out.join(files::CONFIG);
-        let config =
-            crate::config::TrainConfig::load(&cfg_path).map_err(|e| TrainError::Checkpoint {
-                path: cfg_path.clone(),
-                reason: e.to_string(),
-            })?;
+        let config = crate::config::TrainConfig::load(&cfg_path).map_err(checkpoint(&cfg_path))?;
         let mut t = Trainer::build(config, out)?;
         let dir = out.join(files::CHECKPOINT);
-        let ck = |reason: String| TrainError::Checkpoint {
-            path: dir.clone(),
-            reason,
-        };
         let state_path = dir.join("progress.json");
         let text = std::fs::read_to_string(&state_path).map_err(io(&state_path))?;
-        t.progress = serde_json::from_str(&text).map_err(|e| ck(e.to_string()))?;
+        t.progress = serde_json::from_str(&text).map_err(checkpoint(&state_path))?;
         let net_path = dir.join("net.bpk");
-        let bad_net = |e| ck(format!("net.bpk: {e:?}"));
+        let bad_net = |e| checkpoint(&net_path)(e);
         // Environments continue on fresh episodes past those already used.
         let first = t.progress.episodes + 1;
         match &mut t.learner {
@@ -510,9 +519,10 @@ impl Trainer {
                 }
             }
         }
+        let optim_path = dir.join("optim.bpk");
         t.optim = adam(&t.config)
-            .load(dir.join("optim.bpk"))
-            .map_err(|e| ck(format!("optim.bpk: {e:?}")))?;
+            .load(&optim_path)
+            .map_err(checkpoint(&optim_path))?;
         Ok(t)
     }
 
@@ -687,19 +697,16 @@ impl Trainer {
     pub fn checkpoint(&self) -> Result<(), TrainError> {
         let dir = self.out.join(files::CHECKPOINT);
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-        let ck = |reason: String| TrainError::Checkpoint {
-            path: dir.clone(),
-            reason,
-        };
         let net_path = dir.join("net.bpk");
         match &self.learner {
             Learner::Obstacle { net, .. } => net.clone().save_file(&net_path),
             Learner::Recurrent { net, .. } => net.clone().save_file(&net_path),
         }
-        .map_err(|e| ck(format!("{e:?}")))?;
+        .map_err(checkpoint(&net_path))?;
+        let optim_path = dir.join("optim.bpk");
         self.optim
-            .save(dir.join("optim.bpk"))
-            .map_err(|e| ck(format!("{e:?}")))?;
+            .save(&optim_path)
+            .map_err(checkpoint(&optim_path))?;
         let state = dir.join("progress.json");
         let json = serde_json::to_string(&self.progress).expect("progress serialises");
         std::fs::write(&state, json).map_err(io(&state))

@@ -343,9 +343,12 @@ fn an_evaluated_episode_is_drawn_as_it_was_flown() {
         );
         assert_eq!(rec.rewards.last().unwrap().0, e.time_s);
         let png = out.join(format!("{}.png", e.seed));
-        auv_report::figure::draw("t", Some(&world), &rec)
-            .write_png(&png)
-            .unwrap();
+        let report = auv_report::figure::Report {
+            title: "t",
+            world: Some(&world),
+            rec: &rec,
+        };
+        auv_report::output::write(&report, &png).unwrap();
         assert!(std::fs::metadata(&png).unwrap().len() > 1000);
     }
     let endings: Vec<&str> = report.per_episode.iter().map(|e| e.ending).collect();

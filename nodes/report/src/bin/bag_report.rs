@@ -1,4 +1,4 @@
-//! bag_report: draws one episode of a bag as a PNG: the vehicle's track over the
+//! bag_report: draws one episode of a bag as a PNG or SVG: the vehicle's track over the
 //! world (obstacles, waypoints, pipe, rebuilt from the scenario and girona_sim's
 //! seed), the reward per step with the episode's events, the centre-line offset,
 //! and a strip of camera frames with the detected and true centre lines.
@@ -13,7 +13,7 @@ use std::path::PathBuf;
 
 fn cli() -> clap::Command {
     clap::Command::new("bag_report")
-        .about("Draw one episode of a bag (track over the world, reward, camera frames) as a PNG")
+        .about("Draw one episode of a bag (track over the world, reward, camera frames) as a PNG or SVG")
         .arg(
             Arg::new("bag")
                 .required(true)
@@ -26,7 +26,7 @@ fn cli() -> clap::Command {
                 .long("output")
                 .required(true)
                 .value_parser(value_parser!(PathBuf))
-                .help("PNG to write"),
+                .help("file to write: .png or .svg"),
         )
         .arg(
             Arg::new("scenario")
@@ -91,10 +91,12 @@ fn main() -> anyhow::Result<()> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let canvas = figure::draw(&name, world.as_ref(), &rec);
-    canvas
-        .write_png(output)
-        .with_context(|| format!("writing {}", output.display()))?;
+    let report = figure::Report {
+        title: &name,
+        world: world.as_ref(),
+        rec: &rec,
+    };
+    auv_report::output::write(&report, output)?;
     for (topic, (n, first)) in &rec.undecodable {
         eprintln!("bag_report: {n} messages on {topic} could not be decoded (first: {first})");
     }
@@ -108,6 +110,6 @@ fn main() -> anyhow::Result<()> {
         rec.frame_count,
         rec.episodes
     );
-    println!("{}", figure::summary(&rec).to_lowercase());
+    println!("{}", figure::summary(&rec));
     Ok(())
 }

@@ -313,19 +313,20 @@ fn offline_args(args: &clap::ArgMatches, config: &mut TrainConfig) -> Result<()>
     Ok(())
 }
 
-/// model.onnx and curve.png of a run.
+/// model.onnx and the learning curves (curve.png, curve.svg) of a run.
 fn write_outputs(trainer: &Trainer) -> Result<PathBuf> {
     let out = trainer.out_dir();
     let model = out.join(files::MODEL);
     trainer.export(&model)?;
     let rows = Metrics::read_csv(&out.join(files::METRICS))?;
     let title = format!(
-        "PPO {} ON {}",
+        "PPO {} on {}",
         trainer.config.model_version,
         trainer.scenario().spec.name
     );
-    learning_curve(&rows, &title.replace('_', " "), &out.join("curve.png"))
-        .context("writing curve.png")?;
+    for file in ["curve.png", "curve.svg"] {
+        learning_curve(&rows, &title, &out.join(file)).with_context(|| format!("writing {file}"))?;
+    }
     eprintln!("wrote {}", model.display());
     Ok(model)
 }
@@ -506,9 +507,12 @@ fn draw_failures(
         let (rec, world) = obstacle_recording(flyer, scenario, reward, e.seed)?;
         let path = dir.join(format!("seed_{}_{}.png", e.seed, e.ending));
         let title = format!("{} seed {}", report.model_version, e.seed);
-        auv_report::figure::draw(&title, Some(&world), &rec)
-            .write_png(&path)
-            .with_context(|| format!("writing {}", path.display()))?;
+        let report = auv_report::figure::Report {
+            title: &title,
+            world: Some(&world),
+            rec: &rec,
+        };
+        auv_report::output::write(&report, &path)?;
         eprintln!("drew {}", path.display());
     }
     Ok(())

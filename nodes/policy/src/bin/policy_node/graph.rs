@@ -17,6 +17,7 @@ use auv_runtime::{NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, qos};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 fn params() -> Vec<ParamSpec> {
+    let d = Settings::default();
     vec![
         ParamSpec::string(
             "model",
@@ -31,20 +32,20 @@ fn params() -> Vec<ParamSpec> {
         ParamSpec::integer("seed", 0, "seed of the stochastic mode's sampling").range(0.0, 9.0e15),
         ParamSpec::double(
             "input_timeout_s",
-            0.5,
+            d.input_timeout.as_secs_f64(),
             "an input older than this (wall clock) means zero thrust, s",
         )
         .range(0.01, 3600.0),
         ParamSpec::double(
             "beacon_timeout_s",
-            2.0,
+            d.beacon_timeout.as_secs_f64(),
             "beacon models: no fix on beacon/relative for this long (wall clock) means zero \
              thrust; single lost fixes are normal and only age the one in use, s",
         )
         .range(0.01, 3600.0),
         ParamSpec::double(
             "sync_wait_s",
-            0.05,
+            d.sync_wait.as_secs_f64(),
             "how long a decision waits for the twist and IMU stamped like its observation \
              (and, for beacon models, for beacon/progress to reach that stamp) before using \
              older ones (wall clock); lockstep runs can wait as long as the simulator does \
@@ -53,7 +54,7 @@ fn params() -> Vec<ParamSpec> {
         .range(0.0, 3600.0),
         ParamSpec::double(
             "rate_hz",
-            10.0,
+            1.0 / d.period.as_secs_f64(),
             "watchdog rate: zero thrust is repeated at it while inputs are stale, Hz",
         )
         .range(0.1, 1000.0),

@@ -16,6 +16,7 @@ use auv_runtime::{NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, qos};
 use std::time::{Duration, Instant};
 
 fn params() -> Vec<ParamSpec> {
+    let d = Settings::default();
     let mut p = vec![
         ParamSpec::string(
             "mode",
@@ -24,18 +25,18 @@ fn params() -> Vec<ParamSpec> {
         ),
         ParamSpec::bool(
             "debug_image",
-            false,
+            d.debug_image,
             "publish hough/debug_image (pipeline mode)",
         ),
         ParamSpec::double(
             "twist_timeout_s",
-            0.5,
+            d.twist_timeout.as_secs_f64(),
             "a twist further than this from a sensor stamp is stale: no reward, s",
         )
         .range(0.0, 3600.0),
         ParamSpec::double(
             "sync_wait_s",
-            0.05,
+            d.sync_wait.as_secs_f64(),
             "how long a reward waits for the twist stamped like its sensor message (and, with \
              the approach term, for beacon/progress to reach that stamp, or without it for \
              that stamp's fix) before using what it has (wall clock); lockstep runs can wait \
@@ -45,7 +46,7 @@ fn params() -> Vec<ParamSpec> {
         .range(0.0, 3600.0),
         ParamSpec::double(
             "progress_period_s",
-            0.0,
+            d.progress_period.map_or(0.0, |p| p.as_secs_f64()),
             "log a progress line (sim time, return, waypoints, collisions, heading error) this often; 0: never, wall s",
         )
         .range(0.0, 3600.0),
