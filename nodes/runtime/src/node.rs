@@ -350,15 +350,7 @@ impl RosNode {
 
     /// Runs `work` until it ends or a stop is requested, whichever is first.
     pub fn run_until_stopped<T>(&self, work: impl Future<Output = T>) -> Option<T> {
-        let stop = self.shutdown.clone();
-        smol::block_on(async move {
-            let work = std::pin::pin!(work);
-            let stopped = std::pin::pin!(stop.wait());
-            match futures::future::select(work, stopped).await {
-                futures::future::Either::Left((value, _)) => Some(value),
-                futures::future::Either::Right(_) => None,
-            }
-        })
+        self.shutdown.run_until(work)
     }
 
     /// Stops the node after `linger`, during which reliable messages already queued

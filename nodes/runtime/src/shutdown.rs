@@ -51,6 +51,20 @@ impl Shutdown {
             listener.await;
         }
     }
+
+    /// Runs `work` on this thread until it ends or a stop is requested, whichever is
+    /// first: every node's loop (`RosNode::run_until_stopped`, and loops that need the
+    /// node mutably meanwhile, as bag_record's discovery does).
+    pub fn run_until<T>(&self, work: impl Future<Output = T>) -> Option<T> {
+        smol::block_on(async move {
+            let work = std::pin::pin!(work);
+            let stopped = std::pin::pin!(self.wait());
+            match futures::future::select(work, stopped).await {
+                futures::future::Either::Left((value, _)) => Some(value),
+                futures::future::Either::Right(_) => None,
+            }
+        })
+    }
 }
 
 #[cfg(test)]
@@ -68,5 +82,13 @@ mod tests {
         smol::block_on(s.wait());
         assert!(s.is_requested());
         h.join().unwrap();
+    }
+
+    #[test]
+    fn run_until_gives_the_work_s_value_or_none_once_stopped() {
+        let s = Shutdown::default();
+        assert_eq!(s.run_until(async { 7 }), Some(7));
+        s.request();
+        assert_eq!(s.run_until(std::future::pending::<u8>()), None);
     }
 }

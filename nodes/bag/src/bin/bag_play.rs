@@ -7,6 +7,7 @@
 //! up to the damage.
 
 use anyhow::{Context, bail};
+use auv_bag::playback::{Playback, Step, Timeline};
 use auv_bag::ros::{self, RawPublisher};
 use auv_bag::{BagReader, QosProfile};
 use auv_msgs::builtin_interfaces::Time;
@@ -82,36 +83,6 @@ fn cli() -> clap::Command {
         )
 }
 
-/// Playback clock: bag time as a function of wall time, rate and pauses.
-struct Timeline {
-    rate: f64,
-    bag_start_ns: u64,
-    wall_start: Instant,
-    paused_since: Option<Instant>,
-    paused_total: Duration,
-}
-
-impl Timeline {
-    fn bag_now_ns(&self) -> u64 {
-        let now = self.paused_since.unwrap_or_else(Instant::now);
-        let played = now
-            .duration_since(self.wall_start)
-            .saturating_sub(self.paused_total);
-        self.bag_start_ns + (played.as_secs_f64() * self.rate * 1e9) as u64
-    }
-    fn set_paused(&mut self, paused: bool) -> bool {
-        match (paused, self.paused_since) {
-            (true, None) => self.paused_since = Some(Instant::now()),
-            (false, Some(since)) => {
-                self.paused_total += since.elapsed();
-                self.paused_since = None;
-            }
-            _ => return false,
-        }
-        true
-    }
-}
-
 struct Controls {
     pause: ServiceServer<Trigger>,
     resume: ServiceServer<Trigger>,
@@ -120,6 +91,7 @@ struct Controls {
 
 impl Controls {
     fn serve(&self, timeline: &mut Timeline) -> anyhow::Result<()> {
+        let now = Instant::now();
         let reply = |changed: bool, what: &str| TriggerResponse {
             success: changed,
             message: if changed {
@@ -129,13 +101,13 @@ impl Controls {
             },
         };
         self.pause
-            .serve_pending(|_| reply(timeline.set_paused(true), "paused"))?;
+            .serve_pending(|_| reply(timeline.set_paused(true, now), "paused"))?;
         self.resume
-            .serve_pending(|_| reply(timeline.set_paused(false), "playing"))?;
+            .serve_pending(|_| reply(timeline.set_paused(false, now), "playing"))?;
         self.toggle.serve_pending(|_| {
-            let pause = timeline.paused_since.is_none();
+            let pause = !timeline.is_paused();
             reply(
-                timeline.set_paused(pause),
+                timeline.set_paused(pause, now),
                 if pause { "paused" } else { "playing" },
             )
         })?;
@@ -233,17 +205,11 @@ fn main() -> anyhow::Result<()> {
     let mut published = 0u64;
     let mut errors = 0u64;
     loop {
-        let mut timeline = Timeline {
-            rate,
-            bag_start_ns: start_ns,
-            wall_start: Instant::now(),
-            paused_since: None,
-            paused_total: Duration::ZERO,
-        };
+        let mut timeline = Timeline::new(rate, start_ns, Instant::now());
         if args.get_flag("start-paused") && published == 0 {
-            timeline.set_paused(true);
+            timeline.set_paused(true, Instant::now());
         }
-        let mut last_clock = Instant::now() - Duration::from_secs(1);
+        let mut playback = Playback::new(timeline, clock_period);
         let mut failure: Option<anyhow::Error> = None;
         let report = reader.read(|m| {
             if m.log_time_ns < start_ns {
@@ -257,26 +223,22 @@ fn main() -> anyhow::Result<()> {
                 if shutdown.is_requested() {
                     return ControlFlow::Break(());
                 }
-                if let Err(e) = controls.serve(&mut timeline) {
+                if let Err(e) = controls.serve(&mut playback.timeline) {
                     failure = Some(e);
                     return ControlFlow::Break(());
                 }
-                let now_ns = timeline.bag_now_ns();
-                if let (Some(p), Some(period)) = (&clock_pub, clock_period)
-                    && last_clock.elapsed() >= period
-                    && timeline.paused_since.is_none()
-                {
-                    last_clock = Instant::now();
-                    let t = Time::from_nanos(now_ns.min(m.log_time_ns) as i64);
-                    if let Err(e) = p.publish(Clock { clock: t }) {
-                        log::warn!("{e}");
+                match playback.next(m.log_time_ns, Instant::now()) {
+                    Step::Publish => break,
+                    Step::Wait(d) => std::thread::sleep(d),
+                    Step::Clock(ns) => {
+                        let clock = Clock {
+                            clock: Time::from_nanos(ns as i64),
+                        };
+                        if let Some(Err(e)) = clock_pub.as_ref().map(|p| p.publish(clock)) {
+                            log::warn!("{e}");
+                        }
                     }
                 }
-                if timeline.paused_since.is_none() && now_ns >= m.log_time_ns {
-                    break;
-                }
-                let wait_ns = (m.log_time_ns.saturating_sub(now_ns) as f64 / rate) as u64;
-                std::thread::sleep(Duration::from_nanos(wait_ns.clamp(100_000, 5_000_000)));
             }
             match publisher.publish_raw(m.data) {
                 Ok(()) => published += 1,

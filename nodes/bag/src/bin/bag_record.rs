@@ -6,17 +6,17 @@
 //! SIGINT/SIGTERM finish the bag cleanly; a SIGKILL leaves files that
 //! `bag_info --reindex` and `bag_play` recover up to the last complete chunk, and a
 //! chunk is closed at least every `--flush-period` (1 s), so a crash loses at most that.
+//! The rules are `auv_bag::recorder`'s; this file parses options and receives.
 
 use anyhow::{Context, bail};
-use auv_bag::ros::{self, GraphTopic, RawSubscriber};
-use auv_bag::{BagWriter, Compression, ThreadedWriter, TopicId, TopicSpec, WriterOptions, types};
-use auv_runtime::{
-    NodeConfig, RosArgs, RosEnv, RosNode, SampleInfo, SequenceGaps, Shutdown, Throttle, held_back,
-};
+use auv_bag::recorder::{RecordError, Recorder, Schedule, Selection};
+use auv_bag::ros::RawSubscriber;
+use auv_bag::{BagWriter, Compression, WriterOptions};
+use auv_runtime::{NodeConfig, RosArgs, RosEnv, RosNode, SampleInfo, Shutdown};
 use clap::{Arg, ArgAction, value_parser};
 use futures::StreamExt;
+use futures::future::Either;
 use futures::stream::FuturesUnordered;
-use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
@@ -99,44 +99,6 @@ fn cli() -> clap::Command {
         )
 }
 
-struct Recording {
-    /// Writes on its own thread: a slow disk never delays taking samples.
-    writer: ThreadedWriter,
-    ids: Vec<TopicId>,
-    has_header: Vec<bool>,
-    subs: Vec<Rc<dyn RawSubscriber>>,
-    /// Topic names recorded, in the order of `subs`.
-    topics: Vec<String>,
-    warned: BTreeSet<String>,
-    errors: u64,
-    /// Per topic (as `subs`): messages the publishers sent that never reached the
-    /// recorder.
-    gaps: Vec<SequenceGaps>,
-    /// Rate limit of the warning a loss gives as it happens.
-    loss_warning: Throttle,
-}
-
-impl Recording {
-    fn dropped(&self) -> u64 {
-        self.gaps.iter().map(SequenceGaps::missed).sum()
-    }
-
-    /// "N dropped", and on which topics.
-    fn dropped_text(&self) -> String {
-        let per_topic: Vec<String> = self
-            .topics
-            .iter()
-            .zip(&self.gaps)
-            .filter(|(_, g)| g.missed() > 0)
-            .map(|(name, g)| format!("{name} {}", g.missed()))
-            .collect();
-        match per_topic.is_empty() {
-            true => format!("{} dropped", self.dropped()),
-            false => format!("{} dropped: {}", self.dropped(), per_topic.join(", ")),
-        }
-    }
-}
-
 fn main() -> anyhow::Result<()> {
     let ros_args = RosArgs::parse(std::env::args().skip(1))?;
     let args = cli().try_get_matches_from(
@@ -192,125 +154,66 @@ fn main() -> anyhow::Result<()> {
         params: vec![],
     };
     let mut node = RosNode::start(config, ros_args, env, shutdown.clone())?;
-    let wanted: Vec<String> = wanted
-        .iter()
-        .map(|t| node.resolve_topic(t))
-        .collect::<Result<_, _>>()?;
-    // The node's own participant lists the graph.
-    let graph = node.context().clone();
-
+    let selection = Selection {
+        topics: wanted
+            .iter()
+            .map(|t| node.resolve_topic(t))
+            .collect::<Result<_, _>>()?,
+        all,
+        depth,
+    };
     let writer = BagWriter::create(&output, options)
         .with_context(|| format!("creating bag {}", output.display()))?;
     log::info!("recording into {}", output.display());
-    let mut rec = Recording {
-        writer: ThreadedWriter::new(writer),
-        ids: Vec::new(),
-        has_header: Vec::new(),
-        subs: Vec::new(),
-        topics: Vec::new(),
-        warned: BTreeSet::new(),
-        errors: 0,
-        gaps: Vec::new(),
-        loss_warning: Throttle::new(Duration::from_secs(5)),
-    };
+    let mut rec = Recorder::new(writer, selection);
     let started = Instant::now();
+    let period = |s: f64| (s > 0.0).then(|| Duration::from_secs_f64(s));
+    let mut schedule = Schedule::new(period(stats_period), period(flush_period), started);
     let clock = node.clock().clone();
 
-    let result: anyhow::Result<()> = smol::block_on(async {
+    let result = shutdown.run_until(async {
         let mut pending = FuturesUnordered::new();
-        let mut last_discovery = Instant::now() - Duration::from_secs(10);
-        let mut last_stats = Instant::now();
-        let mut last_flush = (Instant::now(), 0);
-        loop {
-            if shutdown.is_requested()
-                || stop_after.is_some_and(|s| started.elapsed().as_secs_f64() >= s)
-            {
-                break;
-            }
-            if last_discovery.elapsed() >= Duration::from_millis(500) {
-                last_discovery = Instant::now();
-                for topic in ros::graph_topics(&graph) {
-                    let first = rec.subs.len();
-                    add_topic(&mut node, &mut rec, &topic, &wanted, all, depth)?;
-                    for (index, sub) in rec.subs.iter().enumerate().skip(first) {
-                        pending.push(next(index, sub.clone()));
-                    }
+        while stop_after.is_none_or(|s| started.elapsed().as_secs_f64() < s) {
+            let duties = schedule.due(Instant::now(), rec.message_count());
+            if duties.discover {
+                for index in rec.discover(&mut node)? {
+                    pending.push(next(index, rec.subscription(index)));
                 }
             }
-            if stats_period > 0.0 && last_stats.elapsed().as_secs_f64() >= stats_period {
-                last_stats = Instant::now();
-                eprintln!(
-                    "bag_record: {} topics, {} messages, {:.1} MB, {}, {} receive errors",
-                    rec.subs.len(),
-                    rec.writer.message_count(),
-                    rec.writer.payload_bytes() as f64 / 1e6,
-                    rec.dropped_text(),
-                    rec.errors
-                );
+            if duties.stats {
+                eprintln!("bag_record: {}", rec.stats());
             }
-            let written = rec.writer.message_count();
-            if flush_period > 0.0
-                && written > last_flush.1
-                && last_flush.0.elapsed().as_secs_f64() >= flush_period
-            {
-                rec.writer.flush()?;
-                last_flush = (Instant::now(), written);
+            if duties.flush {
+                rec.flush()?;
             }
             let tick = smol::Timer::after(Duration::from_millis(100));
             let next_message = pending.next();
-            match futures::future::select(std::pin::pin!(next_message), tick).await {
-                futures::future::Either::Left((Some((index, result)), _)) => {
-                    pending.push(next(index, rec.subs[index].clone()));
-                    match result {
-                        Ok((data, info)) => {
-                            let missed = rec.gaps[index].record(&info);
-                            if missed > 0
-                                && let Some(n) = rec.loss_warning.hit()
-                            {
-                                log::warn!(
-                                    "{}: {missed} messages before sequence number {} never reached the recorder{}",
-                                    rec.topics[index],
-                                    info.sequence,
-                                    held_back(n)
-                                );
-                            }
-                            let log_ns = u64::try_from(clock.now_nanos()).unwrap_or(0);
-                            let publish_ns = match rec.has_header[index] {
-                                true => types::header_stamp_nanos(&data).unwrap_or(log_ns),
-                                false => log_ns,
-                            };
-                            rec.writer.write(rec.ids[index], log_ns, publish_ns, data)?;
-                        }
-                        Err(e) => {
-                            rec.errors += 1;
-                            log::warn!("{e}");
-                        }
-                    }
-                }
-                futures::future::Either::Left((None, _)) | futures::future::Either::Right(_) => {}
+            if let Either::Left((Some((index, received)), _)) =
+                futures::future::select(std::pin::pin!(next_message), tick).await
+            {
+                pending.push(next(index, rec.subscription(index)));
+                let log_ns = u64::try_from(clock.now_nanos()).unwrap_or(0);
+                rec.take(index, received, log_ns)?;
             }
         }
-        Ok(())
+        Ok::<(), RecordError>(())
     });
-    let messages = rec.writer.message_count();
-    let dropped = rec.dropped_text();
-    let finished = rec.writer.finish();
-    match (&result, finished) {
-        (_, Ok(meta)) => eprintln!(
-            "bag_record: wrote {} ({} messages in {} files, {}, {} receive errors)",
+    let (messages, dropped, errors) = (rec.message_count(), rec.dropped_text(), rec.errors());
+    match rec.finish() {
+        Ok(meta) => eprintln!(
+            "bag_record: wrote {} ({} messages in {} files, {dropped}, {errors} receive errors)",
             output.display(),
             meta.message_count,
             meta.files.len(),
-            dropped,
-            rec.errors
         ),
-        (_, Err(e)) => eprintln!(
+        Err(e) => eprintln!(
             "bag_record: finishing {} after {messages} messages: {e}",
             output.display()
         ),
     }
     node.shutdown(Duration::from_millis(0));
-    result
+    result.transpose()?;
+    Ok(())
 }
 
 /// The next message of subscriber `index`, owned so the set of pending receives can
@@ -323,51 +226,4 @@ async fn next(
     Result<(Vec<u8>, SampleInfo), auv_runtime::RuntimeError>,
 ) {
     (index, sub.recv_raw().await)
-}
-
-fn add_topic(
-    node: &mut RosNode,
-    rec: &mut Recording,
-    topic: &GraphTopic,
-    wanted: &[String],
-    all: bool,
-    depth: Option<usize>,
-) -> anyhow::Result<()> {
-    if rec.topics.contains(&topic.name) || !(all || wanted.contains(&topic.name)) {
-        return Ok(());
-    }
-    if !types::is_known(&topic.type_name) {
-        if rec.warned.insert(topic.name.clone()) {
-            log::warn!(
-                "not recording {} ({}): type unknown to auv_msgs",
-                topic.name,
-                topic.type_name
-            );
-        }
-        return Ok(());
-    }
-    let depth = depth.unwrap_or_else(|| ros::record_depth(topic));
-    let qos = ros::request_for(&topic.offered, depth);
-    let Some(sub) = ros::subscribe(node, &topic.name, &topic.type_name, qos) else {
-        return Ok(());
-    };
-    let sub = sub?;
-    let id = rec.writer.add_topic(TopicSpec {
-        name: topic.name.clone(),
-        type_name: topic.type_name.clone(),
-        offered_qos: vec![topic.offered],
-        schema_text: None,
-    })?;
-    log::info!(
-        "recording {} ({}, history {depth})",
-        topic.name,
-        topic.type_name
-    );
-    rec.topics.push(topic.name.clone());
-    rec.gaps.push(SequenceGaps::default());
-    rec.ids.push(id);
-    rec.has_header
-        .push(types::starts_with_header(&topic.type_name));
-    rec.subs.push(Rc::from(sub));
-    Ok(())
 }

@@ -325,7 +325,8 @@ fn write_outputs(trainer: &Trainer) -> Result<PathBuf> {
         trainer.scenario().spec.name
     );
     for file in ["curve.png", "curve.svg"] {
-        learning_curve(&rows, &title, &out.join(file)).with_context(|| format!("writing {file}"))?;
+        learning_curve(&rows, &title, &out.join(file))
+            .with_context(|| format!("writing {file}"))?;
     }
     eprintln!("wrote {}", model.display());
     Ok(model)
