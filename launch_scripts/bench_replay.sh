@@ -4,8 +4,11 @@
 # network namespace) and --in-process (bag_replay: the nodes' cores, no DDS), both with
 # the bag's own settings. Prints decisions per second of each and their ratio, twice:
 # for the whole script (start-up, replay, reports) and for the replay alone (the DDS
-# one as the bag's span over R, which bag_play paces it to; the in-process one as
-# bag_replay times itself), and checks that both replays published the same summary.
+# one as the bag's span over R, which bag_play paces it to, with the nodes started and
+# their model loaded; the in-process one as bag_replay times itself: reading the bag,
+# deciding, rewarding, writing, without loading the model), and checks that both
+# replays published the same summary. The DDS replay reproduces the run up to about
+# x4 on this 2-core machine (at x10 it no longer does: the summary check fails).
 #
 # usage: launch_scripts/bench_replay.sh [BAG] [--rate R] [--params F]
 #   BAG         default bags/obstacle_stochastic

@@ -10,7 +10,7 @@
 
 use crate::contract::{EncoderMeta, ObstacleEncoderMeta, THRUSTERS, Task};
 use crate::encoder::BeaconHold;
-use crate::{Model, Motion, Observation, Runner, StepError};
+use crate::{Model, Motion, Observation, Retarget, Runner, StepError};
 use auv_msgs::Stamped;
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
 use auv_msgs::builtin_interfaces::Time;
@@ -386,19 +386,11 @@ impl PolicyCore {
     /// episode's state afresh, a waypoint reached moves the target at once.
     fn apply_events(&mut self, stamp: Time) {
         for e in self.events.take_due(stamp) {
-            let new_episode = match e.kind {
-                EpisodeEvent::RESET => {
-                    self.runner.reset(e.waypoint_index as usize);
-                    true
-                }
-                EpisodeEvent::WAYPOINT_REACHED => {
-                    self.runner.waypoint_reached(e.waypoint_index as usize);
-                    false
-                }
-                _ => continue,
+            let Some(change) = self.runner.on_event(e.kind, e.waypoint_index) else {
+                continue;
             };
             if let Some(b) = &mut self.beacon {
-                b.retarget(e.header.stamp, new_episode);
+                b.retarget(e.header.stamp, change == Retarget::NewEpisode);
             }
         }
     }

@@ -229,16 +229,6 @@ impl BeaconHold {
     }
 }
 
-/// The waypoint tracked after waypoint `reached` of `count`: the next one, or the last
-/// one again (it stays tracked until the episode ends).
-pub fn tracked_after(reached: usize, count: usize) -> usize {
-    if reached + 1 == count {
-        reached
-    } else {
-        reached + 1
-    }
-}
-
 /// Per output pixel, the source pixels it averages and their weights.
 type Taps = Vec<Vec<(usize, f32)>>;
 

@@ -13,9 +13,11 @@ pub mod encoder;
 pub mod model;
 pub mod planner;
 pub mod runner;
+pub mod target;
 
 pub use contract::{ContractError, ModelMeta, Task};
 pub use decision::{Decision, Mode, Sampler};
 pub use encoder::{Guidance, Motion, ObstacleEncoder, PipelineEncoder};
 pub use model::{Model, ModelError, Outputs, Recurrent};
 pub use runner::{Observation, Runner, Step, StepError};
+pub use target::{Retarget, Target};

@@ -6,10 +6,11 @@ use crate::contract::{EncoderMeta, Task};
 use crate::decision::{Decision, OutputError, Sampler};
 use crate::encoder::{
     EncodeError, Guidance, Motion, ObstacleEncoder, PipelineEncoder, normalize_observation,
-    tracked_after,
 };
 use crate::model::{Model, ModelError, Recurrent};
 use crate::planner::Planner;
+use crate::target::{Retarget, Target};
+use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::image::ImageView;
 use thiserror::Error;
 
@@ -94,19 +95,24 @@ pub struct Runner {
     encoder: Encoder,
     sampler: Sampler,
     recurrent: Recurrent,
-    waypoint: usize,
+    target: Target,
     sensor: Vec<f32>,
     motion: Vec<f32>,
 }
 
 impl Runner {
     pub fn new(model: Model, sampler: Sampler) -> Runner {
+        let encoder = Encoder::for_model(&model);
+        let waypoints = match &encoder {
+            Encoder::Obstacle(e, _) => e.waypoints(),
+            Encoder::Pipeline(_) => 0,
+        };
         Runner {
-            encoder: Encoder::for_model(&model),
+            encoder,
             recurrent: Recurrent::zeros(model.meta()),
             model,
             sampler,
-            waypoint: 0,
+            target: Target::new(waypoints),
             sensor: Vec::new(),
             motion: Vec::new(),
         }
@@ -118,7 +124,7 @@ impl Runner {
 
     /// The waypoint whose one-hot code the obstacle observation carries.
     pub fn waypoint(&self) -> usize {
-        self.waypoint
+        self.target.waypoint()
     }
 
     /// The LSTM state that the next step starts from.
@@ -126,28 +132,32 @@ impl Runner {
         &self.recurrent
     }
 
-    /// A new episode: zero LSTM state, tracking `target` (the RESET event's waypoint);
-    /// the planner starts again.
-    pub fn reset(&mut self, target: usize) {
-        self.recurrent = Recurrent::zeros(self.model.meta());
-        self.waypoint = target;
-        if let Some(p) = self.encoder.planner() {
-            p.reset();
+    /// Applies an episode event (an `EpisodeEvent` kind and its waypoint index): a
+    /// RESET starts a new episode (zero LSTM state, the planner afresh, tracking its
+    /// waypoint); a WAYPOINT_REACHED tracks the next one (an index past the model's
+    /// count makes the next step fail with that error) and the planner retargets.
+    pub fn on_event(&mut self, kind: u8, index: u32) -> Option<Retarget> {
+        let change = self.target.apply(kind, index)?;
+        if change == Retarget::NewEpisode {
+            self.recurrent = Recurrent::zeros(self.model.meta());
         }
+        if let Some(p) = self.encoder.planner() {
+            match change {
+                Retarget::NewEpisode => p.reset(),
+                Retarget::NextWaypoint => p.retarget(),
+            }
+        }
+        Some(change)
     }
 
-    /// Waypoint `index` was reached: track the next one (the last one stays tracked
-    /// until the episode ends; an index past the model's count makes the next step
-    /// fail with that error).
+    /// A new episode tracking waypoint `target` (as a RESET event naming it).
+    pub fn reset(&mut self, target: usize) {
+        self.on_event(EpisodeEvent::RESET, target as u32);
+    }
+
+    /// Waypoint `index` was reached (as a WAYPOINT_REACHED event naming it).
     pub fn waypoint_reached(&mut self, index: usize) {
-        let count = match &self.encoder {
-            Encoder::Obstacle(e, _) => e.waypoints(),
-            Encoder::Pipeline(_) => 0,
-        };
-        self.waypoint = tracked_after(index, count);
-        if let Some(p) = self.encoder.planner() {
-            p.retarget();
-        }
+        self.on_event(EpisodeEvent::WAYPOINT_REACHED, index as u32);
     }
 
     /// Replaces the model by one for the same task and observation encoding; the LSTM
@@ -212,7 +222,7 @@ impl Runner {
                     None => None,
                 };
                 let guidance = Guidance {
-                    waypoint: self.waypoint,
+                    waypoint: self.target.waypoint(),
                     beacon,
                     planner,
                 };

@@ -4,13 +4,13 @@
 //! step ends in; episode k of a seed stream is seeded like girona_sim's).
 
 use crate::config::{Strategies, TrainConfig};
+use auv_msgs::auv::EpisodeEvent;
 use auv_policy::contract::ActionMeta;
 use auv_policy::contract::{BeaconEncoderMeta, ObstacleEncoderMeta, PlannerMeta};
 use auv_policy::decision::setpoints;
-use auv_policy::encoder::{
-    BeaconHold, EncodeError, Guidance, Motion, ObstacleEncoder, tracked_after,
-};
+use auv_policy::encoder::{BeaconHold, EncodeError, Guidance, Motion, ObstacleEncoder};
 use auv_policy::planner::Planner;
+use auv_policy::target::Target;
 use auv_reward::reward::InputError;
 use auv_reward::reward::approach::Approach;
 use auv_reward::reward::obstacle::{ObstacleRewardParams, ObstacleStep, obstacle_reward};
@@ -310,7 +310,8 @@ pub struct ObstacleEnv {
     ranges: Vec<f32>,
     /// The same ranges widened back to f64, as reward_node reads them from the scan.
     ranges_f64: Vec<f64>,
-    waypoint: usize,
+    /// The waypoint tracked, moved by the step's events as the policy's runner moves it.
+    target: Target,
     ep_return: f64,
     ep_steps: u32,
     ep_reached: u32,
@@ -361,13 +362,13 @@ impl ObstacleEnv {
             ranges_f64: vec![0.0; sonar.beam_count()],
             sim,
             sonar,
+            target: Target::new(meta.waypoints),
             encoder: ObstacleEncoder::new(meta),
             reward,
             shaped: strategies.shaped_reward,
             mapping,
             seeds,
             episodes: 0,
-            waypoint: 0,
             ep_return: 0.0,
             ep_steps: 0,
             ep_reached: 0,
@@ -405,7 +406,7 @@ impl ObstacleEnv {
 
     /// The waypoint the observation's one-hot code names.
     pub fn waypoint(&self) -> usize {
-        self.waypoint
+        self.target.waypoint()
     }
 
     /// The beacon fix the current observation uses (body FLU x-y, m), for beacon models.
@@ -416,7 +417,7 @@ impl ObstacleEnv {
     /// The current observation, encoded.
     pub fn observe(&self, obs: &mut Obs) -> Result<(), EnvError> {
         let guidance = Guidance {
-            waypoint: self.waypoint,
+            waypoint: self.target.waypoint(),
             beacon: self.beacon_in_use(),
             planner: self.planned,
         };
@@ -457,7 +458,8 @@ impl ObstacleEnv {
         let r = self.reward_for(reached.is_some(), hull_collision)?;
         if let Some(e) = reached {
             self.ep_reached += 1;
-            self.waypoint = tracked_after(e.waypoint_index as usize, self.encoder.waypoints());
+            self.target
+                .apply(EpisodeEvent::WAYPOINT_REACHED, e.waypoint_index);
         }
         self.ep_return += r;
         self.ep_steps += 1;
@@ -497,7 +499,7 @@ impl ObstacleEnv {
         if let Some(p) = &mut self.planner {
             p.reset();
         }
-        self.waypoint = event.waypoint_index as usize;
+        self.target.apply(EpisodeEvent::RESET, event.waypoint_index);
         self.ep_return = 0.0;
         self.ep_steps = 0;
         self.ep_reached = 0;

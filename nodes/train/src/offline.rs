@@ -24,9 +24,8 @@ use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
 use auv_policy::contract::{EncoderMeta, ModelMeta};
 use auv_policy::decision::{action_for, gaussian_log_prob};
-use auv_policy::encoder::{
-    Guidance, Motion, ObstacleEncoder, normalize_observation, tracked_after,
-};
+use auv_policy::encoder::{Guidance, Motion, ObstacleEncoder, normalize_observation};
+use auv_policy::target::Target;
 use auv_sim::Ending;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
@@ -377,18 +376,12 @@ fn rebuild_decisions(r: &mut Recorded, model: &ModelMeta) -> Result<(), OfflineE
         .filter_map(|(_, s)| Some((s.stamp?.to_nanos(), s.values.as_slice())))
         .collect();
     const WITHIN_NS: i64 = 100_000_000;
-    let (mut waypoint, mut next_event) = (0usize, 0usize);
+    let (mut target, mut next_event) = (Target::new(meta.waypoints), 0usize);
     let (mut missing, mut unencodable) = (0usize, 0usize);
     let (mut sensor, mut motion) = (Vec::new(), Vec::new());
     for (k, (t, log, ranges)) in r.scans.iter().enumerate() {
         while let Some((_, e)) = r.events.get(next_event).filter(|e| e.0 <= *t) {
-            match e.kind {
-                EpisodeEvent::RESET => waypoint = e.waypoint_index as usize,
-                EpisodeEvent::WAYPOINT_REACHED => {
-                    waypoint = tracked_after(e.waypoint_index as usize, meta.waypoints)
-                }
-                _ => {}
-            }
+            target.apply(e.kind, e.waypoint_index);
             next_event += 1;
         }
         let next_log = r.scans.get(k + 1).map_or(u64::MAX, |s| s.1);
@@ -409,7 +402,7 @@ fn rebuild_decisions(r: &mut Recorded, model: &ModelMeta) -> Result<(), OfflineE
         };
         let m = Motion::from_messages(twist, imu);
         let guidance = Guidance {
-            waypoint,
+            waypoint: target.waypoint(),
             ..Guidance::default()
         };
         if encoder

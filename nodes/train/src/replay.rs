@@ -81,8 +81,11 @@ pub struct ReplayReport {
     /// Decisions (policy/step) and rewards published.
     pub decisions: u64,
     pub rewards: u64,
-    /// Wall time of the replay itself (reading, deciding, writing).
+    /// Wall time of the replay (reading the bag, deciding, rewarding, writing),
+    /// without loading the model: what a running node graph spends on the bag.
     pub wall: Duration,
+    /// Wall time of loading and optimising the model (a node's start-up).
+    pub model_load: Duration,
 }
 
 /// An input the nodes read, decoded.
@@ -270,10 +273,12 @@ pub fn replay(
     if !camera && !scans {
         return Err(ReplayError::NoSensor(bag.to_owned()));
     }
+    let loading = Instant::now();
     let model = Model::load(&settings.model).map_err(|source| ReplayError::Model {
         path: settings.model.clone(),
         source: Box::new(source),
     })?;
+    let model_load = loading.elapsed();
     let task = model.meta().task;
     if camera != (task == Task::Pipeline) {
         return Err(ReplayError::WrongTask {
@@ -348,6 +353,7 @@ pub fn replay(
         .writer
         .finish()
         .map_err(|source| ReplayError::Bag { path, source })?;
-    graph.report.wall = start.elapsed();
+    graph.report.model_load = model_load;
+    graph.report.wall = start.elapsed() - model_load;
     Ok(graph.report)
 }

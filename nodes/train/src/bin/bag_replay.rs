@@ -127,13 +127,14 @@ fn main() -> Result<()> {
     let s = settings(model, m.get_one::<PathBuf>("params").map(PathBuf::as_path))?;
     let r = replay(&bag, &s, &out)?;
     println!(
-        "bag_replay: wrote {} ({} inputs, {} decisions, {} rewards in {:.2} s: {:.0} decisions/s)",
+        "bag_replay: wrote {} ({} inputs, {} decisions, {} rewards in {:.3} s: {:.0} decisions/s; model loaded in {:.3} s)",
         out.display(),
         r.inputs,
         r.decisions,
         r.rewards,
         r.wall.as_secs_f64(),
-        r.decisions as f64 / r.wall.as_secs_f64().max(1e-9)
+        r.decisions as f64 / r.wall.as_secs_f64().max(1e-9),
+        r.model_load.as_secs_f64()
     );
     Ok(())
 }
