@@ -4,6 +4,7 @@
 
 use crate::output::{FONT, Figure, Rgb, words};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// One line of a panel.
@@ -100,20 +101,7 @@ pub fn draw_panel<DB: DrawingBackend>(
         .y_label_area_size(62)
         .build_cartesian_2d(x0..x1, lo..hi)
         .map_err(words)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(&panel.y_label)
-        .x_labels(8)
-        .y_labels(6)
-        .x_label_formatter(&tick_labels(x0, x1))
-        .y_label_formatter(&tick_labels(lo, hi))
-        .label_style((FONT, 12))
-        .axis_desc_style((FONT, 13))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .draw()
-        .map_err(words)?;
+    axes(&mut chart, (x_label, (x0, x1)), (&panel.y_label, (lo, hi)))?;
     if lo < 0.0 && hi > 0.0 {
         let zero = PathElement::new(vec![(x0, 0.0), (x1, 0.0)], RGBColor(150, 150, 150));
         chart.draw_series(std::iter::once(zero)).map_err(words)?;
@@ -146,16 +134,50 @@ pub fn draw_panel<DB: DrawingBackend>(
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
     if panel.series.len() + named.len() > 1 {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .label_font((FONT, 12))
-            .draw()
-            .map_err(words)?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     }
     Ok(())
+}
+
+/// A chart of metres, seconds or counts on both axes.
+pub type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Every figure's axes: named with their units, ticks labelled by [`tick_labels`],
+/// a light grid.
+pub fn axes<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    (x_label, (x0, x1)): (&str, (f64, f64)),
+    (y_label, (y0, y1)): (&str, (f64, f64)),
+) -> Result<(), String> {
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_labels(8)
+        .y_labels(6)
+        .x_label_formatter(&tick_labels(x0, x1))
+        .y_label_formatter(&tick_labels(y0, y1))
+        .label_style((FONT, 12))
+        .axis_desc_style((FONT, 13))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .light_line_style(RGBColor(244, 244, 244))
+        .draw()
+        .map_err(words)
+}
+
+/// Every figure's legend of the named lines and marks, at `position`.
+pub fn legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .label_font((FONT, 12))
+        .draw()
+        .map_err(words)
 }
 
 /// A figure of panels stacked over one x axis, titled.

@@ -4,7 +4,7 @@
 //! events, and a strip of camera frames with the detected (red) and true (green)
 //! centre lines.
 
-use crate::chart::{Marker, Panel, Series, draw_panel, min_max, tick_labels};
+use crate::chart::{Chart, Marker, Panel, Series, axes, draw_panel, legend, min_max};
 use crate::output::{FONT, Figure, Placed, Rgb, words};
 use crate::recording::{Frame, Recording};
 use auv_msgs::auv::{CenterLine, EpisodeEvent};
@@ -92,14 +92,8 @@ fn position_at(track: &[(f64, f64, f64)], t: f64) -> Option<(f64, f64)> {
         .map(|p| (p.1, p.2))
 }
 
-type Map<'a, DB> = ChartContext<
-    'a,
-    DB,
-    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
->;
-
 fn draw_world<DB: DrawingBackend>(
-    chart: &mut Map<'_, DB>,
+    chart: &mut Chart<'_, DB>,
     px_per_m: f64,
     world: &World,
 ) -> Result<(), String> {
@@ -188,18 +182,7 @@ fn draw_map<DB: DrawingBackend>(
         .y_label_area_size(MAP_LABELS.1)
         .build_cartesian_2d(east.0..east.1, north.0..north.1)
         .map_err(words)?;
-    chart
-        .configure_mesh()
-        .x_desc("east (m)")
-        .y_desc("north (m)")
-        .x_label_formatter(&tick_labels(east.0, east.1))
-        .y_label_formatter(&tick_labels(north.0, north.1))
-        .label_style((FONT, 12))
-        .axis_desc_style((FONT, 13))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .light_line_style(RGBColor(244, 244, 244))
-        .draw()
-        .map_err(words)?;
+    axes(&mut chart, ("east (m)", east), ("north (m)", north))?;
     match world {
         Some(w) => draw_world(&mut chart, px_per_m, w)?,
         None => {
@@ -251,14 +234,7 @@ fn draw_map<DB: DrawingBackend>(
             .label(name)
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .label_font((FONT, 12))
-        .draw()
-        .map_err(words)
+    legend(&mut chart, SeriesLabelPosition::LowerRight)
 }
 
 /// Where the Hough line x cos(theta) + y sin(theta) = rho crosses the border of a
