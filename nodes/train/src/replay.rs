@@ -26,28 +26,30 @@ use thiserror::Error;
 /// The graph's namespace, as the launch scripts run it.
 const NS: &str = "/girona500";
 
+/// Why a replay stopped; the cause, where there is one, is the error's source (the
+/// binary prints it as "Caused by").
 #[derive(Debug, Error)]
 pub enum ReplayError {
-    #[error("bag {path}: {source}")]
+    #[error("bag {path}")]
     Bag {
         path: PathBuf,
         #[source]
         source: BagError,
     },
-    #[error("{location}: {topic} does not decode: {source}")]
+    #[error("{location}: {topic} does not decode")]
     Decode {
         location: String,
         topic: String,
         #[source]
         source: CdrError,
     },
-    #[error("model {path}: {source}")]
+    #[error("model {path}")]
     Model {
         path: PathBuf,
         #[source]
         source: Box<ModelError>,
     },
-    #[error("reward settings: {0}")]
+    #[error("reward settings")]
     Reward(#[from] ConfigError),
     #[error(
         "{0} has neither {NS}/sonar/scan nor {NS}/camera/image_raw to replay (a bag of the graph: bag_record -a, or obstacle_avoidance.sh --record)"
