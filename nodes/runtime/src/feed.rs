@@ -4,8 +4,10 @@
 
 use crate::{RosNode, RuntimeError, Subscriber, qos};
 use auv_msgs::RosMessage;
+use auv_msgs::geometry_msgs::PointStamped;
 use auv_msgs::sensor_frame::SensorFrame;
 use auv_msgs::sensor_msgs::{Image, LaserScan};
+use auv_msgs::std_msgs::Header;
 use std::fmt::Display;
 use std::time::{Duration, Instant};
 
@@ -74,5 +76,24 @@ impl FrameSub {
             FrameSub::Scan(s) => s.recv_timeout(timeout).await?.map(SensorFrame::Scan),
             FrameSub::Image(s) => s.recv_timeout(timeout).await?.map(SensorFrame::Image),
         })
+    }
+}
+
+/// beacon/relative and beacon/progress, for a node whose core wants the beacon.
+pub struct BeaconSubs {
+    pub fixes: Subscriber<PointStamped>,
+    pub progress: Subscriber<Header>,
+}
+
+impl BeaconSubs {
+    /// Both subscriptions when `wanted`, else none.
+    pub fn new(node: &mut RosNode, wanted: bool) -> Result<Option<BeaconSubs>, RuntimeError> {
+        if !wanted {
+            return Ok(None);
+        }
+        Ok(Some(BeaconSubs {
+            fixes: node.subscriber("beacon/relative", qos::reliable(10))?,
+            progress: node.subscriber("beacon/progress", qos::reliable(10))?,
+        }))
     }
 }

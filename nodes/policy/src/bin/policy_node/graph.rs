@@ -7,12 +7,12 @@
 use crate::reload::Reloader;
 use anyhow::{Context, Result, bail};
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
-use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
+use auv_msgs::geometry_msgs::TwistStamped;
 use auv_msgs::sensor_msgs::Imu;
-use auv_msgs::std_msgs::{Float64MultiArray, Header};
+use auv_msgs::std_msgs::Float64MultiArray;
 use auv_policy::core::{Input, Output, PolicyCore, Settings, Topics};
 use auv_policy::{Mode, Model, Runner, Sampler, Task};
-use auv_runtime::feed::{BadInput, FrameSub, drain_into, recv_into};
+use auv_runtime::feed::{BadInput, BeaconSubs, FrameSub, drain_into, recv_into};
 use auv_runtime::{NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, qos};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -88,12 +88,6 @@ pub fn print_help() {
 /// Undecodable messages go to the core's rate-limited warning.
 const BAD: BadInput<PolicyCore> = PolicyCore::on_bad_input;
 
-/// beacon/relative and beacon/progress, for beacon models.
-struct BeaconSubs {
-    fixes: Subscriber<PointStamped>,
-    progress: Subscriber<Header>,
-}
-
 struct Shell {
     core: PolicyCore,
     primary: FrameSub,
@@ -156,13 +150,7 @@ pub fn run() -> Result<()> {
         topics,
         Instant::now(),
     );
-    let beacon = match core.wants_beacon() {
-        true => Some(BeaconSubs {
-            fixes: node.subscriber("beacon/relative", qos::reliable(10))?,
-            progress: node.subscriber("beacon/progress", qos::reliable(10))?,
-        }),
-        false => None,
-    };
+    let beacon = BeaconSubs::new(&mut node, core.wants_beacon())?;
     let mut shell = Shell {
         core,
         primary,

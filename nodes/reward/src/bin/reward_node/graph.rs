@@ -7,11 +7,10 @@
 use super::settings;
 use anyhow::{Result, bail};
 use auv_msgs::auv::{CenterLine, EpisodeEvent, Reward};
-use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
+use auv_msgs::geometry_msgs::TwistStamped;
 use auv_msgs::sensor_msgs::Image;
-use auv_msgs::std_msgs::Header;
 use auv_reward::core::{Input, Output, RewardCore, Settings, Topics};
-use auv_runtime::feed::{BadInput, FrameSub, drain_into, recv_into};
+use auv_runtime::feed::{BadInput, BeaconSubs, FrameSub, drain_into, recv_into};
 use auv_runtime::{NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, qos};
 use std::time::{Duration, Instant};
 
@@ -107,13 +106,7 @@ pub fn run() -> Result<()> {
         true => RewardCore::pipeline(&config, settings, topics, now)?,
         false => RewardCore::obstacle(&config, settings, topics, now),
     };
-    let beacon = match core.wants_beacon() {
-        true => Some(BeaconSubs {
-            fixes: node.subscriber("beacon/relative", qos::reliable(10))?,
-            progress: node.subscriber("beacon/progress", qos::reliable(10))?,
-        }),
-        false => None,
-    };
+    let beacon = BeaconSubs::new(&mut node, core.wants_beacon())?;
     let mut shell = Shell {
         core,
         sensor,
@@ -160,12 +153,6 @@ pub fn run() -> Result<()> {
 
 /// Undecodable messages go to the core's rate-limited warning.
 const BAD: BadInput<RewardCore> = RewardCore::on_bad_input;
-
-/// beacon/relative and beacon/progress, for the approach term.
-struct BeaconSubs {
-    fixes: Subscriber<PointStamped>,
-    progress: Subscriber<Header>,
-}
 
 struct Shell {
     core: RewardCore,
