@@ -70,6 +70,37 @@ thrusters:
     thrust_coefficient: 6.835e-5
 # Sensors (typed and validated by auv_sensors; mounts in body FRD like the rest).
 sensors:
+  # Navigation sensors (auv_sim::navigation), seeded per episode, used by a scenario
+  # with `navigation_noise: vehicle` (ideal, the exact state, is the default for now). Figures are of the class
+  # of units a Girona 500 carries (Ribas et al. 2012: a DVL, an AHRS and a pressure
+  # sensor), rounded from the manufacturers' published specifications: a 600 kHz
+  # Teledyne RDI Explorer-class DVL (long-term accuracy about 0.4 % +- 0.2 cm/s,
+  # bottom track to roughly 80 m), an Xsens MTi-300-class AHRS (roll/pitch 0.2-0.3 deg
+  # RMS, heading about 1 deg RMS, gyro in-run bias about 10 deg/h, gyro noise
+  # density about 0.01 deg/s/sqrt(Hz)), a Keller 33X-class pressure transmitter
+  # (0.01-0.05 % of full scale). Check them against your own units' sheets.
+  dvl:
+    rate_hz: 10.0                    # one ping per control period
+    noise_std_m_s: 0.005             # per ping, per axis
+    scale_factor_std: 0.004          # 0.4 %: sound speed and alignment
+    bias_std_m_s: 0.002
+    max_altitude_m: 80.0
+    dropout_probability: 0.01        # per ping
+    dropout_mean_s: 0.3
+  ahrs:
+    rate_hz: 10.0
+    attitude_noise_std_deg: 0.2
+    heading_noise_std_deg: 0.3
+    heading_bias_std_deg: 1.0
+    heading_bias_walk_deg_sqrt_s: 0.02
+    gyro_noise_std_deg_s: 0.03       # 0.01 deg/s/sqrt(Hz) over a 5 Hz band, rounded up
+    gyro_bias_std_deg_s: 0.003       # about 10 deg/h
+    gyro_bias_walk_deg_s_sqrt_s: 0.0005
+    accel_noise_std_m_s2: 0.01
+  pressure:
+    rate_hz: 10.0
+    noise_std_pa: 100.0              # about 1 cm of water
+    water_density_kg_m3: 1000.0      # as the buoyancy section
   # Paper Fig. 3b: range beams on the front and both anterolateral sides.
   sonar:
     position_m: [0.75, 0.0, 0.0]     # at the nose: ranges are measured from the bow

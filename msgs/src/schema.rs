@@ -58,6 +58,7 @@ definitions! {
     "ros/geometry_msgs/msg": "geometry_msgs"/"msg"/"TransformStamped",
     "ros/nav_msgs/msg": "nav_msgs"/"msg"/"Odometry",
     "ros/sensor_msgs/msg": "sensor_msgs"/"msg"/"Imu",
+    "ros/sensor_msgs/msg": "sensor_msgs"/"msg"/"FluidPressure",
     "ros/sensor_msgs/msg": "sensor_msgs"/"msg"/"LaserScan",
     "ros/sensor_msgs/msg": "sensor_msgs"/"msg"/"Range",
     "ros/sensor_msgs/msg": "sensor_msgs"/"msg"/"Image",

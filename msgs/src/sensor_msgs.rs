@@ -1,4 +1,4 @@
-//! sensor_msgs: IMU, sonar scans and ranges, camera images and calibration.
+//! sensor_msgs: IMU, fluid pressure, sonar scans and ranges, camera images and calibration.
 
 use crate::geometry_msgs::{Quaternion, Vector3};
 use crate::ros_message;
@@ -18,6 +18,16 @@ pub struct Imu {
     pub linear_acceleration_covariance: [f64; 9],
 }
 ros_message!(Imu, "sensor_msgs/msg/Imu");
+
+/// One absolute pressure reading in a fluid [Pa] (a depth sensor's raw output);
+/// `variance` [Pa^2] is 0 when unknown.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct FluidPressure {
+    pub header: Header,
+    pub fluid_pressure: f64,
+    pub variance: f64,
+}
+ros_message!(FluidPressure, "sensor_msgs/msg/FluidPressure");
 
 /// A planar fan of range beams: angles [rad] counter-clockwise from the sensor's x
 /// axis, ranges [m], times [s].

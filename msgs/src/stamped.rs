@@ -22,6 +22,7 @@ stamped!(
     crate::geometry_msgs::TwistStamped,
     crate::geometry_msgs::PointStamped,
     crate::sensor_msgs::Imu,
+    crate::sensor_msgs::FluidPressure,
     crate::sensor_msgs::LaserScan,
     crate::sensor_msgs::Image,
     crate::nav_msgs::Odometry

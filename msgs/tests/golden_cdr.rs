@@ -109,6 +109,7 @@ golden_tests! {
     transform_stamped: geometry_msgs::TransformStamped,
     odometry: nav_msgs::Odometry,
     imu: sensor_msgs::Imu,
+    fluid_pressure: sensor_msgs::FluidPressure,
     laser_scan: sensor_msgs::LaserScan,
     range: sensor_msgs::Range,
     image: sensor_msgs::Image,

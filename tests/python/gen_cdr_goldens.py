@@ -32,7 +32,7 @@ TYPES = [
     "geometry_msgs/msg/TwistWithCovariance", "geometry_msgs/msg/Wrench",
     "geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/Transform",
     "geometry_msgs/msg/TransformStamped", "nav_msgs/msg/Odometry",
-    "sensor_msgs/msg/Imu", "sensor_msgs/msg/LaserScan", "sensor_msgs/msg/Range",
+    "sensor_msgs/msg/Imu", "sensor_msgs/msg/FluidPressure", "sensor_msgs/msg/LaserScan", "sensor_msgs/msg/Range",
     "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo",
     "sensor_msgs/msg/RegionOfInterest", "rosgraph_msgs/msg/Clock",
     "std_srvs/srv/Trigger_Request", "std_srvs/srv/Trigger_Response",

@@ -31,7 +31,7 @@ STANDARD = [
     'geometry_msgs/PoseWithCovariance', 'geometry_msgs/Twist', 'geometry_msgs/TwistStamped',
     'geometry_msgs/TwistWithCovariance', 'geometry_msgs/Wrench', 'geometry_msgs/WrenchStamped',
     'geometry_msgs/Transform', 'geometry_msgs/TransformStamped', 'nav_msgs/Odometry',
-    'sensor_msgs/Imu', 'sensor_msgs/LaserScan', 'sensor_msgs/Range', 'sensor_msgs/Image',
+    'sensor_msgs/Imu', 'sensor_msgs/FluidPressure', 'sensor_msgs/LaserScan', 'sensor_msgs/Range', 'sensor_msgs/Image',
     'sensor_msgs/RegionOfInterest', 'sensor_msgs/CameraInfo', 'rosgraph_msgs/Clock',
 ]
 

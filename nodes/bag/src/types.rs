@@ -56,6 +56,7 @@ known_types! {
     g::TransformStamped,
     nav_msgs::Odometry,
     s::Imu,
+    s::FluidPressure,
     s::LaserScan,
     s::Range,
     s::Image,

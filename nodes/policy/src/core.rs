@@ -10,6 +10,7 @@
 
 use crate::contract::{EncoderMeta, ObstacleEncoderMeta, THRUSTERS, Task};
 use crate::encoder::BeaconHold;
+use crate::navigation::motion_of_messages;
 use crate::{Model, Motion, Observation, Retarget, Runner, StepError};
 use auv_msgs::Stamped;
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
@@ -20,6 +21,7 @@ use auv_msgs::sensor_frame::SensorFrame;
 use auv_msgs::sensor_msgs::{Imu, LaserScan};
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::Header;
+use auv_timing::dvl::DvlHold;
 use auv_timing::{EventQueue, Recent, Throttle, held_back, supersedes};
 use std::time::{Duration, Instant};
 
@@ -177,6 +179,8 @@ pub struct PolicyCore {
     topics: Topics,
     twist: Recent<TwistStamped>,
     imu: Recent<Imu>,
+    /// The last DVL velocity with bottom lock, for pings without.
+    dvl: DvlHold,
     /// Events received but stamped after the observation decided on last: they are
     /// about a later state, so they wait for its observation.
     events: EventQueue,
@@ -216,6 +220,7 @@ impl PolicyCore {
             runner,
             twist: Recent::new(SYNC_HISTORY),
             imu: Recent::new(SYNC_HISTORY),
+            dvl: DvlHold::default(),
             events: EventQueue::new(),
             beacon,
             pending: None,
@@ -389,6 +394,9 @@ impl PolicyCore {
             let Some(change) = self.runner.on_event(e.kind, e.waypoint_index) else {
                 continue;
             };
+            if change == Retarget::NewEpisode {
+                self.dvl.reset();
+            }
             if let Some(b) = &mut self.beacon {
                 b.retarget(e.header.stamp, change == Retarget::NewEpisode);
             }
@@ -410,10 +418,14 @@ impl PolicyCore {
             self.imu.fresh_for(stamp, timeout, now),
         );
         let (motion, oldest) = match (twist, imu) {
-            (Some(t), Some(i)) => (
-                Motion::from_messages(t, i),
-                t.header.stamp.min(i.header.stamp),
-            ),
+            (Some(t), Some(i)) => match motion_of_messages(&mut self.dvl, t, i) {
+                Ok(m) => (m, t.header.stamp.min(i.header.stamp)),
+                Err(lost) => {
+                    let t_ns = t.header.stamp.to_nanos().max(0) as u64;
+                    let why = lost.describe(&self.topics.twist, t_ns);
+                    return self.hold(&why, Some(stamp), now);
+                }
+            },
             (None, _) => {
                 let why = self.twist.why_stale(&self.topics.twist, now);
                 return self.hold(&why, Some(stamp), now);

@@ -6,9 +6,7 @@
 use crate::contract::{
     BeaconEncoderMeta, NormalizationMeta, ObstacleEncoderMeta, PipelineEncoderMeta, Stats,
 };
-use auv_msgs::geometry_msgs::TwistStamped;
 use auv_msgs::image::{GreyWeights, ImageError, ImageView};
-use auv_msgs::sensor_msgs::Imu;
 use std::collections::VecDeque;
 use thiserror::Error;
 
@@ -44,18 +42,6 @@ pub struct Motion {
 }
 
 impl Motion {
-    /// From dvl/twist (body FLU) and imu/data (the heading is the yaw of its
-    /// orientation), as policy_node reads them.
-    pub fn from_messages(twist: &TwistStamped, imu: &Imu) -> Motion {
-        let q = &imu.orientation;
-        Motion {
-            surge_m_s: twist.twist.linear.x,
-            sway_m_s: twist.twist.linear.y,
-            yaw_rate_rad_s: twist.twist.angular.z,
-            heading_rad: (2.0 * (q.w * q.z + q.x * q.y)).atan2(1.0 - 2.0 * (q.y * q.y + q.z * q.z)),
-        }
-    }
-
     /// [u, v, r, cos heading, sin heading] into `out`.
     fn encode(&self, out: &mut Vec<f32>) -> Result<(), EncodeError> {
         let h = finite("heading", self.heading_rad)?;

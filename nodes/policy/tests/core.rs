@@ -18,7 +18,9 @@ use auv_msgs::sensor_msgs::{Imu, LaserScan};
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
 use auv_policy::core::{Input, Output, PolicyCore, Settings, Topics};
+use auv_policy::navigation::motion_of_messages;
 use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler, Task};
+use auv_timing::dvl::DvlHold;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -232,7 +234,7 @@ fn a_decision_waits_for_the_inputs_of_its_stamp_then_takes_older_ones() {
     let out = c.poll(ms(t0, 250));
     let expected = {
         let r = ranges(2);
-        let m = Motion::from_messages(&twist(2), &imu(1));
+        let m = motion_of_messages(&mut DvlHold::default(), &twist(2), &imu(1)).unwrap();
         reference
             .step(Observation::Obstacle {
                 stamp_ns: stamp(2).to_nanos() as u64,
@@ -590,4 +592,75 @@ fn the_core_fed_a_recorded_run_decides_exactly_as_the_graph_did() {
             want.values
         );
     }
+}
+
+#[test]
+fn a_ping_without_bottom_lock_flies_on_the_last_velocity_then_holds_zero_thrust() {
+    let t0 = Instant::now();
+    let mut c = core("obstacle.onnx", t0);
+    let mut reference = runner("obstacle.onnx");
+    c.poll(t0);
+    let lock_lost = |k: u32| {
+        let mut t = twist(k);
+        t.twist.linear = auv_msgs::geometry_msgs::Vector3 {
+            x: f64::NAN,
+            y: f64::NAN,
+            z: f64::NAN,
+        };
+        t
+    };
+    // Past WARN_PERIOD after the initial hold, so the fail-safe is said.
+    let out = step(&mut c, 1, ms(t0, 6100));
+    assert_eq!(
+        setpoints(&out),
+        vec![(Some(stamp(1)), want(&mut reference, 1))]
+    );
+    // Steps 2..=11 without bottom lock: step 1's velocities, this step's gyro and heading.
+    for k in 2..=11 {
+        let now = ms(t0, 6000 + 100 * u64::from(k));
+        c.on_twist(lock_lost(k), now);
+        c.on_imu(imu(k), now);
+        c.on_observation(scan(k), now);
+        let out = c.poll(now);
+        let held = Motion {
+            surge_m_s: motion(1).surge_m_s,
+            sway_m_s: motion(1).sway_m_s,
+            ..motion(k)
+        };
+        let r = ranges(k);
+        let expected = reference
+            .step(Observation::Obstacle {
+                stamp_ns: stamp(k).to_nanos() as u64,
+                ranges: &r,
+                motion: held,
+                beacon: None,
+            })
+            .unwrap()
+            .decision
+            .setpoints
+            .to_vec();
+        assert_eq!(
+            setpoints(&out),
+            vec![(Some(stamp(k)), expected)],
+            "step {k}"
+        );
+    }
+    // Step 12: more than the 1 s hold: zero thrust, and why.
+    let now = ms(t0, 7200);
+    c.on_twist(lock_lost(12), now);
+    c.on_imu(imu(12), now);
+    c.on_observation(scan(12), now);
+    let out = c.poll(now);
+    assert_eq!(setpoints(&out), vec![(Some(stamp(12)), vec![0.0; 5])]);
+    let said = logs(&out).join("\n");
+    assert!(
+        said.contains(
+            "zero thrust: dvl/twist: no bottom lock for 1.10 s (velocities are held for 1 s)"
+        ),
+        "{said}"
+    );
+    // Lock again: decisions resume on the new ping.
+    let out = step(&mut c, 13, ms(t0, 7300));
+    assert_eq!(setpoints(&out).len(), 1);
+    assert_ne!(setpoints(&out)[0].1, vec![0.0; 5]);
 }

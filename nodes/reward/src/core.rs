@@ -17,6 +17,7 @@ use auv_msgs::image::ImageView;
 use auv_msgs::sensor_frame::SensorFrame;
 use auv_msgs::sensor_msgs::Image;
 use auv_msgs::std_msgs::Header;
+use auv_timing::dvl::DvlHold;
 use auv_timing::{EventQueue, Recent, Throttle, held_back};
 use std::time::{Duration, Instant};
 
@@ -142,6 +143,8 @@ pub struct RewardCore {
     settings: Settings,
     topics: Topics,
     twist: Recent<TwistStamped>,
+    /// The last DVL velocity with bottom lock, for pings without.
+    dvl: DvlHold,
     events: EventQueue,
     pending: Option<Pending>,
     progress: Progress,
@@ -199,6 +202,7 @@ impl RewardCore {
             settings,
             topics,
             twist: Recent::new(TWIST_HISTORY),
+            dvl: DvlHold::default(),
             events: EventQueue::new(),
             pending: None,
             bad_input: Throttle::new(WARN_PERIOD),
@@ -387,6 +391,9 @@ impl RewardCore {
         let Some(Pending { sensor, header, .. }) = self.pending.take() else {
             return;
         };
+        if self.events.resets_by(header.stamp) {
+            self.dvl.reset();
+        }
         let Some((surge, sway, yaw_rate)) = self.twist_at(header.stamp, now) else {
             return;
         };
@@ -469,12 +476,26 @@ impl RewardCore {
     }
 
     /// The velocities at `stamp`: the held twist stamped closest to it, if within
-    /// the timeout.
+    /// the timeout, with the DVL's surge and sway through its hold of pings without
+    /// bottom lock (none once that runs out).
     fn twist_at(&mut self, stamp: Time, now: Instant) -> Option<(f64, f64, f64)> {
         match self.twist.closest(stamp, self.settings.twist_timeout) {
             Some(t) => {
-                let (lin, ang) = (&t.twist.linear, &t.twist.angular);
-                let v = (lin.x, lin.y, ang.z);
+                let yaw_rate = t.twist.angular.z;
+                let t_ns = t.header.stamp.to_nanos().max(0) as u64;
+                let v = match self.dvl.of_twist(t) {
+                    Ok([surge, sway]) => (surge, sway, yaw_rate),
+                    Err(lost) => {
+                        if let Some(n) = self.stale.hit_at(now) {
+                            let why = lost.describe(&self.topics.twist, t_ns);
+                            self.log(
+                                log::Level::Warn,
+                                format!("{why}; no reward{}", held_back(n)),
+                            );
+                        }
+                        return None;
+                    }
+                };
                 if self.stale.clear() {
                     let line = format!("{}: fresh again", self.topics.twist);
                     self.log(log::Level::Info, line);

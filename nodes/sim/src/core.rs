@@ -14,7 +14,7 @@ use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::geometry_msgs::{TwistStamped, WrenchStamped};
 use auv_msgs::nav_msgs::Odometry;
 use auv_msgs::rosgraph_msgs::Clock;
-use auv_msgs::sensor_msgs::Imu;
+use auv_msgs::sensor_msgs::{FluidPressure, Imu};
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::Float64MultiArray;
 use auv_msgs::tf2_msgs::TFMessage;
@@ -100,13 +100,15 @@ pub struct State {
     pub odometry: Odometry,
     pub dvl: TwistStamped,
     pub imu: Imu,
+    /// On the steps the pressure sensor reads.
+    pub pressure: Option<FluidPressure>,
     pub tf: TFMessage,
 }
 
 /// What the node does after a poll, in order.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Output {
-    /// /clock, ground truth, DVL, IMU and /tf of the current state.
+    /// /clock, ground truth, DVL, IMU, pressure (when due) and /tf of the current state.
     State(Box<State>),
     /// On episode/events; always before the state it is stamped with.
     Event(EpisodeEvent),
@@ -399,6 +401,7 @@ impl SimCore {
             odometry: ros::odometry(sim, frames),
             dvl: ros::dvl(sim, frames),
             imu: ros::imu(sim, frames),
+            pressure: ros::pressure(sim, frames),
             tf: ros::tf(sim, frames),
         })));
     }

@@ -12,6 +12,7 @@ pub mod dynamics;
 pub mod episode;
 pub mod frames;
 pub mod maze;
+pub mod navigation;
 pub mod perturb;
 pub mod pipe_gen;
 pub mod ros;

@@ -12,7 +12,7 @@ use auv_msgs::geometry_msgs::{
 };
 use auv_msgs::nav_msgs::Odometry;
 use auv_msgs::rosgraph_msgs::Clock;
-use auv_msgs::sensor_msgs::Imu;
+use auv_msgs::sensor_msgs::{FluidPressure, Imu};
 use auv_msgs::std_msgs::Header;
 use auv_msgs::tf2_msgs::TFMessage;
 use nalgebra as na;
@@ -93,26 +93,63 @@ pub fn odometry(sim: &Simulator, frames: &Frames) -> Odometry {
     }
 }
 
-/// Body velocities (u, v, w, p, q, r) in base_link, as a DVL plus gyro report them.
+/// The DVL's body velocities (u, v, w) with the AHRS gyros' (p, q, r), in base_link,
+/// as a DVL plus gyro report them. A ping without bottom lock has NaN velocities:
+/// TwistStamped has no covariance to set to -1, COLA2's way of marking an invalid
+/// DVL measurement so it is disregarded.
 pub fn dvl(sim: &Simulator, frames: &Frames) -> TwistStamped {
+    let r = sim.navigation();
     TwistStamped {
         header: header(sim, &frames.base_link),
-        twist: twist(sim),
+        twist: Twist {
+            linear: vector(&r.dvl.unwrap_or(na::Vector3::repeat(f64::NAN))),
+            angular: vector(&r.ahrs.angular_velocity),
+        },
     }
 }
 
-/// Orientation (base_link in world), angular velocity and specific force.
+/// The AHRS: orientation (base_link in world), angular velocity and specific force,
+/// with the covariances its model implies (zero when it reads ideally).
 pub fn imu(sim: &Simulator, frames: &Frames) -> Imu {
-    let t = sim.twist_flu();
+    let r = sim.navigation();
+    let diagonal = |d: [f64; 3]| [d[0], 0.0, 0.0, 0.0, d[1], 0.0, 0.0, 0.0, d[2]];
+    let (orientation, gyro, accel) = match sim.navigation_sensors().ahrs() {
+        Some(a) => {
+            let c = a.config();
+            let accel = c.accel_noise_std_m_s2.powi(2);
+            (
+                diagonal(c.orientation_variance()),
+                diagonal([c.gyro_variance(); 3]),
+                diagonal([accel; 3]),
+            )
+        }
+        None => ([0.0; 9], [0.0; 9], [0.0; 9]),
+    };
     Imu {
         header: header(sim, &frames.base_link),
-        orientation: quaternion(&sim.attitude_enu()),
-        orientation_covariance: [0.0; 9],
-        angular_velocity: vector(&t.fixed_rows::<3>(3).into_owned()),
-        angular_velocity_covariance: [0.0; 9],
-        linear_acceleration: vector(&sim.specific_force_flu()),
-        linear_acceleration_covariance: [0.0; 9],
+        orientation: quaternion(&r.ahrs.orientation),
+        orientation_covariance: orientation,
+        angular_velocity: vector(&r.ahrs.angular_velocity),
+        angular_velocity_covariance: gyro,
+        linear_acceleration: vector(&r.ahrs.linear_acceleration),
+        linear_acceleration_covariance: accel,
     }
+}
+
+/// The pressure sensor's reading at this step, if one is due (frame: base_link; the
+/// sensor is taken to sit at the body origin).
+pub fn pressure(sim: &Simulator, frames: &Frames) -> Option<FluidPressure> {
+    let p = sim.navigation().pressure_pa?;
+    Some(FluidPressure {
+        header: header(sim, &frames.base_link),
+        fluid_pressure: p,
+        variance: sim
+            .navigation_sensors()
+            .pressure()
+            .config()
+            .noise_std_pa
+            .powi(2),
+    })
 }
 
 /// world -> base_link.

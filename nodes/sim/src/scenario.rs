@@ -7,6 +7,7 @@ use crate::SimError;
 use crate::current::CurrentSpec;
 use crate::geometry::Obstacle;
 use crate::maze::MazeGenConfig;
+use crate::navigation::{NavigationConfig, NavigationNoise};
 use crate::perturb::VehicleRandomization;
 use crate::vehicle::Vehicle;
 use serde::Deserialize;
@@ -121,6 +122,10 @@ pub struct ScenarioSpec {
     /// Per-episode scaling of the vehicle's added mass, damping and thrusters.
     #[serde(default)]
     pub vehicle_randomization: VehicleRandomization,
+    /// `vehicle`: the vehicle file's DVL, AHRS and pressure models; `ideal` (the
+    /// default until the shipped models are retrained under noise): the exact state.
+    #[serde(default)]
+    pub navigation_noise: NavigationNoise,
     pub episode: EpisodeSpec,
     pub world: WorldSpec,
     /// How the world looks to a camera (water attenuation, haze, light, marine snow,
@@ -146,6 +151,8 @@ pub struct Scenario {
     pub path: Option<PathBuf>,
     pub physics_step_ns: u64,
     pub control_period_ns: u64,
+    /// The vehicle's navigation sensor models.
+    pub navigation: NavigationConfig,
 }
 
 fn to_ns(seconds: f64, what: &str) -> Result<u64, SimError> {
@@ -276,12 +283,14 @@ impl Scenario {
                 check_seabed(*seabed_depth_m)?;
             }
         }
+        let navigation = NavigationConfig::from_sensors(&vehicle.sensors, control_period_ns)?;
         Ok(Scenario {
             spec,
             vehicle,
             path: None,
             physics_step_ns,
             control_period_ns,
+            navigation,
         })
     }
 

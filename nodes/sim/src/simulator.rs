@@ -8,6 +8,7 @@ use crate::dynamics::{Dynamics, State};
 use crate::episode::{Ending, Episode, Event, EventKind};
 use crate::frames;
 use crate::geometry::Footprint;
+use crate::navigation::{AhrsSample, Navigation, Reading, Truth};
 use crate::scenario::Scenario;
 use crate::thrusters::ThrusterBank;
 use crate::world::{EpisodeSeeds, World};
@@ -43,6 +44,9 @@ pub struct Simulator {
     /// Setpoints applied in the last control period (after depth hold).
     applied: Vec<f64>,
     wrench: Vector6<f64>,
+    navigation: Navigation,
+    /// What the navigation sensors read at the current state.
+    reading: Reading,
 }
 
 impl Simulator {
@@ -78,6 +82,20 @@ impl Simulator {
             heave,
             applied: vec![0.0; n],
             wrench: Vector6::zeros(),
+            navigation: Navigation::new(
+                scenario.navigation.clone(),
+                scenario.spec.navigation_noise,
+                scenario.control_period_ns,
+            ),
+            reading: Reading {
+                dvl: None,
+                ahrs: AhrsSample {
+                    orientation: UnitQuaternion::identity(),
+                    angular_velocity: Vector3::zeros(),
+                    linear_acceleration: Vector3::zeros(),
+                },
+                pressure_pa: None,
+            },
             scenario,
         };
         let event = sim.reset(seed)?;
@@ -133,6 +151,8 @@ impl Simulator {
             ended: None,
         };
         self.next_episode_id += 1;
+        self.navigation.reset(seeds.navigation);
+        self.measure();
         Ok(self.episode.event(EventKind::Reset, self.time_ns))
     }
 
@@ -170,6 +190,7 @@ impl Simulator {
                 time_s: self.time_ns as f64 * 1e-9,
             });
         }
+        self.measure();
         Ok(self.check_episode())
     }
 
@@ -316,6 +337,40 @@ impl Simulator {
     /// Setpoints applied in the last control period, after the depth autopilot.
     pub fn applied_setpoints(&self) -> &[f64] {
         &self.applied
+    }
+
+    /// What the navigation sensors (DVL, AHRS, pressure) read at the current state.
+    pub fn navigation(&self) -> &Reading {
+        &self.reading
+    }
+
+    /// The navigation sensor models of the current episode.
+    pub fn navigation_sensors(&self) -> &Navigation {
+        &self.navigation
+    }
+
+    /// The navigation sensors measure the current state.
+    fn measure(&mut self) {
+        let twist = self.twist_flu();
+        let depth_m = self.state.position_ned_m.z;
+        let altitude_m = match &self.world {
+            World::Pipeline(field) => Some(field.seabed_depth_m - depth_m),
+            World::Obstacles(_) => None,
+        };
+        let truth = Truth {
+            time_ns: self.time_ns,
+            velocity: twist.fixed_rows::<3>(0).into_owned(),
+            ahrs: AhrsSample {
+                orientation: self.attitude_enu(),
+                angular_velocity: twist.fixed_rows::<3>(3).into_owned(),
+                linear_acceleration: self.specific_force_flu(),
+            },
+            depth_m,
+            altitude_m,
+            gravity_m_s2: self.scenario.vehicle.gravity_m_s2,
+            period_s: self.scenario.control_period_ns as f64 * 1e-9,
+        };
+        self.reading = self.navigation.measure(&truth);
     }
 
     /// Body origin in world ENU, m.

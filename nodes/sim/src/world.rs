@@ -112,6 +112,8 @@ pub struct EpisodeSeeds {
     /// Vehicle parameter randomisation (drawn after the others, so adding it changed
     /// none of them).
     pub vehicle: u64,
+    /// Navigation sensor errors (drawn last, for the same reason).
+    pub navigation: u64,
 }
 
 impl EpisodeSeeds {
@@ -123,6 +125,7 @@ impl EpisodeSeeds {
             current: rng.random(),
             rest: rng.random(),
             vehicle: rng.random(),
+            navigation: rng.random(),
         }
     }
 }

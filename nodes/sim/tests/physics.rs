@@ -237,8 +237,11 @@ fn default_10_ms_step_is_within_a_millimetre_of_a_1_ms_reference() {
     assert!(e < 1e-3, "{e}");
 }
 
+/// A simulator of `world` whose navigation sensors read the exact state: these
+/// tests check the physics at the ROS boundary (noise has its own tests).
 fn simulator(world: &str) -> Simulator {
-    let scenario = Scenario::load(&repo(world)).unwrap();
+    let mut scenario = Scenario::load(&repo(world)).unwrap();
+    scenario.spec.navigation_noise = auv_sim::navigation::NavigationNoise::Ideal;
     Simulator::new(scenario, 1).unwrap().0
 }
 

@@ -39,6 +39,14 @@ impl EventQueue {
         self.pending.drain(..due).collect()
     }
 
+    /// Whether a RESET is due for the observation stamped `stamp` (a consumer that
+    /// reads its other inputs before taking the events starts the episode afresh).
+    pub fn resets_by(&self, stamp: Time) -> bool {
+        (self.pending.iter())
+            .take_while(|e| e.header.stamp.to_nanos() <= stamp.to_nanos())
+            .any(|e| e.kind == EpisodeEvent::RESET)
+    }
+
     /// Events waiting for a later observation.
     pub fn len(&self) -> usize {
         self.pending.len()

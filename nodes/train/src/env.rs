@@ -19,6 +19,7 @@ use auv_sensors::follow::RateGate;
 use auv_sensors::sonar::{Sonar, SonarConfig, SonarError, SonarNoise};
 use auv_sim::world::World;
 use auv_sim::{Command, Ending, EventKind, Scenario, SimError, Simulator, frames};
+use auv_timing::dvl::{DvlHold, DvlLost};
 
 /// Why an environment could not be built or stepped.
 #[derive(Debug, thiserror::Error)]
@@ -126,14 +127,34 @@ impl EpisodeStats {
     }
 }
 
-/// The simulator's body velocities and heading, as dvl/twist and imu/data give them.
-pub fn motion_of(sim: &Simulator) -> Motion {
-    let t = sim.twist_flu();
-    Motion {
-        surge_m_s: t[0],
-        sway_m_s: t[1],
-        yaw_rate_rad_s: t[5],
-        heading_rad: frames::yaw_of(&sim.attitude_enu()),
+/// The motion the simulator's navigation sensors give at its current step, read
+/// through the DVL hold as policy_node reads dvl/twist and imu/data. Lost (no bottom
+/// lock for longer than the hold): the velocities read zero, and the step is flown
+/// on zero thrust, as policy_node holds it.
+pub fn measured_motion(sim: &Simulator, dvl: &mut DvlHold) -> (Motion, Option<DvlLost>) {
+    let r = sim.navigation();
+    let (yaw_rate, heading) = (
+        r.ahrs.angular_velocity.z,
+        frames::yaw_of(&r.ahrs.orientation),
+    );
+    match dvl.velocity(sim.time_ns(), r.dvl.map(|v| [v.x, v.y])) {
+        Ok([surge_m_s, sway_m_s]) => (
+            Motion {
+                surge_m_s,
+                sway_m_s,
+                yaw_rate_rad_s: yaw_rate,
+                heading_rad: heading,
+            },
+            None,
+        ),
+        Err(lost) => (
+            Motion {
+                yaw_rate_rad_s: yaw_rate,
+                heading_rad: heading,
+                ..Motion::default()
+            },
+            Some(lost),
+        ),
     }
 }
 
@@ -325,6 +346,10 @@ pub struct ObstacleEnv {
     /// current observation.
     planner: Option<Box<Planner>>,
     planned: Option<f64>,
+    /// The DVL hold, and the motion and DVL loss of the current step.
+    dvl: DvlHold,
+    motion: Motion,
+    dvl_lost: Option<DvlLost>,
 }
 
 impl ObstacleEnv {
@@ -375,6 +400,9 @@ impl ObstacleEnv {
             final_obs: Obs::default(),
             beacon,
             beacon_progress_m: 0.0,
+            dvl: DvlHold::default(),
+            motion: Motion::default(),
+            dvl_lost: None,
         };
         env.scan()?;
         Ok(env)
@@ -401,7 +429,12 @@ impl ObstacleEnv {
 
     /// The current body velocities and heading, as dvl/twist and imu/data give them.
     pub fn motion(&self) -> Motion {
-        motion_of(&self.sim)
+        self.motion
+    }
+
+    /// Whether the DVL velocity is lost at this step (the step flies on zero thrust).
+    pub fn dvl_lost(&self) -> Option<&DvlLost> {
+        self.dvl_lost.as_ref()
     }
 
     /// The waypoint the observation's one-hot code names.
@@ -445,6 +478,14 @@ impl ObstacleEnv {
     /// Steps one control period with these thruster setpoints; resets when the
     /// episode ends.
     pub fn step(&mut self, setpoints: &[f64]) -> Result<Transition, EnvError> {
+        let zero;
+        let setpoints = match self.dvl_lost {
+            Some(_) => {
+                zero = vec![0.0; setpoints.len()];
+                &zero
+            }
+            None => setpoints,
+        };
         let events = self.sim.step(Command::Setpoints(setpoints))?;
         let reached = events.iter().find(|e| e.kind == EventKind::WaypointReached);
         if let (Some(e), Some(b)) = (reached, &mut self.beacon) {
@@ -499,6 +540,7 @@ impl ObstacleEnv {
         if let Some(p) = &mut self.planner {
             p.reset();
         }
+        self.dvl.reset();
         self.target.apply(EpisodeEvent::RESET, event.waypoint_index);
         self.ep_return = 0.0;
         self.ep_steps = 0;
@@ -540,6 +582,7 @@ impl ObstacleEnv {
     /// Casts the sonar at the current pose and adds the episode's noise; takes the
     /// beacon's fix; steps the planner (as policy_node's runner does).
     fn scan(&mut self) -> Result<(), EnvError> {
+        (self.motion, self.dvl_lost) = measured_motion(&self.sim, &mut self.dvl);
         self.beacon_progress_m = match &mut self.beacon {
             Some(b) => b.update(&self.sim),
             None => 0.0,

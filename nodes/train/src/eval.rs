@@ -9,6 +9,7 @@ use crate::env::{EnvError, EpisodeStats, ObstacleEnv, Seeds};
 use crate::pilot::{self, MapPilot, Sight};
 use auv_msgs::auv::EpisodeEvent;
 use auv_policy::contract::EncoderMeta;
+use auv_policy::contract::THRUSTERS;
 use auv_policy::{Mode, Model, ModelError, Observation, Runner, Sampler, StepError};
 use auv_report::recording::Recording;
 use auv_reward::reward::obstacle::ObstacleRewardParams;
@@ -269,6 +270,8 @@ fn episode_with(
         let before = env.waypoint();
         let mut reckoning_error_m = None;
         let t = match &mut controller {
+            // Without DVL velocity policy_node makes no decision: zero thrust, no model step.
+            Controller::Model(_) if env.dvl_lost().is_some() => env.step(&[0.0; THRUSTERS])?,
             Controller::Model(runner) => {
                 let decision = runner
                     .step(Observation::Obstacle {

@@ -24,9 +24,11 @@ use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
 use auv_policy::contract::{EncoderMeta, ModelMeta};
 use auv_policy::decision::{action_for, gaussian_log_prob};
-use auv_policy::encoder::{Guidance, Motion, ObstacleEncoder, normalize_observation};
-use auv_policy::target::Target;
+use auv_policy::encoder::{Guidance, ObstacleEncoder, normalize_observation};
+use auv_policy::navigation::motion_of_messages;
+use auv_policy::target::{Retarget, Target};
 use auv_sim::Ending;
+use auv_timing::dvl::DvlHold;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::ops::ControlFlow;
@@ -379,9 +381,12 @@ fn rebuild_decisions(r: &mut Recorded, model: &ModelMeta) -> Result<(), OfflineE
     let (mut target, mut next_event) = (Target::new(meta.waypoints), 0usize);
     let (mut missing, mut unencodable) = (0usize, 0usize);
     let (mut sensor, mut motion) = (Vec::new(), Vec::new());
+    let mut dvl = DvlHold::default();
     for (k, (t, log, ranges)) in r.scans.iter().enumerate() {
         while let Some((_, e)) = r.events.get(next_event).filter(|e| e.0 <= *t) {
-            target.apply(e.kind, e.waypoint_index);
+            if target.apply(e.kind, e.waypoint_index) == Some(Retarget::NewEpisode) {
+                dvl.reset();
+            }
             next_event += 1;
         }
         let next_log = r.scans.get(k + 1).map_or(u64::MAX, |s| s.1);
@@ -400,7 +405,11 @@ fn rebuild_decisions(r: &mut Recorded, model: &ModelMeta) -> Result<(), OfflineE
             missing += 1;
             continue;
         };
-        let m = Motion::from_messages(twist, imu);
+        // A step without DVL velocity (lost bottom lock) was not decided on.
+        let Ok(m) = motion_of_messages(&mut dvl, twist, imu) else {
+            missing += 1;
+            continue;
+        };
         let guidance = Guidance {
             waypoint: target.waypoint(),
             ..Guidance::default()

@@ -12,6 +12,7 @@
 use crate::env::Seeds;
 use crate::eval::{EvalError, ending_name};
 use crate::pipeline_env::{LossRule, PIPE_END_MARGIN_M, PipelineEnv};
+use auv_policy::contract::THRUSTERS;
 use auv_policy::{Mode, Model, Observation, Runner, Sampler};
 use auv_reward::reward::pipeline::PipelineRewardParams;
 use auv_sim::{Ending, Scenario};
@@ -112,14 +113,19 @@ fn episode(
     // reached `lost_frames`.
     let (mut unseen, mut lost_at) = (0u32, None);
     for step in 0.. {
-        let decision = runner
-            .step(Observation::Pipeline {
-                image: env.image(),
-                motion: env.motion(),
-            })
-            .map_err(|error| EvalError::Step { seed, step, error })?
-            .decision;
-        let t = env.step(&decision.setpoints)?;
+        // Without DVL velocity policy_node makes no decision: zero thrust, no model step.
+        let t = if env.dvl_lost().is_some() {
+            env.step(&[0.0; THRUSTERS])?
+        } else {
+            let decision = runner
+                .step(Observation::Pipeline {
+                    image: env.image(),
+                    motion: env.motion(),
+                })
+                .map_err(|error| EvalError::Step { seed, step, error })?
+                .decision;
+            env.step(&decision.setpoints)?
+        };
         if let Some(stats) = t.episode {
             let n = f64::from(step.max(1));
             return Ok(PipelineEpisodeReport {

@@ -73,6 +73,12 @@ pub fn imu(k: u32) -> Imu {
             z: (h / 2.0).sin(),
             w: (h / 2.0).cos(),
         },
+        // The yaw rate comes from the gyro, as girona_sim's AHRS gives it.
+        angular_velocity: Vector3 {
+            x: 0.0,
+            y: 0.0,
+            z: motion(k).yaw_rate_rad_s,
+        },
         ..Default::default()
     }
 }

@@ -95,6 +95,7 @@ struct Outputs {
     odometry: Publisher<auv_msgs::nav_msgs::Odometry>,
     dvl: Publisher<auv_msgs::geometry_msgs::TwistStamped>,
     imu: Publisher<auv_msgs::sensor_msgs::Imu>,
+    pressure: Publisher<auv_msgs::sensor_msgs::FluidPressure>,
     events: Publisher<auv_msgs::auv::EpisodeEvent>,
     tf: Publisher<auv_msgs::tf2_msgs::TFMessage>,
 }
@@ -142,6 +143,7 @@ pub fn run() -> Result<()> {
         odometry: node.publisher("ground_truth/odometry", qos::reliable(10))?,
         dvl: node.publisher("dvl/twist", qos::reliable(10))?,
         imu: node.publisher("imu/data", qos::reliable(10))?,
+        pressure: node.publisher("pressure", qos::reliable(10))?,
         events: node.publisher("episode/events", qos::reliable(100))?,
         tf: node.publisher("/tf", qos::reliable(100))?,
     };
@@ -225,6 +227,9 @@ impl Shell {
                     self.outputs.odometry.publish(s.odometry)?;
                     self.outputs.dvl.publish(s.dvl)?;
                     self.outputs.imu.publish(s.imu)?;
+                    if let Some(p) = s.pressure {
+                        self.outputs.pressure.publish(p)?;
+                    }
                     self.outputs.tf.publish(s.tf)?;
                 }
                 Output::Event(e) => self.outputs.events.publish(e)?,
@@ -244,7 +249,7 @@ pub fn print_help() {
          topics (in the node namespace, default /girona500):\n\
          \x20 in:  thrusters/setpoints (std_msgs/Float64MultiArray; label thrusters@<sec>.<nanosec> stamps it)\n\
          \x20      thrusters/wrench (geometry_msgs/WrenchStamped, with command_input:=wrench)\n\
-         \x20 out: /clock, ground_truth/odometry, dvl/twist, imu/data, episode/events, /tf\n\
+         \x20 out: /clock, ground_truth/odometry, dvl/twist, imu/data, pressure, episode/events, /tf\n\
          service: ~/reset (std_srvs/Trigger)\n\nparameters:"
     );
     print!("{}", auv_runtime::params::help_table(&params()));

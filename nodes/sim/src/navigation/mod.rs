@@ -1,0 +1,228 @@
+//! The navigation sensors girona_sim publishes (DVL, AHRS, pressure depth), as a
+//! vehicle has them: each modelled in its own file from the vehicle file's
+//! `sensors` section, seeded per episode, and measured once per control period from
+//! the true state. A scenario reads them with `navigation_noise: vehicle`; with `ideal` (the
+//! default for now) or a vehicle without a section it reads the truth exactly. The node, the
+//! trainer's environments and the evaluation all read the same [`Reading`].
+
+mod ahrs;
+mod dvl;
+mod pressure;
+
+pub use ahrs::{Ahrs, AhrsConfig, AhrsSample};
+pub use dvl::{Dvl, DvlConfig};
+pub use pressure::{Pressure, PressureConfig};
+
+use crate::SimError;
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64Mcg;
+use serde::Deserialize;
+
+pub(crate) fn normal(rng: &mut Pcg64Mcg) -> f64 {
+    StandardNormal.sample(rng)
+}
+
+pub(crate) fn check(name: &str, v: f64, ok: impl Fn(f64) -> bool) -> Result<(), String> {
+    match v.is_finite() && ok(v) {
+        true => Ok(()),
+        false => Err(format!("sensors.{name}: {v} is out of range")),
+    }
+}
+
+/// Whether a scenario's navigation sensors are noisy.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NavigationNoise {
+    /// The vehicle file's sensor models.
+    Vehicle,
+    /// The exact state (the default until the shipped models are retrained under
+    /// noise: they were trained on it).
+    #[default]
+    Ideal,
+}
+
+/// The navigation sensors of a vehicle file (each absent section reads ideally).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct NavigationConfig {
+    pub dvl: Option<DvlConfig>,
+    pub ahrs: Option<AhrsConfig>,
+    pub pressure: Option<PressureConfig>,
+}
+
+fn section<T: serde::de::DeserializeOwned>(
+    sensors: &serde_yaml_ng::Mapping,
+    key: &str,
+) -> Result<Option<T>, SimError> {
+    sensors
+        .get(key)
+        .map(|v| serde_yaml_ng::from_value(v.clone()))
+        .transpose()
+        .map_err(|e| SimError::Vehicle(format!("sensors.{key}: {e}")))
+}
+
+impl NavigationConfig {
+    /// The `dvl`, `ahrs` and `pressure` sections of `sensors`, validated against the
+    /// scenario's control period (ns): the DVL and AHRS are sampled once per period.
+    pub fn from_sensors(
+        sensors: &serde_yaml_ng::Mapping,
+        control_period_ns: u64,
+    ) -> Result<NavigationConfig, SimError> {
+        let config = NavigationConfig {
+            dvl: section(sensors, "dvl")?,
+            ahrs: section(sensors, "ahrs")?,
+            pressure: section(sensors, "pressure")?,
+        };
+        let control_hz = 1e9 / control_period_ns as f64;
+        let per_period = |name: &str, rate_hz: f64| {
+            if (rate_hz - control_hz).abs() > 1e-6 * control_hz {
+                return Err(format!(
+                    "sensors.{name}.rate_hz is {rate_hz} Hz, but girona_sim samples it once \
+                     per control period ({control_hz} Hz): set it to {control_hz}"
+                ));
+            }
+            Ok(())
+        };
+        let checked = || -> Result<(), String> {
+            if let Some(d) = &config.dvl {
+                d.validate()?;
+                per_period("dvl", d.rate_hz)?;
+            }
+            if let Some(a) = &config.ahrs {
+                a.validate()?;
+                per_period("ahrs", a.rate_hz)?;
+            }
+            if let Some(p) = &config.pressure {
+                p.validate()?;
+                if p.rate_hz > control_hz * (1.0 + 1e-6) {
+                    return Err(format!(
+                        "sensors.pressure.rate_hz is {} Hz, above the control rate {control_hz} Hz",
+                        p.rate_hz
+                    ));
+                }
+            }
+            Ok(())
+        };
+        checked().map_err(SimError::Vehicle)?;
+        Ok(config)
+    }
+}
+
+/// The true state the sensors measure at one control step.
+#[derive(Debug, Clone, Copy)]
+pub struct Truth {
+    pub time_ns: u64,
+    /// Body FLU: (u, v, w) m/s.
+    pub velocity: Vector3<f64>,
+    pub ahrs: AhrsSample,
+    /// Depth of the body origin, m (positive down).
+    pub depth_m: f64,
+    /// Height over the seabed, m, where the world has one.
+    pub altitude_m: Option<f64>,
+    pub gravity_m_s2: f64,
+    pub period_s: f64,
+}
+
+/// What the navigation sensors read at one control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reading {
+    /// DVL bottom-track velocity, body FLU m/s; none without bottom lock.
+    pub dvl: Option<Vector3<f64>>,
+    pub ahrs: AhrsSample,
+    /// Absolute pressure, Pa, when a reading is due.
+    pub pressure_pa: Option<f64>,
+}
+
+/// One vehicle's navigation sensors over the episodes of a run.
+#[derive(Debug, Clone)]
+pub struct Navigation {
+    config: NavigationConfig,
+    noise: NavigationNoise,
+    dvl: Option<Dvl>,
+    ahrs: Option<Ahrs>,
+    pressure: Pressure,
+    rng: Pcg64Mcg,
+}
+
+/// A sensor without a model: ideal pressure at the control rate, in sea water.
+fn ideal_pressure(control_period_ns: u64) -> PressureConfig {
+    PressureConfig {
+        rate_hz: 1e9 / control_period_ns as f64,
+        noise_std_pa: 0.0,
+        water_density_kg_m3: 1025.0,
+        atmosphere_pa: 101_325.0,
+    }
+}
+
+impl Navigation {
+    pub fn new(
+        config: NavigationConfig,
+        noise: NavigationNoise,
+        control_period_ns: u64,
+    ) -> Navigation {
+        let pressure = match (noise, &config.pressure) {
+            (NavigationNoise::Vehicle, Some(p)) => p.clone(),
+            (_, p) => PressureConfig {
+                noise_std_pa: 0.0,
+                ..p.clone()
+                    .unwrap_or_else(|| ideal_pressure(control_period_ns))
+            },
+        };
+        Navigation {
+            config,
+            noise,
+            dvl: None,
+            ahrs: None,
+            pressure: Pressure::new(pressure),
+            rng: Pcg64Mcg::seed_from_u64(0),
+        }
+    }
+
+    /// A new episode: its per-episode errors drawn from `seed`.
+    pub fn reset(&mut self, seed: u64) {
+        self.rng = Pcg64Mcg::seed_from_u64(seed);
+        self.pressure.reset();
+        let noisy = self.noise == NavigationNoise::Vehicle;
+        self.dvl = (self.config.dvl.clone())
+            .filter(|_| noisy)
+            .map(|c| Dvl::new(c, &mut self.rng));
+        self.ahrs = (self.config.ahrs.clone())
+            .filter(|_| noisy)
+            .map(|c| Ahrs::new(c, &mut self.rng));
+    }
+
+    /// The models in use (after `navigation_noise`): none where a sensor reads ideally.
+    pub fn dvl(&self) -> Option<&Dvl> {
+        self.dvl.as_ref()
+    }
+
+    pub fn ahrs(&self) -> Option<&Ahrs> {
+        self.ahrs.as_ref()
+    }
+
+    pub fn pressure(&self) -> &Pressure {
+        &self.pressure
+    }
+
+    /// Measures `truth`: once per control step, in step order.
+    pub fn measure(&mut self, truth: &Truth) -> Reading {
+        let rng = &mut self.rng;
+        let dvl = match &mut self.dvl {
+            Some(d) => d.ping(&truth.velocity, truth.altitude_m, truth.period_s, rng),
+            None => Some(truth.velocity),
+        };
+        let ahrs = match &mut self.ahrs {
+            Some(a) => a.sample(&truth.ahrs, truth.period_s, rng),
+            None => truth.ahrs,
+        };
+        let pressure_pa =
+            self.pressure
+                .sample(truth.time_ns, truth.depth_m, truth.gravity_m_s2, rng);
+        Reading {
+            dvl,
+            ahrs,
+            pressure_pa,
+        }
+    }
+}
