@@ -421,8 +421,7 @@ impl PolicyCore {
             (Some(t), Some(i)) => match motion_of_messages(&mut self.dvl, t, i) {
                 Ok(m) => (m, t.header.stamp.min(i.header.stamp)),
                 Err(lost) => {
-                    let t_ns = t.header.stamp.to_nanos().max(0) as u64;
-                    let why = lost.describe(&self.topics.twist, t_ns);
+                    let why = lost.describe(&self.topics.twist);
                     return self.hold(&why, Some(stamp), now);
                 }
             },

@@ -1,8 +1,9 @@
 //! The PPO policy as the vehicle runs it: observation encoders shared with the
 //! trainer ([`encoder`]), the ONNX model contract checked at load ([`contract`],
 //! docs/policy_contract.md), tract inference with a plan built once ([`model`]), and
-//! the Gaussian policy's decision and action mapping ([`decision`]), and the DVL hold of the motion input ([`navigation`]), the onboard
-//! planner whose heading a beacon model may take ([`planner`]), and the node's rules
+//! the Gaussian policy's decision and action mapping ([`decision`]), the motion input
+//! from the navigation messages ([`navigation`]), the onboard planner whose heading a
+//! beacon model may take ([`planner`]), and the node's rules
 //! of which inputs a decision uses and when it holds zero thrust ([`core`]). Pure:
 //! policy_node only moves messages between DDS and [`core::PolicyCore`].
 

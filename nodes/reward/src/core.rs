@@ -481,13 +481,11 @@ impl RewardCore {
     fn twist_at(&mut self, stamp: Time, now: Instant) -> Option<(f64, f64, f64)> {
         match self.twist.closest(stamp, self.settings.twist_timeout) {
             Some(t) => {
-                let yaw_rate = t.twist.angular.z;
-                let t_ns = t.header.stamp.to_nanos().max(0) as u64;
                 let v = match self.dvl.of_twist(t) {
-                    Ok([surge, sway]) => (surge, sway, yaw_rate),
+                    Ok([surge, sway]) => (surge, sway, t.twist.angular.z),
                     Err(lost) => {
                         if let Some(n) = self.stale.hit_at(now) {
-                            let why = lost.describe(&self.topics.twist, t_ns);
+                            let why = lost.describe(&self.topics.twist);
                             self.log(
                                 log::Level::Warn,
                                 format!("{why}; no reward{}", held_back(n)),

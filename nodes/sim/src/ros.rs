@@ -131,7 +131,7 @@ pub fn imu(sim: &Simulator, frames: &Frames) -> Imu {
         orientation_covariance: orientation,
         angular_velocity: vector(&r.ahrs.angular_velocity),
         angular_velocity_covariance: gyro,
-        linear_acceleration: vector(&r.ahrs.linear_acceleration),
+        linear_acceleration: vector(&(sim.specific_force_flu() + r.ahrs.accel_error)),
         linear_acceleration_covariance: accel,
     }
 }
@@ -140,15 +140,11 @@ pub fn imu(sim: &Simulator, frames: &Frames) -> Imu {
 /// sensor is taken to sit at the body origin).
 pub fn pressure(sim: &Simulator, frames: &Frames) -> Option<FluidPressure> {
     let p = sim.navigation().pressure_pa?;
+    let sensor = sim.navigation_sensors().pressure()?;
     Some(FluidPressure {
         header: header(sim, &frames.base_link),
         fluid_pressure: p,
-        variance: sim
-            .navigation_sensors()
-            .pressure()
-            .config()
-            .noise_std_pa
-            .powi(2),
+        variance: sensor.config().noise_std_pa.powi(2),
     })
 }
 

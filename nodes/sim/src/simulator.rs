@@ -85,17 +85,8 @@ impl Simulator {
             navigation: Navigation::new(
                 scenario.navigation.clone(),
                 scenario.spec.navigation_noise,
-                scenario.control_period_ns,
             ),
-            reading: Reading {
-                dvl: None,
-                ahrs: AhrsSample {
-                    orientation: UnitQuaternion::identity(),
-                    angular_velocity: Vector3::zeros(),
-                    linear_acceleration: Vector3::zeros(),
-                },
-                pressure_pa: None,
-            },
+            reading: Reading::default(),
             scenario,
         };
         let event = sim.reset(seed)?;
@@ -363,7 +354,7 @@ impl Simulator {
             ahrs: AhrsSample {
                 orientation: self.attitude_enu(),
                 angular_velocity: twist.fixed_rows::<3>(3).into_owned(),
-                linear_acceleration: self.specific_force_flu(),
+                accel_error: Vector3::zeros(),
             },
             depth_m,
             altitude_m,

@@ -20,6 +20,7 @@ use auv_sensors::sonar::{Sonar, SonarConfig, SonarError, SonarNoise};
 use auv_sim::world::World;
 use auv_sim::{Command, Ending, EventKind, Scenario, SimError, Simulator, frames};
 use auv_timing::dvl::{DvlHold, DvlLost};
+use std::borrow::Cow;
 
 /// Why an environment could not be built or stepped.
 #[derive(Debug, thiserror::Error)]
@@ -127,34 +128,53 @@ impl EpisodeStats {
     }
 }
 
-/// The motion the simulator's navigation sensors give at its current step, read
-/// through the DVL hold as policy_node reads dvl/twist and imu/data. Lost (no bottom
-/// lock for longer than the hold): the velocities read zero, and the step is flown
-/// on zero thrust, as policy_node holds it.
-pub fn measured_motion(sim: &Simulator, dvl: &mut DvlHold) -> (Motion, Option<DvlLost>) {
-    let r = sim.navigation();
-    let (yaw_rate, heading) = (
-        r.ahrs.angular_velocity.z,
-        frames::yaw_of(&r.ahrs.orientation),
-    );
-    match dvl.velocity(sim.time_ns(), r.dvl.map(|v| [v.x, v.y])) {
-        Ok([surge_m_s, sway_m_s]) => (
-            Motion {
-                surge_m_s,
-                sway_m_s,
-                yaw_rate_rad_s: yaw_rate,
-                heading_rad: heading,
-            },
-            None,
-        ),
-        Err(lost) => (
-            Motion {
-                yaw_rate_rad_s: yaw_rate,
-                heading_rad: heading,
-                ..Motion::default()
-            },
-            Some(lost),
-        ),
+/// An environment's motion input: the simulator's navigation sensors at the current
+/// step, read through the DVL hold as policy_node reads dvl/twist and imu/data. While
+/// the DVL velocity is lost the velocities read zero and the step flies on zero
+/// thrust, as policy_node holds it.
+#[derive(Debug, Clone, Default)]
+pub struct MotionInput {
+    dvl: DvlHold,
+    motion: Motion,
+    lost: Option<DvlLost>,
+}
+
+impl MotionInput {
+    /// A new episode: nothing of the last one is held over.
+    pub fn reset(&mut self) {
+        self.dvl.reset();
+    }
+
+    /// Reads the simulator's current step.
+    pub fn measure(&mut self, sim: &Simulator) {
+        let r = sim.navigation();
+        let velocity = self.dvl.velocity(sim.time_ns(), r.dvl.map(|v| [v.x, v.y]));
+        let [surge_m_s, sway_m_s] = velocity.clone().unwrap_or([0.0; 2]);
+        self.motion = Motion {
+            surge_m_s,
+            sway_m_s,
+            yaw_rate_rad_s: r.ahrs.angular_velocity.z,
+            heading_rad: frames::yaw_of(&r.ahrs.orientation),
+        };
+        self.lost = velocity.err();
+    }
+
+    /// The body velocities and heading of the current step.
+    pub fn motion(&self) -> Motion {
+        self.motion
+    }
+
+    /// Whether the DVL velocity is lost at the current step.
+    pub fn lost(&self) -> Option<&DvlLost> {
+        self.lost.as_ref()
+    }
+
+    /// What the vehicle flies for `setpoints`: zero thrust while the DVL is lost.
+    pub fn setpoints<'a>(&self, setpoints: &'a [f64]) -> Cow<'a, [f64]> {
+        match self.lost {
+            Some(_) => Cow::Owned(vec![0.0; setpoints.len()]),
+            None => Cow::Borrowed(setpoints),
+        }
     }
 }
 
@@ -346,10 +366,7 @@ pub struct ObstacleEnv {
     /// current observation.
     planner: Option<Box<Planner>>,
     planned: Option<f64>,
-    /// The DVL hold, and the motion and DVL loss of the current step.
-    dvl: DvlHold,
-    motion: Motion,
-    dvl_lost: Option<DvlLost>,
+    navigation: MotionInput,
 }
 
 impl ObstacleEnv {
@@ -400,9 +417,7 @@ impl ObstacleEnv {
             final_obs: Obs::default(),
             beacon,
             beacon_progress_m: 0.0,
-            dvl: DvlHold::default(),
-            motion: Motion::default(),
-            dvl_lost: None,
+            navigation: MotionInput::default(),
         };
         env.scan()?;
         Ok(env)
@@ -429,12 +444,12 @@ impl ObstacleEnv {
 
     /// The current body velocities and heading, as dvl/twist and imu/data give them.
     pub fn motion(&self) -> Motion {
-        self.motion
+        self.navigation.motion()
     }
 
     /// Whether the DVL velocity is lost at this step (the step flies on zero thrust).
     pub fn dvl_lost(&self) -> Option<&DvlLost> {
-        self.dvl_lost.as_ref()
+        self.navigation.lost()
     }
 
     /// The waypoint the observation's one-hot code names.
@@ -478,15 +493,8 @@ impl ObstacleEnv {
     /// Steps one control period with these thruster setpoints; resets when the
     /// episode ends.
     pub fn step(&mut self, setpoints: &[f64]) -> Result<Transition, EnvError> {
-        let zero;
-        let setpoints = match self.dvl_lost {
-            Some(_) => {
-                zero = vec![0.0; setpoints.len()];
-                &zero
-            }
-            None => setpoints,
-        };
-        let events = self.sim.step(Command::Setpoints(setpoints))?;
+        let setpoints = self.navigation.setpoints(setpoints);
+        let events = self.sim.step(Command::Setpoints(&setpoints))?;
         let reached = events.iter().find(|e| e.kind == EventKind::WaypointReached);
         if let (Some(e), Some(b)) = (reached, &mut self.beacon) {
             b.retarget(e.time_ns);
@@ -540,7 +548,7 @@ impl ObstacleEnv {
         if let Some(p) = &mut self.planner {
             p.reset();
         }
-        self.dvl.reset();
+        self.navigation.reset();
         self.target.apply(EpisodeEvent::RESET, event.waypoint_index);
         self.ep_return = 0.0;
         self.ep_steps = 0;
@@ -582,7 +590,7 @@ impl ObstacleEnv {
     /// Casts the sonar at the current pose and adds the episode's noise; takes the
     /// beacon's fix; steps the planner (as policy_node's runner does).
     fn scan(&mut self) -> Result<(), EnvError> {
-        (self.motion, self.dvl_lost) = measured_motion(&self.sim, &mut self.dvl);
+        self.navigation.measure(&self.sim);
         self.beacon_progress_m = match &mut self.beacon {
             Some(b) => b.update(&self.sim),
             None => 0.0,

@@ -7,7 +7,7 @@
 //! the end), or hits its time limit.
 
 use crate::TrainConfig;
-use crate::env::{EnvError, EpisodeStats, Obs, Seeds, Transition, measured_motion};
+use crate::env::{EnvError, EpisodeStats, MotionInput, Obs, Seeds, Transition};
 use crate::normalize::RunningStats;
 use crate::rollout::ObsStats;
 use auv_msgs::image::ImageView;
@@ -20,7 +20,7 @@ use auv_reward::reward::pipeline::{PipelineReward, PipelineRewardParams};
 use auv_sensors::camera::{Appearance, CameraConfig, ENCODING_RGB8, GroundTruth, Renderer};
 use auv_sim::world::{PipeRelation, World};
 use auv_sim::{Command, Ending, Scenario, Simulator, frames};
-use auv_timing::dvl::{DvlHold, DvlLost};
+use auv_timing::dvl::DvlLost;
 
 /// The model input the shipped pipeline policy uses: DQN's 84 x 84 grey frame.
 pub const FRAME_PX: usize = 84;
@@ -72,10 +72,7 @@ pub struct PipelineEnv {
     ep_return: f64,
     ep_steps: u32,
     final_obs: Obs,
-    /// The DVL hold, and the motion and DVL loss of the current step.
-    dvl: DvlHold,
-    motion: Motion,
-    dvl_lost: Option<DvlLost>,
+    navigation: MotionInput,
 }
 
 /// The camera of a scenario's vehicle and the scenario's look.
@@ -176,9 +173,7 @@ impl PipelineEnv {
             ep_return: 0.0,
             ep_steps: 0,
             final_obs: Obs::default(),
-            dvl: DvlHold::default(),
-            motion: Motion::default(),
-            dvl_lost: None,
+            navigation: MotionInput::default(),
         };
         env.render();
         Ok(env)
@@ -201,12 +196,12 @@ impl PipelineEnv {
 
     /// The current body velocities and heading, as dvl/twist and imu/data give them.
     pub fn motion(&self) -> Motion {
-        self.motion
+        self.navigation.motion()
     }
 
     /// Whether the DVL velocity is lost at this step (the step flies on zero thrust).
     pub fn dvl_lost(&self) -> Option<&DvlLost> {
-        self.dvl_lost.as_ref()
+        self.navigation.lost()
     }
 
     /// Where the pipe is, from the world's geometry.
@@ -250,15 +245,8 @@ impl PipelineEnv {
     /// Steps one control period with these thruster setpoints; resets when the
     /// episode ends.
     pub fn step(&mut self, setpoints: &[f64]) -> Result<Transition, EnvError> {
-        let zero;
-        let setpoints = match self.dvl_lost {
-            Some(_) => {
-                zero = vec![0.0; setpoints.len()];
-                &zero
-            }
-            None => setpoints,
-        };
-        self.sim.step(Command::Setpoints(setpoints))?;
+        let setpoints = self.navigation.setpoints(setpoints);
+        self.sim.step(Command::Setpoints(&setpoints))?;
         self.render();
         let image = view(self.renderer.config(), &self.frame);
         let (w, h) = (image.width, image.height);
@@ -309,7 +297,7 @@ impl PipelineEnv {
         self.renderer
             .set_appearance(&self.appearance.for_episode(seed))?;
         self.reward.reset();
-        self.dvl.reset();
+        self.navigation.reset();
         self.ep_return = 0.0;
         self.ep_steps = 0;
         self.render();
@@ -319,7 +307,7 @@ impl PipelineEnv {
     /// Reads the navigation sensors and renders the frame at the current pose, seeded
     /// as camera_publisher seeds it.
     fn render(&mut self) {
-        (self.motion, self.dvl_lost) = measured_motion(&self.sim, &mut self.dvl);
+        self.navigation.measure(&self.sim);
         let World::Pipeline(field) = self.sim.world() else {
             unreachable!("checked at construction");
         };

@@ -75,15 +75,16 @@ impl AhrsConfig {
     }
 }
 
-/// What the AHRS outputs at one sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What the AHRS outputs at one sample. The accelerometers' error is kept apart from
+/// the specific force it adds to, which only the published IMU message needs.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct AhrsSample {
     /// base_link (FLU) in world (ENU).
     pub orientation: UnitQuaternion<f64>,
     /// Body FLU, rad/s.
     pub angular_velocity: Vector3<f64>,
-    /// Body FLU specific force, m/s^2.
-    pub linear_acceleration: Vector3<f64>,
+    /// Body FLU accelerometer error, m/s^2.
+    pub accel_error: Vector3<f64>,
 }
 
 /// One episode's AHRS.
@@ -114,7 +115,8 @@ impl Ahrs {
         self.heading_bias_rad
     }
 
-    /// One sample of the true state; the biases first walk over `period_s`.
+    /// One sample of the true orientation and rates; the biases first walk over
+    /// `period_s`.
     pub fn sample(&mut self, truth: &AhrsSample, period_s: f64, rng: &mut Pcg64Mcg) -> AhrsSample {
         let c = &self.config;
         let sqrt_dt = period_s.sqrt();
@@ -137,8 +139,7 @@ impl Ahrs {
             angular_velocity: truth.angular_velocity
                 + self.gyro_bias_rad_s
                 + Vector3::new(g * normal(rng), g * normal(rng), g * normal(rng)),
-            linear_acceleration: truth.linear_acceleration
-                + Vector3::new(a * normal(rng), a * normal(rng), a * normal(rng)),
+            accel_error: Vector3::new(a * normal(rng), a * normal(rng), a * normal(rng)),
         }
     }
 }

@@ -115,6 +115,7 @@ pub struct Truth {
     pub time_ns: u64,
     /// Body FLU: (u, v, w) m/s.
     pub velocity: Vector3<f64>,
+    /// Orientation and rates (no accelerometer error).
     pub ahrs: AhrsSample,
     /// Depth of the body origin, m (positive down).
     pub depth_m: f64,
@@ -125,12 +126,13 @@ pub struct Truth {
 }
 
 /// What the navigation sensors read at one control step.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Reading {
     /// DVL bottom-track velocity, body FLU m/s; none without bottom lock.
     pub dvl: Option<Vector3<f64>>,
     pub ahrs: AhrsSample,
-    /// Absolute pressure, Pa, when a reading is due.
+    /// Absolute pressure, Pa, when the vehicle has a pressure sensor and a reading is
+    /// due.
     pub pressure_pa: Option<f64>,
 }
 
@@ -141,40 +143,28 @@ pub struct Navigation {
     noise: NavigationNoise,
     dvl: Option<Dvl>,
     ahrs: Option<Ahrs>,
-    pressure: Pressure,
+    /// None for a vehicle without a pressure sensor.
+    pressure: Option<Pressure>,
     rng: Pcg64Mcg,
 }
 
-/// A sensor without a model: ideal pressure at the control rate, in sea water.
-fn ideal_pressure(control_period_ns: u64) -> PressureConfig {
-    PressureConfig {
-        rate_hz: 1e9 / control_period_ns as f64,
-        noise_std_pa: 0.0,
-        water_density_kg_m3: 1025.0,
-        atmosphere_pa: 101_325.0,
-    }
-}
-
 impl Navigation {
-    pub fn new(
-        config: NavigationConfig,
-        noise: NavigationNoise,
-        control_period_ns: u64,
-    ) -> Navigation {
-        let pressure = match (noise, &config.pressure) {
-            (NavigationNoise::Vehicle, Some(p)) => p.clone(),
-            (_, p) => PressureConfig {
+    /// The sensors of `config`, noisy or ideal; each episode starts with
+    /// [`Navigation::reset`].
+    pub fn new(config: NavigationConfig, noise: NavigationNoise) -> Navigation {
+        let pressure = config.pressure.clone().map(|p| match noise {
+            NavigationNoise::Vehicle => Pressure::new(p),
+            NavigationNoise::Ideal => Pressure::new(PressureConfig {
                 noise_std_pa: 0.0,
-                ..p.clone()
-                    .unwrap_or_else(|| ideal_pressure(control_period_ns))
-            },
-        };
+                ..p
+            }),
+        });
         Navigation {
             config,
             noise,
             dvl: None,
             ahrs: None,
-            pressure: Pressure::new(pressure),
+            pressure,
             rng: Pcg64Mcg::seed_from_u64(0),
         }
     }
@@ -182,7 +172,9 @@ impl Navigation {
     /// A new episode: its per-episode errors drawn from `seed`.
     pub fn reset(&mut self, seed: u64) {
         self.rng = Pcg64Mcg::seed_from_u64(seed);
-        self.pressure.reset();
+        if let Some(p) = &mut self.pressure {
+            p.reset();
+        }
         let noisy = self.noise == NavigationNoise::Vehicle;
         self.dvl = (self.config.dvl.clone())
             .filter(|_| noisy)
@@ -201,8 +193,8 @@ impl Navigation {
         self.ahrs.as_ref()
     }
 
-    pub fn pressure(&self) -> &Pressure {
-        &self.pressure
+    pub fn pressure(&self) -> Option<&Pressure> {
+        self.pressure.as_ref()
     }
 
     /// Measures `truth`: once per control step, in step order.
@@ -216,9 +208,8 @@ impl Navigation {
             Some(a) => a.sample(&truth.ahrs, truth.period_s, rng),
             None => truth.ahrs,
         };
-        let pressure_pa =
-            self.pressure
-                .sample(truth.time_ns, truth.depth_m, truth.gravity_m_s2, rng);
+        let pressure_pa = (self.pressure.as_mut())
+            .and_then(|p| p.sample(truth.time_ns, truth.depth_m, truth.gravity_m_s2, rng));
         Reading {
             dvl,
             ahrs,
