@@ -5,6 +5,7 @@ use anyhow::{Context, Result, bail};
 use auv_policy::Task;
 use auv_reward::reward::obstacle::ObstacleRewardParams;
 use auv_reward::reward::pipeline::PipelineRewardParams;
+use auv_sim::navigation::NavigationNoise;
 use auv_train::config::EVAL_SEED_FLOOR;
 use auv_train::config::TaskKind;
 use auv_train::eval::{Flyer, ObstacleReport, evaluate_obstacle, obstacle_recording};
@@ -50,6 +51,7 @@ fn cli() -> clap::Command {
         .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("first episode seed (default 2^40; training seeds stay below)"))
         .arg(Arg::new("config").long("config").value_parser(value_parser!(PathBuf)).help("take the reward weights from this training config"))
         .arg(Arg::new("perturb-vehicle").long("perturb-vehicle").value_parser(value_parser!(f64)).help("scale the vehicle's added mass, damping, thrust and propeller lag by factors in [1 - F, 1 + F] drawn per episode (overrides the scenario's vehicle_randomization)"))
+        .arg(Arg::new("navigation").long("navigation").value_parser(["ideal", "vehicle"]).help("navigation sensors: 'vehicle' reads dvl/twist, imu/data and pressure through the vehicle file's noise models, 'ideal' the exact state (overrides the scenario's navigation_noise)"))
         .arg(Arg::new("start-jitter").long("start-jitter").num_args(2).value_names(["M", "RAD"]).value_parser(value_parser!(f64)).help("start position and heading jitter in place of the scenario's (m, rad)"))
         .arg(Arg::new("draw-failures").long("draw-failures").value_name("DIR").value_parser(value_parser!(PathBuf)).help("obstacle task: draw every episode that did not finish (track over the maze, rewards, events) as DIR/seed_<seed>_<ending>.png"))
         .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print the whole report as JSON"));
@@ -449,6 +451,11 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
         r.validate()
             .map_err(|e| anyhow::anyhow!("--perturb-vehicle {f}: {e}"))?;
         scenario.spec.vehicle_randomization = r;
+    }
+    match args.get_one::<String>("navigation").map(String::as_str) {
+        Some("vehicle") => scenario.spec.navigation_noise = NavigationNoise::Vehicle,
+        Some(_) => scenario.spec.navigation_noise = NavigationNoise::Ideal,
+        None => {}
     }
     if let Some(j) = args.get_many::<f64>("start-jitter") {
         let j: Vec<f64> = j.copied().collect();
