@@ -152,6 +152,32 @@ fn events_count_in_the_reward_of_the_scan_of_their_stamp() {
     }
 }
 
+/// A busy node reads the next episode's RESET before it rewards the last scan of the
+/// episode that RESET ends (CI met it in replay): that scan keeps its arrival bonus,
+/// and the new episode's first scan gets none.
+#[test]
+fn the_last_scan_of_an_episode_keeps_its_events_when_the_next_reset_is_read_first() {
+    let config = RewardConfig::default();
+    let t0 = Instant::now();
+    let mut c = obstacle_core(&config, t0);
+    c.on_event(event(stamp(2), EpisodeEvent::WAYPOINT_REACHED));
+    c.on_event(event(stamp(2), EpisodeEvent::DONE));
+    c.on_event(event(stamp(3), EpisodeEvent::RESET));
+    for k in 2..=3 {
+        c.on_twist(twist(k), ms(t0, 100));
+    }
+    for k in 2..=3 {
+        c.on_sensor(scan_sensor(k, ranges(k)), ms(t0, 100));
+        let got = rewards(&c.poll(ms(t0, 100)));
+        assert_eq!(got.len(), 1, "step {k}");
+        assert_eq!(
+            got[0].total,
+            expected(&config, k, k, k == 2, false),
+            "step {k}"
+        );
+    }
+}
+
 #[test]
 fn a_bad_scan_gives_no_reward_and_says_which_topic() {
     let config = RewardConfig::default();

@@ -19,24 +19,33 @@ impl EventQueue {
         EventQueue::default()
     }
 
-    /// An event arrived. A RESET makes the events before it moot (they were of an
-    /// episode that is over, or of a simulator that restarted with earlier stamps).
+    /// An event arrived. A RESET drops the events stamped after it (of a simulator
+    /// that restarted with earlier stamps); those stamped before it stay due, for an
+    /// observation of the episode it ends may still be on its way (a busy consumer
+    /// reads the next episode's RESET before the last observation of this one).
     pub fn push(&mut self, e: EpisodeEvent) {
         if e.kind == EpisodeEvent::RESET {
-            self.pending.clear();
+            let at = e.header.stamp.to_nanos();
+            self.pending.retain(|p| p.header.stamp.to_nanos() <= at);
         }
         self.pending.push_back(e);
     }
 
     /// Takes the events due for the observation stamped `stamp` (stamped at or before
-    /// it), in order; later ones stay.
+    /// it), in order; later ones stay. Of due events before a due RESET only the RESET
+    /// and what follows it are returned: the others were of an episode that is over
+    /// and whose observation never came.
     pub fn take_due(&mut self, stamp: Time) -> Vec<EpisodeEvent> {
         let due = self
             .pending
             .iter()
             .take_while(|e| e.header.stamp.to_nanos() <= stamp.to_nanos())
             .count();
-        self.pending.drain(..due).collect()
+        let mut events: Vec<EpisodeEvent> = self.pending.drain(..due).collect();
+        if let Some(reset) = events.iter().rposition(|e| e.kind == EpisodeEvent::RESET) {
+            events.drain(..reset);
+        }
+        events
     }
 
     /// Whether a RESET is due for the observation stamped `stamp` (a consumer that
@@ -88,12 +97,41 @@ mod tests {
     }
 
     #[test]
-    fn a_reset_drops_the_events_of_the_episode_before() {
+    fn a_reset_drops_the_events_stamped_after_it() {
         let mut q = EventQueue::new();
         q.push(event(900, EpisodeEvent::WAYPOINT_REACHED, 2));
         q.push(event(5, EpisodeEvent::RESET, 0));
         let due = q.take_due(Time::from_nanos(10_000_000));
         assert_eq!(due.len(), 1);
         assert_eq!(due[0].kind, EpisodeEvent::RESET);
+    }
+
+    /// The race CI met in replay: the next episode's RESET was read before the last
+    /// scan of the episode it ends, and dropped that scan's arrival.
+    #[test]
+    fn the_last_observation_of_an_episode_gets_its_events_after_the_next_reset_arrived() {
+        let mut q = EventQueue::new();
+        q.push(event(300, EpisodeEvent::WAYPOINT_REACHED, 2));
+        q.push(event(300, EpisodeEvent::DONE, 2));
+        q.push(event(400, EpisodeEvent::RESET, 0));
+        let ms = |m: i64| Time::from_nanos(m * 1_000_000);
+        let kinds = |v: Vec<EpisodeEvent>| v.iter().map(|e| e.kind).collect::<Vec<_>>();
+        assert!(q.resets_by(ms(400)) && !q.resets_by(ms(300)));
+        let last = kinds(q.take_due(ms(300)));
+        assert_eq!(last, [EpisodeEvent::WAYPOINT_REACHED, EpisodeEvent::DONE]);
+        assert_eq!(kinds(q.take_due(ms(400))), [EpisodeEvent::RESET]);
+    }
+
+    /// When that observation never comes, the old episode's events do not leak into
+    /// the new one.
+    #[test]
+    fn events_before_a_due_reset_are_moot() {
+        let mut q = EventQueue::new();
+        q.push(event(300, EpisodeEvent::WAYPOINT_REACHED, 2));
+        q.push(event(400, EpisodeEvent::RESET, 0));
+        q.push(event(400, EpisodeEvent::WAYPOINT_REACHED, 0));
+        let due = q.take_due(Time::from_nanos(500_000_000));
+        let kinds: Vec<u8> = due.iter().map(|e| e.kind).collect();
+        assert_eq!(kinds, [EpisodeEvent::RESET, EpisodeEvent::WAYPOINT_REACHED]);
     }
 }
