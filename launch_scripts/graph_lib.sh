@@ -94,7 +94,8 @@ graph_closed_loop() {
     graph_start reward_node reward_node --ros-args --params-file "$params" "$@" \
         -p progress_period_s:="$progress" -p sync_wait_s:=$sync_wait
     if [[ -n $record ]]; then
-        graph_start bag_record bag_record -a -o "$record" --compression zstd --stats-period 0
+        graph_start bag_record bag_record -a -o "$record" --compression zstd --stats-period 0 \
+            --custom-data auv.seed="$seed"
     fi
     sleep 1
     graph_start girona_sim girona_sim --ros-args --params-file "$params" -p scenario:="$scenario" \

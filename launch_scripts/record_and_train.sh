@@ -24,7 +24,8 @@
 #   --eval-episodes N held-out deterministic episodes per model (default 20)
 #   --out DIR         models, bags, training runs and the summary (default
 #                     runs/record_and_train; emptied first)
-#   --config FILE     training config (default nodes/train/configs/obstacle.yaml)
+#   --config FILE     training config (default nodes/train/configs/obstacle_ideal.yaml;
+#                     its rollouts fly the scenario's navigation, as the graph does)
 #   --scenario FILE   the world to record and train in (default
 #                     scenarios/maze_short.yaml, one rock before one waypoint, which
 #                     three rounds learn to finish; the config's own, the default maze
@@ -45,7 +46,7 @@ online=(--online)
 seed=5000
 eval_episodes=20
 out=runs/record_and_train
-config=nodes/train/configs/obstacle.yaml
+config=nodes/train/configs/obstacle_ideal.yaml
 scenario=scenarios/maze_short.yaml
 domain=44
 params=launch_scripts/params/obstacle_avoidance.yaml
@@ -86,7 +87,8 @@ graph_init
 graph_fresh_out "$out" summary.txt
 if [[ -z $start_model ]]; then
     echo "$script: training the weak starting policy (20480 env steps)..." >&2
-    "$train_bin" train --config "$config" --scenario "$scenario" --total-steps 20480 --no-eval \
+    "$train_bin" train --config "$config" --scenario "$scenario" --navigation scenario \
+        --total-steps 20480 --no-eval \
         --model-version round-0 --out "$out/start" > "$out/start.log" 2>&1 \
         || { tail -n 5 "$out/start.log" >&2; exit 1; }
     start_model=$out/start/model.onnx
@@ -117,7 +119,8 @@ record() {
         -p scenario:="$scenario" -p seed:="$first"
     graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=obstacle \
         -p sync_wait_s:=2.0
-    graph_start bag_record bag_record -a -o "$out/bags/round_$k" --compression zstd --stats-period 0
+    graph_start bag_record bag_record -a -o "$out/bags/round_$k" --compression zstd --stats-period 0 \
+        --custom-data auv.seed="$first"
     sleep 1
     graph_start girona_sim girona_sim --ros-args --params-file "$params" \
         -p scenario:="$scenario" -p seed:="$first" \
@@ -143,7 +146,8 @@ for ((k = 0; k <= rounds; k++)); do
     ((k < rounds)) || break
     next=round-$((k + 1))
     run=$out/train/$next
-    "$train_bin" train --config "$config" --scenario "$scenario" --init "$deployed" --bag "$out/bags/round_$k" \
+    "$train_bin" train --config "$config" --scenario "$scenario" --navigation scenario \
+        --init "$deployed" --bag "$out/bags/round_$k" \
         --iterations "$updates" "${online[@]}" --model-version "$next" --no-eval --out "$run" \
         > "$out/train_$next.log" 2>&1 \
         || { echo "$script: training failed; its log ends with:" >&2; tail -n 5 "$out/train_$next.log" >&2; exit 1; }

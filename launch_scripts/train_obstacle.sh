@@ -1,10 +1,15 @@
 #!/usr/bin/env bash
-# Reproduces the shipped obstacle policy: trains nodes/train/configs/obstacle.yaml,
-# evaluates it on 100 held-out episodes and copies model, config, curve and evaluation
-# into nodes/policy/models/ (obstacle.onnx, obstacle.yaml, obstacle_curve.png,
-# obstacle_eval.json). With --ablations it also trains the paper's two ablations (no
-# one-hot target code; arrival and collision reward only) on the same budget and writes
-# their evaluations to nodes/policy/models/obstacle_ablations.json. With --beacon it
+# Reproduces the shipped obstacle policy in two stages: the paper's PPO on the exact
+# state (nodes/train/configs/obstacle_ideal.yaml, into OUT/ideal), then that model
+# fine-tuned under the vehicle's navigation noise with randomised dynamics
+# (nodes/train/configs/obstacle.yaml, --init, into OUT/paper), evaluated on 100
+# held-out episodes; stage 1 ships as nodes/policy/models/obstacle_ideal.onnx (and
+# .yaml; the sample bags were recorded with it), and model, config, curve and
+# evaluation of stage 2 as obstacle.onnx, obstacle.yaml, obstacle_curve.png and
+# obstacle_eval.json. With --ablations stage 1 is evaluated too, and the paper's two
+# ablations of it (no one-hot target code; arrival and collision reward only) are
+# trained on its budget; the three evaluations go to
+# nodes/policy/models/obstacle_ablations.json. With --beacon it
 # trains the beacon variant instead, in two stages: PPO with
 # nodes/train/configs/obstacle_beacon.yaml (a new generated maze every episode; its
 # curve ships as obstacle_beacon_curve.png, its held-out evaluation as
@@ -14,6 +19,7 @@
 # (obstacle_beacon.yaml) and obstacle_beacon_eval.json.
 #
 #   launch_scripts/train_obstacle.sh [--ablations | --beacon] [--out DIR] [--total-steps N]
+#   (--total-steps: stage 1, the ablations, or the beacon PPO stage)
 set -euo pipefail
 source "$(dirname "$0")/train_lib.sh"
 out=
@@ -44,10 +50,17 @@ if [[ $name == obstacle_beacon ]]; then
     cp "$out/clone/eval.json" "$models/${name}_eval.json"
     exit 0
 fi
-train_and_ship "$name" "$config" "$out/paper" "${extra[@]}"
+ideal=nodes/train/configs/obstacle_ideal.yaml
+cargo build --release -q -p auv_train --bin ppo_train
+stage1_eval=(--no-eval)
+[[ $ablations == 1 ]] && stage1_eval=()
+"$train_bin" train --config "$ideal" --out "$out/ideal" "${stage1_eval[@]}" "${extra[@]}"
+cp "$out/ideal/model.onnx" "$models/obstacle_ideal.onnx"
+cp "$ideal" "$models/obstacle_ideal.yaml"
+train_and_ship "$name" "$config" "$out/paper" --init "$out/ideal/model.onnx"
 if [[ $ablations == 1 ]]; then
-    "$train_bin" train --config "$config" --out "$out/no_one_hot" --no-one-hot "${extra[@]}"
-    "$train_bin" train --config "$config" --out "$out/sparse_reward" --sparse-reward "${extra[@]}"
-    merge_evals "$models/obstacle_ablations.json" paper="$out/paper/eval.json" \
+    "$train_bin" train --config "$ideal" --out "$out/no_one_hot" --no-one-hot "${extra[@]}"
+    "$train_bin" train --config "$ideal" --out "$out/sparse_reward" --sparse-reward "${extra[@]}"
+    merge_evals "$models/obstacle_ablations.json" paper="$out/ideal/eval.json" \
         no_one_hot="$out/no_one_hot/eval.json" sparse_reward="$out/sparse_reward/eval.json"
 fi

@@ -91,7 +91,10 @@ fn assert_same_outputs(dds: &Path, in_process: &Path) {
 
 #[test]
 fn replaying_a_bag_with_its_own_settings_gives_its_returns_again() {
-    let (out, dds) = replay("obstacle_stochastic", "dds", &[]);
+    // The bag was recorded with the obstacle model's stage 1 (then the shipped one).
+    let model = repo_root().join("nodes/policy/models/obstacle_ideal.onnx");
+    let model = ["--model", model.to_str().unwrap()];
+    let (out, dds) = replay("obstacle_stochastic", "dds", &model);
     let episodes = summary(&out, &dds);
     assert_eq!(episodes.len(), 2, "{episodes:?}");
     for (recorded, replayed) in &episodes {
@@ -106,7 +109,11 @@ fn replaying_a_bag_with_its_own_settings_gives_its_returns_again() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains(", 0 dropped,"), "{stdout}");
 
-    let (out, in_process) = replay("obstacle_stochastic", "in_process", &["--in-process"]);
+    let (out, in_process) = replay(
+        "obstacle_stochastic",
+        "in_process",
+        &[model[0], model[1], "--in-process"],
+    );
     assert_eq!(summary(&out, &in_process), episodes);
     assert_same_outputs(&dds, &in_process);
     let stdout = String::from_utf8_lossy(&out.stdout);

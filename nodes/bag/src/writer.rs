@@ -56,6 +56,9 @@ pub struct WriterOptions {
     pub split_size_bytes: Option<u64>,
     /// Start a new file once the current one spans this much log time.
     pub split_duration_ns: Option<u64>,
+    /// metadata.yaml's `custom_data` (as `ros2 bag record --custom-data KEY=VALUE`):
+    /// the graph scripts note the simulator's seed here.
+    pub custom_data: BTreeMap<String, String>,
 }
 
 impl Default for WriterOptions {
@@ -65,6 +68,7 @@ impl Default for WriterOptions {
             chunk_size_bytes: 768 * 1024,
             split_size_bytes: None,
             split_duration_ns: None,
+            custom_data: BTreeMap::new(),
         }
     }
 }
@@ -423,7 +427,8 @@ impl BagWriter {
             compression_mode: String::new(),
             relative_file_paths: self.done_files.iter().map(|f| f.path.clone()).collect(),
             files: self.done_files.clone(),
-            custom_data: None,
+            custom_data: (!self.options.custom_data.is_empty())
+                .then(|| self.options.custom_data.clone()),
             ros_distro: "jazzy".into(),
         }
     }

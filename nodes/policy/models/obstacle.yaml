@@ -1,32 +1,35 @@
-# The shipped obstacle policy (nodes/policy/models/obstacle.onnx): PPO on the default
-# maze with the paper's observation (5 sonar ranges, u v r, heading, one-hot waypoint)
-# and shaped reward (eq. 5-6). Hyperparameters from the authors' code unless noted;
-# docs/training.md says why each change was made and what it measured.
+# The shipped obstacle policy (nodes/policy/models/obstacle.onnx), stage 2 of
+# launch_scripts/train_obstacle.sh: stage 1 (obstacle_ideal.yaml, the paper's PPO on
+# the exact state; its weights and observation normalisation are the start, --init)
+# fine-tuned on the default maze with the vehicle's navigation noise (the scenario's
+# default) and the vehicle's dynamics randomised per episode, at a third of stage 1's
+# learning rate. Both the budget (2 M steps against 1 M) and the randomisation (without
+# it the fine-tune collapsed to 0 % by 1 M steps) were chosen on validation seeds
+# 2^39, 2^39 + 1000 and 2^39 + 2000 (docs/training.md); the held-out evaluation at
+# 2^40 was run once, at the end.
 task: obstacle
 scenario: ../../../scenarios/maze_simple.yaml
 seed: 1
-model_version: obstacle-maze_simple-v1
+model_version: obstacle-maze_simple-v2
 ppo:
   envs: 16
   steps_per_env: 256
-  total_steps: 3000000
+  total_steps: 2000000
   epochs: 4
   minibatch: 64
-  learning_rate: 3.0e-4        # authors: 1e-3 (collapsed repeatedly here)
+  learning_rate: 1.0e-4        # stage 1: 3e-4
   lr_decay: true
   adam_eps: 1.0e-5
-  gamma: 0.995                  # authors: 0.99; waypoints are 200-400 steps apart
+  gamma: 0.995
   gae_lambda: 0.95
   clip: 0.2
   value_coef: 0.5
-  entropy_coef: 0.0             # authors: 0.01 (std grew without bound: clipping hides the noise)
+  entropy_coef: 0.0
   max_grad_norm: 0.5
   obs_clip: 5.0
 network:
   hidden: 64
   init_log_std: -1.0
-# Surge and yaw through the surge pair (port = surge - yaw, starboard = surge + yaw);
-# the depth autopilot drives the heave pair; no sway.
 action:
   names: [surge, yaw]
   thrusters: [[1.0, -1.0], [1.0, 1.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]
@@ -43,6 +46,11 @@ reward:
 strategies:
   one_hot_target: true
   shaped_reward: true
+vehicle_randomization:
+  added_mass_fraction: 0.2
+  damping_fraction: 0.3
+  thrust_fraction: 0.15
+  time_constant_fraction: 0.3
 eval:
   episodes: 100
   seed: 1099511627776

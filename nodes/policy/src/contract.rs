@@ -138,6 +138,46 @@ pub enum EncoderMeta {
     Pipeline(PipelineEncoderMeta),
 }
 
+/// In words, for messages about a model that does not fit (e.g. "5 sonar beams to
+/// 10 m, a one-hot code of 3 waypoints").
+impl std::fmt::Display for EncoderMeta {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EncoderMeta::Obstacle(e) => {
+                write!(f, "{} sonar beams to {} m, ", e.beams, e.range_max_m)?;
+                match e.waypoints {
+                    0 => write!(f, "no one-hot waypoint code")?,
+                    n => write!(f, "a one-hot code of {n} waypoints")?,
+                }
+                if e.beacon.is_some() {
+                    write!(f, ", the beacon fix")?;
+                }
+                if e.planner.is_some() {
+                    write!(f, ", the planner's heading")?;
+                }
+                Ok(())
+            }
+            EncoderMeta::Pipeline(e) => write!(
+                f,
+                "a {}x{} grey frame (weights {:?})",
+                e.width, e.height, e.grey_weights
+            ),
+        }
+    }
+}
+
+/// In words: the action names and each thruster's row.
+impl std::fmt::Display for ActionMeta {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "actions {} on thrusters", self.names.join(", "))?;
+        for (k, row) in self.thrusters.iter().enumerate() {
+            let row: Vec<String> = row.iter().map(|w| w.to_string()).collect();
+            write!(f, "{} [{}]", if k == 0 { "" } else { "," }, row.join(", "))?;
+        }
+        Ok(())
+    }
+}
+
 /// Running mean and standard deviation of one input, per element or one value for
 /// all elements.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -9,6 +9,7 @@ use crate::encoder::{
 };
 use crate::model::{Model, ModelError, Recurrent};
 use crate::planner::Planner;
+use crate::planner::reckoning::Pose;
 use crate::target::{Retarget, Target};
 use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::image::ImageView;
@@ -79,6 +80,13 @@ impl Encoder {
             Encoder::Pipeline(_) => None,
         }
     }
+
+    fn planner_ref(&self) -> Option<&Planner> {
+        match self {
+            Encoder::Obstacle(_, p) => p.as_deref(),
+            Encoder::Pipeline(_) => None,
+        }
+    }
 }
 
 /// A decision and the normalised observation it was made from (sensor then motion),
@@ -125,6 +133,12 @@ impl Runner {
     /// The waypoint whose one-hot code the obstacle observation carries.
     pub fn waypoint(&self) -> usize {
         self.target.waypoint()
+    }
+
+    /// The onboard planner's dead-reckoned pose at the last step (origin where the
+    /// episode started), for models that take its heading.
+    pub fn planner_pose(&self) -> Option<Pose> {
+        self.encoder.planner_ref()?.pose()
     }
 
     /// The LSTM state that the next step starts from.

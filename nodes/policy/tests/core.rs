@@ -508,13 +508,14 @@ fn recorded(bag: &str) -> Vec<(u64, Recorded)> {
 
 #[test]
 fn the_core_fed_a_recorded_run_decides_exactly_as_the_graph_did() {
-    // bags/obstacle_stochastic: the shipped obstacle model, stochastic, seed 5000,
+    // bags/obstacle_stochastic: the obstacle model's stage 1 (obstacle_ideal.onnx,
+    // shipped as obstacle.onnx when the bag was recorded), stochastic, seed 5000,
     // lockstep (sync_wait_s 2), as launch_scripts/obstacle_avoidance.sh runs it.
     let messages = recorded("../../bags/obstacle_stochastic");
     let t0 = Instant::now();
     let mut c = PolicyCore::new(
         Runner::new(
-            Model::load(&shipped("obstacle.onnx")).unwrap(),
+            Model::load(&shipped("obstacle_ideal.onnx")).unwrap(),
             Sampler::new(Mode::Stochastic, 5000),
         ),
         Settings {
@@ -566,7 +567,9 @@ fn the_core_fed_a_recorded_run_decides_exactly_as_the_graph_did() {
         let at = want.header.stamp;
         assert_eq!(got.header, want.header);
         assert_eq!(got.observation, want.observation, "observation at {at:?}");
-        assert_eq!(got.model_id, want.model_id);
+        // The model's file was obstacle.onnx then: its version is what must agree.
+        let version = |id: &str| id.split_once('@').map(|(_, v)| v.to_owned());
+        assert_eq!(version(&got.model_id), version(&want.model_id));
         let outputs = |s: &PolicyStep| {
             let mut v = s.action.clone();
             v.extend([s.log_prob, s.value]);

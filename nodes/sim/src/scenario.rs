@@ -122,8 +122,8 @@ pub struct ScenarioSpec {
     /// Per-episode scaling of the vehicle's added mass, damping and thrusters.
     #[serde(default)]
     pub vehicle_randomization: VehicleRandomization,
-    /// `vehicle`: the vehicle file's DVL, AHRS and pressure models; `ideal` (the
-    /// default until the shipped models are retrained under noise): the exact state.
+    /// `vehicle` (the default): the vehicle file's DVL, AHRS and pressure models;
+    /// `ideal`: the exact state.
     #[serde(default)]
     pub navigation_noise: NavigationNoise,
     pub episode: EpisodeSpec,

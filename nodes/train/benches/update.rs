@@ -216,7 +216,7 @@ fn torch_updates(root: &Path, case: &str, seconds: f64, rounds: usize) -> Result
 
 /// Env steps/s of rollouts of the shipped config's environments (16 x 256 steps).
 fn rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
-    let config = TrainConfig::load(&root.join("nodes/train/configs/obstacle.yaml")).unwrap();
+    let config = TrainConfig::load(&root.join("nodes/train/configs/obstacle_ideal.yaml")).unwrap();
     let scenario = auv_sim::Scenario::load(&config.scenario).unwrap();
     let mut envs = vectorised(&scenario, &config, 0).unwrap();
     let d = Device::flex();

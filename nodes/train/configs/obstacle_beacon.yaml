@@ -15,6 +15,8 @@ task: obstacle
 scenario: ../../../scenarios/maze_generated.yaml
 seed: 1
 model_version: obstacle_beacon-maze_generated-v3
+# Trained on the exact state, as shipped; retraining under noise is open (issue 28).
+navigation: ideal
 ppo:
   envs: 32
   steps_per_env: 256

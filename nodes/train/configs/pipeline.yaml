@@ -6,6 +6,8 @@ task: pipeline
 scenario: ../../../scenarios/pipeline_generated.yaml
 seed: 1
 model_version: pipeline-generated-v1
+# Trained on the exact state, as shipped; retraining under noise is open (issue 28).
+navigation: ideal
 ppo:
   envs: 8
   steps_per_env: 128

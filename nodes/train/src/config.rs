@@ -170,6 +170,11 @@ pub struct EvalConfig {
 /// Training episode seeds stay below this, evaluation seeds at or above it.
 pub const EVAL_SEED_FLOOR: u64 = 1 << 40;
 
+/// Seeds from here up to [`EVAL_SEED_FLOOR`] are validation seeds (constants and
+/// models are chosen on them); training (its own episodes, `seed * 2^20 + k`, and
+/// recorded bags) stays below.
+pub const VALIDATION_SEED_FLOOR: u64 = 1 << 39;
+
 impl Default for EvalConfig {
     fn default() -> EvalConfig {
         EvalConfig {
@@ -237,6 +242,11 @@ pub struct TrainConfig {
     /// `ppo_train eval --perturb-vehicle F` flies it perturbed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vehicle_randomization: Option<auv_sim::perturb::VehicleRandomization>,
+    /// Navigation sensors in training episodes, in place of the scenario's
+    /// `navigation_noise` (a first stage on the exact state; the held-out evaluation
+    /// flies the scenario as written).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub navigation: Option<auv_sim::navigation::NavigationNoise>,
     /// Start from this model (relative to the config file) instead of fresh weights:
     /// its weights, and its observation normalisation, which then stays fixed (the
     /// observations it recorded are normalised with it).

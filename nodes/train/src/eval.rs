@@ -6,7 +6,7 @@
 
 use crate::config::Strategies;
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, Seeds};
-use crate::pilot::{self, MapPilot, Sight};
+use crate::pilot::{self, MapPilot, ReckoningCheck, Sight};
 use auv_msgs::auv::EpisodeEvent;
 use auv_policy::contract::EncoderMeta;
 use auv_policy::contract::THRUSTERS;
@@ -107,10 +107,25 @@ pub struct ObstacleReport {
     pub mean_time_to_finish_s: Option<f64>,
     pub mean_waypoints_reached: f64,
     pub mean_return: f64,
-    /// The onboard pilot's worst dead-reckoning error over all episodes, m.
+    /// The onboard planner's (the model's or the onboard pilot's) worst
+    /// dead-reckoning error over all episodes, m.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub worst_reckoning_error_m: Option<f64>,
+    /// The median of the episodes' worst dead-reckoning errors, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub median_reckoning_error_m: Option<f64>,
     pub per_episode: Vec<EpisodeReport>,
+}
+
+/// The median of `values`; none when empty.
+fn median(mut values: Vec<f64>) -> Option<f64> {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(values[n / 2]),
+        _ => Some(0.5 * (values[n / 2 - 1] + values[n / 2])),
+    }
 }
 
 pub(crate) fn ending_name(e: Ending) -> &'static str {
@@ -123,7 +138,7 @@ pub(crate) fn ending_name(e: Ending) -> &'static str {
 }
 
 /// Runs one episode seeded `seed` with the model's mean actions (or the pilot's);
-/// with the onboard pilot, also its worst dead-reckoning error, m.
+/// with an onboard planner, also its worst dead-reckoning error, m.
 fn episode(
     flyer: Flyer,
     scenario: &Scenario,
@@ -214,13 +229,15 @@ struct StepView<'a> {
     reward: f32,
     /// The waypoint the step reached, if any (before the last step).
     reached: Option<usize>,
-    /// How far the onboard pilot's dead reckoning was off before the step, m.
+    /// How far the onboard planner's dead reckoning (the model's or the onboard
+    /// pilot's) was off before the step, m.
     reckoning_error_m: Option<f64>,
 }
 
 /// What decides each step of an evaluated episode.
 enum Controller {
-    Model(Box<Runner>),
+    /// With the check of its planner's dead reckoning, for models that have one.
+    Model(Box<Runner>, ReckoningCheck),
     Pilot(Box<MapPilot>),
 }
 
@@ -252,7 +269,8 @@ fn episode_with(
             let env = ObstacleEnv::new(scenario, reward.clone(), &strategies, mapping, seeds)?;
             let mut runner = Runner::new(model, Sampler::new(Mode::Deterministic, seed));
             runner.reset(env.waypoint());
-            (env, Controller::Model(Box::new(runner)))
+            let check = ReckoningCheck::at_start(env.simulator());
+            (env, Controller::Model(Box::new(runner), check))
         }
         Flyer::MapPilot(sight) => {
             let strategies = Strategies {
@@ -271,8 +289,8 @@ fn episode_with(
         let mut reckoning_error_m = None;
         let t = match &mut controller {
             // Without DVL velocity policy_node makes no decision: zero thrust, no model step.
-            Controller::Model(_) if env.dvl_lost().is_some() => env.step(&[0.0; THRUSTERS])?,
-            Controller::Model(runner) => {
+            Controller::Model(..) if env.dvl_lost().is_some() => env.step(&[0.0; THRUSTERS])?,
+            Controller::Model(runner, check) => {
                 let decision = runner
                     .step(Observation::Obstacle {
                         stamp_ns: env.simulator().time_ns(),
@@ -282,6 +300,9 @@ fn episode_with(
                     })
                     .map_err(|error| EvalError::Step { seed, step, error })?
                     .decision;
+                reckoning_error_m = runner
+                    .planner_pose()
+                    .map(|pose| check.error_m(pose, env.simulator()));
                 env.step(&decision.setpoints)?
             }
             Controller::Pilot(p) => {
@@ -309,7 +330,7 @@ fn episode_with(
         });
         if reached.is_some() {
             match &mut controller {
-                Controller::Model(runner) => runner.waypoint_reached(before),
+                Controller::Model(runner, _) => runner.waypoint_reached(before),
                 Controller::Pilot(p) => p.retarget(&env),
             }
         }
@@ -372,6 +393,7 @@ pub fn evaluate_obstacle<'a>(
             / n,
         mean_return: results.iter().map(|r| r.return_).sum::<f64>() / n,
         worst_reckoning_error_m: reckoning.iter().flatten().copied().reduce(f64::max),
+        median_reckoning_error_m: median(reckoning.iter().flatten().copied().collect()),
         per_episode: results
             .iter()
             .zip(&reckoning)

@@ -12,6 +12,7 @@
 //! limit bootstraps from the value of its own observation (the final one is the
 //! decision girona_sim's held step gets, which belongs to no episode and is left out).
 
+use crate::config::VALIDATION_SEED_FLOOR;
 use crate::rollout::{Policy, Rollout};
 use auv_bag::BagReader;
 use auv_msgs::RosMessage;
@@ -28,6 +29,7 @@ use auv_policy::encoder::{Guidance, ObstacleEncoder, normalize_observation};
 use auv_policy::navigation::motion_of_messages;
 use auv_policy::target::{Retarget, Target};
 use auv_sim::Ending;
+use auv_sim::world::episode_seed;
 use auv_timing::dvl::DvlHold;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
@@ -72,6 +74,20 @@ pub enum OfflineError {
     },
     #[error("{0}: no decision in the bag could be paired with a reward")]
     Empty(PathBuf),
+    #[error(
+        "{path}: its episodes are seeded {first} to {last} (metadata.yaml custom_data auv.seed), \
+         inside the validation and evaluation seeds (from 2^39 = {floor}); training on them \
+         would report figures on episodes it learnt from. Record training bags below 2^39 \
+         (obstacle_avoidance.sh --seed 5000 --stochastic --record DIR)"
+    )]
+    EvaluationSeeds {
+        path: PathBuf,
+        first: u64,
+        last: u64,
+        floor: u64,
+    },
+    #[error("{path}: metadata.yaml custom_data auv.seed is {value:?}, not a seed (an integer)")]
+    SeedNotANumber { path: PathBuf, value: String },
     #[error("decisions can only be rebuilt from sensors for obstacle models")]
     Task,
     #[error(
@@ -195,6 +211,43 @@ const TWIST: &str = "dvl/twist";
 const IMU: &str = "imu/data";
 const SETPOINTS: &str = "thrusters/setpoints";
 
+/// Refuses a bag whose episodes were seeded at validation or evaluation seeds, as
+/// its metadata's `auv.seed` (girona_sim's seed, noted by the graph scripts) and its
+/// episode ids tell. A bag that does not say (a vehicle's) has no simulator seeds.
+fn check_seeds(
+    path: &Path,
+    reader: &BagReader,
+    events: &[(i64, EpisodeEvent)],
+) -> Result<(), OfflineError> {
+    let Some(value) = (reader.metadata())
+        .and_then(|m| m.custom_data.as_ref())
+        .and_then(|d| d.get("auv.seed"))
+    else {
+        return Ok(());
+    };
+    let seed: u64 = value
+        .trim()
+        .parse()
+        .map_err(|_| OfflineError::SeedNotANumber {
+            path: path.to_owned(),
+            value: value.clone(),
+        })?;
+    let ids = events.iter().map(|(_, e)| e.episode_id);
+    let (Some(lo), Some(hi)) = (ids.clone().min(), ids.max()) else {
+        return Ok(());
+    };
+    let (first, last) = (episode_seed(seed, lo), episode_seed(seed, hi));
+    if last >= VALIDATION_SEED_FLOOR || first >= VALIDATION_SEED_FLOOR || last < first {
+        return Err(OfflineError::EvaluationSeeds {
+            path: path.to_owned(),
+            first,
+            last,
+            floor: VALIDATION_SEED_FLOOR,
+        });
+    }
+    Ok(())
+}
+
 /// Reads a bag; `sensors`: a bag without policy/step may instead have the raw
 /// inputs and commands its decisions are rebuilt from.
 fn read_bag(path: &Path, sensors: bool) -> Result<Recorded, OfflineError> {
@@ -310,6 +363,7 @@ fn read_bag(path: &Path, sensors: bool) -> Result<Recorded, OfflineError> {
             Some(_) => {}
         }
     }
+    check_seeds(path, &reader, &r.events)?;
     if rebuilt {
         let raw = " (without policy/step, decisions are rebuilt from sonar/scan, dvl/twist, imu/data and thrusters/setpoints)";
         let inputs = [

@@ -91,8 +91,8 @@ pub struct MapPilot {
     route: EchoRoute,
     /// [`Sight::Onboard`]: the onboard planner.
     planner: Planner,
-    /// Where the episode started, m: only to measure the reckoning's error.
-    start_m: [f64; 2],
+    /// Where the episode started: only to measure the reckoning's error.
+    start: ReckoningCheck,
 }
 
 impl MapPilot {
@@ -108,7 +108,7 @@ impl MapPilot {
             field: None,
             route: EchoRoute::new(&meta),
             planner: Planner::new(&meta),
-            start_m: [0.0; 2],
+            start: ReckoningCheck::default(),
         }
     }
 
@@ -117,8 +117,7 @@ impl MapPilot {
         self.known.clear();
         self.route.reset();
         self.planner.reset();
-        let p = env.simulator().position_enu();
-        self.start_m = [p.x, p.y];
+        self.start = ReckoningCheck::at_start(env.simulator());
         self.retarget(env);
     }
 
@@ -227,11 +226,34 @@ impl MapPilot {
             .planner
             .pose()
             .filter(|_| self.sight == Sight::Onboard)?;
+        Some(self.start.error_m(pose, sim))
+    }
+}
+
+/// How far a dead-reckoned pose (origin where the episode started) is from the
+/// simulator's true position: what no vehicle can measure, so only evaluations do.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ReckoningCheck {
+    /// The true start position, world ENU m.
+    start_m: [f64; 2],
+}
+
+impl ReckoningCheck {
+    /// The check of an episode that starts where `sim` is now.
+    pub fn at_start(sim: &Simulator) -> ReckoningCheck {
+        let p = sim.position_enu();
+        ReckoningCheck {
+            start_m: [p.x, p.y],
+        }
+    }
+
+    /// The horizontal error of `pose`, reckoned at the simulator's current step, m.
+    pub fn error_m(&self, pose: Pose, sim: &Simulator) -> f64 {
         let p = sim.position_enu();
         let at = [
             pose.at_m[0] + self.start_m[0],
             pose.at_m[1] + self.start_m[1],
         ];
-        Some((at[0] - p.x).hypot(at[1] - p.y))
+        (at[0] - p.x).hypot(at[1] - p.y)
     }
 }

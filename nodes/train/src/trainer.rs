@@ -310,15 +310,18 @@ fn obstacle_learner(
             if meta.encoder != EncoderMeta::Obstacle(encoder.clone()) {
                 return Err(mismatch(
                     "encoder",
-                    format!("{:?}", meta.encoder),
-                    format!("{encoder:?} (scenario and strategies)"),
+                    format!("({})", meta.encoder),
+                    format!(
+                        "({}; from the scenario and strategies)",
+                        EncoderMeta::Obstacle(encoder.clone())
+                    ),
                 ));
             }
             if meta.action != config.action {
                 return Err(mismatch(
                     "action mapping",
-                    format!("{:?}", meta.action),
-                    format!("{:?}", config.action),
+                    format!("({})", meta.action),
+                    format!("({})", config.action),
                 ));
             }
             let n = &meta.normalization;
@@ -441,6 +444,9 @@ impl Trainer {
         let mut scenario = Scenario::load(&config.scenario)?;
         if let Some(v) = &config.vehicle_randomization {
             scenario.spec.vehicle_randomization = v.clone();
+        }
+        if let Some(n) = config.navigation {
+            scenario.spec.navigation_noise = n;
         }
         let device = Device::flex().autodiff();
         // Training seeds: env i's episode k is seed * 2^20 + k * envs + i, below 2^40.

@@ -35,8 +35,8 @@ fn navigation_picks_ideal_or_noisy_sensors_for_the_same_episodes() {
     let ideal = mean_return(&["--navigation", "ideal"]).unwrap();
     let noisy = mean_return(&["--navigation", "vehicle"]).unwrap();
     assert_eq!(
-        ideal, default,
-        "maze_simple reads the exact state by default"
+        noisy, default,
+        "maze_simple reads the vehicle's noisy navigation by default"
     );
     assert_ne!(noisy, ideal, "the noise models change what the policy sees");
     let err = mean_return(&["--navigation", "perfect"]).unwrap_err();

@@ -27,8 +27,10 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// The model the sample bag was recorded with: the obstacle policy's stage 1 (the
+/// paper's PPO on the exact state), shipped beside the stage-2 model.
 fn shipped_model() -> PathBuf {
-    root().join("nodes/policy/models/obstacle.onnx")
+    root().join("nodes/policy/models/obstacle_ideal.onnx")
 }
 
 fn sample_bag() -> PathBuf {
@@ -58,7 +60,11 @@ fn at(k: u32) -> Header {
 /// the events of two episodes as girona_sim sends them: RESET 0, waypoint at 3, DONE at
 /// 5, RESET at 6 (the step after), TIMEOUT at 11, RESET at 12.
 fn hand_bag(dir: &Path, shapes: Shapes, log_prob: f32) {
-    let mut w = BagWriter::create(dir, WriterOptions::default()).unwrap();
+    hand_bag_with(dir, shapes, log_prob, WriterOptions::default());
+}
+
+fn hand_bag_with(dir: &Path, shapes: Shapes, log_prob: f32, options: WriterOptions) {
+    let mut w = BagWriter::create(dir, options).unwrap();
     let steps = w
         .add_topic(TopicSpec::known(
             "/girona500/policy/step",
@@ -78,7 +84,7 @@ fn hand_bag(dir: &Path, shapes: Shapes, log_prob: f32) {
         header: at(k),
         kind,
         waypoint_index: 0,
-        episode_id: 0,
+        episode_id: u32::from(k >= 6) + u32::from(k >= 12),
     };
     let timeline = [
         (0, EpisodeEvent::RESET),
@@ -230,12 +236,39 @@ fn bags_that_cannot_be_trained_from_are_refused_with_the_reason() {
         .to_string();
     assert!(e.contains("missing"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
+    // A bag whose metadata says girona_sim ran with seed S holds episodes S + id:
+    // below 2^39 they are training seeds; the last of these three is 2^39.
+    let seeded = |seed: u64| {
+        let dir = tmp(&format!("seed_{seed}"));
+        let mut options = WriterOptions::default();
+        options
+            .custom_data
+            .insert("auv.seed".to_owned(), seed.to_string());
+        hand_bag_with(&dir, SMALL, -1.0, options);
+        let read = OfflineData::read(std::slice::from_ref(&dir), SMALL).map(|_| ());
+        std::fs::remove_dir_all(&dir).unwrap();
+        read.map_err(|e| e.to_string())
+    };
+    assert_eq!(seeded(5000), Ok(()));
+    let floor = auv_train::config::VALIDATION_SEED_FLOOR;
+    let e = seeded(floor - 2).unwrap_err();
+    assert!(
+        e.contains(&format!("seeded {} to {floor}", floor - 2))
+            && e.contains("inside the validation and evaluation seeds")
+            && e.contains("--seed 5000"),
+        "{e}"
+    );
+    let e = seeded(auv_train::config::EVAL_SEED_FLOOR).unwrap_err();
+    assert!(
+        e.contains("inside the validation and evaluation seeds"),
+        "{e}"
+    );
 }
 
 /// The shipped config on small batches, starting from the shipped model and training
 /// on the sample bag.
 fn offline(iterations: u64, online: bool, behaviour_cloning: bool) -> TrainConfig {
-    let mut c = TrainConfig::load(&root().join("nodes/train/configs/obstacle.yaml")).unwrap();
+    let mut c = TrainConfig::load(&root().join("nodes/train/configs/obstacle_ideal.yaml")).unwrap();
     c.ppo.envs = 8;
     c.ppo.steps_per_env = 64;
     c.ppo.minibatch = 256;
@@ -352,7 +385,10 @@ fn offline_configs_that_cannot_work_are_refused() {
     c.strategies.one_hot_target = false;
     let out = tmp("mismatch");
     let e = Trainer::new(c, &out).err().unwrap().to_string();
-    assert!(e.contains("encoder") && e.contains("obstacle.onnx"), "{e}");
+    assert!(
+        e.contains("obstacle_ideal.onnx: its encoder (5 sonar beams to 10 m, a one-hot code of 3 waypoints) differs from the config's (5 sonar beams to 10 m, no one-hot waypoint code;"),
+        "{e}"
+    );
     // Deterministic runs record log-prob 0: PPO cannot use them.
     let dir = tmp("deterministic");
     hand_bag(

@@ -24,7 +24,7 @@ fn tmp(name: &str) -> PathBuf {
 
 /// The shipped config, shrunk: 8 envs x 64 steps per batch.
 fn small(total_steps: u64) -> TrainConfig {
-    let mut c = TrainConfig::load(&root().join("nodes/train/configs/obstacle.yaml")).unwrap();
+    let mut c = TrainConfig::load(&root().join("nodes/train/configs/obstacle_ideal.yaml")).unwrap();
     c.ppo.envs = 8;
     c.ppo.steps_per_env = 64;
     c.ppo.minibatch = 128;
@@ -305,10 +305,13 @@ fn a_beacon_environment_sees_the_previous_steps_fix() {
 fn an_evaluated_episode_is_drawn_as_it_was_flown() {
     // The shipped beacon model on two held-out mazes: the first it finishes, the
     // second it crashes in (nodes/policy/models/obstacle_beacon_eval.json).
+    // On ideal navigation, as that evaluation was flown.
     let model = root().join("nodes/policy/models/obstacle_beacon.onnx");
     let config =
         TrainConfig::load(&root().join("nodes/train/configs/obstacle_beacon.yaml")).unwrap();
-    let scenario = auv_sim::Scenario::load(&root().join("scenarios/maze_generated.yaml")).unwrap();
+    let mut scenario =
+        auv_sim::Scenario::load(&root().join("scenarios/maze_generated.yaml")).unwrap();
+    scenario.spec.navigation_noise = auv_sim::navigation::NavigationNoise::Ideal;
     let seed = auv_train::config::EVAL_SEED_FLOOR;
     let report =
         auv_train::eval::evaluate_obstacle(&model, &scenario, &config.reward, 2, seed).unwrap();
@@ -358,10 +361,13 @@ fn an_evaluated_episode_is_drawn_as_it_was_flown() {
 
 #[test]
 fn the_map_pilot_finishes_the_default_maze_keeping_clear_and_needs_to_see_ahead_or_onboard() {
+    use auv_sim::navigation::NavigationNoise;
     use auv_sim::world::World;
     use auv_train::eval::{Flyer, evaluate_obstacle, obstacle_track};
     use auv_train::pilot::Sight;
-    let scenario = auv_sim::Scenario::load(&root().join("scenarios/maze_simple.yaml")).unwrap();
+    let noisy = auv_sim::Scenario::load(&root().join("scenarios/maze_simple.yaml")).unwrap();
+    let mut scenario = noisy.clone();
+    scenario.spec.navigation_noise = NavigationNoise::Ideal;
     let seed = auv_train::config::EVAL_SEED_FLOOR;
     let reward = Default::default();
     let report =
@@ -397,8 +403,8 @@ fn the_map_pilot_finishes_the_default_maze_keeping_clear_and_needs_to_see_ahead_
     assert_eq!(sighted(Sight::Echoes), 1.0);
     assert_eq!(sighted(Sight::Within(2.0)), 0.0);
     // Onboard (echo points at the dead-reckoned pose, waypoints from the beacon's
-    // fixes) it finishes too. The simulator's DVL and IMU are exact, so the reckoning
-    // is off only by its integration: millimetres.
+    // fixes) it finishes too. On ideal navigation the reckoning is off only by its
+    // integration: millimetres.
     let onboard =
         evaluate_obstacle(Flyer::MapPilot(Sight::Onboard), &scenario, &reward, 4, seed).unwrap();
     assert_eq!(onboard.success_rate, 1.0, "{onboard:?}");
@@ -408,6 +414,20 @@ fn the_map_pilot_finishes_the_default_maze_keeping_clear_and_needs_to_see_ahead_
         "dead reckoning off by {drift} m"
     );
     assert!(report.worst_reckoning_error_m.is_none());
+    // On the vehicle's noisy DVL and AHRS (the scenario's default) it drifts by
+    // decimetres to a metre or two over the 60 m route (measured: median 0.72 m,
+    // worst 1.32 m), and still finishes.
+    let onboard =
+        evaluate_obstacle(Flyer::MapPilot(Sight::Onboard), &noisy, &reward, 4, seed).unwrap();
+    let (worst, median) = (
+        onboard.worst_reckoning_error_m.unwrap(),
+        onboard.median_reckoning_error_m.unwrap(),
+    );
+    assert!(
+        (0.1..3.0).contains(&median) && median <= worst && worst < 5.0,
+        "dead reckoning off by {median} m (median), {worst} m (worst)"
+    );
+    assert_eq!(onboard.success_rate, 1.0, "{onboard:?}");
 }
 
 #[test]

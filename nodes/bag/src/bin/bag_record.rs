@@ -17,6 +17,7 @@ use clap::{Arg, ArgAction, value_parser};
 use futures::StreamExt;
 use futures::future::Either;
 use futures::stream::FuturesUnordered;
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
@@ -97,6 +98,27 @@ fn cli() -> clap::Command {
                 .value_parser(value_parser!(f64))
                 .help("stop after this many wall seconds"),
         )
+        .arg(
+            Arg::new("custom-data")
+                .long("custom-data")
+                .value_name("KEY=VALUE")
+                .action(ArgAction::Append)
+                .help("a pair for metadata.yaml's custom_data, as ros2 bag record's (repeatable); the graph scripts note girona_sim's seed as auv.seed"),
+        )
+}
+
+/// `--custom-data` pairs, refused by name when one has no `=` or an empty key.
+fn custom_data(args: &clap::ArgMatches) -> anyhow::Result<BTreeMap<String, String>> {
+    let mut data = BTreeMap::new();
+    for pair in args.get_many::<String>("custom-data").into_iter().flatten() {
+        match pair.split_once('=') {
+            Some((key, value)) if !key.is_empty() => {
+                data.insert(key.to_owned(), value.to_owned());
+            }
+            _ => bail!("--custom-data {pair:?}: expected KEY=VALUE"),
+        }
+    }
+    Ok(data)
 }
 
 fn main() -> anyhow::Result<()> {
@@ -137,6 +159,7 @@ fn main() -> anyhow::Result<()> {
         split_duration_ns: args
             .get_one::<f64>("max-bag-duration")
             .map(|s| (s * 1e9) as u64),
+        custom_data: custom_data(&args)?,
     };
     let depth = args.get_one::<usize>("depth").copied();
     let stats_period = args.get_one::<f64>("stats-period").copied().unwrap_or(5.0);

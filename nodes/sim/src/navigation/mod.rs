@@ -1,8 +1,8 @@
 //! The navigation sensors girona_sim publishes (DVL, AHRS, pressure depth), as a
 //! vehicle has them: each modelled in its own file from the vehicle file's
 //! `sensors` section, seeded per episode, and measured once per control period from
-//! the true state. A scenario reads them with `navigation_noise: vehicle`; with `ideal` (the
-//! default for now) or a vehicle without a section it reads the truth exactly. The node, the
+//! the true state. A scenario reads them unless it says `navigation_noise: ideal`; then,
+//! or for a vehicle without a section, it reads the truth exactly. The node, the
 //! trainer's environments and the evaluation all read the same [`Reading`].
 
 mod ahrs;
@@ -18,7 +18,7 @@ use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64Mcg;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 pub(crate) fn normal(rng: &mut Pcg64Mcg) -> f64 {
     StandardNormal.sample(rng)
@@ -32,14 +32,13 @@ pub(crate) fn check(name: &str, v: f64, ok: impl Fn(f64) -> bool) -> Result<(), 
 }
 
 /// Whether a scenario's navigation sensors are noisy.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum NavigationNoise {
-    /// The vehicle file's sensor models.
-    Vehicle,
-    /// The exact state (the default until the shipped models are retrained under
-    /// noise: they were trained on it).
+    /// The vehicle file's sensor models (the default: what a vehicle flies on).
     #[default]
+    Vehicle,
+    /// The exact state, for tests that need it and for training stages before noise.
     Ideal,
 }
 

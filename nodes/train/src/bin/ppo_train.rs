@@ -29,6 +29,7 @@ fn cli() -> clap::Command {
         .arg(Arg::new("total-steps").long("total-steps").value_parser(value_parser!(u64)).help("override ppo.total_steps"))
         .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("override seed"))
         .arg(Arg::new("scenario").long("scenario").value_parser(value_parser!(PathBuf)).help("override scenario: train (and evaluate) in this scenario file"))
+        .arg(Arg::new("navigation").long("navigation").value_parser(["scenario", "ideal", "vehicle"]).help("navigation sensors in training episodes: 'scenario' flies the scenario's navigation_noise (dropping the config's navigation), 'ideal' the exact state, 'vehicle' the vehicle file's noise models"))
         .arg(Arg::new("stop-at-steps").long("stop-at-steps").value_parser(value_parser!(u64)).help("stop (checkpoint, export, evaluate) once this many env steps are done, keeping the learning-rate schedule of ppo.total_steps; --resume goes on from there"))
         .arg(Arg::new("model-version").long("model-version").help("override model_version (the model's auv.model_version, part of policy/step's model id)"))
         .arg(Arg::new("no-one-hot").long("no-one-hot").action(ArgAction::SetTrue).help("ablation: no one-hot waypoint code in the motion input"))
@@ -132,6 +133,12 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         }
         if let Some(p) = args.get_one::<PathBuf>("scenario") {
             config.scenario = p.clone();
+        }
+        match args.get_one::<String>("navigation").map(String::as_str) {
+            Some("scenario") => config.navigation = None,
+            Some("ideal") => config.navigation = Some(NavigationNoise::Ideal),
+            Some("vehicle") => config.navigation = Some(NavigationNoise::Vehicle),
+            _ => {}
         }
         if let Some(v) = args.get_one::<String>("model-version") {
             config.model_version = v.clone();
@@ -418,8 +425,10 @@ fn print_obstacle_summary(r: &ObstacleReport) {
         r.mean_waypoints_reached,
         r.mean_return
     );
-    if let Some(e) = r.worst_reckoning_error_m {
-        println!("dead reckoning off by at most {e:.3} m over the episodes");
+    if let (Some(worst), Some(median)) = (r.worst_reckoning_error_m, r.median_reckoning_error_m) {
+        println!(
+            "dead reckoning off by at most {worst:.3} m over the episodes (median episode's worst {median:.3} m)"
+        );
     }
 }
 
