@@ -112,6 +112,11 @@ pub struct NetworkConfig {
     pub hidden: usize,
     /// The Gaussian's state-independent log standard deviation at the start.
     pub init_log_std: f64,
+    /// With `init`: start the log standard deviation afresh at `init_log_std` instead
+    /// of the model's. A behaviour clone's shrinks to almost nothing (e^-5), and PPO's
+    /// ratio against it then clips nearly every sample.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub reset_log_std: bool,
     /// LSTM state size of a recurrent network (the authors' code: 64).
     pub lstm: usize,
     /// The obstacle network carries an LSTM after its sonar encoder, as the pipeline
@@ -124,6 +129,7 @@ impl Default for NetworkConfig {
         NetworkConfig {
             hidden: 64,
             init_log_std: -0.5,
+            reset_log_std: false,
             lstm: 64,
             recurrent: false,
         }
@@ -315,6 +321,13 @@ impl TrainConfig {
             if v == 0 {
                 return Err(invalid(field, v, "must be at least 1"));
             }
+        }
+        if self.network.reset_log_std && self.init.is_none() {
+            return Err(invalid(
+                "network.reset_log_std",
+                true,
+                "needs init (fresh weights start at network.init_log_std anyway)",
+            ));
         }
         if p.minibatch > self.batch() {
             return Err(invalid(

@@ -302,7 +302,14 @@ fn obstacle_learner(
             None,
         ),
         Some(path) => {
-            let (net, meta) = import::obstacle_net(path, device)?;
+            let (mut net, meta) = import::obstacle_net(path, device)?;
+            if config.network.reset_log_std {
+                net.log_std = burn::module::Param::from_tensor(Tensor::full(
+                    [sizes.actions],
+                    config.network.init_log_std,
+                    device,
+                ));
+            }
             let mismatch = |what: &str, model: String, config: String| TrainError::Init {
                 path: path.clone(),
                 reason: format!("its {what} {model} differs from the config's {config}"),

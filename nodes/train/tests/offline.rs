@@ -366,12 +366,51 @@ fn behaviour_cloning_raises_the_likelihood_of_the_recorded_actions() {
     std::fs::remove_dir_all(&out).unwrap();
 }
 
+/// A model's weights are the start with `init`; its action std too unless
+/// `network.reset_log_std` starts it afresh (what a behaviour clone needs for PPO).
+#[test]
+fn an_init_model_keeps_its_action_std_unless_reset() {
+    let log_std = |reset: bool| {
+        let mut c = offline(1, false, false);
+        c.network.reset_log_std = reset;
+        c.network.init_log_std = -1.6;
+        let out = tmp(&format!("reset_{reset}"));
+        let t = Trainer::new(c, &out).unwrap();
+        let v: Vec<f32> = t
+            .obstacle_net()
+            .unwrap()
+            .log_std
+            .val()
+            .into_data()
+            .try_to_vec::<f32>()
+            .unwrap();
+        std::fs::remove_dir_all(&out).unwrap();
+        v
+    };
+    let kept = log_std(false);
+    let device = burn::prelude::Device::flex();
+    let (model, _) = auv_train::import::obstacle_net(&shipped_model(), &device).unwrap();
+    let shipped: Vec<f32> = model.log_std.val().into_data().try_to_vec::<f32>().unwrap();
+    assert_eq!(kept, shipped);
+    assert!(kept.iter().all(|&v| v < -1.8), "{kept:?}");
+    assert_eq!(log_std(true), [-1.6, -1.6]);
+}
+
 #[test]
 fn offline_configs_that_cannot_work_are_refused() {
     let mut c = offline(1, false, false);
     c.init = None;
     let e = c.validate().unwrap_err().to_string();
     assert!(e.contains("init") && e.contains("normalisation"), "{e}");
+    let mut c = offline(1, false, false);
+    c.offline = None;
+    c.init = None;
+    c.network.reset_log_std = true;
+    let e = c.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("network.reset_log_std") && e.contains("needs init"),
+        "{e}"
+    );
     let mut c = offline(1, false, true);
     c.offline.as_mut().unwrap().online = true;
     assert!(
