@@ -10,13 +10,15 @@
 # ablations of it (no one-hot target code; arrival and collision reward only) are
 # trained on its budget; the three evaluations go to
 # nodes/policy/models/obstacle_ablations.json. With --beacon it
-# trains the beacon variant instead, in two stages: PPO with
+# trains the beacon variant instead, in three stages: PPO with
 # nodes/train/configs/obstacle_beacon.yaml (a new generated maze every episode; its
-# curve ships as obstacle_beacon_curve.png, its held-out evaluation as
-# obstacle_beacon_ppo_eval.json), then behaviour cloning of 150 demonstrations of the
-# onboard pilot starting from that model (6 iterations); the clone, evaluated on 100
-# held-out mazes, ships as obstacle_beacon.onnx with the clone run's full config
-# (obstacle_beacon.yaml) and obstacle_beacon_eval.json.
+# curve, metrics and held-out evaluation ship as obstacle_beacon_ppo_curve.png,
+# _ppo_metrics.csv and _ppo_eval.json), behaviour cloning of 150 demonstrations of the
+# onboard pilot starting from that model (6 iterations; its config and evaluation ship
+# as obstacle_beacon_clone.yaml and _clone_eval.json), then online PPO from the clone
+# under the vehicle's navigation noise with randomised dynamics
+# (nodes/train/configs/obstacle_beacon_noise.yaml), which ships as obstacle_beacon.onnx
+# with its config, curve, metrics and held-out evaluation.
 #
 #   launch_scripts/train_obstacle.sh [--ablations | --beacon] [--out DIR] [--total-steps N]
 #   (--total-steps: stage 1, the ablations, or the beacon PPO stage)
@@ -42,12 +44,15 @@ out=${out:-runs/$name}
 config=nodes/train/configs/$name.yaml
 if [[ $name == obstacle_beacon ]]; then
     train_and_ship "$name" "$config" "$out/ppo" "${extra[@]}"
-    mv "$models/${name}_eval.json" "$models/${name}_ppo_eval.json"
+    for f in eval.json curve.png metrics.csv; do
+        mv "$models/${name}_$f" "$models/${name}_ppo_$f"
+    done
     "$train_bin" train --config "$config" --out "$out/clone" --init "$out/ppo/model.onnx" \
         --pilot-episodes 150 --behaviour-cloning --iterations 6
-    cp "$out/clone/model.onnx" "$models/$name.onnx"
-    cp "$out/clone/config.yaml" "$models/$name.yaml"
-    cp "$out/clone/eval.json" "$models/${name}_eval.json"
+    cp "$out/clone/config.yaml" "$models/${name}_clone.yaml"
+    cp "$out/clone/eval.json" "$models/${name}_clone_eval.json"
+    train_and_ship "$name" nodes/train/configs/obstacle_beacon_noise.yaml "$out/noise" \
+        --init "$out/clone/model.onnx"
     exit 0
 fi
 ideal=nodes/train/configs/obstacle_ideal.yaml

@@ -112,8 +112,9 @@ pub struct NetworkConfig {
     pub hidden: usize,
     /// The Gaussian's state-independent log standard deviation at the start.
     pub init_log_std: f64,
-    /// With `init`: start the log standard deviation afresh at `init_log_std` instead
-    /// of the model's. A behaviour clone's shrinks to almost nothing (e^-5), and PPO's
+    /// With `init` (in the config or `--init`): start the log standard deviation
+    /// afresh at `init_log_std` instead of the model's (fresh weights start there
+    /// anyway). A behaviour clone's shrinks to almost nothing (e^-5), and PPO's
     /// ratio against it then clips nearly every sample.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub reset_log_std: bool,
@@ -321,13 +322,6 @@ impl TrainConfig {
             if v == 0 {
                 return Err(invalid(field, v, "must be at least 1"));
             }
-        }
-        if self.network.reset_log_std && self.init.is_none() {
-            return Err(invalid(
-                "network.reset_log_std",
-                true,
-                "needs init (fresh weights start at network.init_log_std anyway)",
-            ));
         }
         if p.minibatch > self.batch() {
             return Err(invalid(

@@ -402,15 +402,6 @@ fn offline_configs_that_cannot_work_are_refused() {
     c.init = None;
     let e = c.validate().unwrap_err().to_string();
     assert!(e.contains("init") && e.contains("normalisation"), "{e}");
-    let mut c = offline(1, false, false);
-    c.offline = None;
-    c.init = None;
-    c.network.reset_log_std = true;
-    let e = c.validate().unwrap_err().to_string();
-    assert!(
-        e.contains("network.reset_log_std") && e.contains("needs init"),
-        "{e}"
-    );
     let mut c = offline(1, false, true);
     c.offline.as_mut().unwrap().online = true;
     assert!(

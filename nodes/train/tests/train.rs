@@ -303,16 +303,14 @@ fn a_beacon_environment_sees_the_previous_steps_fix() {
 
 #[test]
 fn an_evaluated_episode_is_drawn_as_it_was_flown() {
-    // The shipped beacon model on two held-out mazes: the first it finishes, the
-    // second it crashes in (nodes/policy/models/obstacle_beacon_eval.json).
-    // On ideal navigation, as that evaluation was flown.
+    // The shipped beacon model on held-out mazes 31 and 32 (vehicle noise, the
+    // scenario's default): the first it finishes, the second it crashes in
+    // (nodes/policy/models/obstacle_beacon_eval.json).
     let model = root().join("nodes/policy/models/obstacle_beacon.onnx");
     let config =
-        TrainConfig::load(&root().join("nodes/train/configs/obstacle_beacon.yaml")).unwrap();
-    let mut scenario =
-        auv_sim::Scenario::load(&root().join("scenarios/maze_generated.yaml")).unwrap();
-    scenario.spec.navigation_noise = auv_sim::navigation::NavigationNoise::Ideal;
-    let seed = auv_train::config::EVAL_SEED_FLOOR;
+        TrainConfig::load(&root().join("nodes/train/configs/obstacle_beacon_noise.yaml")).unwrap();
+    let scenario = auv_sim::Scenario::load(&root().join("scenarios/maze_generated.yaml")).unwrap();
+    let seed = auv_train::config::EVAL_SEED_FLOOR + 31;
     let report =
         auv_train::eval::evaluate_obstacle(&model, &scenario, &config.reward, 2, seed).unwrap();
     let out = tmp("drawn");
