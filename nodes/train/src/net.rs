@@ -87,6 +87,11 @@ fn linear(input: usize, output: usize, gain: f64, rng: &mut Pcg64Mcg, device: &D
     }
 }
 
+/// A state-independent log standard deviation of `value` for `actions` actions.
+fn log_std(actions: usize, value: f64, device: &Device) -> Param<Tensor<1>> {
+    Param::from_tensor(Tensor::full([actions], value, device))
+}
+
 impl ObstacleNet {
     /// A new network, seeded: hidden layers gain sqrt(2), the mean head 0.01 (actions
     /// start near 0), the value head 1.
@@ -101,8 +106,13 @@ impl ObstacleNet {
             policy_mean: linear(h, sizes.actions, 0.01, &mut rng, device),
             value_hidden: linear(2 * h, h, g, &mut rng, device),
             value_out: linear(h, 1, 1.0, &mut rng, device),
-            log_std: Param::from_tensor(Tensor::full([sizes.actions], init_log_std, device)),
+            log_std: log_std(sizes.actions, init_log_std, device),
         }
+    }
+
+    /// Starts the Gaussian's log standard deviation afresh at `value` for every action.
+    pub fn reset_log_std(&mut self, value: f64, device: &Device) {
+        self.log_std = log_std(self.log_std.dims()[0], value, device);
     }
 
     pub fn sizes(&self) -> MlpSizes {

@@ -237,7 +237,8 @@ fn check_seeds(
         return Ok(());
     };
     let (first, last) = (episode_seed(seed, lo), episode_seed(seed, hi));
-    if last >= VALIDATION_SEED_FLOOR || first >= VALIDATION_SEED_FLOOR || last < first {
+    // A seed that wrapped round past u64::MAX is no training seed either.
+    if last >= VALIDATION_SEED_FLOOR || last < first {
         return Err(OfflineError::EvaluationSeeds {
             path: path.to_owned(),
             first,

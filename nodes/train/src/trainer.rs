@@ -3,7 +3,7 @@
 //! ONNX export of the result.
 
 use crate::config::TaskKind;
-use crate::config::{EVAL_SEED_FLOOR, TrainConfig};
+use crate::config::{TrainConfig, VALIDATION_SEED_FLOOR};
 use crate::demonstrations::pilot_demonstrations;
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, encoder_meta, vectorised};
 use crate::import::{self, ImportError};
@@ -304,24 +304,18 @@ fn obstacle_learner(
         Some(path) => {
             let (mut net, meta) = import::obstacle_net(path, device)?;
             if config.network.reset_log_std {
-                net.log_std = burn::module::Param::from_tensor(Tensor::full(
-                    [sizes.actions],
-                    config.network.init_log_std,
-                    device,
-                ));
+                net.reset_log_std(config.network.init_log_std, device);
             }
             let mismatch = |what: &str, model: String, config: String| TrainError::Init {
                 path: path.clone(),
                 reason: format!("its {what} {model} differs from the config's {config}"),
             };
-            if meta.encoder != EncoderMeta::Obstacle(encoder.clone()) {
+            let wanted = EncoderMeta::Obstacle(encoder.clone());
+            if meta.encoder != wanted {
                 return Err(mismatch(
                     "encoder",
                     format!("({})", meta.encoder),
-                    format!(
-                        "({}; from the scenario and strategies)",
-                        EncoderMeta::Obstacle(encoder.clone())
-                    ),
+                    format!("({wanted}; from the scenario and strategies)"),
                 ));
             }
             if meta.action != config.action {
@@ -456,9 +450,10 @@ impl Trainer {
             scenario.spec.navigation_noise = n;
         }
         let device = Device::flex().autodiff();
-        // Training seeds: env i's episode k is seed * 2^20 + k * envs + i, below 2^40.
+        // Training seeds: env i's episode k is seed * 2^20 + k * envs + i, below the
+        // validation seeds (2^39).
         let base = (config.seed % (1 << 19)) << 20;
-        debug_assert!(base + (1 << 20) <= EVAL_SEED_FLOOR);
+        debug_assert!(base + (1 << 20) <= VALIDATION_SEED_FLOOR);
         let (learner, stats) = match config.task {
             TaskKind::Obstacle => obstacle_learner(&config, &scenario, base, &device)?,
             TaskKind::Pipeline => pipeline_learner(&config, &scenario, base, &device)?,
