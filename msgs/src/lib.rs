@@ -4,11 +4,12 @@
 //! with a CDR serializer gives the bytes `rclpy.serialization.serialize_message` gives.
 //! Each type also knows its ROS type name and the full `ros2msg` schema text rosbag2
 //! embeds in MCAP bags ([`RosMessage::schema_text`]), built from the `.msg` files
-//! vendored under `ros/` (standard types) and `msg/` (our own), so bags need no other
-//! source of schemas.
+//! vendored under `ros/` (standard types), `msg/` (our own) and `cola2_msgs/msg/`
+//! (COLA2's), so bags need no other source of schemas.
 
 pub mod builtin_interfaces;
 pub mod cdr;
+pub mod cola2_msgs;
 mod fixed_array;
 pub mod geometry_msgs;
 pub mod image;

@@ -73,6 +73,15 @@ definitions! {
     "msg": "auv_msgs"/"msg"/"CenterLine",
     "msg": "auv_msgs"/"msg"/"EpisodeEvent",
     "msg": "auv_msgs"/"msg"/"PolicyStep",
+    "cola2_msgs/msg": "cola2_msgs"/"msg"/"DecimalLatLon",
+    "cola2_msgs/msg": "cola2_msgs"/"msg"/"NED",
+    "cola2_msgs/msg": "cola2_msgs"/"msg"/"RPY",
+    "cola2_msgs/msg": "cola2_msgs"/"msg"/"NavSts",
+    "cola2_msgs/msg": "cola2_msgs"/"msg"/"Setpoints",
+    "cola2_msgs/msg": "cola2_msgs"/"msg"/"Bool6Axis",
+    "cola2_msgs/msg": "cola2_msgs"/"msg"/"GoalDescriptor",
+    "cola2_msgs/msg": "cola2_msgs"/"msg"/"BodyVelocityReq",
+    "cola2_msgs/msg": "cola2_msgs"/"msg"/"BodyForceReq",
 }
 
 /// Splits `pkg/Type` or `pkg/ns/Type` into (package, namespace, type).

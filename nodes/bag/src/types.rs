@@ -1,10 +1,10 @@
-//! The message types this stack knows (those of auv_msgs), by ROS type name, so that
+//! The message types this stack knows (those of auv_msgs, COLA2's included), by ROS type name, so that
 //! code handed a type name at run time (a bag's schema, a discovered topic) can reach
 //! the static type: decoding checks here, typed publishers and subscribers in the
 //! binaries, all through one list.
 
 use auv_msgs::{RosMessage, builtin_interfaces, geometry_msgs as g, nav_msgs, rosgraph_msgs};
-use auv_msgs::{auv, sensor_msgs as s, std_msgs, tf2_msgs};
+use auv_msgs::{auv, cola2_msgs as c, sensor_msgs as s, std_msgs, tf2_msgs};
 
 /// Code generic over a message type, run for a type named at run time.
 pub trait TypeVisitor {
@@ -69,6 +69,15 @@ known_types! {
     auv::CenterLine,
     auv::EpisodeEvent,
     auv::PolicyStep,
+    c::DecimalLatLon,
+    c::Ned,
+    c::Rpy,
+    c::NavSts,
+    c::Setpoints,
+    c::Bool6Axis,
+    c::GoalDescriptor,
+    c::BodyVelocityReq,
+    c::BodyForceReq,
 }
 
 /// `pkg/Type` -> `pkg/msg/Type`; other forms unchanged.
