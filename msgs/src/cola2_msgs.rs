@@ -7,8 +7,9 @@
 //! still say forward-left-up, an old comment: COLA2 missions dive with a positive
 //! `twist.linear.z`, and its base_link is forward-right-down.)
 
-use crate::geometry_msgs::{Point, Twist, Wrench};
+use crate::geometry_msgs::{Point, Quaternion, Twist, TwistStamped, Vector3, Wrench};
 use crate::ros_message;
+use crate::sensor_msgs::Imu;
 use crate::std_msgs::Header;
 use serde::{Deserialize, Serialize};
 
@@ -118,3 +119,71 @@ pub struct BodyForceReq {
     pub disable_axis: Bool6Axis,
 }
 ros_message!(BodyForceReq, "cola2_msgs/msg/BodyForceReq");
+
+/// Fixed-axis roll, pitch, yaw (rad) as a quaternion: yaw about z, then pitch about
+/// y, then roll about x.
+fn quaternion_zyx(roll: f64, pitch: f64, yaw: f64) -> Quaternion {
+    let (sr, cr) = (0.5 * roll).sin_cos();
+    let (sp, cp) = (0.5 * pitch).sin_cos();
+    let (sy, cy) = (0.5 * yaw).sin_cos();
+    Quaternion {
+        x: sr * cp * cy - cr * sp * sy,
+        y: cr * sp * cy + sr * cp * sy,
+        z: cr * cp * sy - sr * sp * cy,
+        w: cr * cp * cy + sr * sp * sy,
+    }
+}
+
+impl NavSts {
+    /// The body velocities and rates as `dvl/twist` carries them (base_link FLU, m/s
+    /// and rad/s). A NaN body velocity (the navigator has lost it) stays NaN.
+    pub fn twist_flu(&self) -> TwistStamped {
+        let (v, w) = (&self.body_velocity, &self.orientation_rate);
+        TwistStamped {
+            header: self.header.clone(),
+            twist: Twist {
+                linear: Vector3 {
+                    x: v.x,
+                    y: -v.y,
+                    z: -v.z,
+                },
+                angular: Vector3 {
+                    x: f64::from(w.roll),
+                    y: -f64::from(w.pitch),
+                    z: -f64::from(w.yaw),
+                },
+            },
+        }
+    }
+
+    /// The orientation and rates as `imu/data` carries them: base_link (FLU) in an ENU
+    /// world, so roll stays, pitch changes sign and the heading is measured from east,
+    /// anticlockwise. Covariances from the variances; no acceleration (its covariance's
+    /// first element -1, as sensor_msgs/Imu marks a field it does not have).
+    pub fn imu_enu(&self) -> Imu {
+        let o = &self.orientation;
+        let yaw_enu = std::f64::consts::FRAC_PI_2 - f64::from(o.yaw);
+        let var = &self.orientation_variance;
+        let mut no_acceleration = [0.0; 9];
+        no_acceleration[0] = -1.0;
+        Imu {
+            header: self.header.clone(),
+            orientation: quaternion_zyx(f64::from(o.roll), -f64::from(o.pitch), yaw_enu),
+            orientation_covariance: [
+                f64::from(var.roll),
+                0.0,
+                0.0,
+                0.0,
+                f64::from(var.pitch),
+                0.0,
+                0.0,
+                0.0,
+                f64::from(var.yaw),
+            ],
+            angular_velocity: self.twist_flu().twist.angular,
+            angular_velocity_covariance: [0.0; 9],
+            linear_acceleration: Vector3::default(),
+            linear_acceleration_covariance: no_acceleration,
+        }
+    }
+}

@@ -1,10 +1,12 @@
 //! Obstacle geometry in the world x-y plane (ENU, metres): the shapes a scenario
 //! writes, the vehicle hull seen from above, exact intersection and distance tests,
 //! and a uniform-grid index that keeps queries cheap with thousands of obstacles; and
-//! the shortest free path over a grid of them ([`geodesic`]). Its own crate so that the
+//! the shortest free path over a grid of them ([`geodesic`]); and dead reckoning
+//! ([`reckoning`]). Its own crate so that the
 //! vehicle-side planner (auv_policy) shares it with the simulator without linking it.
 
 pub mod geodesic;
+pub mod reckoning;
 
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};

@@ -9,8 +9,8 @@ use crate::encoder::{
 };
 use crate::model::{Model, ModelError, Recurrent};
 use crate::planner::Planner;
-use crate::planner::reckoning::Pose;
 use crate::target::{Retarget, Target};
+use auv_geometry::reckoning::Pose;
 use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::image::ImageView;
 use thiserror::Error;

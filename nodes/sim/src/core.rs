@@ -8,9 +8,11 @@
 
 use crate::SimError;
 use crate::episode::{Event, EventKind};
+use crate::navigator::{LatLon, Navigator};
 use crate::ros::{self, Frames};
 use crate::simulator::{Command, Simulator};
 use auv_msgs::auv::EpisodeEvent;
+use auv_msgs::cola2_msgs::{self, NavSts};
 use auv_msgs::geometry_msgs::{TwistStamped, WrenchStamped};
 use auv_msgs::nav_msgs::Odometry;
 use auv_msgs::rosgraph_msgs::Clock;
@@ -40,10 +42,21 @@ pub enum Mode {
     Lockstep { timeout: Duration },
 }
 
+/// Which vehicle software the simulator stands in for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Interface {
+    /// Our own topics: dvl/twist, imu/data, pressure; thrusters/setpoints in.
+    Native,
+    /// COLA2's as well: `navigator/navigation` (NavSts) from a navigator whose NED
+    /// origin is here; `controller/thruster_setpoints` in.
+    Cola2 { origin: LatLon },
+}
+
 /// The node's parameters that decide behaviour.
 #[derive(Debug, Clone)]
 pub struct Settings {
     pub mode: Mode,
+    pub interface: Interface,
     /// Episode k is seeded `seed + k`.
     pub seed: u64,
     /// Realtime and fast: a command older than this (sim time) means zero thrust, ns.
@@ -71,6 +84,16 @@ impl Received {
         Received {
             stamp_ns: s.stamp.map(|t| t.to_nanos().max(0) as u64),
             setpoints: s.values,
+            wrench: None,
+        }
+    }
+
+    /// COLA2's controller/thruster_setpoints, stamped by its header (0: unstamped).
+    pub fn cola2_setpoints(msg: &cola2_msgs::Setpoints) -> Received {
+        let ns = msg.header.stamp.to_nanos();
+        Received {
+            stamp_ns: (ns > 0).then_some(ns as u64),
+            setpoints: msg.setpoints.clone(),
             wrench: None,
         }
     }
@@ -103,12 +126,15 @@ pub struct State {
     /// On the steps the pressure sensor reads.
     pub pressure: Option<FluidPressure>,
     pub tf: TFMessage,
+    /// The COLA2 interface's navigator/navigation.
+    pub nav_sts: Option<NavSts>,
 }
 
 /// What the node does after a poll, in order.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Output {
-    /// /clock, ground truth, DVL, IMU, pressure (when due) and /tf of the current state.
+    /// /clock, ground truth, DVL, IMU, pressure (when due), /tf and (COLA2) the
+    /// navigation of the current state.
     State(Box<State>),
     /// On episode/events; always before the state it is stamped with.
     Event(EpisodeEvent),
@@ -137,6 +163,10 @@ pub struct SimCore {
     /// Lockstep: when the wait for the current step's command times out.
     wait_until: Instant,
     stopped: bool,
+    /// COLA2's controller/disable_thrusters was called (and enable_thrusters not
+    /// since): zero thrust whatever comes.
+    thrusters_disabled: bool,
+    navigator: Option<Navigator>,
     bad_input: Throttle,
     out: Vec<Output>,
 }
@@ -151,6 +181,10 @@ impl SimCore {
         settings: Settings,
         now: Instant,
     ) -> SimCore {
+        let navigator = match settings.interface {
+            Interface::Native => None,
+            Interface::Cola2 { origin } => Some(Navigator::new(origin)),
+        };
         let mut core = SimCore {
             anchor: (now, sim.time_ns()),
             wait_until: now + lockstep_timeout(&settings),
@@ -163,6 +197,8 @@ impl SimCore {
             episodes_ended: 0,
             reset_pending: false,
             stopped: false,
+            thrusters_disabled: false,
+            navigator,
             bad_input: Throttle::new(WARN_PERIOD),
             out: Vec::new(),
         };
@@ -240,6 +276,21 @@ impl SimCore {
             self.sim.episode().id + 1,
             self.next_seed()
         )
+    }
+
+    /// COLA2's controller/enable_thrusters (`enable`) or disable_thrusters was called;
+    /// returns the service's answer. Disabled thrusters get zero thrust, commands or
+    /// not, until enabled again.
+    pub fn on_thrusters_enabled(&mut self, enable: bool) -> String {
+        let line = match (enable, self.thrusters_disabled) {
+            (true, true) => "thrusters enabled",
+            (true, false) => "thrusters were already enabled",
+            (false, false) => "thrusters disabled: zero thrust until enable_thrusters",
+            (false, true) => "thrusters were already disabled",
+        };
+        self.thrusters_disabled = !enable;
+        self.log(log::Level::Info, line.to_owned());
+        line.to_owned()
     }
 
     /// Lockstep: whether the step waits for its command.
@@ -322,8 +373,8 @@ impl SimCore {
             return Ok(());
         }
         let events = match &command {
-            Some(c) => self.sim.step(c.command())?,
-            None => self.sim.step(Command::Setpoints(&zero))?,
+            Some(c) if !self.thrusters_disabled => self.sim.step(c.command())?,
+            _ => self.sim.step(Command::Setpoints(&zero))?,
         };
         for e in &events {
             self.event(e);
@@ -396,6 +447,7 @@ impl SimCore {
 
     fn state(&mut self) {
         let (sim, frames) = (&self.sim, &self.frames);
+        let nav_sts = (self.navigator.as_mut()).map(|n| ros::nav_sts(&n.update(sim), frames));
         self.out.push(Output::State(Box::new(State {
             clock: ros::clock(sim),
             odometry: ros::odometry(sim, frames),
@@ -403,6 +455,7 @@ impl SimCore {
             imu: ros::imu(sim, frames),
             pressure: ros::pressure(sim, frames),
             tf: ros::tf(sim, frames),
+            nav_sts,
         })));
     }
 

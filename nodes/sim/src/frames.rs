@@ -35,6 +35,11 @@ pub fn attitude_ned_to_enu(q_ned_frd: &UnitQuaternion<f64>) -> UnitQuaternion<f6
     enu_from_ned() * q_ned_frd * frd_from_flu()
 }
 
+/// Attitude FLU -> ENU to attitude FRD -> NED (the inverse of [`attitude_ned_to_enu`]).
+pub fn attitude_enu_to_ned(q_enu_flu: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    enu_from_ned().inverse() * q_enu_flu * frd_from_flu().inverse()
+}
+
 /// Heading about the vertical: ENU yaw (counter-clockwise from east) <-> NED yaw
 /// (clockwise from north). The map is its own inverse.
 pub fn swap_heading(yaw_rad: f64) -> f64 {

@@ -13,6 +13,7 @@ pub mod episode;
 pub mod frames;
 pub mod maze;
 pub mod navigation;
+pub mod navigator;
 pub mod perturb;
 pub mod pipe_gen;
 pub mod ros;

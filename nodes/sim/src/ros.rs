@@ -1,11 +1,13 @@
 //! The simulator's state as the ROS messages girona_sim publishes (REP-103: world ENU,
-//! body FLU), and commands from ROS messages. Plain data: no DDS here.
+//! body FLU; COLA2's NavSts in its NED and FRD), and commands from ROS messages. Plain data: no DDS here.
 
 use crate::episode::{Event, EventKind};
 use crate::frames;
+use crate::navigator::{Estimate, LatLon};
 use crate::simulator::Simulator;
 use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::builtin_interfaces::Time;
+use auv_msgs::cola2_msgs::{DecimalLatLon, NavSts, Ned, Rpy};
 use auv_msgs::geometry_msgs::{
     Point, Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist, TwistStamped,
     TwistWithCovariance, Vector3, WrenchStamped,
@@ -146,6 +148,40 @@ pub fn pressure(sim: &Simulator, frames: &Frames) -> Option<FluidPressure> {
         fluid_pressure: p,
         variance: sensor.config().noise_std_pa.powi(2),
     })
+}
+
+/// The navigator's estimate as COLA2's `navigator/navigation` (header frame: base_link).
+pub fn nav_sts(e: &Estimate, frames: &Frames) -> NavSts {
+    let ll = |p: &LatLon| DecimalLatLon {
+        latitude: p.latitude_deg,
+        longitude: p.longitude_deg,
+    };
+    let ned = |v: &na::Vector3<f64>| Ned {
+        north: v.x,
+        east: v.y,
+        depth: v.z,
+    };
+    let rpy = |v: &na::Vector3<f64>| Rpy {
+        roll: v.x as f32,
+        pitch: v.y as f32,
+        yaw: v.z as f32,
+    };
+    NavSts {
+        header: Header::new(stamp(e.time_ns), &frames.base_link),
+        global_position: ll(&e.global),
+        origin: ll(&e.origin),
+        position: ned(&e.position_ned_m),
+        altitude: e.altitude_m as f32,
+        body_velocity: Point {
+            x: e.velocity_frd_m_s.x,
+            y: e.velocity_frd_m_s.y,
+            z: e.velocity_frd_m_s.z,
+        },
+        orientation: rpy(&e.orientation_rpy_rad),
+        orientation_rate: rpy(&e.rates_frd_rad_s),
+        position_variance: ned(&e.position_variance_m2),
+        orientation_variance: rpy(&e.orientation_variance_rad2),
+    }
 }
 
 /// world -> base_link.

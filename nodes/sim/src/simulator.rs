@@ -340,14 +340,19 @@ impl Simulator {
         &self.navigation
     }
 
+    /// Height of the body origin over the seabed, m, where the world has one.
+    pub fn altitude_m(&self) -> Option<f64> {
+        match &self.world {
+            World::Pipeline(field) => Some(field.seabed_depth_m - self.state.position_ned_m.z),
+            World::Obstacles(_) => None,
+        }
+    }
+
     /// The navigation sensors measure the current state.
     fn measure(&mut self) {
         let twist = self.twist_flu();
         let depth_m = self.state.position_ned_m.z;
-        let altitude_m = match &self.world {
-            World::Pipeline(field) => Some(field.seabed_depth_m - depth_m),
-            World::Obstacles(_) => None,
-        };
+        let altitude_m = self.altitude_m();
         let truth = Truth {
             time_ns: self.time_ns,
             velocity: twist.fixed_rows::<3>(0).into_owned(),

@@ -9,7 +9,7 @@
 use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::setpoints::Setpoints;
-use auv_sim::core::{Mode, Output, Received, Settings, SimCore, State};
+use auv_sim::core::{Interface, Mode, Output, Received, Settings, SimCore, State};
 use auv_sim::ros::{Frames, odometry};
 use auv_sim::{Command, Scenario, Simulator};
 use std::path::PathBuf;
@@ -25,6 +25,7 @@ fn scenario(timeout_s: f64) -> Scenario {
 fn settings(mode: Mode) -> Settings {
     Settings {
         mode,
+        interface: Interface::Native,
         seed: 3,
         setpoint_timeout_ns: 200_000_000,
         auto_reset: true,
@@ -286,4 +287,44 @@ fn a_reset_request_starts_the_next_episode_at_the_next_step() {
     assert_eq!(e.len(), 1);
     assert_eq!((e[0].kind, e[0].episode_id), (EpisodeEvent::RESET, 1));
     assert_eq!(c.simulator().episode().id, 1);
+}
+
+#[test]
+fn cola2_disabled_thrusters_get_zero_thrust_until_enabled_again() {
+    let t0 = Instant::now();
+    let origin = auv_sim::navigator::LatLon {
+        latitude_deg: 41.7781,
+        longitude_deg: 3.0326,
+    };
+    let mut c = core_with(
+        Settings {
+            interface: Interface::Cola2 { origin },
+            ..settings(Mode::Fast)
+        },
+        60.0,
+        t0,
+    );
+    let cola2 = auv_msgs::cola2_msgs::Setpoints {
+        setpoints: FORWARD.to_vec(),
+        ..Default::default()
+    };
+    let applied = |c: &SimCore| c.simulator().applied_setpoints()[0];
+    c.on_command(Received::cola2_setpoints(&cola2));
+    assert!(
+        states(&c.poll(t0).unwrap())
+            .iter()
+            .all(|s| s.nav_sts.is_some())
+    );
+    assert_eq!(applied(&c), 0.8);
+    assert_eq!(
+        c.on_thrusters_enabled(false),
+        "thrusters disabled: zero thrust until enable_thrusters"
+    );
+    c.on_command(Received::cola2_setpoints(&cola2));
+    c.poll(t0).unwrap();
+    assert_eq!(applied(&c), 0.0, "disabled: the command is not flown");
+    assert_eq!(c.on_thrusters_enabled(true), "thrusters enabled");
+    c.on_command(Received::cola2_setpoints(&cola2));
+    c.poll(t0).unwrap();
+    assert_eq!(applied(&c), 0.8);
 }

@@ -1,11 +1,13 @@
 //! The navigation sensors' statistics, measured from what girona_sim publishes (its
 //! core's DVL, IMU and pressure messages, against the ground-truth odometry of the
 //! same state), match the models in vehicles/girona500.yaml within sampling error;
-//! `navigation_noise: ideal` publishes the truth exactly.
+//! `navigation_noise: ideal` publishes the truth exactly. The COLA2 interface's
+//! navigator reads the same streams.
 
 use auv_msgs::geometry_msgs::Quaternion;
-use auv_sim::core::{Mode, Output, Settings, SimCore, State};
+use auv_sim::core::{Interface, Mode, Output, Settings, SimCore, State};
 use auv_sim::navigation::NavigationNoise;
+use auv_sim::navigator::LatLon;
 use auv_sim::ros::Frames;
 use auv_sim::{Scenario, Simulator};
 use std::path::PathBuf;
@@ -21,8 +23,14 @@ fn scenario(noise: NavigationNoise) -> Scenario {
 
 /// The states of `episodes` episodes flown ahead at 60 % thrust, by episode.
 fn episodes(noise: NavigationNoise, episodes: u64) -> Vec<Vec<State>> {
+    episodes_on(noise, episodes, Interface::Native)
+}
+
+/// The same, with girona_sim standing in for `interface`.
+fn episodes_on(noise: NavigationNoise, episodes: u64, interface: Interface) -> Vec<Vec<State>> {
     let settings = Settings {
         mode: Mode::Fast,
+        interface,
         seed: 11,
         setpoint_timeout_ns: u64::MAX,
         auto_reset: true,
@@ -191,6 +199,61 @@ fn ideal_navigation_publishes_the_truth() {
             assert_eq!(s.dvl.twist, s.odometry.twist.twist);
             assert_eq!(s.imu.orientation, s.odometry.pose.pose.orientation);
             assert_eq!(s.imu.orientation_covariance, [0.0; 9]);
+        }
+    }
+}
+
+const ORIGIN: LatLon = LatLon {
+    latitude_deg: 41.7781,
+    longitude_deg: 3.0326,
+};
+
+fn angle_between(a: &Quaternion, b: &Quaternion) -> f64 {
+    let dot = (a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w)
+        .abs()
+        .min(1.0);
+    2.0 * dot.acos()
+}
+
+#[test]
+fn cola2_navigation_carries_the_native_streams_in_cola2_frames() {
+    let cola2 = Interface::Cola2 { origin: ORIGIN };
+    for noise in [NavigationNoise::Ideal, NavigationNoise::Vehicle] {
+        let mut worst_drift_m: f64 = 0.0;
+        for states in episodes_on(noise, 3, cola2) {
+            for s in &states {
+                let nav = s.nav_sts.as_ref().expect("NavSts with every state");
+                assert_eq!(nav.header.stamp, s.dvl.header.stamp);
+                let twist = nav.twist_flu();
+                let dvl = &s.dvl.twist;
+                if dvl.linear.x.is_nan() {
+                    // A lost ping is held: NavSts keeps the last velocity for a while.
+                    continue;
+                }
+                assert_eq!(twist.twist.linear, dvl.linear, "{noise:?}");
+                let rate_error = (twist.twist.angular.z - dvl.angular.z).abs();
+                assert!(rate_error < 1e-6, "yaw rate off by {rate_error} rad/s");
+                let imu = nav.imu_enu();
+                let off = angle_between(&imu.orientation, &s.imu.orientation);
+                assert!(off < 1e-6, "{noise:?}: orientation off by {off} rad");
+                let p = &s.odometry.pose.pose.position;
+                let (north, east) = (nav.position.north - p.y, nav.position.east - p.x);
+                worst_drift_m = worst_drift_m.max(north.hypot(east));
+                let geo = ORIGIN.offset(nav.position.north, nav.position.east);
+                assert_eq!(nav.global_position.latitude, geo.latitude_deg);
+                assert_eq!(nav.origin.longitude, ORIGIN.longitude_deg);
+            }
+        }
+        match noise {
+            // Trapezoids over exact velocities: millimetres in 20 s.
+            NavigationNoise::Ideal => assert!(worst_drift_m < 0.01, "{worst_drift_m} m"),
+            // The noisy DVL's scale and bias errors: decimetres, not metres, in 20 s.
+            NavigationNoise::Vehicle => {
+                assert!(
+                    worst_drift_m > 0.001 && worst_drift_m < 1.0,
+                    "{worst_drift_m} m"
+                )
+            }
         }
     }
 }

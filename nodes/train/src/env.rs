@@ -621,8 +621,8 @@ impl ObstacleEnv {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use auv_geometry::reckoning::Pose;
     use auv_policy::planner::echo_map::EchoMap;
-    use auv_policy::planner::reckoning::Pose;
     use auv_sim::geometry::{Obstacle, ObstacleIndex, distance};
 
     #[test]

@@ -10,9 +10,9 @@
 //! heading from.
 
 use crate::env::{ObstacleEnv, planner_meta};
+use auv_geometry::reckoning::Pose;
 use auv_policy::contract::ActionMeta;
 use auv_policy::planner::echo_map::EchoMap;
-use auv_policy::planner::reckoning::Pose;
 use auv_policy::planner::{self, EchoRoute, Planner};
 use auv_sim::geodesic::DistanceField;
 use auv_sim::geometry::{Obstacle, distance};

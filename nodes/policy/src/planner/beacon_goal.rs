@@ -1,7 +1,7 @@
 //! Where the waypoint lies in the dead-reckoning frame, from the beacon's
 //! range-and-bearing fixes.
 
-use super::reckoning::{Pose, to_frame};
+use auv_geometry::reckoning::{Pose, to_frame};
 
 /// The waypoint's position from the beacon's fixes: each fix (body FLU x-y, m) placed
 /// from the pose it was taken at, averaged with weights that fall with the square of

@@ -2,9 +2,9 @@
 //! the pose they were heard at and remembered, and the surfaces a beam swept between
 //! them.
 
-use super::reckoning::Pose;
 use crate::contract::PlannerMeta;
 use auv_geometry::Obstacle;
+use auv_geometry::reckoning::Pose;
 
 /// Radius of the obstacle an echo point stands for, m, and how far apart the kept
 /// echo points are at least, m.

@@ -1,5 +1,5 @@
 //! The onboard planner: where to steer, from the vehicle's own sensors alone. It
-//! dead-reckons its pose from the DVL and IMU ([`reckoning`]), locates the waypoint
+//! dead-reckons its pose from the DVL and IMU (`auv_geometry::reckoning`), locates the waypoint
 //! from the beacon's fixes ([`beacon_goal`]), maps the sonar's echoes ([`echo_map`])
 //! and steers down the shortest path that keeps clear of them (a distance field of the
 //! goal, `auv_geometry::geodesic`). No absolute position and no map enter. A beacon model
@@ -9,15 +9,14 @@
 
 pub mod beacon_goal;
 pub mod echo_map;
-pub mod reckoning;
 
 use crate::contract::PlannerMeta;
 use crate::encoder::{EncodeError, Motion, finite};
 use auv_geometry::geodesic::DistanceField;
+use auv_geometry::reckoning::{DeadReckoning, Pose, Sample};
 use auv_geometry::{Obstacle, ObstacleIndex};
 use beacon_goal::BeaconGoal;
 use echo_map::{EchoMap, apart};
-use reckoning::{DeadReckoning, Pose};
 use std::f64::consts::{PI, TAU};
 
 /// Clearance the path keeps from obstacles, m: a metre closer costs as much as going
@@ -219,7 +218,12 @@ impl Planner {
         finite("surge velocity", motion.surge_m_s)?;
         finite("sway velocity", motion.sway_m_s)?;
         finite("heading", motion.heading_rad)?;
-        let pose = self.reckoning.advance(time_ns, *motion);
+        let sample = Sample {
+            surge_m_s: motion.surge_m_s,
+            sway_m_s: motion.sway_m_s,
+            heading_rad: motion.heading_rad,
+        };
+        let pose = self.reckoning.advance(time_ns, sample);
         let taken_at = self.pose.replace(pose).unwrap_or(pose);
         if let Some(fix) = fix.filter(|f| f.iter().all(|v| v.is_finite()))
             && self.last_fix != Some(fix)

@@ -2,14 +2,19 @@
 //! simulator steps and with which command (docs/architecture.md's simulator table).
 //! This file reads parameters, subscribes, feeds the core every command and reset
 //! request, waits until its next deadline, and publishes what it returns: /clock,
-//! ground truth, DVL, IMU, episode events and /tf.
+//! ground truth, DVL, IMU, episode events, /tf and (interface:=cola2) COLA2's
+//! navigation.
 
 use anyhow::{Context, Result, bail};
+use auv_msgs::cola2_msgs;
 use auv_msgs::geometry_msgs::WrenchStamped;
 use auv_msgs::std_msgs::Float64MultiArray;
 use auv_msgs::std_srvs::{Trigger, TriggerResponse};
-use auv_runtime::{NodeConfig, ParamSpec, Publisher, RosNode, RuntimeError, Subscriber, qos};
-use auv_sim::core::{Mode, Output, Received, Settings, SimCore};
+use auv_runtime::{
+    NodeConfig, ParamSpec, Publisher, RosNode, RuntimeError, ServiceServer, Subscriber, qos,
+};
+use auv_sim::core::{Interface, Mode, Output, Received, Settings, SimCore};
+use auv_sim::navigator::LatLon;
 use auv_sim::ros::Frames;
 use auv_sim::{Scenario, Simulator};
 use std::path::PathBuf;
@@ -55,13 +60,33 @@ fn params() -> Vec<ParamSpec> {
              (thrusters/wrench, WrenchStamped in base_link, bypassing allocation)",
         ),
         ParamSpec::string("robot_name", "girona500", "frame prefix: <robot>/base_link"),
+        ParamSpec::string(
+            "interface",
+            "native",
+            "native, or cola2: also COLA2's navigator/navigation (cola2_msgs/NavSts), \
+             commands on controller/thruster_setpoints (cola2_msgs/Setpoints) and the \
+             controller/enable_thrusters and disable_thrusters services",
+        ),
+        ParamSpec::double(
+            "origin_latitude_deg",
+            41.7781,
+            "cola2: latitude of the NED origin (NavSts origin) [deg]",
+        )
+        .range(-90.0, 90.0),
+        ParamSpec::double(
+            "origin_longitude_deg",
+            3.0326,
+            "cola2: longitude of the NED origin [deg]",
+        )
+        .range(-180.0, 180.0),
     ]
 }
 
-/// The command topic of `command_input`.
+/// The command topic of `command_input` (or the COLA2 interface's).
 enum Input {
     Setpoints(Subscriber<Float64MultiArray>),
     Wrench(Subscriber<WrenchStamped>),
+    Cola2(Subscriber<cola2_msgs::Setpoints>),
 }
 
 impl Input {
@@ -69,6 +94,7 @@ impl Input {
         Ok(match self {
             Input::Setpoints(s) => s.try_recv()?.map(|m| Received::setpoints(&m)),
             Input::Wrench(s) => s.try_recv()?.map(|m| Received::wrench(&m)),
+            Input::Cola2(s) => s.try_recv()?.map(|m| Received::cola2_setpoints(&m)),
         })
     }
 
@@ -79,6 +105,10 @@ impl Input {
                 .await?
                 .map(|m| Received::setpoints(&m)),
             Input::Wrench(s) => s.recv_timeout(timeout).await?.map(|m| Received::wrench(&m)),
+            Input::Cola2(s) => s
+                .recv_timeout(timeout)
+                .await?
+                .map(|m| Received::cola2_setpoints(&m)),
         })
     }
 
@@ -86,6 +116,7 @@ impl Input {
         match self {
             Input::Setpoints(s) => s.topic(),
             Input::Wrench(s) => s.topic(),
+            Input::Cola2(s) => s.topic(),
         }
     }
 }
@@ -98,13 +129,21 @@ struct Outputs {
     pressure: Publisher<auv_msgs::sensor_msgs::FluidPressure>,
     events: Publisher<auv_msgs::auv::EpisodeEvent>,
     tf: Publisher<auv_msgs::tf2_msgs::TFMessage>,
+    navigation: Option<Publisher<cola2_msgs::NavSts>>,
+}
+
+/// COLA2's controller/enable_thrusters and disable_thrusters.
+struct ThrusterServices {
+    enable: ServiceServer<Trigger>,
+    disable: ServiceServer<Trigger>,
 }
 
 struct Shell {
     core: SimCore,
     outputs: Outputs,
     input: Input,
-    reset: auv_runtime::ServiceServer<Trigger>,
+    reset: ServiceServer<Trigger>,
+    thrusters: Option<ThrusterServices>,
 }
 
 pub fn run() -> Result<()> {
@@ -133,7 +172,21 @@ pub fn run() -> Result<()> {
     let seed = node.param_i64("seed")? as u64;
     let (sim, reset_event) = Simulator::new(scenario, seed)?;
     let frames = Frames::for_robot(&node.param_string("robot_name")?);
+    let interface = match node.param_string("interface")?.as_str() {
+        "native" => Interface::Native,
+        "cola2" => Interface::Cola2 {
+            origin: LatLon {
+                latitude_deg: node.param_f64("origin_latitude_deg")?,
+                longitude_deg: node.param_f64("origin_longitude_deg")?,
+            },
+        },
+        other => bail!("parameter `interface` must be native or cola2, got {other:?}"),
+    };
+    let cola2 = interface != Interface::Native;
     let input = match node.param_string("command_input")?.as_str() {
+        "setpoints" if cola2 => {
+            Input::Cola2(node.subscriber("controller/thruster_setpoints", qos::reliable(10))?)
+        }
         "setpoints" => Input::Setpoints(node.subscriber("thrusters/setpoints", qos::reliable(10))?),
         "wrench" => Input::Wrench(node.subscriber("thrusters/wrench", qos::reliable(10))?),
         other => bail!("parameter `command_input` must be setpoints or wrench, got {other:?}"),
@@ -146,8 +199,19 @@ pub fn run() -> Result<()> {
         pressure: node.publisher("pressure", qos::reliable(10))?,
         events: node.publisher("episode/events", qos::reliable(100))?,
         tf: node.publisher("/tf", qos::reliable(100))?,
+        navigation: match cola2 {
+            true => Some(node.publisher("navigator/navigation", qos::reliable(10))?),
+            false => None,
+        },
     };
     let reset = node.service_server::<Trigger>("~/reset")?;
+    let thrusters = match cola2 {
+        true => Some(ThrusterServices {
+            enable: node.service_server::<Trigger>("controller/enable_thrusters")?,
+            disable: node.service_server::<Trigger>("controller/disable_thrusters")?,
+        }),
+        false => None,
+    };
     log::info!(
         "{} in {} ({} mode), thrusters {}; commands on {}",
         sim.scenario().vehicle.name,
@@ -158,6 +222,7 @@ pub fn run() -> Result<()> {
     );
     let settings = Settings {
         mode,
+        interface,
         seed,
         setpoint_timeout_ns: (node.param_f64("setpoint_timeout_s")? * 1e9) as u64,
         auto_reset: node.param_bool("auto_reset")?,
@@ -169,6 +234,7 @@ pub fn run() -> Result<()> {
         outputs,
         input,
         reset,
+        thrusters,
     };
     let result = node.run_until_stopped(shell.run());
     // Long enough for one of rustdds's slow heartbeats (1 s): on a lossy link the last
@@ -195,6 +261,20 @@ impl Shell {
                         message,
                     },
                 )?;
+            }
+            if let Some(t) = &self.thrusters {
+                for (server, enable) in [(&t.enable, true), (&t.disable, false)] {
+                    while let Some((id, _)) = server.try_next_request()? {
+                        let message = self.core.on_thrusters_enabled(enable);
+                        server.respond(
+                            id,
+                            TriggerResponse {
+                                success: true,
+                                message,
+                            },
+                        )?;
+                    }
+                }
             }
             let deadline = self.core.next_deadline(Instant::now());
             if self.core.awaits_command() {
@@ -231,6 +311,9 @@ impl Shell {
                         self.outputs.pressure.publish(p)?;
                     }
                     self.outputs.tf.publish(s.tf)?;
+                    if let (Some(p), Some(n)) = (&self.outputs.navigation, s.nav_sts) {
+                        p.publish(n)?;
+                    }
                 }
                 Output::Event(e) => self.outputs.events.publish(e)?,
                 Output::Log(level, line) => log::log!(level, "{line}"),

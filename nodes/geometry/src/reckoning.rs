@@ -1,7 +1,6 @@
 //! Where the vehicle is from its own sensors: the DVL's body velocities rotated by the
-//! IMU's heading and integrated. No absolute position enters.
-
-use crate::encoder::Motion;
+//! IMU's heading and integrated. No absolute position enters. The vehicle-side
+//! planner reckons with it, and girona_sim's stand-in for COLA2's navigator.
 
 /// A position in the dead-reckoning frame (world-aligned axes, since the IMU heading
 /// is absolute; origin where the episode started), m, and the heading, rad (ENU).
@@ -12,21 +11,31 @@ pub struct Pose {
 }
 
 /// A body-frame (FLU) x-y vector in the frame, for a vehicle heading `heading_rad`.
-pub(super) fn to_frame(heading_rad: f64, v: [f64; 2]) -> [f64; 2] {
+pub fn to_frame(heading_rad: f64, v: [f64; 2]) -> [f64; 2] {
     let (s, c) = heading_rad.sin_cos();
     [v[0] * c - v[1] * s, v[0] * s + v[1] * c]
 }
 
-/// The velocity over ground in the frame: body surge and sway rotated by the heading, m/s.
-fn ground_velocity(m: &Motion) -> [f64; 2] {
-    to_frame(m.heading_rad, [m.surge_m_s, m.sway_m_s])
+/// One velocity sample: body surge and sway (FLU), m/s, and the heading, rad (ENU).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    pub surge_m_s: f64,
+    pub sway_m_s: f64,
+    pub heading_rad: f64,
+}
+
+impl Sample {
+    /// The velocity over ground in the frame, m/s.
+    fn ground_velocity(&self) -> [f64; 2] {
+        to_frame(self.heading_rad, [self.surge_m_s, self.sway_m_s])
+    }
 }
 
 /// Trapezoidal integration of the motion samples, one per control step.
 #[derive(Debug, Clone, Default)]
 pub struct DeadReckoning {
-    /// The last sample: its time, ns, motion and the position reckoned for it.
-    last: Option<(u64, Motion, [f64; 2])>,
+    /// The last sample: its time, ns, and the position reckoned for it.
+    last: Option<(u64, Sample, [f64; 2])>,
 }
 
 impl DeadReckoning {
@@ -35,14 +44,14 @@ impl DeadReckoning {
         self.last = None;
     }
 
-    /// Takes the motion sampled at `time_ns` (after every earlier sample) and returns
-    /// the pose reckoned for it.
-    pub fn advance(&mut self, time_ns: u64, motion: Motion) -> Pose {
+    /// Takes the velocity sampled at `time_ns` (after every earlier sample) and
+    /// returns the pose reckoned for it.
+    pub fn advance(&mut self, time_ns: u64, motion: Sample) -> Pose {
         let at_m = match self.last {
             None => [0.0; 2],
             Some((t0, m0, p0)) => {
                 let dt = time_ns.saturating_sub(t0) as f64 * 1e-9;
-                let (v0, v1) = (ground_velocity(&m0), ground_velocity(&motion));
+                let (v0, v1) = (m0.ground_velocity(), motion.ground_velocity());
                 [
                     p0[0] + 0.5 * (v0[0] + v1[0]) * dt,
                     p0[1] + 0.5 * (v0[1] + v1[1]) * dt,
@@ -61,11 +70,10 @@ impl DeadReckoning {
 mod tests {
     use super::*;
 
-    fn motion(surge: f64, sway: f64, heading: f64) -> Motion {
-        Motion {
+    fn motion(surge: f64, sway: f64, heading: f64) -> Sample {
+        Sample {
             surge_m_s: surge,
             sway_m_s: sway,
-            yaw_rate_rad_s: 0.0,
             heading_rad: heading,
         }
     }
