@@ -2,10 +2,11 @@
 //! `ros2 topic pub`) can drive the vehicle. Lockstep runs also need the stamp of the
 //! observation a command answers; it travels in the label of the array's single
 //! dimension, `thrusters@<sec>.<nanosec, 9 digits>`. Any other label (or no layout)
-//! is an unstamped command.
+//! is an unstamped command. On a COLA2 graph the same setpoints go out as
+//! `cola2_msgs/Setpoints`, whose header carries the stamp.
 
 use crate::builtin_interfaces::Time;
-use crate::std_msgs::Float64MultiArray;
+use crate::std_msgs::{Float64MultiArray, Header};
 
 /// Label prefix of the stamped form.
 pub const LABEL: &str = "thrusters";
@@ -24,6 +25,16 @@ impl Setpoints {
             None => LABEL.to_owned(),
         };
         Float64MultiArray::vector(&label, self.values.clone())
+    }
+
+    /// As COLA2's controller/thruster_setpoints, stamped with the observation it
+    /// answers, or `now` when it answers none (a fail-safe zero: COLA2 drops setpoints
+    /// stamped more than a second ago).
+    pub fn to_cola2(&self, frame_id: &str, now: Time) -> crate::cola2_msgs::Setpoints {
+        crate::cola2_msgs::Setpoints {
+            header: Header::new(self.stamp.unwrap_or(now), frame_id),
+            setpoints: self.values.clone(),
+        }
     }
 
     /// Reads the values and the stamp (if the label carries a well-formed one).

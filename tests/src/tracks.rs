@@ -8,6 +8,7 @@ use crate::harness::{
 use auv_bag::BagReader;
 use auv_msgs::RosMessage;
 use auv_msgs::cdr;
+use auv_msgs::cola2_msgs::NavSts;
 use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
 use auv_msgs::nav_msgs::Odometry;
 use auv_msgs::sensor_msgs::{Image, Imu, LaserScan};
@@ -82,12 +83,33 @@ impl GraphEpisode {
     }
 }
 
+/// The vehicle software a lockstep episode's girona_sim and policy_node speak.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    /// dvl/twist + imu/data in, thrusters/setpoints out.
+    Native,
+    /// COLA2's navigator/navigation in, controller/thruster_setpoints out.
+    Cola2,
+}
+
 /// Flies one lockstep episode of `scenario` seeded `seed` in the private namespace:
 /// the `sensors` nodes (given the same scenario and seed) and policy_node with
 /// `model` (waiting for the twist and IMU of each observation as long as girona_sim
 /// waits for it) start first, then bag_record on the odometry and girona_sim, which
 /// must finish within `timeout`.
 pub fn lockstep_episode(
+    scenario: &Path,
+    seed: u64,
+    sensors: &[&str],
+    model: &Path,
+    timeout: Duration,
+) -> GraphEpisode {
+    lockstep_episode_on(Interface::Native, scenario, seed, sensors, model, timeout)
+}
+
+/// [`lockstep_episode`] with girona_sim and policy_node on `interface`.
+pub fn lockstep_episode_on(
+    interface: Interface,
     scenario: &Path,
     seed: u64,
     sensors: &[&str],
@@ -102,19 +124,24 @@ pub fn lockstep_episode(
         format!("seed:={seed}"),
     ];
     let sensor_nodes: Vec<_> = sensors.iter().map(|s| node(s, &world)).collect();
-    let policy = node(
-        "policy_node",
-        &[
-            format!("model:={}", model.display()),
-            "sync_wait_s:=2.0".into(),
-        ],
-    );
+    let cola2 = [String::from("interface:=cola2")];
+    let mut policy_params = vec![
+        format!("model:={}", model.display()),
+        "sync_wait_s:=2.0".into(),
+    ];
+    if interface == Interface::Cola2 {
+        policy_params.extend([cola2[0].clone(), "output:=cola2_setpoints".into()]);
+    }
+    let policy = node("policy_node", &policy_params);
     let bag = std::env::temp_dir().join(format!("auv_lockstep_{}_{}", std::process::id(), domain));
     let _ = std::fs::remove_dir_all(&bag);
     let recorder = record_odometry(domain, &bag);
-    wait_for_loop(domain, sensors, Duration::from_secs(60));
+    wait_for_loop(domain, sensors, interface, Duration::from_secs(60));
     let mut sim_params = world.to_vec();
     sim_params.extend(["mode:=lockstep".into(), "max_episodes:=1".into()]);
+    if interface == Interface::Cola2 {
+        sim_params.extend(cola2);
+    }
     let out = node("girona_sim", &sim_params).wait(timeout);
     assert!(out.status.success(), "{}", describe("girona_sim", &out));
     let recorded = recorder.interrupt(Duration::from_secs(20));
@@ -160,7 +187,8 @@ fn sensor_output<M: RosMessage + 'static>(
 /// and progress), and policy_node's readers of the twist and IMU. Nodes that the probes see have about as long found each
 /// other; a blind 0.5 s sleep was not enough on a loaded machine, where a beacon fix
 /// published before policy_node matched was lost and the track left the trainer's.
-fn wait_for_loop(domain: u16, sensors: &[&str], timeout: Duration) {
+/// On the COLA2 interface policy_node reads navigator/navigation instead.
+fn wait_for_loop(domain: u16, sensors: &[&str], interface: Interface, timeout: Duration) {
     let mut readers = test_node("lockstep_probe_readers", domain);
     let mut writers = test_node("lockstep_probe_writers", domain);
     let odometry = writers
@@ -172,6 +200,13 @@ fn wait_for_loop(domain: u16, sensors: &[&str], timeout: Duration) {
     let imu = writers
         .publisher::<Imu>("imu/data", qos::reliable(10))
         .unwrap();
+    let navigation = writers
+        .publisher::<NavSts>("navigator/navigation", qos::reliable(10))
+        .unwrap();
+    let navigation_read = move |w: &RosNode| match interface {
+        Interface::Native => twist.subscription_count(w) >= 1 && imu.subscription_count(w) >= 1,
+        Interface::Cola2 => navigation.subscription_count(w) >= 1,
+    };
     let outputs: Vec<Seen> = sensors
         .iter()
         .map(|&s| match s {
@@ -193,8 +228,7 @@ fn wait_for_loop(domain: u16, sensors: &[&str], timeout: Duration) {
         .collect();
     let seen = || {
         odometry.subscription_count(&writers) > sensors.len()
-            && twist.subscription_count(&writers) >= 1
-            && imu.subscription_count(&writers) >= 1
+            && navigation_read(&writers)
             && outputs.iter().all(|o| o(&readers, &writers))
     };
     assert!(

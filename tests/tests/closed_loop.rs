@@ -1,10 +1,11 @@
 //! The closed loop over DDS with the shipped obstacle policy: girona_sim (lockstep),
 //! sonar_publisher and policy_node as separate processes in the private network
 //! namespace, one held-out episode of the default maze: every waypoint, no collision,
-//! and the same trajectory as the trainer's in-process evaluation of the same seed.
+//! and the same trajectory as the trainer's in-process evaluation of the same seed;
+//! and the same episode through COLA2's interface (NavSts in, cola2 Setpoints out).
 
 use auv_tests::harness::repo_root;
-use auv_tests::tracks::{assert_on_track, lockstep_episode};
+use auv_tests::tracks::{Interface, assert_on_track, lockstep_episode, lockstep_episode_on};
 use std::time::Duration;
 
 /// How far the graph's track may stray from the in-process one of the same seed, m.
@@ -57,4 +58,36 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
     let track =
         auv_train::eval::obstacle_track(&model, &scenario, &Default::default(), seed).unwrap();
     assert_on_track(&run.track, &track, TRACK_TOLERANCE_M);
+}
+
+/// How far the COLA2 interface's track may stray from the native one, m. NavSts
+/// carries orientation and rates as float32 (the native IMU and twist are float64), so
+/// the observations differ in their last bits and the closed loop amplifies that
+/// (measured on this seed: mean 3.4 cm, worst 8.8 cm over 123 s); a DVL velocity the
+/// navigator holds through a dropout also reaches the policy as a fresh one.
+const COLA2_TOLERANCE_M: f64 = 0.15;
+
+#[test]
+fn the_shipped_obstacle_policy_flies_the_same_track_through_cola2s_interface() {
+    let root = repo_root();
+    let scenario = root.join("scenarios/maze_simple.yaml");
+    let model = root.join("nodes/policy/models/obstacle.onnx");
+    let seed = 1099511627777;
+    let run = lockstep_episode_on(
+        Interface::Cola2,
+        &scenario,
+        seed,
+        &["sonar_publisher"],
+        &model,
+        Duration::from_secs(240),
+    );
+    let log = &run.log;
+    assert_eq!(run.count("WaypointReached"), 3, "{log}");
+    assert_eq!(run.count("Done"), 1, "{log}");
+    assert!(log.contains("navigator/navigation"), "{log}");
+    assert!(log.contains("controller/thruster_setpoints"), "{log}");
+    let scenario = auv_sim::Scenario::load(&scenario).unwrap();
+    let track =
+        auv_train::eval::obstacle_track(&model, &scenario, &Default::default(), seed).unwrap();
+    assert_on_track(&run.track, &track, COLA2_TOLERANCE_M);
 }

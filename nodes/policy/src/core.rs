@@ -15,6 +15,7 @@ use crate::{Model, Motion, Observation, Retarget, Runner, StepError};
 use auv_msgs::Stamped;
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
 use auv_msgs::builtin_interfaces::Time;
+use auv_msgs::cola2_msgs::NavSts;
 use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
 use auv_msgs::image::ImageView;
 use auv_msgs::sensor_frame::SensorFrame;
@@ -254,6 +255,13 @@ impl PolicyCore {
 
     pub fn on_imu(&mut self, m: Imu, now: Instant) {
         self.imu.offer(m, now);
+    }
+
+    /// COLA2's navigator/navigation, in place of dvl/twist and imu/data: its body
+    /// velocities and rates as the twist, its orientation as the IMU, one stamp.
+    pub fn on_navigation(&mut self, m: &NavSts, now: Instant) {
+        self.on_twist(m.twist_flu(), now);
+        self.on_imu(m.imu_enu(), now);
     }
 
     pub fn on_event(&mut self, e: EpisodeEvent) {

@@ -12,6 +12,7 @@ use crate::reward::pipeline::PipelineReward;
 use crate::{ConfigError, Extraction, Extractor, RewardConfig, overlay};
 use auv_msgs::auv::{CenterLine, EpisodeEvent, Reward};
 use auv_msgs::builtin_interfaces::Time;
+use auv_msgs::cola2_msgs::NavSts;
 use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
 use auv_msgs::image::ImageView;
 use auv_msgs::sensor_frame::SensorFrame;
@@ -225,6 +226,12 @@ impl RewardCore {
 
     pub fn on_twist(&mut self, m: TwistStamped, now: Instant) {
         self.twist.offer(m, now);
+    }
+
+    /// COLA2's navigator/navigation, in place of dvl/twist: its body velocities and
+    /// rates as the twist.
+    pub fn on_navigation(&mut self, m: &NavSts, now: Instant) {
+        self.on_twist(m.twist_flu(), now);
     }
 
     /// An episode event: counted in the progress line at once, applied at the sensor

@@ -88,11 +88,11 @@ impl Received {
         }
     }
 
-    /// COLA2's controller/thruster_setpoints, stamped by its header (0: unstamped).
+    /// COLA2's controller/thruster_setpoints, stamped by its header (COLA2 stamps
+    /// every command; 0 is the first step of a simulation).
     pub fn cola2_setpoints(msg: &cola2_msgs::Setpoints) -> Received {
-        let ns = msg.header.stamp.to_nanos();
         Received {
-            stamp_ns: (ns > 0).then_some(ns as u64),
+            stamp_ns: Some(msg.header.stamp.to_nanos().max(0) as u64),
             setpoints: msg.setpoints.clone(),
             wrench: None,
         }

@@ -7,13 +7,15 @@
 use crate::reload::Reloader;
 use anyhow::{Context, Result, bail};
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
+use auv_msgs::cola2_msgs::{self, NavSts};
 use auv_msgs::geometry_msgs::TwistStamped;
 use auv_msgs::sensor_msgs::Imu;
+use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::Float64MultiArray;
 use auv_policy::core::{Input, Output, PolicyCore, Settings, Topics};
 use auv_policy::{Mode, Model, Runner, Sampler, Task};
 use auv_runtime::feed::{BadInput, BeaconSubs, FrameSub, drain_into, recv_into};
-use auv_runtime::{NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, qos};
+use auv_runtime::{NodeClock, NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, qos};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 fn params() -> Vec<ParamSpec> {
@@ -69,6 +71,18 @@ fn params() -> Vec<ParamSpec> {
             "girona500",
             "frame prefix of published headers",
         ),
+        ParamSpec::string(
+            "interface",
+            "native",
+            "navigation in: native (dvl/twist + imu/data) or cola2 (COLA2's \
+             navigator/navigation, cola2_msgs/NavSts)",
+        ),
+        ParamSpec::string(
+            "output",
+            "thrusters",
+            "commands out: thrusters (thrusters/setpoints, Float64MultiArray) or \
+             cola2_setpoints (COLA2's controller/thruster_setpoints, cola2_msgs/Setpoints)",
+        ),
     ]
 }
 
@@ -88,14 +102,58 @@ pub fn print_help() {
 /// Undecodable messages go to the core's rate-limited warning.
 const BAD: BadInput<PolicyCore> = PolicyCore::on_bad_input;
 
+/// Where the vehicle's motion comes from (`interface`; subscribers are large, so
+/// boxed).
+enum Navigation {
+    Native {
+        twist: Box<Subscriber<TwistStamped>>,
+        imu: Box<Subscriber<Imu>>,
+    },
+    Cola2(Box<Subscriber<NavSts>>),
+}
+
+impl Navigation {
+    fn topics(&self) -> (String, String) {
+        match self {
+            Navigation::Native { twist, imu } => (twist.topic().to_owned(), imu.topic().to_owned()),
+            Navigation::Cola2(nav) => (nav.topic().to_owned(), nav.topic().to_owned()),
+        }
+    }
+}
+
+/// Where the commands go (`output`).
+enum Commands {
+    Thrusters(Publisher<Float64MultiArray>),
+    /// With the node's clock, which stamps the fail-safe zeros that answer no
+    /// observation.
+    Cola2(Publisher<cola2_msgs::Setpoints>, NodeClock),
+}
+
+impl Commands {
+    fn publish(&self, s: &Setpoints, frame: &str) -> Result<()> {
+        match self {
+            Commands::Thrusters(p) => p.publish(s.to_msg())?,
+            Commands::Cola2(p, clock) => p.publish(s.to_cola2(frame, clock.now()))?,
+        }
+        Ok(())
+    }
+
+    fn topic(&self) -> &str {
+        match self {
+            Commands::Thrusters(p) => p.topic(),
+            Commands::Cola2(p, _) => p.topic(),
+        }
+    }
+}
+
 struct Shell {
     core: PolicyCore,
     primary: FrameSub,
-    twist: Subscriber<TwistStamped>,
-    imu: Subscriber<Imu>,
+    navigation: Navigation,
     events: Subscriber<EpisodeEvent>,
     beacon: Option<BeaconSubs>,
-    setpoints: Publisher<Float64MultiArray>,
+    commands: Commands,
+    frame: String,
     steps: Publisher<PolicyStep>,
     reloader: Reloader,
 }
@@ -129,8 +187,26 @@ pub fn run() -> Result<()> {
     );
     let sampler = Sampler::new(mode, node.param_i64("seed")? as u64);
     let primary = FrameSub::new(&mut node, task == Task::Pipeline)?;
-    let twist = node.subscriber("dvl/twist", qos::reliable(10))?;
-    let imu = node.subscriber("imu/data", qos::reliable(10))?;
+    let navigation = match node.param_string("interface")?.as_str() {
+        "native" => Navigation::Native {
+            twist: Box::new(node.subscriber("dvl/twist", qos::reliable(10))?),
+            imu: Box::new(node.subscriber("imu/data", qos::reliable(10))?),
+        },
+        "cola2" => Navigation::Cola2(Box::new(
+            node.subscriber("navigator/navigation", qos::reliable(10))?,
+        )),
+        other => bail!("parameter `interface` = {other:?}: expected native or cola2"),
+    };
+    let commands = match node.param_string("output")?.as_str() {
+        "thrusters" => {
+            Commands::Thrusters(node.publisher("thrusters/setpoints", qos::reliable(10))?)
+        }
+        "cola2_setpoints" => Commands::Cola2(
+            node.publisher("controller/thruster_setpoints", qos::reliable(10))?,
+            node.clock().clone(),
+        ),
+        other => bail!("parameter `output` = {other:?}: expected thrusters or cola2_setpoints"),
+    };
     let settings = Settings {
         input_timeout: Duration::from_secs_f64(node.param_f64("input_timeout_s")?),
         beacon_timeout: Duration::from_secs_f64(node.param_f64("beacon_timeout_s")?),
@@ -138,10 +214,12 @@ pub fn run() -> Result<()> {
         period: Duration::from_secs_f64(1.0 / node.param_f64("rate_hz")?),
         frame: format!("{}/base_link", node.param_string("robot_name")?),
     };
+    let frame = settings.frame.clone();
+    let (twist, imu) = navigation.topics();
     let topics = Topics {
         primary: primary.topic().to_owned(),
-        twist: twist.topic().to_owned(),
-        imu: imu.topic().to_owned(),
+        twist,
+        imu,
         beacon: node.resolve_topic("beacon/relative")?,
     };
     let core = PolicyCore::new(
@@ -154,11 +232,11 @@ pub fn run() -> Result<()> {
     let mut shell = Shell {
         core,
         primary,
-        twist,
-        imu,
+        navigation,
         events: node.subscriber("episode/events", qos::reliable(100))?,
         beacon,
-        setpoints: node.publisher("thrusters/setpoints", qos::reliable(10))?,
+        commands,
+        frame,
         // Deeper than the control topics: only recorders read it, and a recorder
         // that stalls (a chunk written, a busy core) must not lose training data.
         steps: node.publisher("policy/step", qos::reliable(qos::RECORDED_DEPTH))?,
@@ -167,10 +245,15 @@ pub fn run() -> Result<()> {
             Duration::from_secs_f64(node.param_f64("reload_check_s")?),
         ),
     };
+    let (twist, imu) = shell.navigation.topics();
+    let navigation = match twist == imu {
+        true => twist,
+        false => format!("{twist} + {imu}"),
+    };
     log::info!(
-        "{} + dvl/twist + imu/data -> {}, {}",
+        "{} + {navigation} -> {}, {}",
         shell.primary.topic(),
-        shell.setpoints.topic(),
+        shell.commands.topic(),
         shell.steps.topic()
     );
     let result = node.run_until_stopped(shell.run());
@@ -201,7 +284,7 @@ impl Shell {
             self.feed();
             for output in self.core.poll(Instant::now()) {
                 match output {
-                    Output::Setpoints(s) => self.setpoints.publish(s.to_msg())?,
+                    Output::Setpoints(s) => self.commands.publish(&s, &self.frame)?,
                     Output::Step(s) => self.steps.publish(s)?,
                     Output::Log(level, line) => log::log!(level, "{line}"),
                 }
@@ -212,16 +295,21 @@ impl Shell {
     /// Waits up to `left` for the next message of `input`.
     async fn wait_for(&mut self, input: Input, left: Duration) {
         let core = &mut self.core;
-        match (input, &self.beacon) {
-            (Input::Twist, _) => {
-                recv_into(&self.twist, left, core, PolicyCore::on_twist, BAD).await
+        match (input, &self.beacon, &self.navigation) {
+            (Input::Twist | Input::Imu, _, Navigation::Cola2(nav)) => {
+                recv_into(nav, left, core, |c, m, t| c.on_navigation(&m, t), BAD).await
             }
-            (Input::Imu, _) => recv_into(&self.imu, left, core, PolicyCore::on_imu, BAD).await,
-            (Input::BeaconProgress, Some(b)) => {
+            (Input::Twist, _, Navigation::Native { twist, .. }) => {
+                recv_into(twist, left, core, PolicyCore::on_twist, BAD).await
+            }
+            (Input::Imu, _, Navigation::Native { imu, .. }) => {
+                recv_into(imu, left, core, PolicyCore::on_imu, BAD).await
+            }
+            (Input::BeaconProgress, Some(b), _) => {
                 let feed = PolicyCore::on_beacon_progress;
                 recv_into(&b.progress, left, core, feed, BAD).await
             }
-            (Input::BeaconProgress, None) => {}
+            (Input::BeaconProgress, None, _) => {}
         }
     }
 
@@ -229,8 +317,13 @@ impl Shell {
     fn feed(&mut self) {
         let core = &mut self.core;
         drain_into(&self.events, core, |c, m, _| c.on_event(m), BAD);
-        drain_into(&self.twist, core, PolicyCore::on_twist, BAD);
-        drain_into(&self.imu, core, PolicyCore::on_imu, BAD);
+        match &self.navigation {
+            Navigation::Native { twist, imu } => {
+                drain_into(twist, core, PolicyCore::on_twist, BAD);
+                drain_into(imu, core, PolicyCore::on_imu, BAD);
+            }
+            Navigation::Cola2(nav) => drain_into(nav, core, |c, m, t| c.on_navigation(&m, t), BAD),
+        }
         if let Some(b) = &self.beacon {
             drain_into(&b.fixes, core, |c, m, _| c.on_beacon_fix(m), BAD);
             drain_into(&b.progress, core, PolicyCore::on_beacon_progress, BAD);

@@ -7,6 +7,7 @@
 use super::settings;
 use anyhow::{Result, bail};
 use auv_msgs::auv::{CenterLine, EpisodeEvent, Reward};
+use auv_msgs::cola2_msgs::NavSts;
 use auv_msgs::geometry_msgs::TwistStamped;
 use auv_msgs::sensor_msgs::Image;
 use auv_reward::core::{Input, Output, RewardCore, Settings, Topics};
@@ -43,6 +44,12 @@ fn params() -> Vec<ParamSpec> {
              step, s",
         )
         .range(0.0, 3600.0),
+        ParamSpec::string(
+            "interface",
+            "native",
+            "velocities in: native (dvl/twist) or cola2 (COLA2's navigator/navigation, \
+             cola2_msgs/NavSts)",
+        ),
         ParamSpec::double(
             "progress_period_s",
             d.progress_period.map_or(0.0, |p| p.as_secs_f64()),
@@ -95,7 +102,11 @@ pub fn run() -> Result<()> {
         progress_period: (period_s > 0.0).then(|| Duration::from_secs_f64(period_s)),
     };
     let sensor = FrameSub::new(&mut node, pipeline)?;
-    let twist = node.subscriber("dvl/twist", qos::reliable(10))?;
+    let twist = match node.param_string("interface")?.as_str() {
+        "native" => Velocities::Native(node.subscriber("dvl/twist", qos::reliable(10))?),
+        "cola2" => Velocities::Cola2(node.subscriber("navigator/navigation", qos::reliable(10))?),
+        other => bail!("parameter `interface` = {other:?}: expected native or cola2"),
+    };
     let topics = Topics {
         sensor: sensor.topic().to_owned(),
         twist: twist.topic().to_owned(),
@@ -154,10 +165,25 @@ pub fn run() -> Result<()> {
 /// Undecodable messages go to the core's rate-limited warning.
 const BAD: BadInput<RewardCore> = RewardCore::on_bad_input;
 
+/// Where the velocities come from (`interface`).
+enum Velocities {
+    Native(Subscriber<TwistStamped>),
+    Cola2(Subscriber<NavSts>),
+}
+
+impl Velocities {
+    fn topic(&self) -> &str {
+        match self {
+            Velocities::Native(s) => s.topic(),
+            Velocities::Cola2(s) => s.topic(),
+        }
+    }
+}
+
 struct Shell {
     core: RewardCore,
     sensor: FrameSub,
-    twist: Subscriber<TwistStamped>,
+    twist: Velocities,
     events: Subscriber<EpisodeEvent>,
     beacon: Option<BeaconSubs>,
     rewards: Publisher<Reward>,
@@ -213,9 +239,12 @@ impl Shell {
     async fn wait_for(&mut self, input: Input, left: Duration) {
         let core = &mut self.core;
         match (input, &self.beacon) {
-            (Input::Twist, _) => {
-                recv_into(&self.twist, left, core, RewardCore::on_twist, BAD).await
-            }
+            (Input::Twist, _) => match &self.twist {
+                Velocities::Native(t) => recv_into(t, left, core, RewardCore::on_twist, BAD).await,
+                Velocities::Cola2(n) => {
+                    recv_into(n, left, core, |c, m, t| c.on_navigation(&m, t), BAD).await
+                }
+            },
             (Input::BeaconProgress, Some(b)) => {
                 let feed = RewardCore::on_beacon_progress;
                 recv_into(&b.progress, left, core, feed, BAD).await
@@ -231,7 +260,10 @@ impl Shell {
     fn feed(&mut self) {
         let core = &mut self.core;
         drain_into(&self.events, core, |c, m, _| c.on_event(m), BAD);
-        drain_into(&self.twist, core, RewardCore::on_twist, BAD);
+        match &self.twist {
+            Velocities::Native(t) => drain_into(t, core, RewardCore::on_twist, BAD),
+            Velocities::Cola2(n) => drain_into(n, core, |c, m, t| c.on_navigation(&m, t), BAD),
+        }
         if let Some(b) = &self.beacon {
             drain_into(&b.fixes, core, RewardCore::on_beacon_fix, BAD);
             drain_into(&b.progress, core, RewardCore::on_beacon_progress, BAD);
