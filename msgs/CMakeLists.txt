@@ -1,6 +1,6 @@
 # Lets ROS users build auv_msgs with colcon (C++/Python bindings); the Rust crate in
 # this directory is independent of it.
-cmake_minimum_required(VERSION 3.8)
+cmake_minimum_required(VERSION 3.10)
 project(auv_msgs)
 
 find_package(ament_cmake REQUIRED)

@@ -5,7 +5,7 @@
   <version>0.1.0</version>
   <description>Messages of the AUV deep-RL control stack: shaped rewards, pipeline centre
     lines, episode events and recorded policy steps.</description>
-  <maintainer email="auv@localhost">AUV team</maintainer>
+  <maintainer email="auv-team@example.org">AUV team</maintainer>
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>

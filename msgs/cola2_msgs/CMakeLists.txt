@@ -1,6 +1,6 @@
 # COLA2's message package, the subset the AUV stack uses, for colcon (C/C++/Python
 # bindings through the rosidl generators); the Rust types are in auv_msgs::cola2_msgs.
-cmake_minimum_required(VERSION 3.8)
+cmake_minimum_required(VERSION 3.10)
 project(cola2_msgs)
 
 find_package(ament_cmake REQUIRED)

@@ -7,7 +7,7 @@
     stack speaks on a Girona 500's ROS 2 graph: navigation (NavSts), thruster setpoints and
     body velocity and force requests. Field for field as COLA2 defines them; each .msg
     names its source.</description>
-  <maintainer email="auv@localhost">AUV team</maintainer>
+  <maintainer email="auv-team@example.org">AUV team</maintainer>
   <!-- The definitions are COLA2's; its package.xml gives this licence. -->
   <license>Iqua Robotics</license>
 

@@ -1,7 +1,8 @@
 //! Our CDR bytes and schema texts against rclpy's and rosbag2's.
 //!
 //! `golden/cdr_goldens.json` is written by `tests/python/gen_cdr_goldens.py` from the
-//! Jazzy wheels: for each type a filled value, `rclpy.serialization.serialize_message`
+//! Jazzy wheels (and, for our own and COLA2's types, the packages colcon built from
+//! our `.msg` files into the venv): for each type a filled value, `rclpy.serialization.serialize_message`
 //! of it, and the schema text assembled from the installed `.msg` files.
 
 use auv_msgs::*;
@@ -119,4 +120,18 @@ golden_tests! {
     tf_message: tf2_msgs::TFMessage,
     trigger_request: std_srvs::TriggerRequest,
     trigger_response: std_srvs::TriggerResponse,
+    reward_term: auv::RewardTerm,
+    reward: auv::Reward,
+    center_line: auv::CenterLine,
+    episode_event: auv::EpisodeEvent,
+    policy_step: auv::PolicyStep,
+    decimal_lat_lon: cola2_msgs::DecimalLatLon,
+    ned: cola2_msgs::Ned,
+    rpy: cola2_msgs::Rpy,
+    nav_sts: cola2_msgs::NavSts,
+    cola2_setpoints: cola2_msgs::Setpoints,
+    bool6_axis: cola2_msgs::Bool6Axis,
+    goal_descriptor: cola2_msgs::GoalDescriptor,
+    body_velocity_req: cola2_msgs::BodyVelocityReq,
+    body_force_req: cola2_msgs::BodyForceReq,
 }

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Writes msgs/tests/golden/cdr_goldens.json: for each standard type we mirror, a
+"""Writes msgs/tests/golden/cdr_goldens.json: for each type we mirror (the standard
+ones, and ours and COLA2's as build_overlay.sh builds them into the venv), a
 deterministically filled message (as JSON), its CDR bytes from
 rclpy.serialization.serialize_message, and its full ros2msg schema text assembled the
 way rosbag2 does from the Jazzy .msg files installed in the venv.
@@ -36,6 +37,13 @@ TYPES = [
     "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo",
     "sensor_msgs/msg/RegionOfInterest", "rosgraph_msgs/msg/Clock",
     "std_srvs/srv/Trigger_Request", "std_srvs/srv/Trigger_Response",
+    # Our own and COLA2's, from the packages build_overlay.sh built into the venv.
+    "auv_msgs/msg/RewardTerm", "auv_msgs/msg/Reward", "auv_msgs/msg/CenterLine",
+    "auv_msgs/msg/EpisodeEvent", "auv_msgs/msg/PolicyStep",
+    "cola2_msgs/msg/DecimalLatLon", "cola2_msgs/msg/NED", "cola2_msgs/msg/RPY",
+    "cola2_msgs/msg/NavSts", "cola2_msgs/msg/Setpoints", "cola2_msgs/msg/Bool6Axis",
+    "cola2_msgs/msg/GoalDescriptor", "cola2_msgs/msg/BodyVelocityReq",
+    "cola2_msgs/msg/BodyForceReq",
 ]
 # Not in the Jazzy wheels: its definition is one line, a sequence of TransformStamped.
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
