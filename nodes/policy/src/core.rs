@@ -11,6 +11,7 @@
 use crate::contract::{EncoderMeta, ObstacleEncoderMeta, THRUSTERS, Task};
 use crate::encoder::BeaconHold;
 use crate::navigation::motion_of_messages;
+use crate::safety::{Safety, SafetySettings, Verdict};
 use crate::{Model, Motion, Observation, Retarget, Runner, StepError};
 use auv_msgs::Stamped;
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
@@ -48,6 +49,8 @@ pub struct Settings {
     pub period: Duration,
     /// Frame id of policy/step headers.
     pub frame: String,
+    /// The safety layer's rules (crate::safety).
+    pub safety: SafetySettings,
 }
 
 /// policy_node's parameter defaults (its `--help` shows them).
@@ -59,6 +62,7 @@ impl Default for Settings {
             sync_wait: Duration::from_millis(50),
             period: Duration::from_millis(100),
             frame: "girona500/base_link".to_owned(),
+            safety: SafetySettings::default(),
         }
     }
 }
@@ -195,6 +199,9 @@ pub struct PolicyCore {
     last_decided: Option<(Time, Instant)>,
     /// Rate limit of the fail-safe warning; active while thrust is held at zero.
     failsafe: Throttle,
+    safety: Safety,
+    /// Rate limit of the slew-rate limit's note; active while it slows decisions.
+    slewing: Throttle,
     bad_message: Throttle,
     late: Throttle,
     overtaken: Throttle,
@@ -229,6 +236,8 @@ impl PolicyCore {
             next_check: now + settings.period,
             last_decided: None,
             failsafe: Throttle::new(WARN_PERIOD),
+            safety: Safety::new(settings.safety),
+            slewing: Throttle::new(WARN_PERIOD),
             bad_message: Throttle::new(WARN_PERIOD),
             late: Throttle::new(WARN_PERIOD),
             overtaken: Throttle::new(WARN_PERIOD),
@@ -259,9 +268,12 @@ impl PolicyCore {
 
     /// COLA2's navigator/navigation, in place of dvl/twist and imu/data: its body
     /// velocities and rates as the twist, its orientation as the IMU, one stamp.
+    /// Its depth and altitude feed the safety layer's envelope.
     pub fn on_navigation(&mut self, m: &NavSts, now: Instant) {
         self.on_twist(m.twist_flu(), now);
         self.on_imu(m.imu_enu(), now);
+        self.safety
+            .on_navigation(m.position.depth, f64::from(m.altitude));
     }
 
     pub fn on_event(&mut self, e: EpisodeEvent) {
@@ -489,6 +501,23 @@ impl PolicyCore {
         };
         match result {
             Ok(step) => {
+                let mut setpoints = step.decision.setpoints.to_vec();
+                match self.safety.check(stamp, &mut setpoints) {
+                    Verdict::Cut(why) => return self.hold(&why, Some(stamp), now),
+                    Verdict::Slowed => {
+                        if let Some(n) = self.slewing.hit_at(now) {
+                            let line = format!(
+                                "slew limit: setpoints slowed to {} per s{}",
+                                self.safety.settings().max_slew_per_s.unwrap_or_default(),
+                                held_back(n)
+                            );
+                            self.log(log::Level::Info, line);
+                        }
+                    }
+                    Verdict::Passed => {
+                        self.slewing.clear();
+                    }
+                }
                 if self.failsafe.clear() {
                     let line = format!(
                         "inputs usable again: policy {} in control",
@@ -498,7 +527,7 @@ impl PolicyCore {
                 }
                 self.out.push(Output::Setpoints(Setpoints {
                     stamp: Some(stamp),
-                    values: step.decision.setpoints.to_vec(),
+                    values: setpoints,
                 }));
                 self.out.push(Output::Step(PolicyStep {
                     header: Header::new(stamp, &self.settings.frame),
@@ -525,6 +554,7 @@ impl PolicyCore {
                 format!("zero thrust: {why}{}", held_back(n)),
             );
         }
+        self.safety.zeroed(stamp, THRUSTERS);
         self.out.push(Output::Setpoints(Setpoints {
             stamp,
             values: vec![0.0; THRUSTERS],

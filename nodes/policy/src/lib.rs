@@ -3,8 +3,9 @@
 //! docs/policy_contract.md), tract inference with a plan built once ([`model`]), and
 //! the Gaussian policy's decision and action mapping ([`decision`]), the motion input
 //! from the navigation messages ([`navigation`]), the onboard planner whose heading a
-//! beacon model may take ([`planner`]), and the node's rules
-//! of which inputs a decision uses and when it holds zero thrust ([`core`]). Pure:
+//! beacon model may take ([`planner`]), the node's rules
+//! of which inputs a decision uses and when it holds zero thrust ([`core`]), and the
+//! safety layer between its decisions and the thrusters ([`safety`]). Pure:
 //! policy_node only moves messages between DDS and [`core::PolicyCore`].
 
 pub mod contract;
@@ -15,6 +16,7 @@ pub mod model;
 pub mod navigation;
 pub mod planner;
 pub mod runner;
+pub mod safety;
 pub mod target;
 
 pub use contract::{ContractError, ModelMeta, Task};

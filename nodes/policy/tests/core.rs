@@ -12,6 +12,7 @@ use auv_bag::BagReader;
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
 use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::cdr;
+use auv_msgs::cola2_msgs::NavSts;
 use auv_msgs::geometry_msgs::{Point, PointStamped, TwistStamped};
 use auv_msgs::sensor_frame::SensorFrame;
 use auv_msgs::sensor_msgs::{Imu, LaserScan};
@@ -19,6 +20,7 @@ use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::{Float64MultiArray, Header};
 use auv_policy::core::{Input, Output, PolicyCore, Settings, Topics};
 use auv_policy::navigation::motion_of_messages;
+use auv_policy::safety::SafetySettings;
 use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler, Task};
 use auv_timing::dvl::DvlHold;
 use std::ops::ControlFlow;
@@ -48,6 +50,7 @@ fn settings() -> Settings {
         sync_wait: Duration::from_millis(50),
         period: Duration::from_millis(100),
         frame: "girona500/base_link".to_owned(),
+        safety: SafetySettings::default(),
     }
 }
 
@@ -666,4 +669,115 @@ fn a_ping_without_bottom_lock_flies_on_the_last_velocity_then_holds_zero_thrust(
     let out = step(&mut c, 13, ms(t0, 7300));
     assert_eq!(setpoints(&out).len(), 1);
     assert_ne!(setpoints(&out)[0].1, vec![0.0; 5]);
+}
+
+fn core_with_safety(safety: SafetySettings, t0: Instant) -> PolicyCore {
+    PolicyCore::new(
+        runner("obstacle.onnx"),
+        Settings {
+            safety,
+            ..settings()
+        },
+        Topics::relative(Task::Obstacle),
+        t0,
+    )
+}
+
+/// COLA2's navigation at step k, `depth_m` deep, moving ahead at 0.3 m/s.
+fn nav_sts(k: u32, depth_m: f64) -> NavSts {
+    let mut n = NavSts {
+        header: Header::new(stamp(k), "girona500/base_link"),
+        altitude: -1.0,
+        ..NavSts::default()
+    };
+    n.position.depth = depth_m;
+    n.body_velocity.x = 0.3;
+    n
+}
+
+fn nav_step(core: &mut PolicyCore, k: u32, depth_m: f64, now: Instant) -> Vec<Output> {
+    core.on_navigation(&nav_sts(k, depth_m), now);
+    core.on_observation(scan(k), now);
+    core.poll(now)
+}
+
+#[test]
+fn the_depth_envelope_cuts_decisions_beyond_it_and_gives_control_back_inside() {
+    let t0 = Instant::now();
+    let mut c = core_with_safety(
+        SafetySettings {
+            max_depth_m: Some(10.0),
+            ..Default::default()
+        },
+        t0,
+    );
+    c.poll(t0);
+    // Native navigation has no depth: the envelope cannot be checked.
+    let out = step(&mut c, 0, ms(t0, 6000));
+    assert!(is_zero(&setpoints(&out)[0].1));
+    assert!(
+        logs(&out)
+            .iter()
+            .any(|l| l.contains("no depth yet for the depth and altitude envelope")),
+        "{:?}",
+        logs(&out)
+    );
+    let out = nav_step(&mut c, 1, 5.0, ms(t0, 6100));
+    let (stamp1, values) = &setpoints(&out)[0];
+    assert_eq!(*stamp1, Some(stamp(1)));
+    assert!(!is_zero(values), "inside the envelope the policy flies");
+    assert!(logs(&out).contains(&resumed(&c)), "{:?}", logs(&out));
+    let out = nav_step(&mut c, 2, 10.5, ms(t0, 6200));
+    assert!(is_zero(&setpoints(&out)[0].1));
+    assert!(
+        logs(&out).contains(
+            &"zero thrust: depth 10.50 m is beyond the envelope's 10.00 m (max_depth_m)".to_owned()
+        ),
+        "{:?}",
+        logs(&out)
+    );
+    assert!(
+        !out.iter().any(|o| matches!(o, Output::Step(_))),
+        "a cut decision is not recorded as flown"
+    );
+    let out = nav_step(&mut c, 3, 9.5, ms(t0, 6300));
+    assert!(!is_zero(&setpoints(&out)[0].1));
+}
+
+#[test]
+fn the_slew_limit_slows_each_setpoint_by_the_observations_stamps() {
+    let t0 = Instant::now();
+    let rate = 1.0;
+    let mut c = core_with_safety(
+        SafetySettings {
+            max_slew_per_s: Some(rate),
+            ..Default::default()
+        },
+        t0,
+    );
+    let mut reference = runner("obstacle.onnx");
+    let mut last = vec![0.0; 5];
+    let (mut slowed, mut said) = (false, false);
+    for k in 0..30 {
+        let out = step(&mut c, k, ms(t0, 10 * u64::from(k)));
+        let values = setpoints(&out).last().unwrap().1.clone();
+        let wanted = want(&mut reference, k);
+        for (i, (v, l)) in values.iter().zip(&last).enumerate() {
+            // From the zero the node starts on (its first decision holds it: no
+            // earlier stamp to measure from), 0.1 s per step at `rate`.
+            assert!(
+                (v - l).abs() <= rate * 0.1 + 1e-12,
+                "step {k} thruster {i}: {l} -> {v}"
+            );
+        }
+        slowed |= values != wanted;
+        said |= logs(&out)
+            .iter()
+            .any(|l| l.starts_with("slew limit: setpoints slowed to 1 per s"));
+        last = values;
+    }
+    assert!(
+        slowed && said,
+        "the shipped policy's first decisions change faster than 1 per second"
+    );
 }

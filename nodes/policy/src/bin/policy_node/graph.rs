@@ -13,6 +13,7 @@ use auv_msgs::sensor_msgs::Imu;
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::Float64MultiArray;
 use auv_policy::core::{Input, Output, PolicyCore, Settings, Topics};
+use auv_policy::safety::SafetySettings;
 use auv_policy::{Mode, Model, Runner, Sampler, Task};
 use auv_runtime::feed::{BadInput, BeaconSubs, FrameSub, drain_into, recv_into};
 use auv_runtime::{NodeClock, NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, qos};
@@ -77,6 +78,27 @@ fn params() -> Vec<ParamSpec> {
             "navigation in: native (dvl/twist + imu/data) or cola2 (COLA2's \
              navigator/navigation, cola2_msgs/NavSts)",
         ),
+        ParamSpec::double(
+            "max_depth_m",
+            0.0,
+            "safety envelope: zero thrust deeper than this (interface:=cola2, from NavSts); \
+             0: off, m",
+        )
+        .range(0.0, 12000.0),
+        ParamSpec::double(
+            "min_altitude_m",
+            0.0,
+            "safety envelope: zero thrust nearer the seabed than this while the altitude \
+             is known (interface:=cola2); 0: off, m",
+        )
+        .range(0.0, 1000.0),
+        ParamSpec::double(
+            "max_slew_per_s",
+            0.0,
+            "safety: fastest a setpoint may change, full-scale units per second by the \
+             observations' stamps (fail-safe zeros are immediate); 0: off",
+        )
+        .range(0.0, 1000.0),
         ParamSpec::string(
             "output",
             "thrusters",
@@ -97,6 +119,11 @@ pub fn print_help() {
          \x20 out: thrusters/setpoints (stamped with the observation), policy/step\n\nparameters:"
     );
     print!("{}", auv_runtime::params::help_table(&params()));
+}
+
+/// A parameter whose 0 means off.
+fn positive(v: f64) -> Option<f64> {
+    (v > 0.0).then_some(v)
 }
 
 /// Undecodable messages go to the core's rate-limited warning.
@@ -213,7 +240,18 @@ pub fn run() -> Result<()> {
         sync_wait: Duration::from_secs_f64(node.param_f64("sync_wait_s")?),
         period: Duration::from_secs_f64(1.0 / node.param_f64("rate_hz")?),
         frame: format!("{}/base_link", node.param_string("robot_name")?),
+        safety: SafetySettings {
+            max_depth_m: positive(node.param_f64("max_depth_m")?),
+            min_altitude_m: positive(node.param_f64("min_altitude_m")?),
+            max_slew_per_s: positive(node.param_f64("max_slew_per_s")?),
+        },
     };
+    if settings.safety.needs_depth() && matches!(navigation, Navigation::Native { .. }) {
+        bail!(
+            "parameters `max_depth_m` and `min_altitude_m` need the depth and altitude of \
+             COLA2's navigation: set interface:=cola2, or leave them at 0 (off)"
+        );
+    }
     let frame = settings.frame.clone();
     let (twist, imu) = navigation.topics();
     let topics = Topics {
