@@ -2,7 +2,8 @@
 # Builds our ROS interface packages with colcon and the rosidl generators from the
 # Python venv (PyPI wheels only, no apt ROS): auv_msgs (msgs/: EpisodeEvent, Reward,
 # CenterLine, PolicyStep) and cola2_msgs (msgs/cola2_msgs/: NavSts, Setpoints, ...),
-# so rclpy and every ROS 2 tool can read our topics.
+# so rclpy and every ROS 2 tool can read our topics; and, into the venv only (no
+# wheel has it; a ROS installation does), tf2_msgs's TFMessage for /tf.
 #
 #   launch_scripts/build_overlay.sh [--install-base DIR]
 #
@@ -32,8 +33,9 @@ done
     exit 1
 }
 packages=(msgs msgs/cola2_msgs)
+[[ $install == "$AUV_VENV" ]] && packages+=(msgs/ros/tf2_msgs)
 sources() {
-    (cd "$repo" && find msgs/package.xml msgs/CMakeLists.txt msgs/msg msgs/cola2_msgs \
+    (cd "$repo" && find msgs/package.xml msgs/CMakeLists.txt msgs/msg msgs/cola2_msgs msgs/ros/tf2_msgs \
         launch_scripts/pypi_ros_fixups.cmake -type f | sort | xargs sha256sum) | sha256sum | cut -d' ' -f1
 }
 want=$(sources)

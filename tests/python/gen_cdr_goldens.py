@@ -44,9 +44,9 @@ TYPES = [
     "cola2_msgs/msg/NavSts", "cola2_msgs/msg/Setpoints", "cola2_msgs/msg/Bool6Axis",
     "cola2_msgs/msg/GoalDescriptor", "cola2_msgs/msg/BodyVelocityReq",
     "cola2_msgs/msg/BodyForceReq",
+    # Not in the Jazzy wheels: build_overlay.sh builds it into the venv.
+    "tf2_msgs/msg/TFMessage",
 ]
-# Not in the Jazzy wheels: its definition is one line, a sequence of TransformStamped.
-TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 
 FLOATS = {"float", "double", "long double"}
 
@@ -121,8 +121,6 @@ PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "in
 def msg_text(share, name):
     parts = name.split("/")
     pkg, ns, ty = (parts[0], "msg", parts[1]) if len(parts) == 2 else parts
-    if name == TF_MESSAGE or name == "tf2_msgs/TFMessage":
-        return "geometry_msgs/TransformStamped[] transforms\n"
     if ns == "srv":
         service, half = ty.split("_")
         text = open(os.path.join(share, pkg, "srv", service + ".srv")).read()
@@ -160,9 +158,6 @@ def generate():
         msg = Filler().fill(message_class(name)())
         goldens[name] = {"value": to_json(msg), "cdr": serialize_message(msg).hex(),
                          "schema": full_text(share, name)}
-    # TFMessage: its CDR is the sequence of TransformStamped, so rclpy has no class
-    # for it here; only its schema is checked against the same assembly.
-    goldens[TF_MESSAGE] = {"schema": full_text(share, TF_MESSAGE)}
     return goldens
 
 
