@@ -5,7 +5,8 @@
 //! and the same episode through COLA2's interface (NavSts in, cola2 Setpoints out).
 
 use auv_tests::harness::repo_root;
-use auv_tests::tracks::{Interface, assert_on_track, lockstep_episode, lockstep_episode_on};
+use auv_tests::tracks::{GraphEpisode, Interface, assert_on_track, lockstep_episode_on};
+use std::path::PathBuf;
 use std::time::Duration;
 
 /// How far the graph's track may stray from the in-process one of the same seed, m.
@@ -15,14 +16,14 @@ use std::time::Duration;
 /// different floating-point summation order should one appear.
 const TRACK_TOLERANCE_M: f64 = 1e-9;
 
-#[test]
-fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
+/// One held-out episode of the default maze with the shipped obstacle policy on
+/// `interface`: every waypoint, no collision. The run, the scenario and the model.
+fn fly_the_default_maze(interface: Interface, seed: u64) -> (GraphEpisode, PathBuf, PathBuf) {
     let root = repo_root();
     let scenario = root.join("scenarios/maze_simple.yaml");
     let model = root.join("nodes/policy/models/obstacle.onnx");
-    // A seed training never used (training seeds stay below 2^40).
-    let seed = 1099511627776;
-    let run = lockstep_episode(
+    let run = lockstep_episode_on(
+        interface,
         &scenario,
         seed,
         &["sonar_publisher"],
@@ -33,6 +34,15 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
     assert_eq!(run.count("WaypointReached"), 3, "{log}");
     assert_eq!(run.count("Done"), 1, "{log}");
     assert_eq!(run.count("Collision"), 0, "{log}");
+    (run, scenario, model)
+}
+
+#[test]
+fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
+    // A seed training never used (training seeds stay below 2^40).
+    let seed = 1099511627776;
+    let (run, scenario, model) = fly_the_default_maze(Interface::Native, seed);
+    let log = &run.log;
     // The same seed in-process (auv_train's evaluation: the same simulator, sonar
     // noise, encoder and ONNX file) reports its episode time within one control
     // period (0.1 s) of the graph's DONE stamp.
@@ -69,21 +79,9 @@ const COLA2_TOLERANCE_M: f64 = 0.15;
 
 #[test]
 fn the_shipped_obstacle_policy_flies_the_same_track_through_cola2s_interface() {
-    let root = repo_root();
-    let scenario = root.join("scenarios/maze_simple.yaml");
-    let model = root.join("nodes/policy/models/obstacle.onnx");
     let seed = 1099511627777;
-    let run = lockstep_episode_on(
-        Interface::Cola2,
-        &scenario,
-        seed,
-        &["sonar_publisher"],
-        &model,
-        Duration::from_secs(240),
-    );
+    let (run, scenario, model) = fly_the_default_maze(Interface::Cola2, seed);
     let log = &run.log;
-    assert_eq!(run.count("WaypointReached"), 3, "{log}");
-    assert_eq!(run.count("Done"), 1, "{log}");
     assert!(log.contains("navigator/navigation"), "{log}");
     assert!(log.contains("controller/thruster_setpoints"), "{log}");
     let scenario = auv_sim::Scenario::load(&scenario).unwrap();
