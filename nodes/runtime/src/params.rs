@@ -196,8 +196,30 @@ impl ParamSpec {
 
 fn describe(value: &ParameterValue) -> String {
     match ParamType::of(value) {
-        Some(t) => format!("{} ({value:?})", t.name()),
-        None => format!("{value:?}"),
+        Some(t) => format!("{} {}", t.name(), plain(value)),
+        None => plain(value),
+    }
+}
+
+/// A parameter value as a user writes it: `0.5`, `true`, `"text"`, `[1, 2]`.
+pub fn plain(value: &ParameterValue) -> String {
+    fn list<T>(items: &[T], item: impl Fn(&T) -> String) -> String {
+        format!(
+            "[{}]",
+            items.iter().map(item).collect::<Vec<_>>().join(", ")
+        )
+    }
+    match value {
+        ParameterValue::NotSet => "not set".to_owned(),
+        ParameterValue::Boolean(b) => b.to_string(),
+        ParameterValue::Integer(i) => i.to_string(),
+        ParameterValue::Double(d) => format!("{d:?}"),
+        ParameterValue::String(s) => format!("{s:?}"),
+        ParameterValue::ByteArray(b) => list(b, u8::to_string),
+        ParameterValue::BooleanArray(b) => list(b, bool::to_string),
+        ParameterValue::IntegerArray(i) => list(i, i64::to_string),
+        ParameterValue::DoubleArray(d) => list(d, |v| format!("{v:?}")),
+        ParameterValue::StringArray(s) => list(s, |v| format!("{v:?}")),
     }
 }
 
@@ -396,7 +418,13 @@ pub fn help_table(specs: &[ParamSpec]) -> String {
     let width = specs.iter().map(|s| s.name.len()).max().unwrap_or(0);
     specs
         .iter()
-        .map(|s| format!("  {:<width$}  {:?}  {}\n", s.name, s.default, s.description))
+        .map(|s| {
+            let default = plain(&s.default);
+            format!(
+                "  {:<width$}  {}  (default {default})\n",
+                s.name, s.description
+            )
+        })
         .collect()
 }
 

@@ -113,10 +113,12 @@ pub fn print_help() {
         "policy_node: ONNX PPO policy for the Girona 500.\n\n\
          usage: policy_node --ros-args -p model:=FILE.onnx [-p name:=value ...]\n\n\
          topics (in the node namespace, default /girona500):\n\
-         \x20 in:  dvl/twist, imu/data, episode/events, and sonar/scan (obstacle models)\n\
-         \x20      or camera/image_raw (pipeline models); beacon/relative and\n\
-         \x20      beacon/progress (beacon models)\n\
-         \x20 out: thrusters/setpoints (stamped with the observation), policy/step\n\nparameters:"
+         \x20 in:  dvl/twist and imu/data (interface:=cola2: navigator/navigation),\n\
+         \x20      episode/events, and sonar/scan (obstacle models) or camera/image_raw\n\
+         \x20      (pipeline models); beacon/relative and beacon/progress (beacon models)\n\
+         \x20 out: thrusters/setpoints (output:=cola2_setpoints:\n\
+         \x20      controller/thruster_setpoints), stamped with the observation; policy/step\n\n\
+         parameters:"
     );
     print!("{}", auv_runtime::params::help_table(&params()));
 }

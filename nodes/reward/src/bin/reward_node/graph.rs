@@ -67,7 +67,8 @@ pub fn print_help() {
          usage: reward_node [--ros-args -p name:=value ...]\n\
          \x20      reward_node extract IMAGE.png... [--json] [--debug-out DIR] [--set KEY=VALUE]...\n\n\
          topics (in the node namespace, default /girona500):\n\
-         \x20 in:  dvl/twist, episode/events, and camera/image_raw (pipeline) or sonar/scan (obstacle),\n\
+         \x20 in:  dvl/twist (interface:=cola2: navigator/navigation), episode/events, and\n\
+         \x20      camera/image_raw (pipeline) or sonar/scan (obstacle),\n\
          \x20      and beacon/relative (obstacle, when obstacle.approach_per_m > 0)\n\
          \x20 out: reward (auv_msgs/Reward), hough/center_line (auv_msgs/CenterLine),\n\
          \x20      hough/debug_image (with debug_image:=true), episode/events (PIPELINE_LOST)\n\nparameters:"

@@ -332,8 +332,11 @@ pub fn print_help() {
          topics (in the node namespace, default /girona500):\n\
          \x20 in:  thrusters/setpoints (std_msgs/Float64MultiArray; label thrusters@<sec>.<nanosec> stamps it)\n\
          \x20      thrusters/wrench (geometry_msgs/WrenchStamped, with command_input:=wrench)\n\
+         \x20      interface:=cola2: controller/thruster_setpoints (cola2_msgs/Setpoints) instead\n\
          \x20 out: /clock, ground_truth/odometry, dvl/twist, imu/data, pressure, episode/events, /tf\n\
-         service: ~/reset (std_srvs/Trigger)\n\nparameters:"
+         \x20      interface:=cola2: also navigator/navigation (cola2_msgs/NavSts)\n\
+         services: ~/reset (std_srvs/Trigger); interface:=cola2: controller/enable_thrusters,\n\
+         \x20      controller/disable_thrusters (std_srvs/Trigger)\n\nparameters:"
     );
     print!("{}", auv_runtime::params::help_table(&params()));
 }
