@@ -195,6 +195,16 @@ fn reset_episode(domain: u16) {
     }
 }
 
+/// Asserts rclpy decoded at least one message on each of `topics`.
+fn assert_seen(seen: &BTreeMap<String, usize>, topics: &[&str]) {
+    for topic in topics {
+        assert!(
+            seen.get(*topic).is_some_and(|n| *n > 0),
+            "{topic}: {seen:?}"
+        );
+    }
+}
+
 fn scenario(name: &str) -> String {
     format!(
         "scenario:={}",
@@ -221,21 +231,22 @@ fn rclpy_decodes_every_topic_of_the_obstacle_graph_on_both_interfaces() {
         ],
         6,
     );
-    for topic in [
-        "/clock",
-        "/tf",
-        "/girona500/ground_truth/odometry",
-        "/girona500/dvl/twist",
-        "/girona500/imu/data",
-        "/girona500/pressure",
-        "/girona500/sonar/scan",
-        "/girona500/thrusters/setpoints",
-        "/girona500/policy/step",
-        "/girona500/reward",
-        "/girona500/episode/events",
-    ] {
-        assert!(seen.get(topic).is_some_and(|n| *n > 0), "{topic}: {seen:?}");
-    }
+    assert_seen(
+        &seen,
+        &[
+            "/clock",
+            "/tf",
+            "/girona500/ground_truth/odometry",
+            "/girona500/dvl/twist",
+            "/girona500/imu/data",
+            "/girona500/pressure",
+            "/girona500/sonar/scan",
+            "/girona500/thrusters/setpoints",
+            "/girona500/policy/step",
+            "/girona500/reward",
+            "/girona500/episode/events",
+        ],
+    );
     let cola2 = || "interface:=cola2".to_owned();
     let seen = echo(
         &[
@@ -253,12 +264,13 @@ fn rclpy_decodes_every_topic_of_the_obstacle_graph_on_both_interfaces() {
         ],
         6,
     );
-    for topic in [
-        "/girona500/navigator/navigation",
-        "/girona500/controller/thruster_setpoints",
-    ] {
-        assert!(seen.get(topic).is_some_and(|n| *n > 0), "{topic}: {seen:?}");
-    }
+    assert_seen(
+        &seen,
+        &[
+            "/girona500/navigator/navigation",
+            "/girona500/controller/thruster_setpoints",
+        ],
+    );
 }
 
 #[test]
@@ -273,13 +285,14 @@ fn rclpy_decodes_every_topic_of_the_pipeline_graph() {
         ],
         6,
     );
-    for topic in [
-        "/girona500/camera/image_raw",
-        "/girona500/camera/camera_info",
-        "/girona500/hough/center_line",
-        "/girona500/reward",
-        "/girona500/policy/step",
-    ] {
-        assert!(seen.get(topic).is_some_and(|n| *n > 0), "{topic}: {seen:?}");
-    }
+    assert_seen(
+        &seen,
+        &[
+            "/girona500/camera/image_raw",
+            "/girona500/camera/camera_info",
+            "/girona500/hough/center_line",
+            "/girona500/reward",
+            "/girona500/policy/step",
+        ],
+    );
 }
