@@ -10,7 +10,8 @@
 #
 # usage: launch_scripts/record_and_train.sh [--rounds K] [--episodes E] [--start MODEL]
 #            [--updates N] [--bags-only] [--seed S] [--eval-episodes N] [--out DIR]
-#            [--config FILE] [--scenario FILE] [--domain ID] [--params FILE]
+#            [--config FILE] [--scenario FILE] [--interface I] [--domain ID]
+#            [--params FILE]
 #   --rounds K        record-and-train rounds (default 4)
 #   --episodes E      episodes recorded per round (default 8)
 #   --start MODEL     the policy to improve (default: a weak one, trained here on
@@ -30,6 +31,10 @@
 #                     scenarios/maze_short.yaml, one rock before one waypoint, which
 #                     three rounds learn to finish; the config's own, the default maze
 #                     of three waypoints, takes about 1.5 M env steps to a first success)
+#   --interface I     native (default): the nodes talk over dvl/twist, imu/data and
+#                     thrusters/setpoints; cola2: over a Girona 500's COLA2 topics
+#                     (navigator/navigation in, controller/thruster_setpoints out), so
+#                     the bags are what a vehicle's recorder would keep
 #   --domain ID       ROS_DOMAIN_ID (default 44)
 #   --params FILE     node parameters (ROS 2 params-file YAML; default
 #                     launch_scripts/params/obstacle_avoidance.yaml); the loop's own
@@ -48,6 +53,7 @@ eval_episodes=20
 out=runs/record_and_train
 config=nodes/train/configs/obstacle_ideal.yaml
 scenario=scenarios/maze_short.yaml
+interface=native
 domain=44
 params=launch_scripts/params/obstacle_avoidance.yaml
 args=("$@")
@@ -63,6 +69,7 @@ while [[ $# -gt 0 ]]; do
         --out) out=$2; shift ;;
         --config) config=$2; shift ;;
         --scenario) scenario=$2; shift ;;
+        --interface) interface=$2; shift ;;
         --domain) domain=$2; shift ;;
         --params) params=$2; shift ;;
         -h|--help) sed -n '2,/^[^#]/s/^# \{0,1\}//p' "$0"; exit 0 ;;
@@ -70,6 +77,11 @@ while [[ $# -gt 0 ]]; do
     esac
     shift
 done
+case "$interface" in
+    native) output=thrusters ;;
+    cola2) output=cola2_setpoints ;;
+    *) echo "$script: --interface must be native or cola2, got $interface" >&2; exit 2 ;;
+esac
 for f in "$config" "$params" "$scenario" ${start_model:+"$start_model"}; do
     [[ -f $f ]] || { echo "$script: no such file: $f" >&2; exit 2; }
 done
@@ -103,6 +115,7 @@ cp "$out/start.onnx" "$deployed"
 summary=$out/summary.txt
 : > "$summary"
 graph_start policy_node policy_node --ros-args --params-file "$params" -p model:="$deployed" -p mode:=stochastic \
+    -p interface:="$interface" -p output:="$output" \
     -p seed:="$seed" -p reload_check_s:=0.2 -p sync_wait_s:=2.0
 echo "logs in $graph_logs; bags, models and runs in $out" >&2
 
@@ -118,13 +131,13 @@ record() {
     graph_start sonar_publisher sonar_publisher --ros-args --params-file "$params" \
         -p scenario:="$scenario" -p seed:="$first"
     graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=obstacle \
-        -p sync_wait_s:=2.0
+        -p interface:="$interface" -p sync_wait_s:=2.0
     graph_start bag_record bag_record -a -o "$out/bags/round_$k" --compression zstd --stats-period 0 \
         --custom-data auv.seed="$first"
     sleep 1
     graph_start girona_sim girona_sim --ros-args --params-file "$params" \
         -p scenario:="$scenario" -p seed:="$first" \
-        -p mode:=lockstep -p max_episodes:="$episodes"
+        -p mode:=lockstep -p max_episodes:="$episodes" -p interface:="$interface"
     graph_wait girona_sim sonar_publisher reward_node bag_record policy_node
     sleep 0.2
     graph_stop bag_record

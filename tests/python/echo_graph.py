@@ -2,10 +2,10 @@
 """rclpy as a ROS user's `ros2 topic echo` of a whole running graph (tests/tests/echo_graph.rs
 starts it with the test venv, where build_overlay.sh built auv_msgs and cola2_msgs).
 
-  echo_graph.py SECONDS OUT.json
+  echo_graph.py SECONDS OUT.json [TOPIC...]
 
-For SECONDS it subscribes to every topic that appears whose type rclpy can import (our
-own and COLA2's included), with the reliability its publishers offer, and writes each
+For SECONDS (0: until SIGINT or SIGTERM) it subscribes to every topic that appears (or
+only the TOPICs named) whose type rclpy can import (our own and COLA2's included), with the reliability its publishers offer, and writes each
 topic's type and messages, in arrival order, as plain values: a non-finite float as the
 string "NaN", "inf" or "-inf", a uint8 array longer than 64 as its length, sum and
 position-weighted sum (as the Rust side of the test reduces them), so the test compares
@@ -13,12 +13,14 @@ them with what bag_record recorded from the same publishers.
 """
 import json
 import math
+import signal
 import sys
 import time
 
 import numpy as np
 import rclpy
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from gen_cdr_goldens import message_class
 
@@ -46,15 +48,20 @@ def plain(v):
 
 
 def main():
-    seconds, out = float(sys.argv[1]), sys.argv[2]
-    rclpy.init()
+    seconds, out, only = float(sys.argv[1]), sys.argv[2], set(sys.argv[3:])
+    stop = []
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, lambda *_: stop.append(True))
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("echo_graph")
     topics = {}
     subs = []
-    end = time.time() + seconds
-    while time.time() < end:
+    end = time.time() + seconds if seconds > 0 else math.inf
+    while time.time() < end and not stop:
         for name, types in node.get_topic_names_and_types():
             if name in topics or name.startswith("/rosout") or name.startswith("/parameter_events"):
+                continue
+            if only and name not in only:
                 continue
             try:
                 cls = message_class(types[0])

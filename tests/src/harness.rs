@@ -248,12 +248,12 @@ pub fn spawn_node(name: &str, domain: u16, params: &[String]) -> Guard {
     Guard::spawn(name, &mut cmd)
 }
 
-/// bag_record keeping girona_sim's ground-truth odometry in `bag`.
-pub fn record_odometry(domain: u16, bag: &std::path::Path) -> Guard {
+/// bag_record keeping `topics` (full names) in `bag`.
+pub fn record_topics(domain: u16, bag: &std::path::Path, topics: &[&str]) -> Guard {
     Guard::spawn(
         "bag_record",
         ros_command(workspace_binary("bag_record"), domain)
-            .arg("/girona500/ground_truth/odometry")
+            .args(topics)
             .arg("-o")
             .arg(bag)
             .args(["--stats-period", "0"]),
@@ -300,4 +300,27 @@ pub fn wait_for(
         }
     });
     ok()
+}
+
+/// Calls the std_srvs/Trigger service `service` (a full name) from a test node on
+/// `domain`, waiting up to 20 s for it to appear; its answer's message. Panics when
+/// the call fails or the answer says it did not succeed.
+pub fn call_trigger(domain: u16, service: &str) -> String {
+    use auv_msgs::std_srvs::{Trigger, TriggerRequest};
+    let mut node = test_node("trigger_caller", domain);
+    let mut client = node.service_client::<Trigger>(service).unwrap();
+    let n = &node;
+    let answer = n
+        .run_until_stopped(async {
+            client.wait_for_service(n, Duration::from_secs(20)).await?;
+            client
+                .call(TriggerRequest::default(), Duration::from_secs(10))
+                .await
+        })
+        .expect("the test node runs");
+    match answer {
+        Ok(a) if a.success => a.message,
+        Ok(a) => panic!("{service} did not succeed: {}", a.message),
+        Err(e) => panic!("{service}: {e}"),
+    }
 }

@@ -2,13 +2,14 @@
 //! and how far it strays from the track the trainer's in-process evaluation flies for
 //! the same seed.
 
+use crate::echo;
 use crate::harness::{
-    describe, fresh_domain, record_odometry, require_private_netns, spawn_node, test_node, wait_for,
+    describe, fresh_domain, record_topics, require_private_netns, spawn_node, test_node, wait_for,
 };
 use auv_bag::BagReader;
 use auv_msgs::RosMessage;
 use auv_msgs::cdr;
-use auv_msgs::cola2_msgs::NavSts;
+use auv_msgs::cola2_msgs::{self, NavSts};
 use auv_msgs::geometry_msgs::{PointStamped, TwistStamped};
 use auv_msgs::nav_msgs::Odometry;
 use auv_msgs::sensor_msgs::{Image, Imu, LaserScan};
@@ -67,11 +68,13 @@ pub fn track_errors(
     (sum / track.len().max(1) as f64, worst.1, worst.0)
 }
 
-/// What one lockstep episode over DDS left: girona_sim's log (then the other nodes')
-/// and the recorded track.
+/// What one lockstep episode over DDS left: girona_sim's log (then the other nodes'),
+/// the recorded track, and on the COLA2 interface how many messages of each COLA2
+/// topic rclpy decoded to the values sent.
 pub struct GraphEpisode {
     pub log: String,
     pub track: BTreeMap<i64, (f64, f64)>,
+    pub rclpy: BTreeMap<String, usize>,
 }
 
 impl GraphEpisode {
@@ -92,11 +95,19 @@ pub enum Interface {
     Cola2,
 }
 
+/// COLA2's topics of a lockstep episode, which rclpy watches.
+const COLA2_TOPICS: [&str; 2] = [
+    "/girona500/navigator/navigation",
+    "/girona500/controller/thruster_setpoints",
+];
+
 /// Flies one lockstep episode of `scenario` seeded `seed` in the private namespace:
 /// the `sensors` nodes (given the same scenario and seed) and policy_node with
 /// `model` (waiting for the twist and IMU of each observation as long as girona_sim
 /// waits for it) start first, then bag_record on the odometry and girona_sim, which
-/// must finish within `timeout`.
+/// must finish within `timeout`. On the COLA2 interface bag_record also keeps COLA2's
+/// topics, and rclpy (echo_graph.py) watches them from before the start: every
+/// message it decoded must be one sent.
 pub fn lockstep_episode(
     scenario: &Path,
     seed: u64,
@@ -135,7 +146,13 @@ pub fn lockstep_episode_on(
     let policy = node("policy_node", &policy_params);
     let bag = std::env::temp_dir().join(format!("auv_lockstep_{}_{}", std::process::id(), domain));
     let _ = std::fs::remove_dir_all(&bag);
-    let recorder = record_odometry(domain, &bag);
+    let mut topics = vec!["/girona500/ground_truth/odometry"];
+    let json = bag.with_extension("json");
+    let rclpy = (interface == Interface::Cola2).then(|| {
+        topics.extend(COLA2_TOPICS);
+        echo::start(domain, 0, &json, &COLA2_TOPICS)
+    });
+    let recorder = record_topics(domain, &bag, &topics);
     wait_for_loop(domain, sensors, interface, Duration::from_secs(60));
     let mut sim_params = world.to_vec();
     sim_params.extend(["mode:=lockstep".into(), "max_episodes:=1".into()]);
@@ -144,6 +161,8 @@ pub fn lockstep_episode_on(
     }
     let out = node("girona_sim", &sim_params).wait(timeout);
     assert!(out.status.success(), "{}", describe("girona_sim", &out));
+    // rclpy leaves before the recorder, so the bag holds every message rclpy got.
+    let theirs = rclpy.map(|r| echo::finish(r, &json, true, Duration::from_secs(20)));
     let recorded = recorder.interrupt(Duration::from_secs(20));
     assert!(
         recorded.status.success(),
@@ -151,7 +170,13 @@ pub fn lockstep_episode_on(
         describe("bag_record", &recorded)
     );
     let track = odometry_track(&bag);
+    let rclpy = theirs.map_or_else(BTreeMap::new, |theirs| {
+        let mut ours = echo::recorded(&bag);
+        ours.retain(|topic, _| COLA2_TOPICS.contains(&topic.as_str()));
+        echo::assert_decoded_as_recorded(&ours, &theirs)
+    });
     let _ = std::fs::remove_dir_all(&bag);
+    let _ = std::fs::remove_file(&json);
     let mut log = String::from_utf8_lossy(&out.stderr).into_owned();
     let others = sensors.iter().copied().zip(sensor_nodes);
     for (name, guard) in others.chain([("policy_node", policy)]) {
@@ -161,7 +186,7 @@ pub fn lockstep_episode_on(
             String::from_utf8_lossy(&out.stderr)
         ));
     }
-    GraphEpisode { log, track }
+    GraphEpisode { log, track, rclpy }
 }
 
 /// Whether the probes see one endpoint pair of the loop.
@@ -187,7 +212,8 @@ fn sensor_output<M: RosMessage + 'static>(
 /// and progress), and policy_node's readers of the twist and IMU. Nodes that the probes see have about as long found each
 /// other; a blind 0.5 s sleep was not enough on a loaded machine, where a beacon fix
 /// published before policy_node matched was lost and the track left the trainer's.
-/// On the COLA2 interface policy_node reads navigator/navigation instead.
+/// On the COLA2 interface policy_node reads navigator/navigation instead, and rclpy
+/// and bag_record read it and controller/thruster_setpoints too.
 fn wait_for_loop(domain: u16, sensors: &[&str], interface: Interface, timeout: Duration) {
     let mut readers = test_node("lockstep_probe_readers", domain);
     let mut writers = test_node("lockstep_probe_writers", domain);
@@ -203,9 +229,15 @@ fn wait_for_loop(domain: u16, sensors: &[&str], interface: Interface, timeout: D
     let navigation = writers
         .publisher::<NavSts>("navigator/navigation", qos::reliable(10))
         .unwrap();
+    let setpoints = writers
+        .publisher::<cola2_msgs::Setpoints>("controller/thruster_setpoints", qos::reliable(10))
+        .unwrap();
+    // On COLA2 also rclpy and bag_record, on the navigation and the setpoints.
     let navigation_read = move |w: &RosNode| match interface {
         Interface::Native => twist.subscription_count(w) >= 1 && imu.subscription_count(w) >= 1,
-        Interface::Cola2 => navigation.subscription_count(w) >= 1,
+        Interface::Cola2 => {
+            navigation.subscription_count(w) >= 3 && setpoints.subscription_count(w) >= 2
+        }
     };
     let outputs: Vec<Seen> = sensors
         .iter()

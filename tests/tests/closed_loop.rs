@@ -2,7 +2,8 @@
 //! sonar_publisher and policy_node as separate processes in the private network
 //! namespace, one held-out episode of the default maze: every waypoint, no collision,
 //! and the same trajectory as the trainer's in-process evaluation of the same seed;
-//! and the same episode through COLA2's interface (NavSts in, cola2 Setpoints out).
+//! and the same episode through COLA2's interface (NavSts in, cola2 Setpoints out),
+//! with rclpy watching both COLA2 topics.
 
 use auv_tests::harness::repo_root;
 use auv_tests::tracks::{GraphEpisode, Interface, assert_on_track, lockstep_episode_on};
@@ -84,6 +85,19 @@ fn the_shipped_obstacle_policy_flies_the_same_track_through_cola2s_interface() {
     let log = &run.log;
     assert!(log.contains("navigator/navigation"), "{log}");
     assert!(log.contains("controller/thruster_setpoints"), "{log}");
+    // rclpy, with the rosidl-built cola2_msgs, decoded every state's NavSts and a
+    // Setpoints for each (the loop waited for it before the start).
+    for topic in [
+        "/girona500/navigator/navigation",
+        "/girona500/controller/thruster_setpoints",
+    ] {
+        let got = run.rclpy.get(topic).copied().unwrap_or_default();
+        assert!(
+            got >= run.track.len(),
+            "rclpy decoded {got} messages on {topic} over {} states",
+            run.track.len()
+        );
+    }
     let scenario = auv_sim::Scenario::load(&scenario).unwrap();
     let track =
         auv_train::eval::obstacle_track(&model, &scenario, &Default::default(), seed).unwrap();

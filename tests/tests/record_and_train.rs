@@ -1,9 +1,13 @@
 //! The record-and-train loop end to end (launch_scripts/record_and_train.sh on this
-//! build's binaries, in the private network namespace): policy_node samples a weak
-//! policy (20480 env steps of training: it collides with the rock before the waypoint
-//! of scenarios/maze_short.yaml) through the graph while bag_record records, ppo_train
-//! trains on each bag plus online rollouts, policy_node hot-reloads each new model, and
-//! the final model succeeds where the start failed, on held-out seeds.
+//! build's binaries, in the private network namespace), on COLA2's interface, so the
+//! bags are what a Girona 500's recorder keeps (NavSts in, cola2_msgs/Setpoints out;
+//! the trainer reads only policy/step, reward and episode/events, which both
+//! interfaces publish alike, and tests/offline.rs trains on native bags): policy_node
+//! samples a weak policy (20480 env steps of training: it collides with the rock
+//! before the waypoint of scenarios/maze_short.yaml) through the graph while
+//! bag_record records, ppo_train trains on each bag plus online rollouts, policy_node
+//! hot-reloads each new model, and the final model succeeds where the start failed, on
+//! held-out seeds.
 
 use auv_tests::harness::{
     Guard, describe, fresh_domain, repo_root, require_private_netns, workspace_binary,
@@ -26,7 +30,7 @@ fn held_out(summary: &str, name: &str, field: &str) -> f64 {
 }
 
 #[test]
-fn the_record_and_train_loop_improves_a_weak_policy() {
+fn the_record_and_train_loop_improves_a_weak_policy_from_cola2_bags() {
     require_private_netns();
     let root = repo_root();
     let out = std::env::temp_dir().join(format!("auv_record_and_train_{}", std::process::id()));
@@ -39,7 +43,7 @@ fn the_record_and_train_loop_improves_a_weak_policy() {
     cmd.env("AUV_BIN_DIR", &bin_dir)
         .env("AUV_IN_NETNS", "1")
         .args(["--rounds", "3", "--episodes", "6", "--updates", "20"])
-        .args(["--eval-episodes", "20", "--domain"])
+        .args(["--eval-episodes", "20", "--interface", "cola2", "--domain"])
         .arg(fresh_domain().to_string())
         .arg("--out")
         .arg(&out);
@@ -59,8 +63,9 @@ fn the_record_and_train_loop_improves_a_weak_policy() {
     ] {
         assert!(summary.contains(round), "{round} missing:\n{summary}");
     }
-    // Measured here with record seeds 5000, 6000 and 7000: 0 % -> 100 % held-out
-    // success each time (mean return -178 -> 35 to 43).
+    // Measured here on the native interface with record seeds 5000, 6000 and 7000:
+    // 0 % -> 100 % held-out success each time (mean return -178 -> 35 to 43); on
+    // COLA2's with seed 5000, 0 % -> 75 % (mean return -116 -> 20).
     let start = held_out(&summary, "start model", "success ");
     let last = held_out(&summary, "final model", "success ");
     assert!(

@@ -276,6 +276,15 @@ impl PolicyCore {
             .on_navigation(m.position.depth, f64::from(m.altitude));
     }
 
+    /// The node's ~/enable_thrusters (`enable`) or ~/disable_thrusters was called;
+    /// returns the service's answer. Disabled, every decision from the next one
+    /// is zero thrust (and no policy/step) until enabled again.
+    pub fn on_thrusters_enabled(&mut self, enable: bool) -> String {
+        let line = self.safety.set_enabled(enable).to_owned();
+        self.log(log::Level::Info, line.clone());
+        line
+    }
+
     pub fn on_event(&mut self, e: EpisodeEvent) {
         self.events.push(e);
     }

@@ -6,8 +6,10 @@
 //! into it, until the navigation says it is inside again. The slew-rate limit bounds
 //! how fast each setpoint may change between decisions, by their stamps (so a replay
 //! limits as the vehicle did); fail-safe zeros are never slowed, and after one that
-//! answered no observation (the start) the first decision holds zero and the next ramp. Navigation older than
-//! the input timeout already means zero thrust (the core's watchdog).
+//! answered no observation (the start) the first decision holds zero and the next ramp.
+//! Navigation older than the input timeout already means zero thrust (the core's
+//! watchdog). Disabled (the node's ~/disable_thrusters), every decision is cut to zero
+//! until ~/enable_thrusters.
 
 use auv_msgs::builtin_interfaces::Time;
 
@@ -36,7 +38,7 @@ impl SafetySettings {
 pub enum Verdict {
     /// Passed as decided.
     Passed,
-    /// Outside the envelope: zero thrust, and why.
+    /// Disabled or outside the envelope: zero thrust, and why.
     Cut(String),
     /// The slew-rate limit slowed at least one setpoint.
     Slowed,
@@ -50,6 +52,8 @@ pub struct Safety {
     navigation: Option<(f64, f64)>,
     /// What went out last, and the stamp it answered (none: a zero before any).
     last: Option<(Option<Time>, Vec<f64>)>,
+    /// Disabled by ~/disable_thrusters, until ~/enable_thrusters.
+    disabled: bool,
 }
 
 impl Safety {
@@ -69,9 +73,27 @@ impl Safety {
         self.navigation = Some((depth_m, altitude_m));
     }
 
-    /// Why the vehicle is outside its envelope, if it is (or its depth is unknown
-    /// while a rule needs it).
-    fn outside(&self) -> Option<String> {
+    /// ~/enable_thrusters (`enable`) or ~/disable_thrusters was called: the line
+    /// that says what changed, for the log and the service's answer.
+    pub fn set_enabled(&mut self, enable: bool) -> &'static str {
+        let line = match (enable, self.disabled) {
+            (true, true) => "thrusters enabled: the policy is in control from its next decision",
+            (true, false) => "thrusters were already enabled",
+            (false, false) => "thrusters disabled: zero thrust until ~/enable_thrusters",
+            (false, true) => "thrusters were already disabled",
+        };
+        self.disabled = !enable;
+        line
+    }
+
+    /// Why a decision is cut to zero thrust, if it is: disabled thrusters, or the
+    /// vehicle outside its envelope (or its depth unknown while a rule needs it).
+    fn cut(&self) -> Option<String> {
+        if self.disabled {
+            return Some(
+                "thrusters disabled (~/disable_thrusters) until ~/enable_thrusters".to_owned(),
+            );
+        }
         if !self.settings.needs_depth() {
             return None;
         }
@@ -100,7 +122,7 @@ impl Safety {
     /// Checks the decision `setpoints` of the observation stamped `stamp` against
     /// the rules, changing them in place.
     pub fn check(&mut self, stamp: Time, setpoints: &mut [f64]) -> Verdict {
-        if let Some(why) = self.outside() {
+        if let Some(why) = self.cut() {
             setpoints.fill(0.0);
             self.sent(stamp, setpoints);
             return Verdict::Cut(why);

@@ -781,3 +781,49 @@ fn the_slew_limit_slows_each_setpoint_by_the_observations_stamps() {
         "the shipped policy's first decisions change faster than 1 per second"
     );
 }
+
+#[test]
+fn disabled_thrusters_get_zero_thrust_until_enabled_again() {
+    let t0 = Instant::now();
+    let mut c = core_with_safety(SafetySettings::default(), t0);
+    c.poll(t0);
+    let out = step(&mut c, 0, ms(t0, 100));
+    assert!(!is_zero(&setpoints(&out)[0].1), "enabled at start");
+    assert_eq!(
+        c.on_thrusters_enabled(false),
+        "thrusters disabled: zero thrust until ~/enable_thrusters"
+    );
+    assert_eq!(
+        c.on_thrusters_enabled(false),
+        "thrusters were already disabled"
+    );
+    for k in 1..4 {
+        let out = step(&mut c, k, ms(t0, 100 + 100 * u64::from(k)));
+        assert_eq!(
+            setpoints(&out),
+            vec![(Some(stamp(k)), vec![0.0; 5])],
+            "step {k}"
+        );
+        assert!(
+            !out.iter().any(|o| matches!(o, Output::Step(_))),
+            "a cut decision is not recorded as flown"
+        );
+        if k == 1 {
+            assert!(
+                logs(&out).contains(
+                    &"zero thrust: thrusters disabled (~/disable_thrusters) until ~/enable_thrusters"
+                        .to_owned()
+                ),
+                "{:?}",
+                logs(&out)
+            );
+        }
+    }
+    assert_eq!(
+        c.on_thrusters_enabled(true),
+        "thrusters enabled: the policy is in control from its next decision"
+    );
+    let out = step(&mut c, 4, ms(t0, 600));
+    assert!(!is_zero(&setpoints(&out)[0].1));
+    assert!(logs(&out).contains(&resumed(&c)), "{:?}", logs(&out));
+}

@@ -18,6 +18,7 @@ pub mod qos;
 pub mod recv_delay;
 mod service;
 pub mod shutdown;
+mod switch;
 
 pub use args::{ArgsError, RosArgs};
 pub use auv_timing::{Throttle, held_back, supersedes};
@@ -31,6 +32,7 @@ pub use params::{ParamError, ParamSpec};
 pub use ros2_client::{ParameterValue, QosProfile};
 pub use service::{RequestId, RosService, ServiceClient, ServiceServer};
 pub use shutdown::Shutdown;
+pub use switch::Switch;
 
 /// Why a node could not start or a topic or service operation failed.
 #[derive(Debug, thiserror::Error)]

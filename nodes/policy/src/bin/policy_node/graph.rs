@@ -16,7 +16,7 @@ use auv_policy::core::{Input, Output, PolicyCore, Settings, Topics};
 use auv_policy::safety::SafetySettings;
 use auv_policy::{Mode, Model, Runner, Sampler, Task};
 use auv_runtime::feed::{BadInput, BeaconSubs, FrameSub, drain_into, recv_into};
-use auv_runtime::{NodeClock, NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, qos};
+use auv_runtime::{NodeClock, NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Switch, qos};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 fn params() -> Vec<ParamSpec> {
@@ -117,7 +117,9 @@ pub fn print_help() {
          \x20      episode/events, and sonar/scan (obstacle models) or camera/image_raw\n\
          \x20      (pipeline models); beacon/relative and beacon/progress (beacon models)\n\
          \x20 out: thrusters/setpoints (output:=cola2_setpoints:\n\
-         \x20      controller/thruster_setpoints), stamped with the observation; policy/step\n\n\
+         \x20      controller/thruster_setpoints), stamped with the observation; policy/step\n\
+         services: ~/disable_thrusters (std_srvs/Trigger): zero thrust from the next\n\
+         \x20      decision until ~/enable_thrusters\n\n\
          parameters:"
     );
     print!("{}", auv_runtime::params::help_table(&params()));
@@ -185,6 +187,8 @@ struct Shell {
     frame: String,
     steps: Publisher<PolicyStep>,
     reloader: Reloader,
+    /// ~/enable_thrusters and ~/disable_thrusters: the safety layer's switch.
+    thrusters: Switch,
 }
 
 pub fn run() -> Result<()> {
@@ -284,6 +288,7 @@ pub fn run() -> Result<()> {
             path,
             Duration::from_secs_f64(node.param_f64("reload_check_s")?),
         ),
+        thrusters: Switch::new(&mut node, "~/enable_thrusters", "~/disable_thrusters")?,
     };
     let (twist, imu) = shell.navigation.topics();
     let navigation = match twist == imu {
@@ -322,6 +327,8 @@ impl Shell {
                 },
             }
             self.feed();
+            self.thrusters
+                .serve(|enable| self.core.on_thrusters_enabled(enable))?;
             for output in self.core.poll(Instant::now()) {
                 match output {
                     Output::Setpoints(s) => self.commands.publish(&s, &self.frame)?,

@@ -11,7 +11,7 @@ use auv_msgs::geometry_msgs::WrenchStamped;
 use auv_msgs::std_msgs::Float64MultiArray;
 use auv_msgs::std_srvs::{Trigger, TriggerResponse};
 use auv_runtime::{
-    NodeConfig, ParamSpec, Publisher, RosNode, RuntimeError, ServiceServer, Subscriber, qos,
+    NodeConfig, ParamSpec, Publisher, RosNode, RuntimeError, ServiceServer, Subscriber, Switch, qos,
 };
 use auv_sim::core::{Interface, Mode, Output, Received, Settings, SimCore};
 use auv_sim::navigator::LatLon;
@@ -132,18 +132,13 @@ struct Outputs {
     navigation: Option<Publisher<cola2_msgs::NavSts>>,
 }
 
-/// COLA2's controller/enable_thrusters and disable_thrusters.
-struct ThrusterServices {
-    enable: ServiceServer<Trigger>,
-    disable: ServiceServer<Trigger>,
-}
-
 struct Shell {
     core: SimCore,
     outputs: Outputs,
     input: Input,
     reset: ServiceServer<Trigger>,
-    thrusters: Option<ThrusterServices>,
+    /// COLA2's controller/enable_thrusters and disable_thrusters.
+    thrusters: Option<Switch>,
 }
 
 pub fn run() -> Result<()> {
@@ -206,10 +201,11 @@ pub fn run() -> Result<()> {
     };
     let reset = node.service_server::<Trigger>("~/reset")?;
     let thrusters = match cola2 {
-        true => Some(ThrusterServices {
-            enable: node.service_server::<Trigger>("controller/enable_thrusters")?,
-            disable: node.service_server::<Trigger>("controller/disable_thrusters")?,
-        }),
+        true => Some(Switch::new(
+            &mut node,
+            "controller/enable_thrusters",
+            "controller/disable_thrusters",
+        )?),
         false => None,
     };
     log::info!(
@@ -263,18 +259,7 @@ impl Shell {
                 )?;
             }
             if let Some(t) = &self.thrusters {
-                for (server, enable) in [(&t.enable, true), (&t.disable, false)] {
-                    while let Some((id, _)) = server.try_next_request()? {
-                        let message = self.core.on_thrusters_enabled(enable);
-                        server.respond(
-                            id,
-                            TriggerResponse {
-                                success: true,
-                                message,
-                            },
-                        )?;
-                    }
-                }
+                t.serve(|enable| self.core.on_thrusters_enabled(enable))?;
             }
             let deadline = self.core.next_deadline(Instant::now());
             if self.core.awaits_command() {
