@@ -827,3 +827,76 @@ fn disabled_thrusters_get_zero_thrust_until_enabled_again() {
     assert!(!is_zero(&setpoints(&out)[0].1));
     assert!(logs(&out).contains(&resumed(&c)), "{:?}", logs(&out));
 }
+
+#[test]
+fn the_altitude_envelope_cuts_decisions_near_the_seabed_while_the_altitude_is_known() {
+    let t0 = Instant::now();
+    let mut c = core_with_safety(
+        SafetySettings {
+            min_altitude_m: Some(2.0),
+            ..Default::default()
+        },
+        t0,
+    );
+    c.poll(t0);
+    let at = |k: u32, altitude_m: f32| {
+        let mut n = nav_sts(k, 5.0);
+        n.altitude = altitude_m;
+        n
+    };
+    let mut fly = |k: u32, altitude_m: f32| {
+        let now = ms(t0, 100 * u64::from(k + 1));
+        c.on_navigation(&at(k, altitude_m), now);
+        c.on_observation(scan(k), now);
+        c.poll(now)
+    };
+    let out = fly(0, 3.0);
+    assert!(
+        !is_zero(&setpoints(&out)[0].1),
+        "above the floor the policy flies"
+    );
+    let out = fly(1, 1.5);
+    assert!(is_zero(&setpoints(&out)[0].1));
+    assert!(
+        logs(&out).contains(
+            &"zero thrust: altitude 1.50 m is below the envelope's 2.00 m (min_altitude_m)"
+                .to_owned()
+        ),
+        "{:?}",
+        logs(&out)
+    );
+    assert!(!out.iter().any(|o| matches!(o, Output::Step(_))));
+    // COLA2's NavSts says -1 when the DVL has no altitude: unknown is not a cut.
+    let out = fly(2, -1.0);
+    assert!(!is_zero(&setpoints(&out)[0].1));
+    let out = fly(3, 2.5);
+    assert!(!is_zero(&setpoints(&out)[0].1));
+}
+
+#[test]
+fn stale_cola2_navigation_holds_zero_thrust_until_it_returns() {
+    let t0 = Instant::now();
+    let nav = "/girona500/navigator/navigation".to_owned();
+    let topics = Topics {
+        twist: nav.clone(),
+        imu: nav,
+        ..Topics::relative(Task::Obstacle)
+    };
+    let mut c = PolicyCore::new(runner("obstacle.onnx"), settings(), topics, t0);
+    c.poll(t0);
+    let out = nav_step(&mut c, 1, 5.0, ms(t0, 100));
+    assert!(!is_zero(&setpoints(&out)[0].1));
+    // The navigator stops after step 1; the sonar goes on. Past input_timeout (0.5 s)
+    // the node holds zero thrust and names the topic.
+    let now = ms(t0, 700);
+    c.on_observation(scan(7), now);
+    let out = c.poll(now + Duration::from_millis(50));
+    assert_eq!(setpoints(&out), vec![(Some(stamp(7)), vec![0.0; 5])]);
+    assert_eq!(
+        logs(&out),
+        ["zero thrust: /girona500/navigator/navigation: last message 0.65 s ago"]
+    );
+    let out = nav_step(&mut c, 8, 5.0, ms(t0, 800));
+    assert!(!is_zero(&setpoints(&out)[0].1));
+    assert_eq!(logs(&out), [resumed(&c)]);
+}
