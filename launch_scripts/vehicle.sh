@@ -6,12 +6,15 @@
 # with only loopback. Runs until Ctrl-C (or --duration); exits non-zero if a node dies.
 #
 # usage: launch_scripts/vehicle.sh --model FILE [--interface cola2|native] [--task T]
-#            [--record DIR] [--sim] [--scenario FILE] [--seed S] [--duration S]
-#            [--domain ID] [-p NAME:=VALUE]...
+#            [--command setpoints|velocity] [--record DIR] [--sim] [--scenario FILE]
+#            [--seed S] [--duration S] [--domain ID] [-p NAME:=VALUE]...
 #   --model F      the policy (an ONNX file of nodes/policy/models or ppo_train)
 #   --interface I  cola2 (default): navigation from navigator/navigation (NavSts),
 #                  commands on controller/thruster_setpoints (cola2_msgs/Setpoints);
 #                  native: dvl/twist + imu/data in, thrusters/setpoints out
+#   --command C    cola2 only: setpoints (default; controller/thruster_setpoints) or
+#                  velocity (controller/body_velocity_req: surge and yaw rate for
+#                  COLA2's controller, or girona_sim's, to fly)
 #   --task T       obstacle (default) or pipeline: reward_node's mode
 #   --record DIR   record every topic into a rosbag2 MCAP bag at DIR (zstd chunks)
 #   --sim          also girona_sim (interface as above, realtime) and sonar_publisher
@@ -30,6 +33,7 @@ source "$(dirname "$0")/graph_lib.sh"
 cd "$graph_repo"
 model=
 interface=cola2
+command=setpoints
 task=obstacle
 record=
 sim=0
@@ -42,6 +46,7 @@ while [[ $# -gt 0 ]]; do
     case "$1" in
         --model) model=$2; shift ;;
         --interface) interface=$2; shift ;;
+        --command) command=$2; shift ;;
         --task) task=$2; shift ;;
         --record) record=$2; shift ;;
         --sim) sim=1 ;;
@@ -57,9 +62,13 @@ while [[ $# -gt 0 ]]; do
 done
 [[ -n $model ]] || { echo "$script: --model FILE is required (see --help)" >&2; exit 2; }
 [[ -f $model ]] || { echo "$script: no model file $model" >&2; exit 2; }
-case "$interface" in
-    cola2) output=cola2_setpoints ;;
-    native) output=thrusters ;;
+sim_input=setpoints
+case "$interface/$command" in
+    cola2/setpoints) output=cola2_setpoints ;;
+    cola2/velocity) output=body_velocity_req; sim_input=body_velocity ;;
+    native/setpoints) output=thrusters ;;
+    native/*) echo "$script: --command velocity needs --interface cola2" >&2; exit 2 ;;
+    cola2/*) echo "$script: --command must be setpoints or velocity, got $command" >&2; exit 2 ;;
     *) echo "$script: --interface must be cola2 or native, got $interface" >&2; exit 2 ;;
 esac
 case "$task" in
@@ -68,7 +77,7 @@ case "$task" in
     *) echo "$script: --task must be obstacle or pipeline, got $task" >&2; exit 2 ;;
 esac
 if [[ $sim == 1 && -z ${AUV_IN_NETNS:-} ]]; then
-    args=(--model "$model" --interface "$interface" --task "$task" --sim --scenario "$scenario"
+    args=(--model "$model" --interface "$interface" --command "$command" --task "$task" --sim --scenario "$scenario"
           --seed "$seed" --duration "$duration" --domain "$domain" "${policy_params[@]}")
     [[ -n $record ]] && args+=(--record "$record")
     AUV_IN_NETNS=1 exec launch_scripts/netns.sh "$0" "${args[@]}"
@@ -90,7 +99,7 @@ if [[ $sim == 1 ]]; then
     sleep 1
     graph_start "$sensor" "$sensor" --ros-args -p scenario:="$scenario" -p seed:="$seed"
     graph_start girona_sim girona_sim --ros-args -p scenario:="$scenario" -p seed:="$seed" \
-        -p interface:="$interface"
+        -p interface:="$interface" -p command_input:="$sim_input"
     nodes+=("$sensor" girona_sim)
 fi
 echo "$script: ${nodes[*]} running ($interface interface, $(basename "$model")); logs in $graph_logs" >&2

@@ -99,7 +99,9 @@ impl GoalDescriptor {
 }
 
 /// A body-frame velocity request (`controller/body_velocity_req`), m/s and rad/s,
-/// forward-right-down.
+/// forward-right-down: COLA2's body frame, as NavSts's body velocity. (The .msg's
+/// note of ROS's forward-left-up came with the definition from Heriot-Watt's
+/// auv_msgs; we read the axes as COLA2's navigator and controller use them.)
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct BodyVelocityReq {
     pub header: Header,

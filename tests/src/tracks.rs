@@ -93,13 +93,38 @@ pub enum Interface {
     Native,
     /// COLA2's navigator/navigation in, controller/thruster_setpoints out.
     Cola2,
+    /// COLA2's navigator/navigation in, controller/body_velocity_req out (girona_sim's
+    /// velocity controller flies it).
+    Cola2Velocity,
 }
 
-/// COLA2's topics of a lockstep episode, which rclpy watches.
-const COLA2_TOPICS: [&str; 2] = [
-    "/girona500/navigator/navigation",
-    "/girona500/controller/thruster_setpoints",
-];
+impl Interface {
+    /// The policy_node and girona_sim parameters that select it.
+    fn params(self) -> (Vec<String>, Vec<String>) {
+        let cola2 = String::from("interface:=cola2");
+        match self {
+            Interface::Native => (Vec::new(), Vec::new()),
+            Interface::Cola2 => (
+                vec![cola2.clone(), "output:=cola2_setpoints".into()],
+                vec![cola2],
+            ),
+            Interface::Cola2Velocity => (
+                vec![cola2.clone(), "output:=body_velocity_req".into()],
+                vec![cola2, "command_input:=body_velocity".into()],
+            ),
+        }
+    }
+
+    /// The COLA2 topics rclpy watches: the navigation and the command.
+    fn cola2_topics(self) -> Vec<&'static str> {
+        let command = match self {
+            Interface::Native => return Vec::new(),
+            Interface::Cola2 => "/girona500/controller/thruster_setpoints",
+            Interface::Cola2Velocity => "/girona500/controller/body_velocity_req",
+        };
+        vec!["/girona500/navigator/navigation", command]
+    }
+}
 
 /// Flies one lockstep episode of `scenario` seeded `seed` in the private namespace:
 /// the `sensors` nodes (given the same scenario and seed) and policy_node with
@@ -135,30 +160,27 @@ pub fn lockstep_episode_on(
         format!("seed:={seed}"),
     ];
     let sensor_nodes: Vec<_> = sensors.iter().map(|s| node(s, &world)).collect();
-    let cola2 = [String::from("interface:=cola2")];
+    let (policy_interface, sim_interface) = interface.params();
     let mut policy_params = vec![
         format!("model:={}", model.display()),
         "sync_wait_s:=2.0".into(),
     ];
-    if interface == Interface::Cola2 {
-        policy_params.extend([cola2[0].clone(), "output:=cola2_setpoints".into()]);
-    }
+    policy_params.extend(policy_interface);
     let policy = node("policy_node", &policy_params);
     let bag = std::env::temp_dir().join(format!("auv_lockstep_{}_{}", std::process::id(), domain));
     let _ = std::fs::remove_dir_all(&bag);
     let mut topics = vec!["/girona500/ground_truth/odometry"];
     let json = bag.with_extension("json");
-    let rclpy = (interface == Interface::Cola2).then(|| {
-        topics.extend(COLA2_TOPICS);
-        echo::start(domain, 0, &json, &COLA2_TOPICS)
+    let watched = interface.cola2_topics();
+    let rclpy = (!watched.is_empty()).then(|| {
+        topics.extend(&watched);
+        echo::start(domain, 0, &json, &watched)
     });
     let recorder = record_topics(domain, &bag, &topics);
     wait_for_loop(domain, sensors, interface, Duration::from_secs(60));
     let mut sim_params = world.to_vec();
     sim_params.extend(["mode:=lockstep".into(), "max_episodes:=1".into()]);
-    if interface == Interface::Cola2 {
-        sim_params.extend(cola2);
-    }
+    sim_params.extend(sim_interface);
     let out = node("girona_sim", &sim_params).wait(timeout);
     assert!(out.status.success(), "{}", describe("girona_sim", &out));
     // rclpy leaves before the recorder, so the bag holds every message rclpy got.
@@ -172,7 +194,7 @@ pub fn lockstep_episode_on(
     let track = odometry_track(&bag);
     let rclpy = theirs.map_or_else(BTreeMap::new, |theirs| {
         let mut ours = echo::recorded(&bag);
-        ours.retain(|topic, _| COLA2_TOPICS.contains(&topic.as_str()));
+        ours.retain(|topic, _| watched.contains(&topic.as_str()));
         echo::assert_decoded_as_recorded(&ours, &theirs)
     });
     let _ = std::fs::remove_dir_all(&bag);
@@ -232,11 +254,17 @@ fn wait_for_loop(domain: u16, sensors: &[&str], interface: Interface, timeout: D
     let setpoints = writers
         .publisher::<cola2_msgs::Setpoints>("controller/thruster_setpoints", qos::reliable(10))
         .unwrap();
-    // On COLA2 also rclpy and bag_record, on the navigation and the setpoints.
+    let velocity = writers
+        .publisher::<cola2_msgs::BodyVelocityReq>("controller/body_velocity_req", qos::reliable(10))
+        .unwrap();
+    // On COLA2 also rclpy and bag_record, on the navigation and the command.
     let navigation_read = move |w: &RosNode| match interface {
         Interface::Native => twist.subscription_count(w) >= 1 && imu.subscription_count(w) >= 1,
         Interface::Cola2 => {
             navigation.subscription_count(w) >= 3 && setpoints.subscription_count(w) >= 2
+        }
+        Interface::Cola2Velocity => {
+            navigation.subscription_count(w) >= 3 && velocity.subscription_count(w) >= 2
         }
     };
     let outputs: Vec<Seen> = sensors

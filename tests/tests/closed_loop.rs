@@ -3,7 +3,8 @@
 //! namespace, one held-out episode of the default maze: every waypoint, no collision,
 //! and the same trajectory as the trainer's in-process evaluation of the same seed;
 //! and the same episode through COLA2's interface (NavSts in, cola2 Setpoints out),
-//! with rclpy watching both COLA2 topics.
+//! with rclpy watching both COLA2 topics; and through COLA2's body-velocity requests
+//! (controller/body_velocity_req, flown by girona_sim's velocity controller).
 
 use auv_tests::harness::repo_root;
 use auv_tests::tracks::{GraphEpisode, Interface, assert_on_track, lockstep_episode_on};
@@ -102,4 +103,26 @@ fn the_shipped_obstacle_policy_flies_the_same_track_through_cola2s_interface() {
     let track =
         auv_train::eval::obstacle_track(&model, &scenario, &Default::default(), seed).unwrap();
     assert_on_track(&run.track, &track, COLA2_TOLERANCE_M);
+}
+
+/// How far the body-velocity route's track may stray from the native one, m. It is
+/// another vehicle to the policy (girona_sim's velocity controller between its
+/// decisions and the thrusters, asking at once for the velocity its thrust would
+/// reach), so the track is near, not the same: measured on this seed, mean 0.31 m,
+/// worst 0.54 m over 122 s, every waypoint and no collision.
+const VELOCITY_TOLERANCE_M: f64 = 1.0;
+
+#[test]
+fn the_shipped_obstacle_policy_flies_the_maze_through_body_velocity_requests() {
+    let seed = 1099511627778;
+    let (run, scenario, model) = fly_the_default_maze(Interface::Cola2Velocity, seed);
+    let log = &run.log;
+    assert!(log.contains("controller/body_velocity_req"), "{log}");
+    let requests = "/girona500/controller/body_velocity_req";
+    let got = run.rclpy.get(requests).copied().unwrap_or_default();
+    assert!(got >= run.track.len(), "rclpy decoded {got} requests");
+    let scenario = auv_sim::Scenario::load(&scenario).unwrap();
+    let track =
+        auv_train::eval::obstacle_track(&model, &scenario, &Default::default(), seed).unwrap();
+    assert_on_track(&run.track, &track, VELOCITY_TOLERANCE_M);
 }

@@ -18,6 +18,7 @@ pub mod planner;
 pub mod runner;
 pub mod safety;
 pub mod target;
+pub mod velocity_request;
 
 pub use contract::{ContractError, ModelMeta, Task};
 pub use decision::{Decision, Mode, Sampler};

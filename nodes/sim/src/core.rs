@@ -11,6 +11,7 @@ use crate::episode::{Event, EventKind};
 use crate::navigator::{LatLon, Navigator};
 use crate::ros::{self, Frames};
 use crate::simulator::{Command, Simulator};
+use crate::velocity_controller::{self, VelocityRequest};
 use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::cola2_msgs::{self, NavSts};
 use auv_msgs::geometry_msgs::{TwistStamped, WrenchStamped};
@@ -73,8 +74,15 @@ pub struct Settings {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Received {
     pub stamp_ns: Option<u64>,
-    setpoints: Vec<f64>,
-    wrench: Option<Vector6<f64>>,
+    what: Requested,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Requested {
+    Setpoints(Vec<f64>),
+    Wrench(Vector6<f64>),
+    /// COLA2's controller/body_velocity_req, flown by [`velocity_controller`].
+    Velocity(VelocityRequest),
 }
 
 impl Received {
@@ -83,18 +91,24 @@ impl Received {
         let s = Setpoints::from_msg(msg);
         Received {
             stamp_ns: s.stamp.map(|t| t.to_nanos().max(0) as u64),
-            setpoints: s.values,
-            wrench: None,
+            what: Requested::Setpoints(s.values),
         }
     }
 
-    /// COLA2's controller/thruster_setpoints, stamped by its header (COLA2 stamps
-    /// every command; 0 is the first step of a simulation).
+    /// COLA2's controller/thruster_setpoints, stamped by its header: every stamp is
+    /// a stamp (a lockstep run's first command answers the state at 0 s).
     pub fn cola2_setpoints(msg: &cola2_msgs::Setpoints) -> Received {
         Received {
             stamp_ns: Some(msg.header.stamp.to_nanos().max(0) as u64),
-            setpoints: msg.setpoints.clone(),
-            wrench: None,
+            what: Requested::Setpoints(msg.setpoints.clone()),
+        }
+    }
+
+    /// COLA2's controller/body_velocity_req, stamped by its header as the setpoints.
+    pub fn cola2_velocity(msg: &cola2_msgs::BodyVelocityReq) -> Received {
+        Received {
+            stamp_ns: Some(msg.header.stamp.to_nanos().max(0) as u64),
+            what: Requested::Velocity(VelocityRequest::from_msg(msg)),
         }
     }
 
@@ -103,15 +117,32 @@ impl Received {
         let ns = msg.header.stamp.to_nanos();
         Received {
             stamp_ns: (ns > 0).then_some(ns as u64),
-            setpoints: Vec::new(),
-            wrench: Some(ros::wrench_frd(msg)),
+            what: Requested::Wrench(ros::wrench_frd(msg)),
         }
     }
 
-    fn command(&self) -> Command<'_> {
-        match self.wrench {
-            Some(w) => Command::Wrench(w),
-            None => Command::Setpoints(&self.setpoints),
+    /// Why `sim` cannot fly it, if it cannot.
+    fn refused(&self, sim: &Simulator) -> Option<String> {
+        match &self.what {
+            Requested::Setpoints(s) => sim.validate(Command::Setpoints(s)).err(),
+            Requested::Wrench(w) => sim.validate(Command::Wrench(*w)).err(),
+            Requested::Velocity(r) => return r.invalid(),
+        }
+        .map(|e| e.to_string())
+    }
+
+    /// The step under it: a velocity request through the controller, from the
+    /// vehicle's velocity now.
+    fn step(&self, sim: &mut Simulator) -> Result<Vec<Event>, SimError> {
+        match &self.what {
+            Requested::Setpoints(s) => sim.step(Command::Setpoints(s)),
+            Requested::Wrench(w) => sim.step(Command::Wrench(*w)),
+            Requested::Velocity(r) => {
+                let velocity = sim.state().velocity;
+                let wrench = velocity_controller::wrench(sim.vehicle(), r, &velocity);
+                let setpoints = velocity_controller::setpoints(sim.thrusters(), r, &wrench);
+                sim.step(Command::Setpoints(&setpoints))
+            }
         }
     }
 }
@@ -241,14 +272,14 @@ impl SimCore {
                 }
             }
         }
-        match self.sim.validate(r.command()) {
-            Ok(()) => {
+        match r.refused(&self.sim) {
+            None => {
                 if let Mode::Lockstep { .. } = self.settings.mode {
                     self.ready = Some(r.clone());
                 }
                 self.last = Some((r, now));
             }
-            Err(e) => {
+            Some(e) => {
                 let line = format!(
                     "{}: {e}; keeping the last safe command",
                     self.settings.command_topic
@@ -373,7 +404,7 @@ impl SimCore {
             return Ok(());
         }
         let events = match &command {
-            Some(c) if !self.thrusters_disabled => self.sim.step(c.command())?,
+            Some(c) if !self.thrusters_disabled => c.step(&mut self.sim)?,
             _ => self.sim.step(Command::Setpoints(&zero))?,
         };
         for e in &events {

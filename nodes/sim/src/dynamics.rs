@@ -66,7 +66,7 @@ impl Raw {
 
 /// C(v) v for a symmetric 6x6 mass matrix M (Fossen 2011, Theorem 3.2): with the
 /// momenta p = M v, C(v) v = [w x p1; v1 x p1 + w x p2].
-fn coriolis(m: &nalgebra::Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
+pub(crate) fn coriolis(m: &nalgebra::Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
     let p = m * nu;
     let (p1, p2) = (p.fixed_rows::<3>(0), p.fixed_rows::<3>(3));
     let (v, w) = (nu.fixed_rows::<3>(0), nu.fixed_rows::<3>(3));

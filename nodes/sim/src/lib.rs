@@ -21,6 +21,7 @@ pub mod scenario;
 pub mod simulator;
 pub mod thrusters;
 pub mod vehicle;
+pub mod velocity_controller;
 pub mod world;
 
 pub use auv_geometry as geometry;

@@ -11,6 +11,7 @@ use crate::geometry::Footprint;
 use crate::navigation::{AhrsSample, Navigation, Reading, Truth};
 use crate::scenario::Scenario;
 use crate::thrusters::ThrusterBank;
+use crate::vehicle::Vehicle;
 use crate::world::{EpisodeSeeds, World};
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 use rand::{RngExt, SeedableRng};
@@ -314,6 +315,10 @@ impl Simulator {
 
     pub fn episode(&self) -> &Episode {
         &self.episode
+    }
+
+    pub fn vehicle(&self) -> &Vehicle {
+        self.dynamics.vehicle()
     }
 
     pub fn thrusters(&self) -> &ThrusterBank {

@@ -14,6 +14,7 @@ use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::Float64MultiArray;
 use auv_policy::core::{Input, Output, PolicyCore, Settings, Topics};
 use auv_policy::safety::SafetySettings;
+use auv_policy::velocity_request::{self, VelocitySettings};
 use auv_policy::{Mode, Model, Runner, Sampler, Task};
 use auv_runtime::feed::{BadInput, BeaconSubs, FrameSub, drain_into, recv_into};
 use auv_runtime::{NodeClock, NodeConfig, ParamSpec, Publisher, RosNode, Subscriber, Switch, qos};
@@ -21,6 +22,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 fn params() -> Vec<ParamSpec> {
     let d = Settings::default();
+    let v = VelocitySettings::default();
     vec![
         ParamSpec::string(
             "model",
@@ -102,9 +104,36 @@ fn params() -> Vec<ParamSpec> {
         ParamSpec::string(
             "output",
             "thrusters",
-            "commands out: thrusters (thrusters/setpoints, Float64MultiArray) or \
-             cola2_setpoints (COLA2's controller/thruster_setpoints, cola2_msgs/Setpoints)",
+            "commands out: thrusters (thrusters/setpoints, Float64MultiArray), \
+             cola2_setpoints (COLA2's controller/thruster_setpoints, cola2_msgs/Setpoints) \
+             or body_velocity_req (COLA2's controller/body_velocity_req, \
+             cola2_msgs/BodyVelocityReq: surge and yaw rate for COLA2's controller to fly)",
         ),
+        ParamSpec::double(
+            "full_surge_m_s",
+            v.full_surge_m_s,
+            "output:=body_velocity_req: surge requested at full surge command (the \
+             vehicle's steady speed at full thrust), m/s",
+        )
+        .range(0.01, 10.0),
+        ParamSpec::double(
+            "full_yaw_rate_rad_s",
+            v.full_yaw_rate_rad_s,
+            "output:=body_velocity_req: turn rate requested at full yaw command, rad/s",
+        )
+        .range(0.01, 10.0),
+        ParamSpec::string(
+            "requester",
+            &v.requester,
+            "output:=body_velocity_req: the requests' GoalDescriptor requester",
+        ),
+        ParamSpec::integer(
+            "priority",
+            i64::from(v.priority),
+            "output:=body_velocity_req: the requests' GoalDescriptor priority (COLA2's \
+             PRIORITY_NORMAL is 10; of two live requests the higher wins)",
+        )
+        .range(0.0, 100.0),
     ]
 }
 
@@ -117,7 +146,8 @@ pub fn print_help() {
          \x20      episode/events, and sonar/scan (obstacle models) or camera/image_raw\n\
          \x20      (pipeline models); beacon/relative and beacon/progress (beacon models)\n\
          \x20 out: thrusters/setpoints (output:=cola2_setpoints:\n\
-         \x20      controller/thruster_setpoints), stamped with the observation; policy/step\n\
+         \x20      controller/thruster_setpoints; output:=body_velocity_req:\n\
+         \x20      controller/body_velocity_req), stamped with the observation; policy/step\n\
          services: ~/disable_thrusters (std_srvs/Trigger): zero thrust from the next\n\
          \x20      decision until ~/enable_thrusters\n\n\
          parameters:"
@@ -158,6 +188,11 @@ enum Commands {
     /// With the node's clock, which stamps the fail-safe zeros that answer no
     /// observation.
     Cola2(Publisher<cola2_msgs::Setpoints>, NodeClock),
+    Velocity(
+        Publisher<cola2_msgs::BodyVelocityReq>,
+        NodeClock,
+        VelocitySettings,
+    ),
 }
 
 impl Commands {
@@ -165,6 +200,9 @@ impl Commands {
         match self {
             Commands::Thrusters(p) => p.publish(s.to_msg())?,
             Commands::Cola2(p, clock) => p.publish(s.to_cola2(frame, clock.now()))?,
+            Commands::Velocity(p, clock, v) => {
+                p.publish(velocity_request::request(v, s, frame, clock.now()))?
+            }
         }
         Ok(())
     }
@@ -173,6 +211,7 @@ impl Commands {
         match self {
             Commands::Thrusters(p) => p.topic(),
             Commands::Cola2(p, _) => p.topic(),
+            Commands::Velocity(p, ..) => p.topic(),
         }
     }
 }
@@ -238,7 +277,25 @@ pub fn run() -> Result<()> {
             node.publisher("controller/thruster_setpoints", qos::reliable(10))?,
             node.clock().clone(),
         ),
-        other => bail!("parameter `output` = {other:?}: expected thrusters or cola2_setpoints"),
+        "body_velocity_req" => {
+            velocity_request::check_mapping(&model.meta().action)
+                .map_err(|e| anyhow::anyhow!("parameter `output`: {e}"))?;
+            let settings = VelocitySettings {
+                full_surge_m_s: node.param_f64("full_surge_m_s")?,
+                full_yaw_rate_rad_s: node.param_f64("full_yaw_rate_rad_s")?,
+                requester: node.param_string("requester")?,
+                priority: node.param_i64("priority")? as u32,
+            };
+            Commands::Velocity(
+                node.publisher("controller/body_velocity_req", qos::reliable(10))?,
+                node.clock().clone(),
+                settings,
+            )
+        }
+        other => bail!(
+            "parameter `output` = {other:?}: expected thrusters, cola2_setpoints or \
+             body_velocity_req"
+        ),
     };
     let settings = Settings {
         input_timeout: Duration::from_secs_f64(node.param_f64("input_timeout_s")?),

@@ -56,8 +56,11 @@ fn params() -> Vec<ParamSpec> {
         ParamSpec::string(
             "command_input",
             "setpoints",
-            "setpoints (thrusters/setpoints, Float64MultiArray) or wrench \
-             (thrusters/wrench, WrenchStamped in base_link, bypassing allocation)",
+            "setpoints (thrusters/setpoints, Float64MultiArray; interface:=cola2: \
+             controller/thruster_setpoints, cola2_msgs/Setpoints), wrench (thrusters/wrench, \
+             WrenchStamped in base_link, bypassing allocation) or, with interface:=cola2, \
+             body_velocity (controller/body_velocity_req, cola2_msgs/BodyVelocityReq, \
+             flown by a body-velocity controller of girona_sim's own)",
         ),
         ParamSpec::string("robot_name", "girona500", "frame prefix: <robot>/base_link"),
         ParamSpec::string(
@@ -87,6 +90,7 @@ enum Input {
     Setpoints(Subscriber<Float64MultiArray>),
     Wrench(Subscriber<WrenchStamped>),
     Cola2(Subscriber<cola2_msgs::Setpoints>),
+    Velocity(Subscriber<cola2_msgs::BodyVelocityReq>),
 }
 
 impl Input {
@@ -95,6 +99,7 @@ impl Input {
             Input::Setpoints(s) => s.try_recv()?.map(|m| Received::setpoints(&m)),
             Input::Wrench(s) => s.try_recv()?.map(|m| Received::wrench(&m)),
             Input::Cola2(s) => s.try_recv()?.map(|m| Received::cola2_setpoints(&m)),
+            Input::Velocity(s) => s.try_recv()?.map(|m| Received::cola2_velocity(&m)),
         })
     }
 
@@ -109,6 +114,10 @@ impl Input {
                 .recv_timeout(timeout)
                 .await?
                 .map(|m| Received::cola2_setpoints(&m)),
+            Input::Velocity(s) => s
+                .recv_timeout(timeout)
+                .await?
+                .map(|m| Received::cola2_velocity(&m)),
         })
     }
 
@@ -117,6 +126,7 @@ impl Input {
             Input::Setpoints(s) => s.topic(),
             Input::Wrench(s) => s.topic(),
             Input::Cola2(s) => s.topic(),
+            Input::Velocity(s) => s.topic(),
         }
     }
 }
@@ -184,7 +194,16 @@ pub fn run() -> Result<()> {
         }
         "setpoints" => Input::Setpoints(node.subscriber("thrusters/setpoints", qos::reliable(10))?),
         "wrench" => Input::Wrench(node.subscriber("thrusters/wrench", qos::reliable(10))?),
-        other => bail!("parameter `command_input` must be setpoints or wrench, got {other:?}"),
+        "body_velocity" if cola2 => {
+            Input::Velocity(node.subscriber("controller/body_velocity_req", qos::reliable(10))?)
+        }
+        "body_velocity" => bail!(
+            "parameter `command_input` = \"body_velocity\" is COLA2's controller/body_velocity_req: \
+             set interface:=cola2 too"
+        ),
+        other => bail!(
+            "parameter `command_input` must be setpoints, wrench or body_velocity, got {other:?}"
+        ),
     };
     let outputs = Outputs {
         clock: node.publisher("/clock", qos::reliable(10))?,
