@@ -13,6 +13,8 @@ pub mod cola2_msgs;
 mod fixed_array;
 pub mod geometry_msgs;
 pub mod image;
+#[cfg(feature = "files")]
+pub mod image_file;
 pub mod nav_msgs;
 pub mod rosgraph_msgs;
 pub mod schema;

@@ -900,3 +900,96 @@ fn stale_cola2_navigation_holds_zero_thrust_until_it_returns() {
     assert!(!is_zero(&setpoints(&out)[0].1));
     assert_eq!(logs(&out), [resumed(&c)]);
 }
+
+/// `policy_node decide --json` on `picture` at surge 0.3 m/s, heading 0.3 rad, after
+/// `warmup` frames: (surge action, yaw action, value).
+fn decide(picture: &std::path::Path, warmup: u32) -> (f32, f32, f32) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_policy_node"))
+        .args(["decide", "--model"])
+        .arg(shipped("pipeline.onnx"))
+        .args([
+            "--warmup",
+            &warmup.to_string(),
+            "--surge",
+            "0.3",
+            "--heading",
+        ])
+        .arg(0.3f64.to_degrees().to_string())
+        .arg("--json")
+        .arg(picture)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let number = |v: &serde_json::Value| v.as_f64().unwrap() as f32;
+    let row = &rows[0];
+    (
+        number(&row["action"]["surge"]),
+        number(&row["action"]["yaw"]),
+        number(&row["value"]),
+    )
+}
+
+#[test]
+fn decide_on_a_picture_makes_the_nodes_decision_on_that_frame() {
+    let picture =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/images/camera_clear.png");
+    let image = auv_msgs::image_file::read(&picture).unwrap();
+    let warmup = 3;
+    // The node's core, given the picture as camera/image_raw warmup + 1 times with the
+    // vehicle at 0.3 m/s surge and heading 0.3 rad (steps::imu's), not turning.
+    let t0 = Instant::now();
+    let topics = Topics::relative(Task::Pipeline);
+    let mut c = PolicyCore::new(runner("pipeline.onnx"), settings(), topics, t0);
+    c.poll(t0);
+    let mut decided = None;
+    for k in 0..=warmup {
+        let now = ms(t0, 100 * u64::from(k + 1));
+        let mut t = twist(k);
+        t.twist.linear.x = 0.3;
+        t.twist.linear.y = 0.0;
+        t.twist.angular.z = 0.0;
+        let mut i = imu(k);
+        i.angular_velocity.z = 0.0;
+        c.on_twist(t, now);
+        c.on_imu(i, now);
+        let mut frame = image.clone();
+        frame.header = Header::new(stamp(k), "girona500/camera");
+        c.on_observation(SensorFrame::Image(frame), now);
+        decided = c.poll(now).into_iter().find_map(|o| match o {
+            Output::Step(s) => Some(s),
+            _ => None,
+        });
+    }
+    let node = decided.expect("the core decided on the frame");
+    assert_eq!(
+        decide(&picture, warmup),
+        (node.action[0], node.action[1], node.value),
+        "decide and the node's core differ on {}",
+        picture.display()
+    );
+    // The same frame as a JPEG (quality 90): read through the image crate, nearly
+    // the same decision.
+    let jpeg = std::env::temp_dir().join(format!("auv_decide_{}.jpg", std::process::id()));
+    let mut file = std::io::BufWriter::new(std::fs::File::create(&jpeg).unwrap());
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut file, 90)
+        .encode(
+            &image.data,
+            image.width,
+            image.height,
+            image::ExtendedColorType::Rgb8,
+        )
+        .unwrap();
+    drop(file);
+    let (surge, yaw, _) = decide(&jpeg, warmup);
+    std::fs::remove_file(&jpeg).unwrap();
+    assert!(
+        (surge - node.action[0]).abs() < 0.02 && (yaw - node.action[1]).abs() < 0.02,
+        "JPEG: surge {surge}, yaw {yaw}; PNG: {:?}",
+        node.action
+    );
+}

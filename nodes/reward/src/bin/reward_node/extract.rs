@@ -1,17 +1,18 @@
 //! `reward_node extract IMAGE... [--json] [--debug-out DIR] [--set KEY=VALUE]...`:
-//! the centre-line extraction on PNG files, for people tuning thresholds. Prints per
+//! the centre-line extraction on image files (PNG, JPEG), for people tuning thresholds. Prints per
 //! image whether a line was found, its Hough form, d_c and the eq. 7 reward at a
 //! surge of 1 m/s; `--debug-out` writes the overlay next to each name.
 
 use anyhow::{Context, Result, bail};
 use auv_msgs::image::ImageView;
+use auv_msgs::image_file;
 use auv_reward::reward::pipeline::PipelineReward;
 use auv_reward::{Extraction, Extractor, RewardConfig, overlay};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-const USAGE: &str = "usage: reward_node extract IMAGE.png... [--json] [--debug-out DIR] [--surge M_PER_S] [--set extractor.KEY=VALUE]...";
+const USAGE: &str = "usage: reward_node extract IMAGE... (PNG or JPEG) [--json] [--debug-out DIR] [--surge M_PER_S] [--set extractor.KEY=VALUE]...";
 
 struct Args {
     images: Vec<PathBuf>,
@@ -75,38 +76,6 @@ fn parse(args: &[String]) -> Result<Args> {
     Ok(a)
 }
 
-/// Decodes an 8-bit PNG into (width, height, encoding, bytes).
-fn read_png(path: &Path) -> Result<(u32, u32, &'static str, Vec<u8>)> {
-    let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let mut decoder = png::Decoder::new(std::io::BufReader::new(file));
-    decoder.set_transformations(png::Transformations::EXPAND);
-    let mut reader = decoder
-        .read_info()
-        .with_context(|| format!("{}: not a readable PNG", path.display()))?;
-    let mut data = vec![0; reader.output_buffer_size().context("PNG too large")?];
-    let info = reader
-        .next_frame(&mut data)
-        .with_context(|| format!("{}: PNG data is corrupt", path.display()))?;
-    data.truncate(info.buffer_size());
-    if info.bit_depth != png::BitDepth::Eight {
-        bail!(
-            "{}: {:?}-bit PNG; only 8-bit images are read",
-            path.display(),
-            info.bit_depth
-        );
-    }
-    let encoding = match info.color_type {
-        png::ColorType::Rgb => "rgb8",
-        png::ColorType::Rgba => "rgba8",
-        png::ColorType::Grayscale => "mono8",
-        other => bail!(
-            "{}: {other:?} PNG; expected RGB, RGBA or grey",
-            path.display()
-        ),
-    };
-    Ok((info.width, info.height, encoding, data))
-}
-
 fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<()> {
     let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
     let mut encoder = png::Encoder::new(BufWriter::new(file), w, h);
@@ -128,10 +97,9 @@ pub fn run(args: &[String]) -> Result<()> {
     let mut failures = 0;
     for path in &args.images {
         let outcome = (|| -> Result<serde_json::Value> {
-            let (w, h, encoding, data) = read_png(path)?;
-            let channels = data.len() / (w as usize * h as usize).max(1);
-            let view = ImageView::new(encoding, w, h, w * channels as u32, &data)
-                .with_context(|| path.display().to_string())?;
+            let image = image_file::read(path)?;
+            let (w, h) = (image.width, image.height);
+            let view = ImageView::of(&image).with_context(|| path.display().to_string())?;
             extractor.extract(&view, &mut out);
             let mut reward = PipelineReward::new(args.config.pipeline.clone())?;
             let r = reward.step(&out.centre, out.width, out.height, args.surge_m_s)?;
