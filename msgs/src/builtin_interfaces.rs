@@ -15,6 +15,13 @@ pub struct Time {
 }
 ros_message!(Time, "builtin_interfaces/msg/Time");
 
+/// Seconds with all nine decimals, as a user reads a stamp: `12.300000000 s`.
+impl std::fmt::Display for Time {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}.{:09} s", self.sec, self.nanosec)
+    }
+}
+
 /// A span of time: seconds plus nanoseconds in [0, 1e9).
 #[derive(
     Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize,

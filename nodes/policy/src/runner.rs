@@ -182,7 +182,10 @@ impl Runner {
         let why = if old.task != new.task {
             Some(format!("task {} vs {}", new.task.name(), old.task.name()))
         } else if old.encoder != new.encoder {
-            Some(format!("encoder {:?} vs {:?}", new.encoder, old.encoder))
+            Some(
+                "its observation encoder (the contract's auv.encoder) is not the running model's"
+                    .to_owned(),
+            )
         } else {
             None
         };

@@ -430,7 +430,7 @@ impl RewardCore {
                 self.progress.frame(c.detected.then_some(c.heading));
                 if outcome.lost {
                     let stamp = header.stamp;
-                    let line = format!("pipeline lost at {stamp:?} (episode {episode_id})");
+                    let line = format!("pipeline lost at {stamp} (episode {episode_id})");
                     let lost = EpisodeEvent {
                         header: header.clone(),
                         kind: EpisodeEvent::PIPELINE_LOST,
@@ -510,10 +510,10 @@ impl RewardCore {
             None => {
                 if let Some(n) = self.stale.hit_at(now) {
                     let last = self.twist.newest().map_or("none yet".to_owned(), |t| {
-                        format!("last at {:?}", t.header.stamp)
+                        format!("last at {}", t.header.stamp)
                     });
                     let line = format!(
-                        "{}: no twist within {} ms of stamp {stamp:?} ({last}); no reward{}",
+                        "{}: no twist within {} ms of stamp {stamp} ({last}); no reward{}",
                         self.topics.twist,
                         self.settings.twist_timeout.as_millis(),
                         held_back(n)

@@ -112,7 +112,7 @@ fn a_reward_waits_for_its_twist_and_gives_none_without_a_fresh_one() {
     assert_eq!(
         logs(&out),
         [format!(
-            "dvl/twist: no twist within 50 ms of stamp {:?} (last at {:?}); no reward",
+            "dvl/twist: no twist within 50 ms of stamp {} (last at {}); no reward",
             stamp(2),
             stamp(1)
         )]

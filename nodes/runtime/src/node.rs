@@ -386,11 +386,12 @@ fn validator(
             .map_err(|e| e.to_string())?;
         if &checked != value {
             return Err(format!(
-                "parameter `{name}` must be {:?}-typed like its default",
-                spec.default
+                "parameter `{name}` must be {} like its default ({})",
+                spec.type_name(),
+                crate::params::plain(&spec.default)
             ));
         }
-        log::info!("parameter `{name}` set to {value:?}");
+        log::info!("parameter `{name}` set to {}", crate::params::plain(value));
         Ok(())
     }
 }

@@ -144,6 +144,11 @@ impl ParamSpec {
         ParamType::of(&self.default).unwrap_or(ParamType::String)
     }
 
+    /// Its type in words ("a double", "an integer array").
+    pub fn type_name(&self) -> &'static str {
+        self.kind().name()
+    }
+
     /// Checks `value` against this spec; an integer is accepted for a double (as a
     /// user writing `-p gain:=2` means 2.0).
     pub fn check(&self, value: ParameterValue, source: &str) -> Result<ParameterValue, ParamError> {

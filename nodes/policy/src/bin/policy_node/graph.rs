@@ -140,7 +140,9 @@ fn params() -> Vec<ParamSpec> {
 pub fn print_help() {
     println!(
         "policy_node: ONNX PPO policy for the Girona 500.\n\n\
-         usage: policy_node --ros-args -p model:=FILE.onnx [-p name:=value ...]\n\n\
+         usage: policy_node --ros-args -p model:=FILE.onnx [-p name:=value ...]\n\
+         \x20      policy_node check MODEL.onnx...   (the contract check, no DDS)\n\
+         \x20      policy_node decide --model M.onnx IMAGE|DIR|BAG... (--help: its options)\n\n\
          topics (in the node namespace, default /girona500):\n\
          \x20 in:  dvl/twist and imu/data (interface:=cola2: navigator/navigation),\n\
          \x20      episode/events, and sonar/scan (obstacle models) or camera/image_raw\n\
