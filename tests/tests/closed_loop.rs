@@ -79,20 +79,18 @@ fn the_shipped_obstacle_policy_flies_the_default_maze_over_dds() {
 /// navigator holds through a dropout also reaches the policy as a fresh one.
 const COLA2_TOLERANCE_M: f64 = 0.15;
 
-#[test]
-fn the_shipped_obstacle_policy_flies_the_same_track_through_cola2s_interface() {
-    let seed = 1099511627777;
-    let (run, scenario, model) = fly_the_default_maze(Interface::Cola2, seed);
+/// One held-out episode on a COLA2 `interface` whose command topic is `command`: rclpy,
+/// with the rosidl-built cola2_msgs, decoded every state's NavSts and a command for
+/// each (the loop waited for it before the start), and the track stays within
+/// `tolerance_m` of the trainer's in-process one.
+fn fly_cola2(interface: Interface, seed: u64, command: &str, tolerance_m: f64) {
+    let (run, scenario, model) = fly_the_default_maze(interface, seed);
     let log = &run.log;
     assert!(log.contains("navigator/navigation"), "{log}");
-    assert!(log.contains("controller/thruster_setpoints"), "{log}");
-    // rclpy, with the rosidl-built cola2_msgs, decoded every state's NavSts and a
-    // Setpoints for each (the loop waited for it before the start).
-    for topic in [
-        "/girona500/navigator/navigation",
-        "/girona500/controller/thruster_setpoints",
-    ] {
-        let got = run.rclpy.get(topic).copied().unwrap_or_default();
+    assert!(log.contains(command), "{log}");
+    for topic in ["navigator/navigation", command] {
+        let topic = format!("/girona500/{topic}");
+        let got = run.rclpy.get(&topic).copied().unwrap_or_default();
         assert!(
             got >= run.track.len(),
             "rclpy decoded {got} messages on {topic} over {} states",
@@ -102,7 +100,13 @@ fn the_shipped_obstacle_policy_flies_the_same_track_through_cola2s_interface() {
     let scenario = auv_sim::Scenario::load(&scenario).unwrap();
     let track =
         auv_train::eval::obstacle_track(&model, &scenario, &Default::default(), seed).unwrap();
-    assert_on_track(&run.track, &track, COLA2_TOLERANCE_M);
+    assert_on_track(&run.track, &track, tolerance_m);
+}
+
+#[test]
+fn the_shipped_obstacle_policy_flies_the_same_track_through_cola2s_interface() {
+    let command = "controller/thruster_setpoints";
+    fly_cola2(Interface::Cola2, 1099511627777, command, COLA2_TOLERANCE_M);
 }
 
 /// How far the body-velocity route's track may stray from the native one, m. It is
@@ -114,15 +118,11 @@ const VELOCITY_TOLERANCE_M: f64 = 1.0;
 
 #[test]
 fn the_shipped_obstacle_policy_flies_the_maze_through_body_velocity_requests() {
-    let seed = 1099511627778;
-    let (run, scenario, model) = fly_the_default_maze(Interface::Cola2Velocity, seed);
-    let log = &run.log;
-    assert!(log.contains("controller/body_velocity_req"), "{log}");
-    let requests = "/girona500/controller/body_velocity_req";
-    let got = run.rclpy.get(requests).copied().unwrap_or_default();
-    assert!(got >= run.track.len(), "rclpy decoded {got} requests");
-    let scenario = auv_sim::Scenario::load(&scenario).unwrap();
-    let track =
-        auv_train::eval::obstacle_track(&model, &scenario, &Default::default(), seed).unwrap();
-    assert_on_track(&run.track, &track, VELOCITY_TOLERANCE_M);
+    let command = "controller/body_velocity_req";
+    fly_cola2(
+        Interface::Cola2Velocity,
+        1099511627778,
+        command,
+        VELOCITY_TOLERANCE_M,
+    );
 }

@@ -13,11 +13,29 @@ use auv_msgs::image::ImageView;
 use auv_msgs::sensor_msgs::Image;
 use auv_msgs::{cdr, image_file};
 use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler, Step, Task};
+use clap::{Arg, ArgAction, value_parser};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
-const USAGE: &str = "usage: policy_node decide --model M.onnx INPUT... [--warmup N] [--surge M_PER_S] [--heading DEG] [--json]
-  INPUT: a picture (PNG, JPEG), a directory of pictures, or a bag (its camera/image_raw)";
+fn cli() -> clap::Command {
+    clap::Command::new("decide")
+        .bin_name("policy_node decide")
+        .about("A camera model's decisions on pictures, directories of them, or a bag's camera/image_raw: per frame the action, the five thruster setpoints and the value")
+        .arg(Arg::new("model").long("model").required(true).value_parser(value_parser!(PathBuf)).help("the pipeline model (ONNX, docs/policy_contract.md)"))
+        .arg(Arg::new("input").required(true).num_args(1..).value_parser(value_parser!(PathBuf)).help("a picture (PNG, JPEG), a directory of pictures, or a bag"))
+        .arg(Arg::new("warmup").long("warmup").default_value("10").value_parser(value_parser!(usize)).help("the LSTM sees each picture this many times first"))
+        .arg(Arg::new("surge").long("surge").default_value("0").value_parser(finite).help("the surge velocity the frames are seen at, m/s"))
+        .arg(Arg::new("heading").long("heading").default_value("0").value_parser(finite).help("the heading the frames are seen at, degrees"))
+        .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print JSON"))
+}
+
+/// A finite number.
+fn finite(text: &str) -> Result<f64, String> {
+    text.parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| format!("{text:?} is not a finite number"))
+}
 
 struct Args {
     model: PathBuf,
@@ -28,59 +46,25 @@ struct Args {
 }
 
 fn parse(args: &[String]) -> Result<Args> {
-    let mut model = None;
-    let mut a = Args {
-        model: PathBuf::new(),
-        inputs: Vec::new(),
-        warmup: 10,
-        motion: Motion::default(),
-        json: false,
-    };
-    let mut it = args.iter();
-    while let Some(arg) = it.next() {
-        let mut value = |flag: &str| {
-            it.next()
-                .cloned()
-                .with_context(|| format!("{flag} needs a value\n{USAGE}"))
-        };
-        let number = |flag: &str, v: String| -> Result<f64> {
-            v.parse()
-                .ok()
-                .filter(|x: &f64| x.is_finite())
-                .with_context(|| format!("{flag} {v:?} is not a finite number"))
-        };
-        match arg.as_str() {
-            "--model" => model = Some(PathBuf::from(value("--model")?)),
-            "--warmup" => {
-                let v = value("--warmup")?;
-                a.warmup = v
-                    .parse()
-                    .with_context(|| format!("--warmup {v:?} is not a count of frames"))?;
-            }
-            "--surge" => a.motion.surge_m_s = number("--surge", value("--surge")?)?,
-            "--heading" => {
-                a.motion.heading_rad = number("--heading", value("--heading")?)?.to_radians()
-            }
-            "--json" => a.json = true,
-            "-h" | "--help" => {
-                println!(
-                    "{USAGE}\n\n\
-                     Prints per frame the action, the five thruster setpoints and the value.\n\
-                     --warmup N   the LSTM sees each picture N times first (default 10)\n\
-                     --surge V    the vehicle's surge velocity the frames are seen at (default 0), m/s\n\
-                     --heading D  its heading (default 0), degrees"
-                );
-                std::process::exit(0);
-            }
-            flag if flag.starts_with("--") => bail!("unknown option {flag}\n{USAGE}"),
-            input => a.inputs.push(PathBuf::from(input)),
-        }
-    }
-    a.model = model.with_context(|| format!("--model is required\n{USAGE}"))?;
-    if a.inputs.is_empty() {
-        bail!("no pictures or bags given\n{USAGE}");
-    }
-    Ok(a)
+    let m = cli()
+        .try_get_matches_from(std::iter::once("decide".to_owned()).chain(args.iter().cloned()))
+        .unwrap_or_else(|e| e.exit());
+    Ok(Args {
+        model: m.get_one::<PathBuf>("model").cloned().unwrap_or_default(),
+        inputs: m
+            .get_many::<PathBuf>("input")
+            .into_iter()
+            .flatten()
+            .cloned()
+            .collect(),
+        warmup: *m.get_one::<usize>("warmup").unwrap_or(&10),
+        motion: Motion {
+            surge_m_s: *m.get_one::<f64>("surge").unwrap_or(&0.0),
+            heading_rad: m.get_one::<f64>("heading").unwrap_or(&0.0).to_radians(),
+            ..Motion::default()
+        },
+        json: m.get_flag("json"),
+    })
 }
 
 /// A frame to decide on, and whether it continues the frame before (a bag's).
