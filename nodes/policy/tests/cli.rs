@@ -48,3 +48,39 @@ fn check_passes_every_shipped_model_and_names_what_fails() {
     );
     assert!(stderr.contains("1 of 2 models cannot run"), "{stderr}");
 }
+
+#[test]
+fn decide_reads_a_bags_camera_frames_one_decision_each() {
+    let bag = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../bags/pipeline_straight");
+    let mut frames = 0;
+    auv_bag::BagReader::open(&bag)
+        .unwrap()
+        .read(|m| {
+            frames += usize::from(m.topic().ends_with("camera/image_raw"));
+            std::ops::ControlFlow::Continue(())
+        })
+        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_policy_node"))
+        .args(["decide", "--json", "--model"])
+        .arg(models().join("pipeline.onnx"))
+        .arg(&bag)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert!(frames > 0);
+    assert_eq!(rows.len(), frames);
+    for r in rows {
+        let setpoints = r["setpoints"].as_array().unwrap();
+        assert_eq!(setpoints.len(), 5, "{r}");
+        assert!(
+            setpoints.iter().all(|v| v.as_f64().unwrap().abs() <= 1.0),
+            "{r}"
+        );
+    }
+}

@@ -5,10 +5,13 @@
 //! the sensor_msgs/Image a camera would publish), with the vehicle at the motion the
 //! options give (default: at rest, heading 0). Pictures are separate scenes: the LSTM
 //! starts afresh on each, and sees it `--warmup` times before the decision printed.
-//! A bag's frames are one sequence: the warm-up is on its first frame only.
+//! A bag's frames are one sequence per episode (an episode/events RESET starts the
+//! next): the warm-up is on each sequence's first frame only. Frames are read and
+//! decided one at a time, so a long bag needs no more memory than a short one.
 
 use anyhow::{Context, Result, bail};
 use auv_bag::BagReader;
+use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::image::ImageView;
 use auv_msgs::sensor_msgs::Image;
 use auv_msgs::{cdr, image_file};
@@ -67,7 +70,8 @@ fn parse(args: &[String]) -> Result<Args> {
     })
 }
 
-/// A frame to decide on, and whether it continues the frame before (a bag's).
+/// A frame to decide on, and whether it continues the frame before (a bag's, in the
+/// same episode).
 struct Frame {
     name: String,
     image: Image,
@@ -88,55 +92,73 @@ fn is_bag(path: &Path) -> bool {
     }
 }
 
-/// The camera/image_raw frames of a bag, in order.
-fn bag_frames(path: &Path, out: &mut Vec<Frame>) -> Result<()> {
+/// Each camera/image_raw frame of a bag, in order, to `visit`, one at a time (a dive's
+/// bag does not fit in memory as frames); an episode/events RESET starts a new
+/// sequence.
+fn bag_frames(path: &Path, visit: &mut impl FnMut(Frame) -> Result<()>) -> Result<()> {
     let reader = BagReader::open(path)?;
-    let mut bad = None;
-    let start = out.len();
+    let mut failed = None;
+    let (mut frames, mut continues) = (0, false);
     reader.read(|m| {
-        if m.type_name() != "sensor_msgs/msg/Image" || !m.topic().ends_with("camera/image_raw") {
-            return ControlFlow::Continue(());
-        }
-        match cdr::decode::<Image>(m.data) {
-            Ok(image) => {
-                let stamp = image.header.stamp;
-                out.push(Frame {
-                    name: format!("{}@{}.{:09}", path.display(), stamp.sec, stamp.nanosec),
-                    image,
-                    continues: out.len() > start,
-                });
-                ControlFlow::Continue(())
+        let outcome = match m.type_name() {
+            "auv_msgs/msg/EpisodeEvent" => {
+                match cdr::decode::<EpisodeEvent>(m.data) {
+                    Ok(e) if e.kind == EpisodeEvent::RESET => continues = false,
+                    Ok(_) => {}
+                    Err(e) => failed = Some(anyhow::anyhow!("{}: {e}", m.location())),
+                }
+                Ok(())
             }
-            Err(e) => {
-                bad = Some(format!("{}: {e}", m.location()));
+            "sensor_msgs/msg/Image" if m.topic().ends_with("camera/image_raw") => {
+                cdr::decode::<Image>(m.data)
+                    .map_err(|e| {
+                        anyhow::anyhow!("{}: a camera frame does not decode: {e}", m.location())
+                    })
+                    .and_then(|image| {
+                        let stamp = image.header.stamp;
+                        frames += 1;
+                        let frame = Frame {
+                            name: format!("{}@{}.{:09}", path.display(), stamp.sec, stamp.nanosec),
+                            image,
+                            continues,
+                        };
+                        continues = true;
+                        visit(frame)
+                    })
+            }
+            _ => Ok(()),
+        };
+        match outcome.err().or(failed.take()) {
+            Some(e) => {
+                failed = Some(e);
                 ControlFlow::Break(())
             }
+            None => ControlFlow::Continue(()),
         }
     })?;
-    if let Some(why) = bad {
-        bail!("{}: a camera frame does not decode: {why}", path.display());
+    if let Some(e) = failed {
+        return Err(e.context(path.display().to_string()));
     }
-    if out.len() == start {
+    if frames == 0 {
         bail!("{}: the bag has no camera/image_raw frames", path.display());
     }
     Ok(())
 }
 
 /// A picture: a scene of its own.
-fn picture(path: &Path, frames: &mut Vec<Frame>) -> Result<()> {
-    frames.push(Frame {
+fn picture(path: &Path) -> Result<Frame> {
+    Ok(Frame {
         name: path.display().to_string(),
         image: image_file::read(path)?,
         continues: false,
-    });
-    Ok(())
+    })
 }
 
-fn collect(inputs: &[PathBuf]) -> Result<Vec<Frame>> {
-    let mut frames = Vec::new();
+/// Every frame of `inputs`, in order, to `visit`.
+fn for_each_frame(inputs: &[PathBuf], mut visit: impl FnMut(Frame) -> Result<()>) -> Result<()> {
     for input in inputs {
         if is_bag(input) {
-            bag_frames(input, &mut frames)?;
+            bag_frames(input, &mut visit)?;
         } else if input.is_dir() {
             let mut files: Vec<PathBuf> = std::fs::read_dir(input)
                 .with_context(|| format!("cannot list {}", input.display()))?
@@ -149,13 +171,13 @@ fn collect(inputs: &[PathBuf]) -> Result<Vec<Frame>> {
                 bail!("{}: no pictures in the directory", input.display());
             }
             for f in &files {
-                picture(f, &mut frames)?;
+                visit(picture(f)?)?;
             }
         } else {
-            picture(input, &mut frames)?;
+            visit(picture(input)?)?;
         }
     }
-    Ok(frames)
+    Ok(())
 }
 
 /// The decision on `frame`, after `warmup` unreported steps on it when it starts a
@@ -191,10 +213,9 @@ pub fn run(args: &[String]) -> Result<()> {
     }
     let names = model.meta().action.names.clone();
     let mut runner = Runner::new(model, Sampler::new(Mode::Deterministic, 0));
-    let frames = collect(&args.inputs)?;
     let mut rows = Vec::new();
-    for frame in &frames {
-        let step = decide(&mut runner, frame, args.warmup, args.motion)?;
+    for_each_frame(&args.inputs, |frame| {
+        let step = decide(&mut runner, &frame, args.warmup, args.motion)?;
         let d = &step.decision;
         rows.push(serde_json::json!({
             "frame": frame.name,
@@ -204,7 +225,8 @@ pub fn run(args: &[String]) -> Result<()> {
             "setpoints": d.setpoints,
             "value": d.value,
         }));
-    }
+        Ok(())
+    })?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
         return Ok(());
