@@ -149,8 +149,11 @@ impl Default for MarineSnowLook {
 pub struct PipeLook {
     /// Drawn diameter over the scenario's diameter (default 1).
     pub diameter_scale: f64,
-    /// Per-channel gain on the scenario's pipe colour, result clamped to [0, 1]
-    /// (default [1, 1, 1]).
+    /// The pipe's colour in place of the scenario's, linear RGB [0, 1] (default: the
+    /// scenario's; `randomize.pipe_colors` draws one per episode).
+    pub color_rgb: Option<[f64; 3]>,
+    /// Per-channel gain on the pipe colour, result clamped to [0, 1] (default
+    /// [1, 1, 1]).
     pub color_gain_rgb: [f64; 3],
 }
 
@@ -158,6 +161,7 @@ impl Default for PipeLook {
     fn default() -> PipeLook {
         PipeLook {
             diameter_scale: 1.0,
+            color_rgb: None,
             color_gain_rgb: [1.0; 3],
         }
     }
@@ -329,6 +333,9 @@ impl Appearance {
         check("marine_snow.max_range_m", m.max_range_m, 0.1, 20.0)?;
         check("pipe.diameter_scale", self.pipe.diameter_scale, 1e-3, 10.0)?;
         check3("pipe.color_gain_rgb", &self.pipe.color_gain_rgb, 0.0, 10.0)?;
+        if let Some(rgb) = &self.pipe.color_rgb {
+            check3("pipe.color_rgb", rgb, 0.0, 1.0)?;
+        }
         self.randomize.validate()
     }
 
@@ -344,7 +351,8 @@ impl Appearance {
 
     /// The drawn pipe colour, linear RGB [0, 1].
     pub fn pipe_color_rgb(&self, pipe: &PipeSpec) -> [f64; 3] {
-        std::array::from_fn(|c| (pipe.color_rgb[c] * self.pipe.color_gain_rgb[c]).clamp(0.0, 1.0))
+        let base = self.pipe.color_rgb.unwrap_or(pipe.color_rgb);
+        std::array::from_fn(|c| (base[c] * self.pipe.color_gain_rgb[c]).clamp(0.0, 1.0))
     }
 }
 

@@ -41,6 +41,26 @@ pub struct Randomize {
     pub pipe_color_jitter: f64,
     /// Multiplies the drawn pipe diameter (`pipe.diameter_scale`).
     pub pipe_diameter_scale: Range,
+    /// Pipe colour families, one drawn per episode by weight for `pipe.color_rgb`
+    /// (then jittered by `pipe_color_jitter`); none: the scenario's colour.
+    pub pipe_colors: Vec<PipeColor>,
+}
+
+/// A family of pipe colours: concrete grey, black coating, yellow, rust...
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PipeColor {
+    /// What it is, for reports and held-out families ("concrete", "black").
+    pub name: String,
+    /// Linear RGB [0, 1].
+    pub rgb: [f64; 3],
+    /// Relative chance of being drawn (default 1).
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl Default for Randomize {
@@ -57,6 +77,7 @@ impl Default for Randomize {
             snow_density_scale: [1.0, 1.0],
             pipe_color_jitter: 0.0,
             pipe_diameter_scale: [1.0, 1.0],
+            pipe_colors: Vec::new(),
         }
     }
 }
@@ -95,6 +116,17 @@ impl Randomize {
                     name(n),
                     format!("must be in [0, 1], got {j}"),
                 ));
+            }
+        }
+        for (i, c) in self.pipe_colors.iter().enumerate() {
+            let key = name(&format!("pipe_colors[{i}] ({})", c.name));
+            if !c.rgb.iter().all(|v| (0.0..=1.0).contains(v)) {
+                let why = format!("rgb must be in [0, 1], got {:?}", c.rgb);
+                return Err(CameraError::invalid(key, why));
+            }
+            if !(c.weight.is_finite() && c.weight > 0.0) {
+                let why = format!("weight must be positive, got {}", c.weight);
+                return Err(CameraError::invalid(key, why));
             }
         }
         Ok(())
@@ -157,6 +189,16 @@ impl Appearance {
         a.pipe.color_gain_rgb = jitter(self.pipe.color_gain_rgb, r.pipe_color_jitter, 10.0);
         a.pipe.diameter_scale = (self.pipe.diameter_scale * diameter).clamp(1e-3, 10.0);
         a.seed = rng.random();
+        // Drawn last, so appearances without families draw what they always did.
+        if !r.pipe_colors.is_empty() {
+            let total: f64 = r.pipe_colors.iter().map(|c| c.weight).sum();
+            let mut pick = rng.random_range(0.0..total);
+            let family = r.pipe_colors.iter().find(|c| {
+                pick -= c.weight;
+                pick < 0.0
+            });
+            a.pipe.color_rgb = Some(family.unwrap_or(&r.pipe_colors[0]).rgb);
+        }
         a.randomize = Randomize::default();
         a
     }
@@ -286,5 +328,48 @@ randomize:
             field_of("randomize: {seabed_color_jitter: 1.5}"),
             "appearance.randomize.seabed_color_jitter"
         );
+    }
+
+    #[test]
+    fn pipe_colour_families_are_drawn_by_weight_after_every_other_draw() {
+        let text = "
+randomize:
+  turbidity_scale: [0.5, 2.0]
+  pipe_color_jitter: 0.1
+  pipe_colors:
+    - {name: concrete, rgb: [0.55, 0.55, 0.52], weight: 3}
+    - {name: black, rgb: [0.05, 0.05, 0.05]}
+";
+        let value: serde_yaml_ng::Value = serde_yaml_ng::from_str(text).expect("yaml");
+        let families = Appearance::from_yaml(&value).expect("valid");
+        let mut without = families.clone();
+        without.randomize.pipe_colors.clear();
+        let mut concrete = 0;
+        for seed in 0..2000 {
+            let a = families.for_episode(seed);
+            let rgb = a.pipe.color_rgb.expect("a family drawn");
+            concrete += usize::from(rgb == [0.55, 0.55, 0.52]);
+            assert!(rgb == [0.55, 0.55, 0.52] || rgb == [0.05, 0.05, 0.05]);
+            // Every other draw is what the appearance without families draws.
+            let mut b = without.for_episode(seed);
+            assert_eq!(b.pipe.color_rgb, None);
+            b.pipe.color_rgb = a.pipe.color_rgb;
+            assert_eq!(a, b, "seed {seed}");
+        }
+        let share = concrete as f64 / 2000.0;
+        assert!((share - 0.75).abs() < 0.04, "concrete drawn {share}");
+    }
+
+    #[test]
+    fn a_bad_pipe_colour_family_is_named() {
+        let text = "randomize: {pipe_colors: [{name: rust, rgb: [1.2, 0.4, 0.1]}]}";
+        let value: serde_yaml_ng::Value = serde_yaml_ng::from_str(text).expect("yaml");
+        match Appearance::from_yaml(&value) {
+            Err(CameraError::Invalid { field, reason }) => {
+                assert_eq!(field, "appearance.randomize.pipe_colors[0] (rust)");
+                assert!(reason.contains("rgb must be in [0, 1]"), "{reason}");
+            }
+            other => panic!("expected Invalid, got {other:?}"),
+        }
     }
 }
