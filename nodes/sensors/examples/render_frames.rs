@@ -1,6 +1,8 @@
 //! Renders the README's camera frames: the pipeline_straight start in clear and in
 //! turbid water, pipeline_bend (half buried) at its bend, and one domain-randomised
-//! episode. Writes 320x240 PNGs to `docs/images/` of the workspace.
+//! episode, as 320x240 PNGs; and `camera_gallery.png`, 16 episodes of what pipeline
+//! training draws (pipeline_generated's own `appearance.randomize`, from training's
+//! start spread) at half size in a 4x4 grid. Writes to `docs/images/` of the workspace.
 //!
 //! `cargo run -p auv_sensors --example render_frames [WORKSPACE_ROOT]`
 
@@ -27,12 +29,8 @@ fn load(
     Ok((field, camera, appearance))
 }
 
-fn write_png(path: &Path, camera: &CameraConfig, rgb: &[u8]) -> Result<(), Box<dyn Error>> {
-    let mut encoder = png::Encoder::new(
-        BufWriter::new(File::create(path)?),
-        camera.width,
-        camera.height,
-    );
+fn write_png(path: &Path, (width, height): (u32, u32), rgb: &[u8]) -> Result<(), Box<dyn Error>> {
+    let mut encoder = png::Encoder::new(BufWriter::new(File::create(path)?), width, height);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
     encoder.set_compression(png::Compression::High);
@@ -58,7 +56,7 @@ fn frame(
     let attitude = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_rad);
     let truth = renderer.render(field, Vector3::new(x, y, -depth_m), attitude, 1, &mut rgb);
     let path = out_dir.join(file);
-    write_png(&path, camera, &rgb)?;
+    write_png(&path, (camera.width, camera.height), &rgb)?;
     println!(
         "{}: pipe visible {}, centre line rho {:.1} px theta {:.1} deg",
         path.display(),
@@ -66,6 +64,46 @@ fn frame(
         truth.rho_px,
         truth.theta_rad.to_degrees()
     );
+    Ok(())
+}
+
+/// 16 episodes' looks of `look` (seeds 0-15) from poses across training's start spread
+/// (1 m either side of the pipe, 0.3 rad either way), each halved (2x2 means) and
+/// tiled 4x4 into `file`.
+fn gallery(
+    out_dir: &Path,
+    file: &str,
+    field: &PipelineField,
+    camera: &CameraConfig,
+    look: &Appearance,
+) -> Result<(), Box<dyn Error>> {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    let (tw, th) = (w / 2, h / 2);
+    let mut grid = vec![0u8; 16 * tw * th * 3];
+    let mut rgb = Vec::new();
+    for seed in 0..16u64 {
+        let episode = look.for_episode(seed);
+        let mut renderer = Renderer::new(camera, &episode)?;
+        let k = seed as f64;
+        let (y, yaw) = (1.0 + (k * 1.7).cos(), 0.3 * (k * 2.3).sin());
+        let attitude = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+        renderer.render(field, Vector3::new(5.0, y, -5.0), attitude, 1, &mut rgb);
+        let (gx, gy) = (seed as usize % 4 * tw, seed as usize / 4 * th);
+        for ty in 0..th {
+            for tx in 0..tw {
+                for c in 0..3 {
+                    let at = |dx: usize, dy: usize| {
+                        u32::from(rgb[((2 * ty + dy) * w + 2 * tx + dx) * 3 + c])
+                    };
+                    let mean = (at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1) + 2) / 4;
+                    grid[((gy + ty) * 4 * tw + gx + tx) * 3 + c] = mean as u8;
+                }
+            }
+        }
+    }
+    let path = out_dir.join(file);
+    write_png(&path, (4 * tw as u32, 4 * th as u32), &grid)?;
+    println!("{}: 16 randomised episodes", path.display());
     Ok(())
 }
 
@@ -139,6 +177,15 @@ fn main() -> Result<(), Box<dyn Error>> {
         &episode,
         start,
         -0.15,
+    )?;
+
+    let (generated, camera_generated, training_look) = load(&root, "pipeline_generated")?;
+    gallery(
+        &out_dir,
+        "camera_gallery.png",
+        &generated,
+        &camera_generated,
+        &training_look,
     )?;
     Ok(())
 }
