@@ -1,8 +1,11 @@
 //! `policy_node check`: every shipped model passes the contract check and is named
 //! with its task, inputs and actions; a file that is no model fails, saying why.
+//! `policy_node decide` on a bag: one decision per camera frame.
 
 use std::path::PathBuf;
 use std::process::Command;
+
+mod steps;
 
 fn models() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models")
@@ -60,18 +63,11 @@ fn decide_reads_a_bags_camera_frames_one_decision_each() {
             std::ops::ControlFlow::Continue(())
         })
         .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_policy_node"))
-        .args(["decide", "--json", "--model"])
-        .arg(models().join("pipeline.onnx"))
-        .arg(&bag)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = steps::decide_json(&[
+        "--model".into(),
+        models().join("pipeline.onnx").into(),
+        bag.clone().into(),
+    ]);
     let rows = rows.as_array().unwrap();
     assert!(frames > 0);
     assert_eq!(rows.len(), frames);

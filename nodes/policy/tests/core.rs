@@ -904,27 +904,20 @@ fn stale_cola2_navigation_holds_zero_thrust_until_it_returns() {
 /// `policy_node decide --json` on `picture` at surge 0.3 m/s, heading 0.3 rad, after
 /// `warmup` frames: (surge action, yaw action, value).
 fn decide(picture: &std::path::Path, warmup: u32) -> (f32, f32, f32) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_policy_node"))
-        .args(["decide", "--model"])
-        .arg(shipped("pipeline.onnx"))
-        .args([
-            "--warmup",
-            &warmup.to_string(),
-            "--surge",
-            "0.3",
-            "--heading",
-        ])
-        .arg(0.3f64.to_degrees().to_string())
-        .arg("--json")
-        .arg(picture)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let heading = 0.3f64.to_degrees().to_string();
+    let warmup = warmup.to_string();
+    let args: Vec<std::ffi::OsString> = vec![
+        "--model".into(),
+        shipped("pipeline.onnx").into(),
+        "--warmup".into(),
+        warmup.into(),
+        "--surge".into(),
+        "0.3".into(),
+        "--heading".into(),
+        heading.into(),
+        picture.into(),
+    ];
+    let rows = steps::decide_json(&args);
     let number = |v: &serde_json::Value| v.as_f64().unwrap() as f32;
     let row = &rows[0];
     (

@@ -82,3 +82,18 @@ pub fn imu(k: u32) -> Imu {
         ..Default::default()
     }
 }
+
+/// `policy_node decide --json` with `args` (the model, inputs and options): its rows.
+pub fn decide_json(args: &[std::ffi::OsString]) -> serde_json::Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_policy_node"))
+        .args(["decide", "--json"])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
