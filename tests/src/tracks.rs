@@ -228,6 +228,12 @@ fn sensor_output<M: RosMessage + 'static>(
     })
 }
 
+/// At least `count` readers of `topic` (seen by the `writers` probe's writer).
+fn read_by<M: RosMessage + 'static>(writers: &mut RosNode, topic: &str, count: usize) -> Seen {
+    let probe = writers.publisher::<M>(topic, qos::reliable(10)).unwrap();
+    Box::new(move |_, w| probe.subscription_count(w) >= count)
+}
+
 /// Waits until two probe participants see every endpoint of the loop before girona_sim
 /// starts: a reader of the ground truth in each sensor node and bag_record, each
 /// sensor's output with its writer and policy_node's reader (beacon_publisher's fixes
@@ -242,30 +248,21 @@ fn wait_for_loop(domain: u16, sensors: &[&str], interface: Interface, timeout: D
     let odometry = writers
         .publisher::<Odometry>("ground_truth/odometry", qos::reliable(10))
         .unwrap();
-    let twist = writers
-        .publisher::<TwistStamped>("dvl/twist", qos::reliable(10))
-        .unwrap();
-    let imu = writers
-        .publisher::<Imu>("imu/data", qos::reliable(10))
-        .unwrap();
-    let navigation = writers
-        .publisher::<NavSts>("navigator/navigation", qos::reliable(10))
-        .unwrap();
-    let setpoints = writers
-        .publisher::<cola2_msgs::Setpoints>("controller/thruster_setpoints", qos::reliable(10))
-        .unwrap();
-    let velocity = writers
-        .publisher::<cola2_msgs::BodyVelocityReq>("controller/body_velocity_req", qos::reliable(10))
-        .unwrap();
-    // On COLA2 also rclpy and bag_record, on the navigation and the command.
-    let navigation_read = move |w: &RosNode| match interface {
-        Interface::Native => twist.subscription_count(w) >= 1 && imu.subscription_count(w) >= 1,
-        Interface::Cola2 => {
-            navigation.subscription_count(w) >= 3 && setpoints.subscription_count(w) >= 2
-        }
-        Interface::Cola2Velocity => {
-            navigation.subscription_count(w) >= 3 && velocity.subscription_count(w) >= 2
-        }
+    // policy_node's navigation readers; on COLA2 also rclpy's and bag_record's, on
+    // the navigation and the command.
+    let navigation: Vec<Seen> = match interface {
+        Interface::Native => vec![
+            read_by::<TwistStamped>(&mut writers, "dvl/twist", 1),
+            read_by::<Imu>(&mut writers, "imu/data", 1),
+        ],
+        Interface::Cola2 => vec![
+            read_by::<NavSts>(&mut writers, "navigator/navigation", 3),
+            read_by::<cola2_msgs::Setpoints>(&mut writers, "controller/thruster_setpoints", 2),
+        ],
+        Interface::Cola2Velocity => vec![
+            read_by::<NavSts>(&mut writers, "navigator/navigation", 3),
+            read_by::<cola2_msgs::BodyVelocityReq>(&mut writers, "controller/body_velocity_req", 2),
+        ],
     };
     let outputs: Vec<Seen> = sensors
         .iter()
@@ -288,7 +285,7 @@ fn wait_for_loop(domain: u16, sensors: &[&str], interface: Interface, timeout: D
         .collect();
     let seen = || {
         odometry.subscription_count(&writers) > sensors.len()
-            && navigation_read(&writers)
+            && navigation.iter().all(|n| n(&readers, &writers))
             && outputs.iter().all(|o| o(&readers, &writers))
     };
     assert!(

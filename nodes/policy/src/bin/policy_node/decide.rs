@@ -100,40 +100,37 @@ fn bag_frames(path: &Path, visit: &mut impl FnMut(Frame) -> Result<()>) -> Resul
     let mut failed = None;
     let (mut frames, mut continues) = (0, false);
     reader.read(|m| {
-        let outcome = match m.type_name() {
-            "auv_msgs/msg/EpisodeEvent" => {
-                match cdr::decode::<EpisodeEvent>(m.data) {
-                    Ok(e) if e.kind == EpisodeEvent::RESET => continues = false,
-                    Ok(_) => {}
-                    Err(e) => failed = Some(anyhow::anyhow!("{}: {e}", m.location())),
+        let mut handle = || -> Result<()> {
+            match m.type_name() {
+                "auv_msgs/msg/EpisodeEvent" => {
+                    let e = cdr::decode::<EpisodeEvent>(m.data)
+                        .map_err(|e| anyhow::anyhow!("{}: {e}", m.location()))?;
+                    continues &= e.kind != EpisodeEvent::RESET;
+                    Ok(())
                 }
-                Ok(())
-            }
-            "sensor_msgs/msg/Image" if m.topic().ends_with("camera/image_raw") => {
-                cdr::decode::<Image>(m.data)
-                    .map_err(|e| {
+                "sensor_msgs/msg/Image" if m.topic().ends_with("camera/image_raw") => {
+                    let image = cdr::decode::<Image>(m.data).map_err(|e| {
                         anyhow::anyhow!("{}: a camera frame does not decode: {e}", m.location())
-                    })
-                    .and_then(|image| {
-                        let stamp = image.header.stamp;
-                        frames += 1;
-                        let frame = Frame {
-                            name: format!("{}@{}.{:09}", path.display(), stamp.sec, stamp.nanosec),
-                            image,
-                            continues,
-                        };
-                        continues = true;
-                        visit(frame)
-                    })
+                    })?;
+                    let stamp = image.header.stamp;
+                    frames += 1;
+                    let frame = Frame {
+                        name: format!("{}@{}.{:09}", path.display(), stamp.sec, stamp.nanosec),
+                        image,
+                        continues,
+                    };
+                    continues = true;
+                    visit(frame)
+                }
+                _ => Ok(()),
             }
-            _ => Ok(()),
         };
-        match outcome.err().or(failed.take()) {
-            Some(e) => {
+        match handle() {
+            Ok(()) => ControlFlow::Continue(()),
+            Err(e) => {
                 failed = Some(e);
                 ControlFlow::Break(())
             }
-            None => ControlFlow::Continue(()),
         }
     })?;
     if let Some(e) = failed {
