@@ -21,6 +21,7 @@ pub mod schema;
 pub mod sensor_frame;
 pub mod sensor_msgs;
 pub mod setpoints;
+pub mod simd;
 pub mod stamped;
 pub mod std_msgs;
 pub mod std_srvs;

@@ -4,7 +4,7 @@
 //! vertical pass 16 in u32, and the result is rounded half up. Borders reflect
 //! without repeating the edge pixel (OpenCV's BORDER_REFLECT_101).
 
-use crate::simd::dispatched;
+use auv_msgs::dispatched;
 
 /// A quantised 1-D Gaussian kernel.
 #[derive(Debug, Clone, PartialEq)]

@@ -5,7 +5,7 @@
 //! neighbours. Rows stream through three-row ring buffers so the working set stays
 //! in L1, and the per-pixel work is branch-free so it vectorises.
 
-use crate::simd::dispatched;
+use auv_msgs::dispatched;
 
 /// Edge pixels of one frame, in row-major order (what the Hough transform votes
 /// with), px from the top-left pixel.

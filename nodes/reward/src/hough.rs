@@ -11,7 +11,7 @@
 //! of a block of pixels are computed as one vector operation.
 
 use crate::canny::Edges;
-use crate::simd::dispatched;
+use auv_msgs::dispatched;
 use std::f64::consts::PI;
 
 /// A detected line and the number of edge pixels that voted for it.

@@ -2,7 +2,7 @@
 //!
 //! - [`extractor`]: the pipe's centre line from one camera frame (paper section
 //!   IV.C.1, Fig. 5): [`blur`], [`canny`] and [`hough`] with OpenCV's conventions,
-//!   written so the hot loops vectorise ([`simd`] picks AVX2 at run time), then the
+//!   written so the hot loops vectorise ([`auv_msgs::simd`] picks AVX2 at run time), then the
 //!   angle histogram of [`centre_line`].
 //! - [`reward`]: eq. 5-6 (obstacle avoidance) and eq. 7 (pipeline following), and the
 //!   approach term of the beacon models (beyond the paper).
@@ -25,7 +25,6 @@ pub mod hough;
 pub mod overlay;
 pub mod progress;
 pub mod reward;
-mod simd;
 
 pub use centre_line::{CentreLine, CentreLineParams};
 pub use config::{ConfigError, RewardConfig};

@@ -6,6 +6,7 @@
 //! constant in the world frame over a step.
 
 use crate::vehicle::Vehicle;
+use auv_msgs::dispatched;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
 
 /// Vehicle state: pose in NED and body velocities in FRD.
@@ -55,6 +56,7 @@ struct Raw {
 }
 
 impl Raw {
+    #[inline(always)]
     fn advanced(&self, rate: &Rate, h: f64) -> Raw {
         Raw {
             position: self.position + rate.position * h,
@@ -66,6 +68,7 @@ impl Raw {
 
 /// C(v) v for a symmetric 6x6 mass matrix M (Fossen 2011, Theorem 3.2): with the
 /// momenta p = M v, C(v) v = [w x p1; v1 x p1 + w x p2].
+#[inline(always)]
 pub(crate) fn coriolis(m: &nalgebra::Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
     let p = m * nu;
     let (p1, p2) = (p.fixed_rows::<3>(0), p.fixed_rows::<3>(3));
@@ -91,6 +94,7 @@ impl Dynamics {
     }
 
     /// Restoring forces g(eta) in the body frame for attitude `rotation` (body -> NED).
+    #[inline(always)]
     pub fn restoring(&self, rotation: &UnitQuaternion<f64>) -> Vector6<f64> {
         let vh = &self.vehicle;
         let down = rotation.inverse_transform_vector(&Vector3::z());
@@ -103,6 +107,7 @@ impl Dynamics {
 
     /// Body acceleration v' for body velocity `nu`, attitude `rotation`, applied wrench
     /// `tau` (body, about the origin) and current `current_ned` (world, m/s).
+    #[inline(always)]
     pub fn acceleration(
         &self,
         nu: &Vector6<f64>,
@@ -111,23 +116,31 @@ impl Dynamics {
         current_ned: &Vector3<f64>,
     ) -> Vector6<f64> {
         let vh = &self.vehicle;
-        let vc = rotation.inverse_transform_vector(current_ned);
-        let nu_r = nu - Vector6::new(vc.x, vc.y, vc.z, 0.0, 0.0, 0.0);
+        // Still water (what most training runs in) skips the current's terms, which
+        // are then exactly zero: a quarter of the work of this function.
+        let still = *current_ned == Vector3::zeros();
+        let (nu_r, current_accel) = if still {
+            (*nu, Vector6::zeros())
+        } else {
+            let vc = rotation.inverse_transform_vector(current_ned);
+            // The body-frame current turns with the body: d/dt (R^T V_c) = v_c x w.
+            let vc_dot = vc.cross(&nu.fixed_rows::<3>(3));
+            (
+                nu - Vector6::new(vc.x, vc.y, vc.z, 0.0, 0.0, 0.0),
+                vh.m_a * Vector6::new(vc_dot.x, vc_dot.y, vc_dot.z, 0.0, 0.0, 0.0),
+            )
+        };
         let damping = vh.d_lin.component_mul(&nu_r)
             + vh.d_quad.component_mul(&nu_r.abs().component_mul(&nu_r));
-        // The body-frame current turns with the body: d/dt (R^T V_c) = v_c x w.
-        let w = nu.fixed_rows::<3>(3);
-        let vc_dot = vc.cross(&w);
-        let current_accel = vh.m_a * Vector6::new(vc_dot.x, vc_dot.y, vc_dot.z, 0.0, 0.0, 0.0);
         let rhs = tau
             - coriolis(&vh.m_rb, nu)
             - coriolis(&vh.m_a, &nu_r)
             - damping
-            - self.restoring(rotation)
-            + current_accel;
-        vh.m_inv * rhs
+            - self.restoring(rotation);
+        vh.m_inv * if still { rhs } else { rhs + current_accel }
     }
 
+    #[inline(always)]
     fn rate(&self, raw: &Raw, tau: &Vector6<f64>, current_ned: &Vector3<f64>) -> Rate {
         let rotation = UnitQuaternion::new_normalize(raw.attitude);
         let v = raw.velocity.fixed_rows::<3>(0).into_owned();
@@ -149,24 +162,40 @@ impl Dynamics {
         current_ned: &Vector3<f64>,
         h: f64,
     ) -> State {
-        let y = Raw {
-            position: state.position_ned_m,
-            attitude: *state.attitude.quaternion(),
-            velocity: state.velocity,
-        };
-        let k1 = self.rate(&y, &tau[0], current_ned);
-        let k2 = self.rate(&y.advanced(&k1, h / 2.0), &tau[1], current_ned);
-        let k3 = self.rate(&y.advanced(&k2, h / 2.0), &tau[1], current_ned);
-        let k4 = self.rate(&y.advanced(&k3, h), &tau[2], current_ned);
-        let sum = |f: fn(&Rate) -> Quaternion<f64>| {
-            (f(&k1) + f(&k2) * 2.0 + f(&k3) * 2.0 + f(&k4)) * (h / 6.0)
-        };
-        State {
-            position_ned_m: y.position
-                + (k1.position + k2.position * 2.0 + k3.position * 2.0 + k4.position) * (h / 6.0),
-            attitude: UnitQuaternion::new_normalize(y.attitude + sum(|k| k.attitude)),
-            velocity: y.velocity
-                + (k1.velocity + k2.velocity * 2.0 + k3.velocity * 2.0 + k4.velocity) * (h / 6.0),
-        }
+        rk4(self, state, tau, current_ned, h)
+    }
+}
+
+dispatched! {
+    /// One RK4 step at the CPU's full vector width (see [`auv_msgs::simd`]).
+    fn rk4(d: &Dynamics, state: &State, tau: &[Vector6<f64>; 3], current_ned: &Vector3<f64>, h: f64) -> State => rk4_kernel
+}
+
+#[inline(always)]
+fn rk4_kernel(
+    d: &Dynamics,
+    state: &State,
+    tau: &[Vector6<f64>; 3],
+    current_ned: &Vector3<f64>,
+    h: f64,
+) -> State {
+    let y = Raw {
+        position: state.position_ned_m,
+        attitude: *state.attitude.quaternion(),
+        velocity: state.velocity,
+    };
+    let k1 = d.rate(&y, &tau[0], current_ned);
+    let k2 = d.rate(&y.advanced(&k1, h / 2.0), &tau[1], current_ned);
+    let k3 = d.rate(&y.advanced(&k2, h / 2.0), &tau[1], current_ned);
+    let k4 = d.rate(&y.advanced(&k3, h), &tau[2], current_ned);
+    let sum = |f: fn(&Rate) -> Quaternion<f64>| {
+        (f(&k1) + f(&k2) * 2.0 + f(&k3) * 2.0 + f(&k4)) * (h / 6.0)
+    };
+    State {
+        position_ned_m: y.position
+            + (k1.position + k2.position * 2.0 + k3.position * 2.0 + k4.position) * (h / 6.0),
+        attitude: UnitQuaternion::new_normalize(y.attitude + sum(|k| k.attitude)),
+        velocity: y.velocity
+            + (k1.velocity + k2.velocity * 2.0 + k3.velocity * 2.0 + k4.velocity) * (h / 6.0),
     }
 }

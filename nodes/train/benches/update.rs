@@ -13,10 +13,11 @@ use auv_train::lstm_net::{LstmNet, LstmSizes, LstmState, SensorShape};
 use auv_train::net::{MlpSizes, ObstacleNet};
 use auv_train::normalize::RunningStats;
 use auv_train::pipeline_env;
+use auv_train::plain_net::PlainNet;
 use auv_train::ppo::{LossConfig, LossInputs, ppo_loss};
 use auv_train::recurrent::RecurrentPolicy;
 use auv_train::rollout::{Carry, ObsStats, Rollout, RolloutPolicy};
-use auv_train::update::{BurnPolicy, Minibatch, apply, step};
+use auv_train::update::{Minibatch, apply, step};
 use burn::module::Module;
 use burn::optim::AdamConfig;
 use burn::prelude::*;
@@ -226,11 +227,7 @@ fn rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
         hidden: 64,
         actions: 2,
     };
-    let net = ObstacleNet::new(sizes, -0.5, 0, &d).valid();
-    let policy = BurnPolicy {
-        net: &net,
-        device: &d,
-    };
+    let policy = PlainNet::of(&ObstacleNet::new(sizes, -0.5, 0, &d).valid());
     let mut stats = ObsStats {
         sensor: RunningStats::new(5),
         motion: RunningStats::fixed_from(8, 3),
@@ -299,38 +296,79 @@ fn pipeline_rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The cases `--only NAME` (repeatable) selects; all when none is named.
+const CASES: [&str; 4] = [
+    "obstacle-update",
+    "pipeline-update",
+    "pipeline-rollouts",
+    "obstacle-rollouts",
+];
+
+fn selected() -> Vec<String> {
+    let args: Vec<String> = std::env::args().collect();
+    let only: Vec<String> = args
+        .windows(2)
+        .filter(|w| w[0] == "--only")
+        .map(|w| w[1].clone())
+        .collect();
+    for name in &only {
+        assert!(
+            CASES.contains(&name.as_str()),
+            "--only {name}: not a case; the cases are {}",
+            CASES.join(", ")
+        );
+    }
+    if only.is_empty() {
+        CASES.iter().map(|c| c.to_string()).collect()
+    } else {
+        only
+    }
+}
+
 fn main() {
     let seconds = arg("--seconds", 2.0);
     let rounds = arg("--rounds", 5.0) as usize;
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let ours = median(burn_updates(seconds, rounds));
-    println!("PPO update, obstacle MLP, minibatch 64 (forward + loss + backward + clip + Adam):");
-    println!("  burn (flex, this machine's threads)   {ours:>10.0} samples/s");
-    match torch_updates(&root, "obstacle_mlp", seconds, rounds) {
-        Ok(torch) => println!(
-            "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
-            ours / torch
-        ),
-        Err(why) => println!("  PyTorch: not run: {why}"),
+    let cases = selected();
+    let run = |name: &str| cases.iter().any(|c| c == name);
+    if run("obstacle-update") {
+        let ours = median(burn_updates(seconds, rounds));
+        println!(
+            "PPO update, obstacle MLP, minibatch 64 (forward + loss + backward + clip + Adam):"
+        );
+        println!("  burn (flex, this machine's threads)   {ours:>10.0} samples/s");
+        match torch_updates(&root, "obstacle_mlp", seconds, rounds) {
+            Ok(torch) => println!(
+                "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
+                ours / torch
+            ),
+            Err(why) => println!("  PyTorch: not run: {why}"),
+        }
     }
-    let cnn = median(burn_pipeline_updates(seconds, rounds));
-    println!(
-        "PPO update, pipeline CNN-LSTM, 8 sequences x 8 steps of 84x84 (BPTT through the 8 steps):"
-    );
-    println!("  burn (flex, this machine's threads)   {cnn:>10.0} samples/s");
-    match torch_updates(&root, "pipeline_cnn_lstm", seconds, rounds) {
-        Ok(torch) => println!(
-            "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
-            cnn / torch
-        ),
-        Err(why) => println!("  PyTorch: not run: {why}"),
+    if run("pipeline-update") {
+        let cnn = median(burn_pipeline_updates(seconds, rounds));
+        println!(
+            "PPO update, pipeline CNN-LSTM, 8 sequences x 8 steps of 84x84 (BPTT through the 8 steps):"
+        );
+        println!("  burn (flex, this machine's threads)   {cnn:>10.0} samples/s");
+        match torch_updates(&root, "pipeline_cnn_lstm", seconds, rounds) {
+            Ok(torch) => println!(
+                "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
+                cnn / torch
+            ),
+            Err(why) => println!("  PyTorch: not run: {why}"),
+        }
     }
-    let pipe_steps = median(pipeline_rollout_steps(&root, rounds));
-    println!(
-        "Rollouts, 8 envs x 32 steps of pipeline_generated (sim + camera + Hough reward + encoder + CNN-LSTM forward, all cores): {pipe_steps:.0} env steps/s"
-    );
-    let steps = median(rollout_steps(&root, rounds));
-    println!(
-        "Rollouts, 16 envs x 256 steps of maze_simple (sim + sonar + reward + encoder + policy forward, all cores): {steps:.0} env steps/s"
-    );
+    if run("pipeline-rollouts") {
+        let pipe_steps = median(pipeline_rollout_steps(&root, rounds));
+        println!(
+            "Rollouts, 8 envs x 32 steps of pipeline_generated (sim + camera + Hough reward + encoder + CNN-LSTM forward, all cores): {pipe_steps:.0} env steps/s"
+        );
+    }
+    if run("obstacle-rollouts") {
+        let steps = median(rollout_steps(&root, rounds));
+        println!(
+            "Rollouts, 16 envs x 256 steps of maze_simple (sim + sonar + reward + encoder + policy forward, all cores): {steps:.0} env steps/s"
+        );
+    }
 }

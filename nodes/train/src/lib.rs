@@ -16,6 +16,7 @@ pub mod onnx;
 pub mod pilot;
 pub mod pipeline_env;
 pub mod pipeline_eval;
+pub mod plain_net;
 pub mod plot;
 pub mod ppo;
 pub mod recurrent;

@@ -198,8 +198,32 @@ impl Rollout {
     /// scaling the stored rewards with `scale` (episode returns stay unscaled). A
     /// recurrent policy's state is kept in `carry` and stored before every
     /// `sequence`-th step.
+    ///
+    /// The whole rollout runs on one of rayon's worker threads, so that stepping the
+    /// environments in parallel at every step is a fork and join among workers that
+    /// are awake, not a wake-up of the pool from outside it (which cost about a third
+    /// of the obstacle task's rollout time).
     #[allow(clippy::too_many_arguments)]
-    pub fn collect<E: Environment, P: RolloutPolicy>(
+    pub fn collect<E: Environment, P: RolloutPolicy + Sync>(
+        envs: &mut [E],
+        steps: usize,
+        sequence: usize,
+        policy: &P,
+        carry: &mut Carry<P::State>,
+        stats: &mut ObsStats,
+        scale: Option<&mut RewardScale>,
+        rng: &mut Pcg64Mcg,
+    ) -> Result<Rollout, EnvError>
+    where
+        P::State: Send,
+    {
+        rayon::scope(|_| {
+            Rollout::collect_here(envs, steps, sequence, policy, carry, stats, scale, rng)
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn collect_here<E: Environment, P: RolloutPolicy>(
         envs: &mut [E],
         steps: usize,
         sequence: usize,

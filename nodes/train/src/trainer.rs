@@ -13,10 +13,11 @@ use crate::normalize::{RewardScale, RunningStats};
 use crate::offline::{OfflineData, OfflineError, OfflineReport};
 use crate::onnx::{ModelInfo, lstm_model, obstacle_model, to_bytes};
 use crate::pipeline_env::{self, pipeline_encoder_meta};
+use crate::plain_net::PlainNet;
 use crate::ppo::{LossConfig, LossInputs, gae, normalise_advantages};
 use crate::recurrent::{self, RecurrentPolicy};
 use crate::rollout::{Batch, Carry, Environment, ObsStats, Rollout, column, rows};
-use crate::update::{self, BurnPolicy};
+use crate::update;
 use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta};
 use auv_sim::{Ending, Scenario};
 use burn::module::Module;
@@ -489,15 +490,7 @@ impl Trainer {
         else {
             return None;
         };
-        let inner = net.valid();
-        let device = Device::flex();
-        Some(OfflineReport::of(
-            &o.data,
-            &BurnPolicy {
-                net: &inner,
-                device: &device,
-            },
-        ))
+        Some(OfflineReport::of(&o.data, &PlainNet::of(&net.valid())))
     }
 
     /// Resumes the run in `out` from its last checkpoint, with its own config.
@@ -570,11 +563,7 @@ impl Trainer {
             Learner::Obstacle {
                 net, envs, offline, ..
             } => {
-                let inner = net.valid();
-                let policy = BurnPolicy {
-                    net: &inner,
-                    device: &inner_device,
-                };
+                let policy = PlainNet::of(&net.valid());
                 let mut parts: Vec<Rollout> = Vec::new();
                 if c.online() {
                     parts.push(Rollout::collect(

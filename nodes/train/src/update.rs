@@ -1,40 +1,11 @@
-//! One PPO minibatch step (forward, loss, backward, global gradient-norm clip, Adam),
-//! and the network as the rollouts' policy: what the trainer runs and its benchmark
-//! times.
+//! One PPO minibatch step (forward, loss, backward, global gradient-norm clip, Adam):
+//! what the trainer runs and its benchmark times.
 
 use crate::net::ObstacleNet;
 use crate::ppo::{Loss, LossConfig, LossInputs, ppo_loss, scalar};
-use crate::rollout::{Policy, rows};
 use burn::module::{Module, ModuleVisitor, Param};
 use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
-
-/// The network (without autodiff) sampling the rollouts.
-pub struct BurnPolicy<'a> {
-    pub net: &'a ObstacleNet,
-    pub device: &'a Device,
-}
-
-impl Policy for BurnPolicy<'_> {
-    fn evaluate(&self, sensor: &[f32], motion: &[f32]) -> (Vec<f32>, Vec<f32>) {
-        let sizes = self.net.sizes();
-        let h = self.net.forward(
-            rows(sensor, sizes.sensor, self.device),
-            rows(motion, sizes.motion, self.device),
-        );
-        let f = |t: Tensor<1>| t.into_data().try_to_vec::<f32>().expect("f32");
-        (f(h.mean.flatten(0, 1)), f(h.value))
-    }
-
-    fn log_std(&self) -> Vec<f32> {
-        self.net
-            .log_std
-            .val()
-            .into_data()
-            .try_to_vec::<f32>()
-            .expect("f32")
-    }
-}
 
 /// Collects the squared norms of the gradients, then scales them to a global norm.
 struct GradNorm<'a> {

@@ -12,9 +12,9 @@ use auv_train::eval::{Flyer, ObstacleReport, evaluate_obstacle, obstacle_recordi
 use auv_train::offline::{OfflineData, OfflineReport};
 use auv_train::pilot::Sight;
 use auv_train::pipeline_eval::{PipelineReport, evaluate_pipeline};
+use auv_train::plain_net::PlainNet;
 use auv_train::plot::learning_curve;
 use auv_train::trainer::files;
-use auv_train::update::BurnPolicy;
 use auv_train::{Metrics, TrainConfig, Trainer};
 use clap::{Arg, ArgAction, value_parser};
 use std::io::{IsTerminal, Write};
@@ -256,13 +256,7 @@ fn bags(args: &clap::ArgMatches) -> Result<()> {
     let device = burn::prelude::Device::flex();
     let (net, meta) = auv_train::import::obstacle_net(model, &device)?;
     let data = OfflineData::read_for(&bags, &meta, false)?;
-    let report = OfflineReport::of(
-        &data,
-        &BurnPolicy {
-            net: &net,
-            device: &device,
-        },
-    );
+    let report = OfflineReport::of(&data, &PlainNet::of(&net));
     if args.get_flag("json") {
         let mut out = std::io::stdout().lock();
         serde_json::to_writer_pretty(&mut out, &report)?;
