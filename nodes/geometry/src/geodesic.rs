@@ -5,8 +5,6 @@
 //! planner's route over the obstacles its own sonar has echoed.
 
 use crate::{Aabb, ObstacleIndex, distance};
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
 
 /// Cost of a metre inside an obstacle's clearance, on top of the metre itself, at the
 /// obstacle (falling linearly to none at the clearance), so the shortest path keeps
@@ -61,35 +59,58 @@ fn clearances(
 }
 
 /// Distances to one goal at the centres of a square grid, m.
+///
+/// The distances are settled lazily: a query settles the cells round it (Dijkstra's
+/// algorithm, resumed where the last query left it) and no more, because the planner
+/// rebuilds its field every few steps and only ever asks near the vehicle. A settled
+/// distance is final, so every answer is exactly what a fully settled field gives.
 #[derive(Debug, Clone)]
 pub struct DistanceField {
     origin_m: [f64; 2],
     cell_m: f64,
     nx: usize,
     ny: usize,
+    /// Final where below the search's frontier, tentative (or infinite) above it.
     distance_m: Vec<f64>,
-    /// The largest finite distance: what a point with no reachable cell around it gets
-    /// (deep inside an obstacle, past a collision).
-    worst_m: f64,
+    search: Search,
 }
 
-/// A grid cell in Dijkstra's queue, nearest first.
-#[derive(PartialEq)]
-struct Entry(f64, usize);
-
-impl Eq for Entry {}
-
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
+/// Dijkstra's algorithm with a bucket queue (Dial's), resumable: buckets half the
+/// shortest step wide (a cell at the lowest cost), so a step always lands in a later
+/// bucket and the cells of one bucket cannot lower each other's distance; any order
+/// within a bucket settles them, and the distances are exactly those of a priority
+/// queue. Pushing and popping cost O(1) instead of a heap's O(log n).
+#[derive(Debug, Clone)]
+struct Search {
+    blocked: Vec<bool>,
+    cost: Vec<f64>,
+    /// The goal's cell.
+    start: usize,
+    /// Lengths of the steps to [`NEIGHBOURS`], m.
+    steps: [f64; 8],
+    /// Bucket width, m, and the ring of buckets of (distance, cell) entries.
+    width: f64,
+    buckets: Vec<Vec<(f64, usize)>>,
+    /// Buckets before this one are done: every distance below `current * width` is
+    /// final.
+    current: usize,
+    queued: usize,
+    /// Once the queue is empty: the largest finite distance, what a point with no
+    /// reachable cell around it gets (deep inside an obstacle, past a collision).
+    worst_m: Option<f64>,
 }
 
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.0.total_cmp(&self.0)
-    }
-}
+/// The 8 neighbours of a cell (dx, dy).
+const NEIGHBOURS: [(isize, isize); 8] = [
+    (-1, 0),
+    (1, 0),
+    (0, -1),
+    (0, 1),
+    (-1, -1),
+    (1, -1),
+    (-1, 1),
+    (1, 1),
+];
 
 impl DistanceField {
     /// The field of `goal_m` (world x-y, m) among `index`'s obstacles, for a vehicle
@@ -120,12 +141,6 @@ impl DistanceField {
         }
         let cells = |a: usize| ((area.max_m[a] - area.min_m[a]) / cell_m).ceil().max(1.0) as usize;
         let (nx, ny) = (cells(0), cells(1));
-        let centre = |k: usize| {
-            [
-                area.min_m[0] + ((k % nx) as f64 + 0.5) * cell_m,
-                area.min_m[1] + ((k / nx) as f64 + 0.5) * cell_m,
-            ]
-        };
         let clear = clearances(index, &area, cell_m, [nx, ny], clearance_m);
         let blocked: Vec<bool> = clear.iter().map(|&c| c < cell_m).collect();
         let cost: Vec<f64> = clear
@@ -136,53 +151,107 @@ impl DistanceField {
                 false => 1.0 + INSIDE_COST * (1.0 - c / clearance_m).max(0.0),
             })
             .collect();
+        let steps = NEIGHBOURS.map(|(dx, dy)| cell_m * f64::from((dx * dx + dy * dy) as u8).sqrt());
+        let width = cell_m / 2.0;
+        let longest = steps.iter().copied().fold(0.0, f64::max) * (1.0 + INSIDE_COST);
+        let ring = (longest / width).ceil() as usize + 2;
         let mut field = DistanceField {
             origin_m: area.min_m,
             cell_m,
             nx,
             ny,
             distance_m: vec![f64::INFINITY; nx * ny],
-            worst_m: 0.0,
+            search: Search {
+                blocked,
+                cost,
+                start: 0,
+                steps,
+                width,
+                buckets: vec![Vec::new(); ring],
+                current: 0,
+                queued: 0,
+                worst_m: None,
+            },
         };
         let start = field.cell_of(goal_m);
-        let c = centre(start);
-        field.distance_m[start] = (c[0] - goal_m[0]).hypot(c[1] - goal_m[1]);
-        let mut queue = BinaryHeap::from([Entry(field.distance_m[start], start)]);
-        while let Some(Entry(d, k)) = queue.pop() {
-            if d > field.distance_m[k] || (blocked[k] && k != start) {
-                continue;
-            }
-            let (ix, iy) = ((k % nx) as isize, (k / nx) as isize);
-            for (dx, dy) in [
-                (-1, 0),
-                (1, 0),
-                (0, -1),
-                (0, 1),
-                (-1, -1),
-                (1, -1),
-                (-1, 1),
-                (1, 1),
-            ] {
-                let (jx, jy) = (ix + dx, iy + dy);
-                if jx < 0 || jy < 0 || jx >= nx as isize || jy >= ny as isize {
-                    continue;
-                }
-                let j = jy as usize * nx + jx as usize;
-                let step = cell_m * f64::from((dx * dx + dy * dy) as u8).sqrt();
-                let next = d + step * (cost[k] + cost[j]) / 2.0;
-                if next < field.distance_m[j] {
-                    field.distance_m[j] = next;
-                    queue.push(Entry(next, j));
-                }
+        let c = [
+            area.min_m[0] + ((start % nx) as f64 + 0.5) * cell_m,
+            area.min_m[1] + ((start / nx) as f64 + 0.5) * cell_m,
+        ];
+        let d0 = (c[0] - goal_m[0]).hypot(c[1] - goal_m[1]);
+        field.distance_m[start] = d0;
+        field.search.start = start;
+        field.search.current = field.search.bucket(d0);
+        field.search.push(d0, start);
+        field
+    }
+
+    /// Whether cell `k`'s distance is final.
+    fn settled(&self, k: usize) -> bool {
+        self.search.queued == 0
+            || self.distance_m[k] < self.search.current as f64 * self.search.width
+    }
+
+    /// Settles the next bucket's cells; at the end of the search, notes the worst
+    /// distance.
+    fn settle_bucket(&mut self) {
+        let ring = self.search.buckets.len();
+        let slot = self.search.current % ring;
+        let mut here = std::mem::take(&mut self.search.buckets[slot]);
+        while let Some((d, k)) = here.pop() {
+            self.search.queued -= 1;
+            if d <= self.distance_m[k] {
+                self.expand(k, d);
             }
         }
-        field.worst_m = field
-            .distance_m
-            .iter()
-            .copied()
-            .filter(|d| d.is_finite())
-            .fold(0.0, f64::max);
-        field
+        self.search.buckets[slot] = here;
+        self.search.current += 1;
+        if self.search.queued == 0 {
+            self.search.worst_m = Some(
+                self.distance_m
+                    .iter()
+                    .copied()
+                    .filter(|d| d.is_finite())
+                    .fold(0.0, f64::max),
+            );
+        }
+    }
+
+    /// Relaxes the neighbours of cell `k`, at distance `d`, queueing each whose
+    /// distance it lowers. Blocked cells (but the goal's) get a distance and pass none
+    /// on.
+    #[inline(always)]
+    fn expand(&mut self, k: usize, d: f64) {
+        let steps = self.search.steps;
+        let search = &mut self.search;
+        if search.blocked[k] && k != search.start {
+            return;
+        }
+        let (nx, ny) = (self.nx, self.ny);
+        let (ix, iy) = (k % nx, k / nx);
+        let cost_k = search.cost[k];
+        let distance = &mut self.distance_m;
+        let mut relax = |j: usize, step: f64| {
+            let next = d + step * (cost_k + search.cost[j]) / 2.0;
+            if next < distance[j] {
+                distance[j] = next;
+                search.push(next, j);
+            }
+        };
+        if ix > 0 && iy > 0 && ix + 1 < nx && iy + 1 < ny {
+            // Inside the border (almost every cell): no neighbour is off the grid.
+            for (&(dx, dy), &step) in NEIGHBOURS.iter().zip(&steps) {
+                relax(k.wrapping_add_signed(dy * nx as isize + dx), step);
+            }
+            return;
+        }
+        for (&(dx, dy), &step) in NEIGHBOURS.iter().zip(&steps) {
+            let (jx, jy) = (ix as isize + dx, iy as isize + dy);
+            if jx < 0 || jy < 0 || jx >= nx as isize || jy >= ny as isize {
+                continue;
+            }
+            relax(jy as usize * nx + jx as usize, step);
+        }
     }
 
     /// The cell holding `p`, clamped to the grid.
@@ -195,8 +264,9 @@ impl DistanceField {
     }
 
     /// Distance to go from `p` (world x-y, m), bilinear between cell centres; a point
-    /// off the grid adds its straight distance to the grid's edge.
-    pub fn distance_m(&self, p: [f64; 2]) -> f64 {
+    /// off the grid adds its straight distance to the grid's edge. Settles the cells
+    /// the answer needs first.
+    pub fn distance_m(&mut self, p: [f64; 2]) -> f64 {
         let mut off = 0.0f64;
         let mut at = [0usize; 2];
         let mut frac = [0.0; 2];
@@ -209,12 +279,10 @@ impl DistanceField {
             at[a] = base as usize;
             frac[a] = clamped - base;
         }
-        // Bilinear over the corners that have a distance, reweighted.
-        let (mut sum, mut weight) = (0.0, 0.0);
-        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+        // The corners with a weight, each with its weight.
+        let corners = [(0, 0), (1, 0), (0, 1), (1, 1)].map(|(dx, dy)| {
             let x = (at[0] + dx).min(self.nx - 1);
             let y = (at[1] + dy).min(self.ny - 1);
-            let d = self.distance_m[y * self.nx + x];
             let w = match dx {
                 0 => 1.0 - frac[0],
                 _ => frac[0],
@@ -222,6 +290,15 @@ impl DistanceField {
                 0 => 1.0 - frac[1],
                 _ => frac[1],
             };
+            (y * self.nx + x, w)
+        });
+        while !corners.iter().all(|&(k, w)| w <= 0.0 || self.settled(k)) {
+            self.settle_bucket();
+        }
+        // Bilinear over the corners that have a distance, reweighted.
+        let (mut sum, mut weight) = (0.0, 0.0);
+        for (k, w) in corners {
+            let d = self.distance_m[k];
             if d.is_finite() && w > 0.0 {
                 sum += w * d;
                 weight += w;
@@ -230,8 +307,23 @@ impl DistanceField {
         off + if weight > 0.0 {
             sum / weight
         } else {
-            self.worst_m
+            while self.search.queued > 0 {
+                self.settle_bucket();
+            }
+            self.search.worst_m.unwrap_or(0.0)
         }
+    }
+}
+
+impl Search {
+    fn bucket(&self, d: f64) -> usize {
+        (d / self.width) as usize
+    }
+
+    fn push(&mut self, d: f64, k: usize) {
+        let slot = self.bucket(d) % self.buckets.len();
+        self.buckets[slot].push((d, k));
+        self.queued += 1;
     }
 }
 
@@ -285,6 +377,92 @@ mod tests {
         }
     }
 
+    /// The fixed point of relaxing every cell until nothing changes (Bellman-Ford),
+    /// which any correct shortest-path order reaches.
+    fn relaxed(mut field: DistanceField) -> Vec<f64> {
+        loop {
+            let before = field.distance_m.clone();
+            for k in 0..before.len() {
+                let d = field.distance_m[k];
+                if d.is_finite() {
+                    field.expand(k, d);
+                }
+            }
+            if field.distance_m == before {
+                return before;
+            }
+        }
+    }
+
+    fn obstacles() -> ObstacleIndex {
+        ObstacleIndex::new(vec![
+            Obstacle::circle(1.0, 2.0, 1.5),
+            Obstacle::circle(6.0, -3.0, 0.3),
+            Obstacle::Segment {
+                a_m: [-4.0, -1.0],
+                b_m: [3.0, -2.5],
+            },
+            Obstacle::Segment {
+                a_m: [-6.0, 4.0],
+                b_m: [-6.0, -8.0],
+            },
+            Obstacle::Polygon {
+                points_m: vec![[5.0, 5.0], [8.0, 5.0], [6.0, 9.0]],
+            },
+        ])
+        .unwrap()
+    }
+
+    #[test]
+    fn the_bucket_queue_gives_exactly_the_shortest_distances() {
+        let index = obstacles();
+        for (goal, clearance, cell) in [([0.3, -0.4], 2.5, 0.5), ([9.0, 2.0], 1.0, 0.25)] {
+            let field = || DistanceField::new(&index, goal, &[[-12.0, 3.0]], clearance, cell);
+            let mut settled = field();
+            while settled.search.queued > 0 {
+                settled.settle_bucket();
+            }
+            let want = relaxed(field());
+            let reached = want.iter().filter(|d| d.is_finite()).count();
+            assert!(
+                reached * 10 > want.len() * 9,
+                "{reached} of {} cells reached",
+                want.len()
+            );
+            assert_eq!(settled.distance_m, want, "goal {goal:?}");
+        }
+    }
+
+    #[test]
+    fn lazy_answers_are_those_of_the_settled_field() {
+        let index = obstacles();
+        let mut lazy = DistanceField::new(&index, [9.0, 2.0], &[[-12.0, 3.0]], 2.5, 0.5);
+        let mut settled = lazy.clone();
+        while settled.search.queued > 0 {
+            settled.settle_bucket();
+        }
+        // Near the goal (little settled), then farther, then inside an obstacle (where
+        // no corner is reached: the whole grid) and off the grid.
+        for p in [[9.2, 2.1], [8.0, 0.0], [7.4, 2.2]] {
+            assert_eq!(lazy.distance_m(p), settled.distance_m(p), "{p:?}");
+        }
+        assert!(
+            lazy.search.queued > 0,
+            "the lazy field settled only part of the grid"
+        );
+        for p in [
+            [-3.0, 0.5],
+            [-5.9, -2.0],
+            [-10.0, 8.0],
+            [1.0, 2.0],
+            [0.0, 60.0],
+            [9.0, 2.0],
+        ] {
+            assert_eq!(lazy.distance_m(p), settled.distance_m(p), "{p:?}");
+        }
+        assert_eq!(lazy.search.queued, 0);
+    }
+
     #[test]
     fn open_water_is_the_straight_distance() {
         let index = ObstacleIndex::new(vec![Obstacle::Circle {
@@ -292,7 +470,7 @@ mod tests {
             radius_m: 1.0,
         }])
         .unwrap();
-        let field = DistanceField::new(&index, [0.0, 0.0], &[[-8.0, 10.0]], 1.0, 0.25);
+        let mut field = DistanceField::new(&index, [0.0, 0.0], &[[-8.0, 10.0]], 1.0, 0.25);
         for p in [[5.0f64, 0.0], [3.0, 4.0], [-6.0, 8.0]] {
             let straight = p[0].hypot(p[1]);
             let d = field.distance_m(p);
@@ -306,7 +484,7 @@ mod tests {
 
     #[test]
     fn a_wall_in_the_way_is_gone_around() {
-        let field = wall_field();
+        let mut field = wall_field();
         // Straight through: 20 m; round an end: 2 * hypot(10, 10) = 28.3 m and a little
         // more for the clearance.
         let d = field.distance_m([0.0, 0.0]);
@@ -317,7 +495,7 @@ mod tests {
 
     #[test]
     fn inside_the_clearance_costs_more_than_outside() {
-        let field = wall_field();
+        let mut field = wall_field();
         // 0.2 m from the wall (a touch of the hull) the way out through the clearance
         // costs metres more than from 2 m, though the way round is about as long; and
         // no distance leaks through the wall from the goal's side.
@@ -332,7 +510,7 @@ mod tests {
 
     #[test]
     fn points_off_the_grid_add_their_distance_to_it() {
-        let field = wall_field();
+        let mut field = wall_field();
         let edge = field.distance_m([20.0, 16.0]);
         let beyond = field.distance_m([20.0, 116.0]);
         assert!((beyond - edge - 100.0).abs() < 1.0, "{edge} {beyond}");

@@ -203,7 +203,7 @@ impl MapPilot {
                 if self.sight != Sight::Map {
                     self.look(env, truth);
                 }
-                Some(planner::aim_error(self.field.as_ref()?, truth))
+                Some(planner::aim_error(self.field.as_mut()?, truth))
             }
         }
     }

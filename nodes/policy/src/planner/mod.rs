@@ -65,17 +65,21 @@ pub fn field(
 /// The bearing of the aim point from the vehicle's heading at `pose`, rad (to port
 /// positive, in [-pi, pi)): walk `LOOKAHEAD_M` down `field`; where the walk ends is
 /// the aim.
-pub fn aim_error(field: &DistanceField, pose: Pose) -> f64 {
+pub fn aim_error(field: &mut DistanceField, pose: Pose) -> f64 {
     let mut at = pose.at_m;
     for _ in 0..(LOOKAHEAD_M / WALK_M).ceil() as usize {
         let from = at;
-        at = (0..WALK_DIRECTIONS)
-            .map(|i| {
-                let a = i as f64 * TAU / WALK_DIRECTIONS as f64;
-                [from[0] + WALK_M * a.cos(), from[1] + WALK_M * a.sin()]
-            })
-            .min_by(|a, b| field.distance_m(*a).total_cmp(&field.distance_m(*b)))
-            .unwrap_or(from);
+        // The first of the nearest.
+        let mut best: Option<(f64, [f64; 2])> = None;
+        for i in 0..WALK_DIRECTIONS {
+            let a = i as f64 * TAU / WALK_DIRECTIONS as f64;
+            let p = [from[0] + WALK_M * a.cos(), from[1] + WALK_M * a.sin()];
+            let d = field.distance_m(p);
+            if best.is_none_or(|(b, _)| d.total_cmp(&b).is_lt()) {
+                best = Some((d, p));
+            }
+        }
+        at = best.map_or(from, |(_, p)| p);
     }
     let aim = (at[1] - pose.at_m[1]).atan2(at[0] - pose.at_m[0]);
     (aim - pose.heading_rad + PI).rem_euclid(TAU) - PI
@@ -137,7 +141,7 @@ impl EchoRoute {
         if self.stale && self.since_rebuild >= REBUILD_STEPS {
             self.rebuild(pose, goal);
         }
-        Some(aim_error(self.field.as_ref()?, pose))
+        Some(aim_error(self.field.as_mut()?, pose))
     }
 
     fn rebuild(&mut self, pose: Pose, goal: Option<[f64; 2]>) {
