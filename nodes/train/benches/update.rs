@@ -5,9 +5,12 @@
 //! vectorised environments (simulator, sonar, reward, encoder and policy forward).
 //!
 //! `launch_scripts/bench_train.sh`, or
-//! `AUV_TORCH_VENV=... cargo bench -p auv_train --bench update [-- --seconds S --rounds R]`.
+//! `AUV_TORCH_VENV=... cargo bench -p auv_train --bench update [-- --seconds S --rounds R]
+//! [--only CASE]... [--device cuda:N]` (the updates on a GPU, in a build with the `cuda`
+//! feature: launch_scripts/bench_gpu.sh).
 
 use auv_train::TrainConfig;
+use auv_train::compute::Compute;
 use auv_train::env::vectorised;
 use auv_train::lstm_net::{LstmNet, LstmSizes, LstmState, SensorShape};
 use auv_train::net::{MlpSizes, ObstacleNet};
@@ -71,8 +74,8 @@ fn rates<S>(
 }
 
 /// Samples/s of obstacle-MLP minibatch updates, one value per round.
-fn burn_updates(seconds: f64, rounds: usize) -> Vec<f64> {
-    let d = Device::flex().autodiff();
+fn burn_updates(d: &Device, seconds: f64, rounds: usize) -> Vec<f64> {
+    let d = d.clone();
     let sizes = MlpSizes {
         sensor: 5,
         motion: 8,
@@ -126,8 +129,8 @@ fn burn_updates(seconds: f64, rounds: usize) -> Vec<f64> {
 
 /// Samples/s of CNN-LSTM minibatch updates (8 sequences x 8 steps of 84 x 84
 /// frames, backpropagation through the 8 steps), one value per round.
-fn burn_pipeline_updates(seconds: f64, rounds: usize) -> Vec<f64> {
-    let d = Device::flex().autodiff();
+fn burn_pipeline_updates(d: &Device, seconds: f64, rounds: usize) -> Vec<f64> {
+    let d = d.clone();
     let sizes = LstmSizes {
         sensor: SensorShape::Frame {
             width: 84,
@@ -330,13 +333,24 @@ fn main() {
     let rounds = arg("--rounds", 5.0) as usize;
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let cases = selected();
+    let args: Vec<String> = std::env::args().collect();
+    let compute: Compute = args
+        .windows(2)
+        .find(|w| w[0] == "--device")
+        .map_or(Ok(Compute::Cpu), |w| w[1].parse())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let device = compute.device().unwrap_or_else(|e| panic!("{e}"));
+    let backend = match compute {
+        Compute::Cpu => "burn (flex, this machine's threads)".to_string(),
+        gpu => format!("burn ({gpu})"),
+    };
     let run = |name: &str| cases.iter().any(|c| c == name);
     if run("obstacle-update") {
-        let ours = median(burn_updates(seconds, rounds));
+        let ours = median(burn_updates(&device, seconds, rounds));
         println!(
             "PPO update, obstacle MLP, minibatch 64 (forward + loss + backward + clip + Adam):"
         );
-        println!("  burn (flex, this machine's threads)   {ours:>10.0} samples/s");
+        println!("  {backend:<37} {ours:>10.0} samples/s");
         match torch_updates(&root, "obstacle_mlp", seconds, rounds) {
             Ok(torch) => println!(
                 "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
@@ -346,11 +360,11 @@ fn main() {
         }
     }
     if run("pipeline-update") {
-        let cnn = median(burn_pipeline_updates(seconds, rounds));
+        let cnn = median(burn_pipeline_updates(&device, seconds, rounds));
         println!(
             "PPO update, pipeline CNN-LSTM, 8 sequences x 8 steps of 84x84 (BPTT through the 8 steps):"
         );
-        println!("  burn (flex, this machine's threads)   {cnn:>10.0} samples/s");
+        println!("  {backend:<37} {cnn:>10.0} samples/s");
         match torch_updates(&root, "pipeline_cnn_lstm", seconds, rounds) {
             Ok(torch) => println!(
                 "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",

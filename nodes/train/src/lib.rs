@@ -3,6 +3,7 @@
 //! on all cores; ONNX export per the policy node's contract; evaluation of the
 //! exported file the way the vehicle runs it.
 
+pub mod compute;
 pub mod config;
 pub mod demonstrations;
 pub mod env;

@@ -4,10 +4,11 @@
 //! through burn's tensors that costs about 4 us a row, most of it in libm's scalar
 //! `tanhf` and in building tensors for a few hundred multiply-adds. The weights are
 //! copied out of the burn network once per iteration (they do not change during a
-//! rollout) and the same layers run here, with a branch-free tanh that vectorises.
-//! The update still runs on burn, whose autodiff this does not replace; the two
-//! forward passes agree to float rounding (tested), so the importance ratios of the
-//! first epoch start at 1.
+//! rollout) and the same layers run here, vectorised across each layer's outputs.
+//! The update still runs on burn, whose autodiff this does not replace. The two
+//! forward passes agree bit for bit (tested): each output sums its inputs in order with
+//! fused multiply-adds from zero and adds the bias after, as burn's matrix kernel does,
+//! and tanh is libm's, ported; so a seed trains the same network as before.
 
 use crate::net::{MlpSizes, ObstacleNet};
 use crate::rollout::Policy;
@@ -16,35 +17,143 @@ use burn::nn::Linear;
 use burn::prelude::*;
 use rayon::prelude::*;
 
-/// tanh within 6e-7 (relative) of the exact value over all of f32, without
-/// branches so loops over it vectorise: the [13/6] rational approximation Eigen
-/// uses (`generic_fast_tanh_float`), on x clamped to where tanh rounds to +-1.
+/// tanh, bit for bit as glibc's `tanhf` (fdlibm's algorithm through `expm1f`), which
+/// burn's forward pass calls: ported so it inlines into the row loop instead of two
+/// library calls per value, and so a seed's training run (and the shipped models it
+/// rebuilds) is unchanged by sampling rollouts here. Checked against `f32::tanh` on
+/// every 97th float in the tests, and on all 2^32 of them once (both agreed).
 #[inline(always)]
 pub fn tanh(x: f32) -> f32 {
-    const CLAMP: f32 = 7.905_311;
-    const A1: f32 = 4.893_524_6e-3;
-    const A3: f32 = 6.372_619_3e-4;
-    const A5: f32 = 1.485_722_4e-5;
-    const A7: f32 = 5.122_297e-8;
-    const A9: f32 = -8.604_672e-11;
-    const A11: f32 = 2.000_188e-13;
-    const A13: f32 = -2.760_768_5e-16;
-    const B0: f32 = 4.893_525e-3;
-    const B2: f32 = 2.268_434_6e-3;
-    const B4: f32 = 1.185_347_1e-4;
-    const B6: f32 = 1.198_258_4e-6;
-    let x = x.clamp(-CLAMP, CLAMP);
-    let x2 = x * x;
-    let p = x2 * A13 + A11;
-    let p = x2 * p + A9;
-    let p = x2 * p + A7;
-    let p = x2 * p + A5;
-    let p = x2 * p + A3;
-    let p = x2 * p + A1;
-    let q = x2 * B6 + B4;
-    let q = x2 * q + B2;
-    let q = x2 * q + B0;
-    x * p / q
+    let jx = x.to_bits();
+    let ix = jx & 0x7fff_ffff;
+    let positive = jx >> 31 == 0;
+    if ix >= 0x7f80_0000 {
+        // tanh(+-inf) = +-1, tanh(NaN) = NaN.
+        return if positive {
+            1.0 / x + 1.0
+        } else {
+            1.0 / x - 1.0
+        };
+    }
+    let z = if ix < 0x41b0_0000 {
+        // |x| < 22
+        if ix == 0 {
+            return x;
+        }
+        if ix < 0x2400_0000 {
+            // |x| < 2^-55
+            return x * (1.0 + x);
+        }
+        if ix >= 0x3f80_0000 {
+            // |x| >= 1
+            let t = expm1(2.0 * x.abs());
+            1.0 - 2.0 / (t + 2.0)
+        } else {
+            let t = expm1(-2.0 * x.abs());
+            -t / (t + 2.0)
+        }
+    } else {
+        1.0 - 1.0e-30
+    };
+    if positive { z } else { -z }
+}
+
+/// glibc's `expm1f` (fdlibm), for [`tanh`]'s arguments and any other; its constants
+/// by their bits, as glibc writes them.
+#[inline(always)]
+fn expm1(x: f32) -> f32 {
+    const HUGE: f32 = 1.0e+30;
+    const TINY: f32 = 1.0e-30;
+    const O_THRESHOLD: f32 = f32::from_bits(0x42b1_7180);
+    const LN2_HI: f32 = f32::from_bits(0x3f31_7180);
+    const LN2_LO: f32 = f32::from_bits(0x3717_f7d1);
+    const INVLN2: f32 = f32::from_bits(0x3fb8_aa3b);
+    const Q1: f32 = f32::from_bits(0xbd08_8889);
+    const Q2: f32 = f32::from_bits(0x3ad0_0d01);
+    const Q3: f32 = f32::from_bits(0xb8a6_70cd);
+    const Q4: f32 = f32::from_bits(0x3686_7e54);
+    const Q5: f32 = f32::from_bits(0xb457_edbb);
+    let bits = x.to_bits();
+    let negative = bits >> 31 != 0;
+    let hx = bits & 0x7fff_ffff;
+    if hx >= 0x4195_b844 {
+        // |x| >= 27 ln2
+        if hx >= 0x42b1_7218 {
+            // |x| >= 88.72...
+            if hx > 0x7f80_0000 {
+                return x + x;
+            }
+            if hx == 0x7f80_0000 {
+                return if negative { -1.0 } else { x };
+            }
+            if x > O_THRESHOLD {
+                return HUGE * HUGE;
+            }
+        }
+        if negative {
+            return TINY - 1.0;
+        }
+    }
+    let (x, c, k) = if hx > 0x3eb1_7218 {
+        // |x| > 0.5 ln2
+        let (hi, lo, k) = if hx < 0x3f85_1592 {
+            // and |x| < 1.5 ln2
+            if negative {
+                (x + LN2_HI, -LN2_LO, -1)
+            } else {
+                (x - LN2_HI, LN2_LO, 1)
+            }
+        } else {
+            let k = (INVLN2 * x + if negative { -0.5 } else { 0.5 }) as i32;
+            let t = k as f32;
+            (x - t * LN2_HI, t * LN2_LO, k)
+        };
+        let reduced = hi - lo;
+        (reduced, (hi - reduced) - lo, k)
+    } else if hx < 0x3300_0000 {
+        // |x| < 2^-25
+        let t = HUGE + x;
+        return x - (t - (HUGE + x));
+    } else {
+        (x, 0.0, 0)
+    };
+    let hfx = 0.5 * x;
+    let hxs = x * hfx;
+    let r1 = 1.0 + hxs * (Q1 + hxs * (Q2 + hxs * (Q3 + hxs * (Q4 + hxs * Q5))));
+    let t = 3.0 - r1 * hfx;
+    let mut e = hxs * ((r1 - t) / (6.0 - x * t));
+    if k == 0 {
+        return x - (x * e - hxs);
+    }
+    e = x * (e - c) - c;
+    e -= hxs;
+    if k == -1 {
+        return 0.5 * (x - e) - 0.5;
+    }
+    if k == 1 {
+        return if x < -0.25 {
+            -2.0 * (e - (x + 0.5))
+        } else {
+            1.0 + 2.0 * (x - e)
+        };
+    }
+    let exponent = |y: f32| f32::from_bits(y.to_bits().wrapping_add((k << 23) as u32));
+    if k <= -2 || k > 56 {
+        let y = 1.0 - (e - x);
+        let y = if k == 128 {
+            y * 2.0 * f32::from_bits(0x7f00_0000)
+        } else {
+            exponent(y)
+        };
+        return y - 1.0;
+    }
+    if k < 23 {
+        let t = f32::from_bits(0x3f80_0000 - (0x0100_0000 >> k));
+        exponent(t - (e - x))
+    } else {
+        let t = f32::from_bits(((0x7f - k) << 23) as u32);
+        exponent(x - (e + t) + 1.0)
+    }
 }
 
 /// y = x W + b for rows of `input` floats, W [input, output] row-major as burn keeps it.
@@ -72,8 +181,22 @@ impl Layer {
         }
     }
 
-    /// One row: `out` (output floats) = x W + b, then tanh where `squash`.
-    fn row(&self, x: &[f32], out: &mut [f32], squash: bool) {
+    /// One row of a batch of `batch` rows: `out` (output floats) = x W + b, then tanh
+    /// where `squash`.
+    fn row(&self, x: &[f32], out: &mut [f32], squash: bool, batch: usize) {
+        if let [out] = out {
+            // One output: burn's matrix kernel sums it as a dot product, by the
+            // method it picks for the batch's size.
+            *out = if batch <= HORIZONTAL_ROWS {
+                dot_horizontal(x, &self.weight)
+            } else {
+                dot_rows(x, &self.weight)
+            } + self.bias[0];
+            if squash {
+                *out = tanh(*out);
+            }
+            return;
+        }
         affine(&self.weight, &self.bias, x, out, squash);
     }
 }
@@ -82,29 +205,114 @@ dispatched! {
     fn affine(weight: &[f32], bias: &[f32], x: &[f32], out: &mut [f32], squash: bool) => affine_kernel
 }
 
-/// Outputs are summed in blocks of [`BLOCK`] held in registers across the inputs
-/// (summing into `out` itself stores every partial sum), then one at a time. The
-/// multiplies and adds stay apart, not `mul_add`: on the baseline target that is a
-/// libm call, many times slower than the two instructions.
+dispatched! {
+    fn dot_horizontal(x: &[f32], w: &[f32]) -> f32 => dot_horizontal_kernel
+}
+
+dispatched! {
+    fn dot_rows(x: &[f32], w: &[f32]) -> f32 => dot_rows_kernel
+}
+
+/// Up to this many rows, a one-output layer goes through gemm's "horizontal" kernel
+/// (`m * n <= 16 * 16`), beyond through its row-major matrix-vector product.
+const HORIZONTAL_ROWS: usize = 256;
+
+/// Lanes of gemm's AVX2 kernels.
+const LANES: usize = 8;
+
+/// gemm's AVX2 sum of 8 lanes: the halves added, then (0 + 2) + (1 + 3).
+#[inline(always)]
+fn reduce_lanes(a: [f32; LANES]) -> f32 {
+    let b = [a[0] + a[4], a[1] + a[5], a[2] + a[6], a[3] + a[7]];
+    (b[0] + b[2]) + (b[1] + b[3])
+}
+
+/// x . w as gemm's horizontal kernel: 8 lane sums by fused multiply-add, the tail
+/// zero-padded, then [`reduce_lanes`].
+#[inline(always)]
+fn dot_horizontal_kernel(x: &[f32], w: &[f32]) -> f32 {
+    let mut acc = [0.0f32; LANES];
+    for (x, w) in x.chunks(LANES).zip(w.chunks(LANES)) {
+        for ((a, &x), &w) in acc.iter_mut().zip(x).zip(w) {
+            *a = x.mul_add(w, *a);
+        }
+    }
+    reduce_lanes(acc)
+}
+
+/// x . w as gemm's row-major matrix-vector product: 8 accumulators of 8 lanes over
+/// blocks of 64, summed pairwise, then blocks of 8 into the first, [`reduce_lanes`],
+/// and the tail one at a time.
+#[inline(always)]
+fn dot_rows_kernel(x: &[f32], w: &[f32]) -> f32 {
+    let k = x.len();
+    let mut acc = [[0.0f32; LANES]; 8];
+    let mut depth = 0;
+    while depth + 8 * LANES <= k {
+        for (j, acc) in acc.iter_mut().enumerate() {
+            let at = depth + j * LANES;
+            for (l, a) in acc.iter_mut().enumerate() {
+                *a = x[at + l].mul_add(w[at + l], *a);
+            }
+        }
+        depth += 8 * LANES;
+    }
+    let add = |a: [f32; LANES], b: [f32; LANES]| std::array::from_fn(|l| a[l] + b[l]);
+    let (a0, a2, a4, a6) = (
+        add(acc[0], acc[1]),
+        add(acc[2], acc[3]),
+        add(acc[4], acc[5]),
+        add(acc[6], acc[7]),
+    );
+    let mut a0: [f32; LANES] = add(add(a0, a2), add(a4, a6));
+    while depth + LANES <= k {
+        for (l, a) in a0.iter_mut().enumerate() {
+            *a = x[depth + l].mul_add(w[depth + l], *a);
+        }
+        depth += LANES;
+    }
+    let mut sum = a0[0];
+    for &a in &a0[1..] {
+        sum += a;
+    }
+    for (&x, &w) in x[depth..].iter().zip(&w[depth..]) {
+        sum = x.mul_add(w, sum);
+    }
+    sum
+}
+
+/// Each output sums its inputs in order by fused multiply-adds from zero (the order of
+/// gemm's AVX2 microkernel, and of its column-major product for one row), then adds
+/// the bias, as burn's linear layer does. The outputs go in blocks of [`BLOCK`] held
+/// in registers across the inputs (summing into `out` itself stores every partial
+/// sum), then one at a time. `mul_add` is one instruction in the AVX2+FMA copy and a
+/// libm call (slow but exact) in the baseline one.
 #[inline(always)]
 fn affine_kernel(weight: &[f32], bias: &[f32], x: &[f32], out: &mut [f32], squash: bool) {
     let n = out.len();
     let blocks = n / BLOCK * BLOCK;
     for start in (0..blocks).step_by(BLOCK) {
-        let mut acc: [f32; BLOCK] = bias[start..start + BLOCK].try_into().expect("a block");
+        let mut acc = [0.0f32; BLOCK];
         for (&xi, w) in x.iter().zip(weight.chunks_exact(n)) {
             let w: &[f32; BLOCK] = w[start..start + BLOCK].try_into().expect("a block");
             for (a, &w) in acc.iter_mut().zip(w) {
-                *a += xi * w;
+                *a = xi.mul_add(w, *a);
             }
         }
-        out[start..start + BLOCK].copy_from_slice(&acc);
+        for ((o, a), &b) in out[start..start + BLOCK]
+            .iter_mut()
+            .zip(acc)
+            .zip(&bias[start..])
+        {
+            *o = a + b;
+        }
     }
     for (o, (out, &b)) in out.iter_mut().zip(bias).enumerate().skip(blocks) {
-        *out = x
+        let acc = x
             .iter()
             .zip(weight.chunks_exact(n))
-            .fold(b, |acc, (&xi, w)| acc + xi * w[o]);
+            .fold(0.0f32, |acc, (&xi, w)| xi.mul_add(w[o], acc));
+        *out = acc + b;
     }
     if squash {
         out.iter_mut().for_each(|o| *o = tanh(*o));
@@ -145,26 +353,28 @@ impl PlainNet {
         self.sizes
     }
 
-    /// One normalised observation -> (mean into `mean`, value); `scratch` holds the
-    /// hidden activations (any length, resized here) so rows allocate nothing.
+    /// One normalised observation of a batch of `batch` -> (mean into `mean`, value);
+    /// `scratch` holds the hidden activations (any length, resized here) so rows
+    /// allocate nothing.
     pub fn forward_row(
         &self,
         sensor: &[f32],
         motion: &[f32],
         mean: &mut [f32],
         scratch: &mut Vec<f32>,
+        batch: usize,
     ) -> f32 {
         let h = self.sizes.hidden;
         scratch.resize(3 * h, 0.0);
         let (shared, hidden) = scratch.split_at_mut(2 * h);
         let (s, m) = shared.split_at_mut(h);
-        self.sensor_encoder.row(sensor, s, true);
-        self.motion_encoder.row(motion, m, true);
-        self.policy_hidden.row(shared, hidden, true);
-        self.policy_mean.row(hidden, mean, false);
-        self.value_hidden.row(shared, hidden, true);
+        self.sensor_encoder.row(sensor, s, true, batch);
+        self.motion_encoder.row(motion, m, true, batch);
+        self.policy_hidden.row(shared, hidden, true, batch);
+        self.policy_mean.row(hidden, mean, false, batch);
+        self.value_hidden.row(shared, hidden, true, batch);
         let mut value = [0.0f32];
-        self.value_out.row(hidden, &mut value, false);
+        self.value_out.row(hidden, &mut value, false, batch);
         value[0]
     }
 }
@@ -194,6 +404,7 @@ impl Policy for PlainNet {
                         &motion[i * m..(i + 1) * m],
                         &mut mean[i * a..(i + 1) * a],
                         &mut scratch,
+                        n,
                     );
                 }
             });
@@ -214,62 +425,53 @@ mod tests {
     use rand_pcg::Pcg64Mcg;
 
     #[test]
-    fn tanh_is_within_float_rounding_everywhere() {
-        let mut worst = 0.0f64;
-        let mut x = -20.0f32;
-        while x <= 20.0 {
-            let exact = f64::from(x).tanh();
-            let err = (f64::from(tanh(x)) - exact).abs() / exact.abs().max(1e-30);
-            worst = worst.max(err);
-            x += 1.0e-4;
-        }
-        assert!(worst < 6e-7, "worst relative error {worst:e}");
-        assert_eq!(tanh(0.0), 0.0);
-        assert!((1.0 - tanh(f32::INFINITY)) < 3e-7, "saturates at 1");
-        assert!((1.0 + tanh(f32::NEG_INFINITY)) < 3e-7, "saturates at -1");
-        assert!(tanh(f32::NAN).is_nan(), "NaN stays NaN");
+    fn tanh_is_libms_bit_for_bit() {
+        let differ = (0..=u32::MAX / 97)
+            .map(|i| f32::from_bits(i * 97))
+            .filter(|x| tanh(*x).to_bits() != x.tanh().to_bits() && !x.is_nan())
+            .take(3)
+            .collect::<Vec<_>>();
+        assert!(differ.is_empty(), "tanh differs from libm's at {differ:?}");
+        assert!(tanh(f32::NAN).is_nan());
     }
 
     #[test]
-    fn rows_match_burns_forward_pass() {
+    fn rows_are_burns_forward_pass_bit_for_bit() {
         let device = Device::flex();
-        let sizes = MlpSizes {
-            sensor: 5,
-            motion: 8,
-            hidden: 64,
-            actions: 2,
-        };
-        let net = ObstacleNet::new(sizes, -0.5, 4, &device);
         let mut rng = Pcg64Mcg::seed_from_u64(2);
-        let mut draw = |n: usize| -> Vec<f32> {
-            (0..n)
-                .map(|_| {
-                    let z: f32 = StandardNormal.sample(&mut rng);
-                    2.0 * z
-                })
-                .collect()
-        };
-        let (sensor, motion) = (draw(37 * 5), draw(37 * 8));
-        let plain = PlainNet::of(&net);
-        let heads = net.forward(rows(&sensor, 5, &device), rows(&motion, 8, &device));
-        let (want_mean, want_value) = (floats(heads.mean.flatten::<1>(0, 1)), floats(heads.value));
-        let (mean, value) = plain.evaluate(&sensor, &motion);
-        let worst = |a: &[f32], b: &[f32]| {
-            a.iter()
-                .zip(b)
-                .map(|(x, y)| (x - y).abs())
-                .fold(0.0f32, f32::max)
-        };
-        assert!(
-            worst(&mean, &want_mean) < 1e-5,
-            "means differ by {}",
-            worst(&mean, &want_mean)
-        );
-        assert!(
-            worst(&value, &want_value) < 1e-5,
-            "values differ by {}",
-            worst(&value, &want_value)
-        );
-        assert_eq!(Policy::log_std(&plain), vec![-0.5; 2]);
+        for (hidden, rows_n, seed) in [
+            (64, 1, 4),
+            (64, 16, 5),
+            (64, 37, 6),
+            (128, 32, 7),
+            (64, 300, 8),
+        ] {
+            let sizes = MlpSizes {
+                sensor: 5,
+                motion: 8,
+                hidden,
+                actions: 2,
+            };
+            let net = ObstacleNet::new(sizes, -0.5, seed, &device);
+            let mut draw = |n: usize| -> Vec<f32> {
+                (0..n)
+                    .map(|_| {
+                        let z: f32 = StandardNormal.sample(&mut rng);
+                        2.0 * z
+                    })
+                    .collect()
+            };
+            let (sensor, motion) = (draw(rows_n * 5), draw(rows_n * 8));
+            let plain = PlainNet::of(&net);
+            let heads = net.forward(rows(&sensor, 5, &device), rows(&motion, 8, &device));
+            let (mean, value) = plain.evaluate(&sensor, &motion);
+            assert_eq!(
+                mean,
+                floats(heads.mean.flatten::<1>(0, 1)),
+                "hidden {hidden}, {rows_n} rows"
+            );
+            assert_eq!(value, floats(heads.value), "hidden {hidden}, {rows_n} rows");
+            assert_eq!(Policy::log_std(&plain), vec![-0.5; 2]);
+        }
     }
 }

@@ -61,6 +61,8 @@ pub enum TrainError {
     Metrics { path: PathBuf, line: usize },
     #[error("the loss became {0} at iteration {1}: lower the learning rate")]
     Diverged(f32, u64),
+    #[error(transparent)]
+    Compute(#[from] crate::compute::ComputeError),
 }
 
 /// A checkpoint file that could not be read or written, with why.
@@ -392,7 +394,7 @@ fn recurrent_learner(
 ) -> Learner {
     let net = LstmNet::new(sizes, config.network.init_log_std, config.seed, device);
     let carry = Carry {
-        state: LstmState::zeros(envs.len(), sizes.lstm, &Device::flex()),
+        state: LstmState::zeros(envs.len(), sizes.lstm, &device.clone().inner()),
         starts: vec![true; envs.len()],
     };
     Learner::Recurrent {
@@ -450,7 +452,7 @@ impl Trainer {
         if let Some(n) = config.navigation {
             scenario.spec.navigation_noise = n;
         }
-        let device = Device::flex().autodiff();
+        let device = config.device.device()?;
         // Training seeds: env i's episode k is seed * 2^20 + k * envs + i, below the
         // validation seeds (2^39).
         let base = (config.seed % (1 << 19)) << 20;
@@ -555,7 +557,7 @@ impl Trainer {
             entropy_coef: p.entropy_coef as f32,
             cloning: c.offline.as_ref().is_some_and(|o| o.behaviour_cloning),
         };
-        let inner_device = Device::flex();
+        let inner_device = self.device.clone().inner();
         let scale = p.norm_reward.then_some(&mut self.progress.reward_scale);
         let stats = &mut self.progress.stats;
         let d = &self.device;

@@ -6,6 +6,7 @@ use auv_policy::Task;
 use auv_reward::reward::obstacle::ObstacleRewardParams;
 use auv_reward::reward::pipeline::PipelineRewardParams;
 use auv_sim::navigation::NavigationNoise;
+use auv_train::compute::Compute;
 use auv_train::config::EVAL_SEED_FLOOR;
 use auv_train::config::TaskKind;
 use auv_train::eval::{Flyer, ObstacleReport, evaluate_obstacle, obstacle_recording};
@@ -28,6 +29,7 @@ fn cli() -> clap::Command {
         .arg(Arg::new("resume").long("resume").action(ArgAction::SetTrue).help("continue the run in --out from its checkpoint"))
         .arg(Arg::new("total-steps").long("total-steps").value_parser(value_parser!(u64)).help("override ppo.total_steps"))
         .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("override seed"))
+        .arg(Arg::new("device").long("device").value_parser(|s: &str| s.parse::<Compute>().map_err(|e| e.to_string())).help("where the network trains: cpu (default) or, in a build with --features cuda, cuda or cuda:N (a run resumed with --resume keeps its own)"))
         .arg(Arg::new("scenario").long("scenario").value_parser(value_parser!(PathBuf)).help("override scenario: train (and evaluate) in this scenario file"))
         .arg(Arg::new("navigation").long("navigation").value_parser(["scenario", "ideal", "vehicle"]).help("navigation sensors in training episodes: 'scenario' flies the scenario's navigation_noise (dropping the config's navigation), 'ideal' the exact state, 'vehicle' the vehicle file's noise models"))
         .arg(Arg::new("stop-at-steps").long("stop-at-steps").value_parser(value_parser!(u64)).help("stop (checkpoint, export, evaluate) once this many env steps are done, keeping the learning-rate schedule of ppo.total_steps; --resume goes on from there"))
@@ -130,6 +132,9 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         }
         if let Some(&s) = args.get_one::<u64>("seed") {
             config.seed = s;
+        }
+        if let Some(&d) = args.get_one::<Compute>("device") {
+            config.device = d;
         }
         if let Some(p) = args.get_one::<PathBuf>("scenario") {
             config.scenario = p.clone();
