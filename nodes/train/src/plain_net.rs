@@ -315,7 +315,10 @@ fn affine_kernel(weight: &[f32], bias: &[f32], x: &[f32], out: &mut [f32], squas
         *out = acc + b;
     }
     if squash {
-        out.iter_mut().for_each(|o| *o = tanh(*o));
+        // A plain loop: `for_each` is not inlined into the AVX2 copy.
+        for o in out.iter_mut() {
+            *o = tanh(*o);
+        }
     }
 }
 
@@ -426,8 +429,18 @@ mod tests {
 
     #[test]
     fn tanh_is_libms_bit_for_bit() {
+        let ends = [
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::MAX,
+            f32::MIN,
+            1e-40,
+            -0.0,
+            22.0,
+        ];
         let differ = (0..=u32::MAX / 97)
             .map(|i| f32::from_bits(i * 97))
+            .chain(ends)
             .filter(|x| tanh(*x).to_bits() != x.tanh().to_bits() && !x.is_nan())
             .take(3)
             .collect::<Vec<_>>();
