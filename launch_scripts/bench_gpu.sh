@@ -1,18 +1,20 @@
 #!/usr/bin/env bash
-# Training on an NVIDIA GPU, measured: builds ppo_train and the update benchmark with
-# the `cuda` feature (burn's CUDA backend), then, on the GPU and on this machine's
-# CPU in the same run, the PPO minibatch updates of both networks and a short run of
-# the pipeline task's whole training iterations (rollouts on the CPU, the CNN-LSTM
-# forward and update on the device), printing env steps/s and the GPU / CPU ratio.
+# Training on a GPU, measured: builds ppo_train and the update benchmark with a GPU
+# feature of auv_train, then, on the GPU and on this machine's CPU in the same run, the
+# PPO minibatch updates of both networks and a short run of the pipeline task's whole
+# training iterations (rollouts on the CPU, the CNN-LSTM forward and update on the
+# device), printing env steps/s and the GPU / CPU ratio.
 #
-# usage: launch_scripts/bench_gpu.sh [--device cuda:N] [--steps N] [--build-only]
+# usage: launch_scripts/bench_gpu.sh [--device vulkan:N | cuda:N] [--steps N] [--build-only]
+#   --device: the GPU (default vulkan:0); its backend is the feature built
 #   --steps: env steps of each pipeline run (default 8192: 8 iterations)
 #   --build-only: build, do not measure (what a machine without a GPU can check)
-# The CUDA driver (libcuda) is loaded at run time, so building needs no CUDA toolkit:
-# without nvcc on the PATH the CUDA version compiled for is CUDARC_CUDA_VERSION
-# (default 12080, CUDA 12.8; newer drivers run it).
+# vulkan (burn's wgpu backend on Vulkan) builds from crates.io alone and loads
+# libvulkan at run time. cuda loads libcuda at run time (without nvcc on the PATH the
+# CUDA version compiled for is CUDARC_CUDA_VERSION, default 12080), but its build
+# downloads an LLVM bundle from github.com.
 set -euo pipefail
-device=cuda:0
+device=vulkan:0
 steps=8192
 build_only=0
 while [[ $# -gt 0 ]]; do
@@ -27,16 +29,19 @@ while [[ $# -gt 0 ]]; do
 done
 repo=$(cd "$(dirname "$0")/.." && pwd)
 cd "$repo"
-if ! command -v nvcc > /dev/null; then
-    export CUDARC_CUDA_VERSION=${CUDARC_CUDA_VERSION:-12080}
-fi
-echo "bench_gpu.sh: building ppo_train and the update benchmark with --features cuda (release)..." >&2
-cargo build --release -q -p auv_train --features cuda --bin ppo_train
-cargo bench -q -p auv_train --features cuda --bench update --no-run
+feature=${device%%:*}
+case "$feature" in
+    vulkan) ;;
+    cuda) command -v nvcc > /dev/null || export CUDARC_CUDA_VERSION=${CUDARC_CUDA_VERSION:-12080} ;;
+    *) echo "bench_gpu.sh: --device $device: not a GPU (vulkan:N or cuda:N)" >&2; exit 2 ;;
+esac
+echo "bench_gpu.sh: building ppo_train and the update benchmark with --features $feature (release)..." >&2
+cargo build --release -q -p auv_train --features "$feature" --bin ppo_train
+cargo bench -q -p auv_train --features "$feature" --bench update --no-run
 [[ $build_only == 1 ]] && { echo "bench_gpu.sh: built" >&2; exit 0; }
 
 target=${CARGO_TARGET_DIR:-$repo/target}
-bench=$(cargo bench -q -p auv_train --features cuda --bench update --no-run --message-format=json \
+bench=$(cargo bench -q -p auv_train --features "$feature" --bench update --no-run --message-format=json \
     | sed -n 's/.*"executable":"\([^"]*\)".*/\1/p' | tail -n 1)
 for d in "$device" cpu; do
     echo "== PPO updates on $d" >&2

@@ -26,7 +26,7 @@ graph_build() {
 }
 
 graph_init() {
-    graph_logs=$(mktemp -d "/tmp/${script%.sh}.XXXXXX")
+    graph_logs=$(mktemp -d "${TMPDIR:-/tmp}/${script%.sh}.XXXXXX")
     trap graph_cleanup EXIT
     trap 'echo "$script: interrupted" >&2; exit 130' INT TERM
 }

@@ -261,8 +261,8 @@ pub struct TrainConfig {
     pub init: Option<PathBuf>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub offline: Option<OfflineConfig>,
-    /// Where the network is updated and sampled: `cpu` (the default) or, in a build
-    /// with the `cuda` feature, `cuda` / `cuda:N` ([`crate::compute`]).
+    /// Where the network is updated and sampled: `cpu` (the default), or a GPU in a
+    /// build with its feature: `vulkan[:N]` or `cuda[:N]` ([`crate::compute`]).
     #[serde(default)]
     pub device: crate::compute::Compute,
 }

@@ -29,7 +29,7 @@ fn cli() -> clap::Command {
         .arg(Arg::new("resume").long("resume").action(ArgAction::SetTrue).help("continue the run in --out from its checkpoint"))
         .arg(Arg::new("total-steps").long("total-steps").value_parser(value_parser!(u64)).help("override ppo.total_steps"))
         .arg(Arg::new("seed").long("seed").value_parser(value_parser!(u64)).help("override seed"))
-        .arg(Arg::new("device").long("device").value_parser(|s: &str| s.parse::<Compute>().map_err(|e| e.to_string())).help("where the network trains: cpu (default) or, in a build with --features cuda, cuda or cuda:N (a run resumed with --resume keeps its own)"))
+        .arg(Arg::new("device").long("device").value_parser(|s: &str| s.parse::<Compute>().map_err(|e| e.to_string())).help("where the network trains: cpu (default), or a GPU in a build with its feature: vulkan[:N] (--features vulkan) or cuda[:N] (--features cuda); a run resumed with --resume keeps its own"))
         .arg(Arg::new("scenario").long("scenario").value_parser(value_parser!(PathBuf)).help("override scenario: train (and evaluate) in this scenario file"))
         .arg(Arg::new("navigation").long("navigation").value_parser(["scenario", "ideal", "vehicle"]).help("navigation sensors in training episodes: 'scenario' flies the scenario's navigation_noise (dropping the config's navigation), 'ideal' the exact state, 'vehicle' the vehicle file's noise models"))
         .arg(Arg::new("stop-at-steps").long("stop-at-steps").value_parser(value_parser!(u64)).help("stop (checkpoint, export, evaluate) once this many env steps are done, keeping the learning-rate schedule of ppo.total_steps; --resume goes on from there"))
