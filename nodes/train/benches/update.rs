@@ -328,6 +328,19 @@ fn selected() -> Vec<String> {
     }
 }
 
+/// Prints one update case: burn's samples/s and PyTorch's beside it (or why not).
+fn report_update(title: &str, backend: &str, ours: f64, torch: Result<f64, String>) {
+    println!("{title}");
+    println!("  {backend:<37} {ours:>10.0} samples/s");
+    match torch {
+        Ok(torch) => println!(
+            "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
+            ours / torch
+        ),
+        Err(why) => println!("  PyTorch: not run: {why}"),
+    }
+}
+
 fn main() {
     let seconds = arg("--seconds", 2.0);
     let rounds = arg("--rounds", 5.0) as usize;
@@ -347,31 +360,21 @@ fn main() {
     let run = |name: &str| cases.iter().any(|c| c == name);
     if run("obstacle-update") {
         let ours = median(burn_updates(&device, seconds, rounds));
-        println!(
-            "PPO update, obstacle MLP, minibatch 64 (forward + loss + backward + clip + Adam):"
+        report_update(
+            "PPO update, obstacle MLP, minibatch 64 (forward + loss + backward + clip + Adam):",
+            &backend,
+            ours,
+            torch_updates(&root, "obstacle_mlp", seconds, rounds),
         );
-        println!("  {backend:<37} {ours:>10.0} samples/s");
-        match torch_updates(&root, "obstacle_mlp", seconds, rounds) {
-            Ok(torch) => println!(
-                "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
-                ours / torch
-            ),
-            Err(why) => println!("  PyTorch: not run: {why}"),
-        }
     }
     if run("pipeline-update") {
         let cnn = median(burn_pipeline_updates(&device, seconds, rounds));
-        println!(
-            "PPO update, pipeline CNN-LSTM, 8 sequences x 8 steps of 84x84 (BPTT through the 8 steps):"
+        report_update(
+            "PPO update, pipeline CNN-LSTM, 8 sequences x 8 steps of 84x84 (BPTT through the 8 steps):",
+            &backend,
+            cnn,
+            torch_updates(&root, "pipeline_cnn_lstm", seconds, rounds),
         );
-        println!("  {backend:<37} {cnn:>10.0} samples/s");
-        match torch_updates(&root, "pipeline_cnn_lstm", seconds, rounds) {
-            Ok(torch) => println!(
-                "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
-                cnn / torch
-            ),
-            Err(why) => println!("  PyTorch: not run: {why}"),
-        }
     }
     if run("pipeline-rollouts") {
         let pipe_steps = median(pipeline_rollout_steps(&root, rounds));

@@ -218,165 +218,152 @@ impl Rollout {
         P::State: Send,
     {
         rayon::scope(|_| {
-            Rollout::collect_here(envs, steps, sequence, policy, carry, stats, scale, rng)
-        })
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn collect_here<E: Environment, P: RolloutPolicy>(
-        envs: &mut [E],
-        steps: usize,
-        sequence: usize,
-        policy: &P,
-        carry: &mut Carry<P::State>,
-        stats: &mut ObsStats,
-        mut scale: Option<&mut RewardScale>,
-        rng: &mut Pcg64Mcg,
-    ) -> Result<Rollout, EnvError> {
-        let n = envs.len();
-        let mut raw = vec![Obs::default(); n];
-        for (e, o) in envs.iter_mut().zip(&mut raw) {
-            e.observe(o)?;
-        }
-        let (b, m) = (raw[0].sensor.len(), raw[0].motion.len());
-        let log_std = policy.log_std();
-        let a = log_std.len();
-        let total = steps * n;
-        let mut r = Rollout {
-            envs: n,
-            steps,
-            sensor_len: b,
-            motion_len: m,
-            actions_len: a,
-            sensor: vec![0.0; total * b],
-            motion: vec![0.0; total * m],
-            actions: vec![0.0; total * a],
-            log_probs: vec![0.0; total],
-            values: vec![0.0; total],
-            rewards: vec![0.0; total],
-            ended: vec![false; total],
-            next_values: vec![0.0; total],
-            starts: vec![false; total],
-            states: Vec::new(),
-            sequence,
-            episodes: Vec::new(),
-            mean_reward: 0.0,
-        };
-        let mut terminal = vec![false; total];
-        for t in 0..steps {
-            let rows = t * n..(t + 1) * n;
-            if t % sequence == 0 {
-                r.states.extend(policy.snapshot(&carry.state));
+            let mut scale = scale;
+            let n = envs.len();
+            let mut raw = vec![Obs::default(); n];
+            for (e, o) in envs.iter_mut().zip(&mut raw) {
+                e.observe(o)?;
             }
-            r.starts[rows.clone()].copy_from_slice(&carry.starts);
-            let flat_s: Vec<f32> = raw.iter().flat_map(|o| o.sensor.iter().copied()).collect();
-            let flat_m: Vec<f32> = raw.iter().flat_map(|o| o.motion.iter().copied()).collect();
-            stats.sensor.update(&flat_s);
-            stats.motion.update(&flat_m);
+            let (b, m) = (raw[0].sensor.len(), raw[0].motion.len());
+            let log_std = policy.log_std();
+            let a = log_std.len();
+            let total = steps * n;
+            let mut r = Rollout {
+                envs: n,
+                steps,
+                sensor_len: b,
+                motion_len: m,
+                actions_len: a,
+                sensor: vec![0.0; total * b],
+                motion: vec![0.0; total * m],
+                actions: vec![0.0; total * a],
+                log_probs: vec![0.0; total],
+                values: vec![0.0; total],
+                rewards: vec![0.0; total],
+                ended: vec![false; total],
+                next_values: vec![0.0; total],
+                starts: vec![false; total],
+                states: Vec::new(),
+                sequence,
+                episodes: Vec::new(),
+                mean_reward: 0.0,
+            };
+            let mut terminal = vec![false; total];
+            for t in 0..steps {
+                let rows = t * n..(t + 1) * n;
+                if t % sequence == 0 {
+                    r.states.extend(policy.snapshot(&carry.state));
+                }
+                r.starts[rows.clone()].copy_from_slice(&carry.starts);
+                let flat_s: Vec<f32> = raw.iter().flat_map(|o| o.sensor.iter().copied()).collect();
+                let flat_m: Vec<f32> = raw.iter().flat_map(|o| o.motion.iter().copied()).collect();
+                stats.sensor.update(&flat_s);
+                stats.motion.update(&flat_m);
+                let meta = stats.meta();
+                for (i, o) in raw.iter().enumerate() {
+                    let row = t * n + i;
+                    let (s, mo) = (
+                        &mut r.sensor[row * b..(row + 1) * b],
+                        &mut r.motion[row * m..(row + 1) * m],
+                    );
+                    normalise_into(&meta, o, s, mo);
+                }
+                let (mean, value) = policy.act(
+                    &r.sensor[rows.start * b..rows.end * b],
+                    &r.motion[rows.start * m..rows.end * m],
+                    &mut carry.state,
+                    &carry.starts,
+                );
+                for i in 0..n {
+                    let row = t * n + i;
+                    let mu = &mean[i * a..(i + 1) * a];
+                    let act = &mut r.actions[row * a..(row + 1) * a];
+                    for ((x, &mu), &ls) in act.iter_mut().zip(mu).zip(&log_std) {
+                        let z: f32 = StandardNormal.sample(rng);
+                        *x = mu + ls.exp() * z;
+                    }
+                    r.log_probs[row] = gaussian_log_prob(act, mu, &log_std);
+                    r.values[row] = value[i];
+                }
+                let actions = &r.actions[rows.start * a..rows.end * a];
+                let results: Vec<_> = envs
+                    .par_iter_mut()
+                    .zip(raw.par_iter_mut())
+                    .enumerate()
+                    .map(|(i, (env, obs))| {
+                        let tr = env.step_action(&actions[i * a..(i + 1) * a])?;
+                        let fin = tr.truncated.then(|| env.final_obs().clone());
+                        env.observe(obs)?;
+                        Ok::<_, EnvError>((tr, fin))
+                    })
+                    .collect();
+                // Truncated episodes bootstrap from their final observation, valued
+                // after the state this step left (before the next step zeroes it).
+                let (mut fin_envs, mut fin_s, mut fin_m) = (Vec::new(), Vec::new(), Vec::new());
+                for (i, res) in results.into_iter().enumerate() {
+                    let (tr, fin) = res?;
+                    let row = t * n + i;
+                    r.rewards[row] = tr.reward;
+                    r.ended[row] = tr.terminated || tr.truncated;
+                    carry.starts[i] = r.ended[row];
+                    terminal[row] = tr.terminated;
+                    if let Some(fin) = fin {
+                        let mut s = vec![0.0; b];
+                        let mut mo = vec![0.0; m];
+                        normalise_into(&meta, &fin, &mut s, &mut mo);
+                        fin_envs.push(i);
+                        fin_s.extend(s);
+                        fin_m.extend(mo);
+                    }
+                    r.episodes.extend(tr.episode);
+                }
+                if !fin_envs.is_empty() {
+                    let no_starts = vec![false; fin_envs.len()];
+                    let v = policy.values(&fin_s, &fin_m, &carry.state, &fin_envs, &no_starts);
+                    for (&i, v) in fin_envs.iter().zip(v) {
+                        r.next_values[t * n + i] = v;
+                    }
+                }
+                r.mean_reward += r.rewards[rows.clone()]
+                    .iter()
+                    .map(|&x| f64::from(x))
+                    .sum::<f64>()
+                    / total as f64;
+                if let Some(scale) = scale.as_deref_mut() {
+                    scale.apply(&mut r.rewards[rows.clone()], &r.ended[rows.clone()]);
+                }
+            }
+            // Bootstraps: the next row's value, the final observation's on truncation
+            // (set above), 0 on termination; after the last step, the value of the
+            // current observation.
+            let mut last_s = vec![0.0; n * b];
+            let mut last_m = vec![0.0; n * m];
             let meta = stats.meta();
             for (i, o) in raw.iter().enumerate() {
-                let row = t * n + i;
-                let (s, mo) = (
-                    &mut r.sensor[row * b..(row + 1) * b],
-                    &mut r.motion[row * m..(row + 1) * m],
+                normalise_into(
+                    &meta,
+                    o,
+                    &mut last_s[i * b..(i + 1) * b],
+                    &mut last_m[i * m..(i + 1) * m],
                 );
-                normalise_into(&meta, o, s, mo);
             }
-            let (mean, value) = policy.act(
-                &r.sensor[rows.start * b..rows.end * b],
-                &r.motion[rows.start * m..rows.end * m],
-                &mut carry.state,
-                &carry.starts,
-            );
-            for i in 0..n {
-                let row = t * n + i;
-                let mu = &mean[i * a..(i + 1) * a];
-                let act = &mut r.actions[row * a..(row + 1) * a];
-                for ((x, &mu), &ls) in act.iter_mut().zip(mu).zip(&log_std) {
-                    let z: f32 = StandardNormal.sample(rng);
-                    *x = mu + ls.exp() * z;
+            let all: Vec<usize> = (0..n).collect();
+            let last_v = policy.values(&last_s, &last_m, &carry.state, &all, &carry.starts);
+            for row in 0..total {
+                let truncated = r.ended[row] && !terminal[row];
+                if truncated {
+                    continue;
                 }
-                r.log_probs[row] = gaussian_log_prob(act, mu, &log_std);
-                r.values[row] = value[i];
+                r.next_values[row] = if terminal[row] {
+                    0.0
+                } else if row + n < total {
+                    r.values[row + n]
+                } else {
+                    last_v[row % n]
+                };
             }
-            let actions = &r.actions[rows.start * a..rows.end * a];
-            let results: Vec<_> = envs
-                .par_iter_mut()
-                .zip(raw.par_iter_mut())
-                .enumerate()
-                .map(|(i, (env, obs))| {
-                    let tr = env.step_action(&actions[i * a..(i + 1) * a])?;
-                    let fin = tr.truncated.then(|| env.final_obs().clone());
-                    env.observe(obs)?;
-                    Ok::<_, EnvError>((tr, fin))
-                })
-                .collect();
-            // Truncated episodes bootstrap from their final observation, valued
-            // after the state this step left (before the next step zeroes it).
-            let (mut fin_envs, mut fin_s, mut fin_m) = (Vec::new(), Vec::new(), Vec::new());
-            for (i, res) in results.into_iter().enumerate() {
-                let (tr, fin) = res?;
-                let row = t * n + i;
-                r.rewards[row] = tr.reward;
-                r.ended[row] = tr.terminated || tr.truncated;
-                carry.starts[i] = r.ended[row];
-                terminal[row] = tr.terminated;
-                if let Some(fin) = fin {
-                    let mut s = vec![0.0; b];
-                    let mut mo = vec![0.0; m];
-                    normalise_into(&meta, &fin, &mut s, &mut mo);
-                    fin_envs.push(i);
-                    fin_s.extend(s);
-                    fin_m.extend(mo);
-                }
-                r.episodes.extend(tr.episode);
-            }
-            if !fin_envs.is_empty() {
-                let no_starts = vec![false; fin_envs.len()];
-                let v = policy.values(&fin_s, &fin_m, &carry.state, &fin_envs, &no_starts);
-                for (&i, v) in fin_envs.iter().zip(v) {
-                    r.next_values[t * n + i] = v;
-                }
-            }
-            r.mean_reward += r.rewards[rows.clone()]
-                .iter()
-                .map(|&x| f64::from(x))
-                .sum::<f64>()
-                / total as f64;
-            if let Some(scale) = scale.as_deref_mut() {
-                scale.apply(&mut r.rewards[rows.clone()], &r.ended[rows.clone()]);
-            }
-        }
-        // Bootstraps: the next row's value, the final observation's on truncation
-        // (set above), 0 on termination; after the last step, the value of the
-        // current observation.
-        let mut last_s = vec![0.0; n * b];
-        let mut last_m = vec![0.0; n * m];
-        let meta = stats.meta();
-        for (i, o) in raw.iter().enumerate() {
-            normalise_into(
-                &meta,
-                o,
-                &mut last_s[i * b..(i + 1) * b],
-                &mut last_m[i * m..(i + 1) * m],
-            );
-        }
-        let all: Vec<usize> = (0..n).collect();
-        let last_v = policy.values(&last_s, &last_m, &carry.state, &all, &carry.starts);
-        for row in 0..total {
-            let truncated = r.ended[row] && !terminal[row];
-            if truncated {
-                continue;
-            }
-            r.next_values[row] = if terminal[row] {
-                0.0
-            } else if row + n < total {
-                r.values[row + n]
-            } else {
-                last_v[row % n]
-            };
-        }
-        Ok(r)
+            Ok(r)
+        })
     }
 }
 
