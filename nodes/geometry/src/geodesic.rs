@@ -95,8 +95,9 @@ struct Search {
     /// final.
     current: usize,
     queued: usize,
-    /// Once the queue is empty: the largest finite distance, what a point with no
-    /// reachable cell around it gets (deep inside an obstacle, past a collision).
+    /// The largest finite distance, once asked for (which settles the whole grid):
+    /// what a point with no reachable cell around it gets (deep inside an obstacle,
+    /// past a collision).
     worst_m: Option<f64>,
 }
 
@@ -192,8 +193,7 @@ impl DistanceField {
             || self.distance_m[k] < self.search.current as f64 * self.search.width
     }
 
-    /// Settles the next bucket's cells; at the end of the search, notes the worst
-    /// distance.
+    /// Settles the next bucket's cells.
     fn settle_bucket(&mut self) {
         let ring = self.search.buckets.len();
         let slot = self.search.current % ring;
@@ -206,15 +206,21 @@ impl DistanceField {
         }
         self.search.buckets[slot] = here;
         self.search.current += 1;
-        if self.search.queued == 0 {
-            self.search.worst_m = Some(
-                self.distance_m
-                    .iter()
-                    .copied()
-                    .filter(|d| d.is_finite())
-                    .fold(0.0, f64::max),
-            );
+    }
+
+    /// The largest finite distance of the fully settled field.
+    fn worst_m(&mut self) -> f64 {
+        while self.search.queued > 0 {
+            self.settle_bucket();
         }
+        let distance = &self.distance_m;
+        *self.search.worst_m.get_or_insert_with(|| {
+            distance
+                .iter()
+                .copied()
+                .filter(|d| d.is_finite())
+                .fold(0.0, f64::max)
+        })
     }
 
     /// Relaxes the neighbours of cell `k`, at distance `d`, queueing each whose
@@ -307,10 +313,7 @@ impl DistanceField {
         off + if weight > 0.0 {
             sum / weight
         } else {
-            while self.search.queued > 0 {
-                self.settle_bucket();
-            }
-            self.search.worst_m.unwrap_or(0.0)
+            self.worst_m()
         }
     }
 }

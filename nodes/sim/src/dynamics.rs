@@ -120,14 +120,14 @@ impl Dynamics {
         // are then exactly zero: a quarter of the work of this function.
         let still = *current_ned == Vector3::zeros();
         let (nu_r, current_accel) = if still {
-            (*nu, Vector6::zeros())
+            (*nu, None)
         } else {
             let vc = rotation.inverse_transform_vector(current_ned);
             // The body-frame current turns with the body: d/dt (R^T V_c) = v_c x w.
             let vc_dot = vc.cross(&nu.fixed_rows::<3>(3));
             (
                 nu - Vector6::new(vc.x, vc.y, vc.z, 0.0, 0.0, 0.0),
-                vh.m_a * Vector6::new(vc_dot.x, vc_dot.y, vc_dot.z, 0.0, 0.0, 0.0),
+                Some(vh.m_a * Vector6::new(vc_dot.x, vc_dot.y, vc_dot.z, 0.0, 0.0, 0.0)),
             )
         };
         let damping = vh.d_lin.component_mul(&nu_r)
@@ -137,7 +137,7 @@ impl Dynamics {
             - coriolis(&vh.m_a, &nu_r)
             - damping
             - self.restoring(rotation);
-        vh.m_inv * if still { rhs } else { rhs + current_accel }
+        vh.m_inv * current_accel.map_or(rhs, |a| rhs + a)
     }
 
     #[inline(always)]

@@ -23,7 +23,7 @@ use rayon::prelude::*;
 /// rebuilds) is unchanged by sampling rollouts here. Checked against `f32::tanh` on
 /// every 97th float in the tests, and on all 2^32 of them once (both agreed).
 #[inline(always)]
-pub fn tanh(x: f32) -> f32 {
+fn tanh(x: f32) -> f32 {
     let jx = x.to_bits();
     let ix = jx & 0x7fff_ffff;
     let positive = jx >> 31 == 0;
@@ -352,14 +352,10 @@ impl PlainNet {
         }
     }
 
-    pub fn sizes(&self) -> MlpSizes {
-        self.sizes
-    }
-
     /// One normalised observation of a batch of `batch` -> (mean into `mean`, value);
     /// `scratch` holds the hidden activations (any length, resized here) so rows
     /// allocate nothing.
-    pub fn forward_row(
+    fn forward_row(
         &self,
         sensor: &[f32],
         motion: &[f32],
