@@ -45,7 +45,7 @@ bench=$(cargo bench -q -p auv_train --features "$feature" --bench update --no-ru
     | sed -n 's/.*"executable":"\([^"]*\)".*/\1/p' | tail -n 1)
 for d in "$device" cpu; do
     echo "== PPO updates on $d" >&2
-    "$bench" --only obstacle-update --only pipeline-update --device "$d"
+    "$bench" --only obstacle-update --only pipeline-update --threads "$(nproc)" --device "$d"
 done
 out=$(mktemp -d "${TMPDIR:-/tmp}/bench_gpu.XXXXXX")
 trap 'rm -rf "$out"' EXIT

@@ -67,7 +67,8 @@ version and the thread count.
 
 Threads: torch.set_num_threads(N) and set_num_interop_threads(1), with
 OMP_NUM_THREADS and MKL_NUM_THREADS set to N before torch is imported (--threads 1,
-the default, or 2).
+the default, or 2), and the process pinned to the first N CPUs (as the Rust side of
+bench_train.sh pins its N threads), so that neither side is moved between CPUs.
 
 Prints, with --json, one JSON object: {"torch", "threads", "seconds", "rounds",
 "warmup", "cases": [{"case", "minibatch", "samples_per_s", "ms_per_update",
@@ -267,6 +268,8 @@ def main(argv):
     a = parse_args(argv)
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = str(a.threads)
+    cpus = sorted(os.sched_getaffinity(0))[: a.threads]
+    os.sched_setaffinity(0, cpus)
     import torch  # after the thread variables
 
     torch.set_num_threads(a.threads)

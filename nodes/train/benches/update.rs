@@ -6,7 +6,8 @@
 //!
 //! `launch_scripts/bench_train.sh`, or
 //! `AUV_TORCH_VENV=... cargo bench -p auv_train --bench update [-- --seconds S --rounds R]
-//! [--only CASE]... [--device cuda:N]` (the updates on a GPU, in a build with the `cuda`
+//! [--only CASE]... [--threads N] [--device cuda:N]` (updates on 1 and 2 threads, both
+//! sides, unless `--threads` names one) (the updates on a GPU, in a build with the `cuda`
 //! feature: launch_scripts/bench_gpu.sh).
 
 use auv_train::TrainConfig;
@@ -193,15 +194,23 @@ fn burn_pipeline_updates(d: &Device, seconds: f64, rounds: usize) -> Vec<f64> {
     rates(seconds, rounds, 3, n, net, one)
 }
 
-/// PyTorch's samples/s of the same update (one thread), or why it could not run.
-fn torch_updates(root: &Path, case: &str, seconds: f64, rounds: usize) -> Result<f64, String> {
+/// PyTorch's samples/s of the same update on `threads` threads, or why it could not run.
+fn torch_updates(
+    root: &Path,
+    case: &str,
+    threads: usize,
+    seconds: f64,
+    rounds: usize,
+) -> Result<f64, String> {
     let venv = std::env::var_os("AUV_TORCH_VENV")
         .map(PathBuf::from)
         .ok_or("AUV_TORCH_VENV is not set: run launch_scripts/bench_train.sh")?;
     let out = std::process::Command::new(venv.join("bin/python"))
         .arg(root.join("tests/python/bench_ppo_torch.py"))
-        .args(["--case", case, "--threads", "1", "--json"])
+        .args(["--case", case, "--json"])
         .args([
+            "--threads",
+            &threads.to_string(),
             "--seconds",
             &seconds.to_string(),
             "--rounds",
@@ -328,17 +337,70 @@ fn selected() -> Vec<String> {
     }
 }
 
-/// Prints one update case: burn's samples/s and PyTorch's beside it (or why not).
-fn report_update(title: &str, backend: &str, ours: f64, torch: Result<f64, String>) {
-    println!("{title}");
-    println!("  {backend:<37} {ours:>10.0} samples/s");
-    match torch {
-        Ok(torch) => println!(
-            "  PyTorch CPU, 1 thread                 {torch:>10.0} samples/s   burn / PyTorch = {:.2}",
-            ours / torch
-        ),
-        Err(why) => println!("  PyTorch: not run: {why}"),
+/// One update case on `threads` threads: rounds of burn and of PyTorch taken in turn
+/// (this machine's speed drifts between minutes), then the medians of each side and
+/// of the rounds' ratios.
+fn compare_update(
+    backend: &str,
+    threads: usize,
+    rounds: usize,
+    mut ours: impl FnMut() -> f64,
+    mut torch: impl FnMut() -> Result<f64, String>,
+) {
+    let t = if threads == 1 { "thread" } else { "threads" };
+    let (mut burn, mut reference, mut ratios) = (vec![], vec![], vec![]);
+    let mut why_not = None;
+    for _ in 0..rounds {
+        let b = ours();
+        burn.push(b);
+        match torch() {
+            Ok(r) => {
+                reference.push(r);
+                ratios.push(b / r);
+            }
+            Err(why) => why_not = Some(why),
+        }
     }
+    println!(
+        "  {backend}, {threads} {t}: {:>8.0} samples/s",
+        median(burn)
+    );
+    match why_not {
+        Some(why) => println!("  PyTorch: not run: {why}"),
+        None => println!(
+            "  PyTorch CPU, {threads} {t}: {:>8.0} samples/s   burn / PyTorch = {:.2} (median of {rounds} rounds taken in turn)",
+            median(reference),
+            median(ratios)
+        ),
+    }
+}
+
+/// Runs `f` on a rayon pool of `threads` threads, thread i pinned to the i-th CPU this
+/// process may use (as bench_ppo_torch.py pins PyTorch): burn's CPU kernels and gemm
+/// take their threads from the pool they are called on. Unpinned, this machine's
+/// scheduler made one-thread rounds vary by 1.7x from run to run.
+fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    // SAFETY: cpu_set_t is plain data, zeroed is empty; the calls only read and write it.
+    let allowed: Vec<usize> = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::sched_getaffinity(0, std::mem::size_of_val(&set), &mut set);
+        (0..libc::CPU_SETSIZE as usize)
+            .filter(|&c| libc::CPU_ISSET(c, &set))
+            .collect()
+    };
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .start_handler(move |i| {
+            // SAFETY: as above; 0 is the calling thread.
+            unsafe {
+                let mut set: libc::cpu_set_t = std::mem::zeroed();
+                libc::CPU_SET(allowed[i % allowed.len()], &mut set);
+                libc::sched_setaffinity(0, std::mem::size_of_val(&set), &set);
+            }
+        })
+        .build()
+        .expect("a thread pool")
+        .install(f)
 }
 
 fn main() {
@@ -354,27 +416,44 @@ fn main() {
         .unwrap_or_else(|e| panic!("{e}"));
     let device = compute.device().unwrap_or_else(|e| panic!("{e}"));
     let backend = match compute {
-        Compute::Cpu => "burn (flex, this machine's threads)".to_string(),
+        Compute::Cpu => "burn (flex)".to_string(),
         gpu => format!("burn ({gpu})"),
     };
+    // Both sides on the same number of threads: each count asked for (default 1 and 2).
+    let threads: Vec<usize> = match arg("--threads", 0.0) as usize {
+        0 => vec![1, 2],
+        n => vec![n],
+    };
     let run = |name: &str| cases.iter().any(|c| c == name);
-    if run("obstacle-update") {
-        let ours = median(burn_updates(&device, seconds, rounds));
-        report_update(
+    type Updates = fn(&Device, f64, usize) -> Vec<f64>;
+    let updates: [(&str, &str, &str, Updates); 2] = [
+        (
+            "obstacle-update",
             "PPO update, obstacle MLP, minibatch 64 (forward + loss + backward + clip + Adam):",
-            &backend,
-            ours,
-            torch_updates(&root, "obstacle_mlp", seconds, rounds),
-        );
-    }
-    if run("pipeline-update") {
-        let cnn = median(burn_pipeline_updates(&device, seconds, rounds));
-        report_update(
+            "obstacle_mlp",
+            burn_updates,
+        ),
+        (
+            "pipeline-update",
             "PPO update, pipeline CNN-LSTM, 8 sequences x 8 steps of 84x84 (BPTT through the 8 steps):",
-            &backend,
-            cnn,
-            torch_updates(&root, "pipeline_cnn_lstm", seconds, rounds),
-        );
+            "pipeline_cnn_lstm",
+            burn_pipeline_updates,
+        ),
+    ];
+    for (name, title, torch_case, ours) in updates {
+        if !run(name) {
+            continue;
+        }
+        println!("{title}");
+        for &n in &threads {
+            compare_update(
+                &backend,
+                n,
+                rounds,
+                || on_threads(n, || median(ours(&device, seconds, 1))),
+                || torch_updates(&root, torch_case, n, seconds, 1),
+            );
+        }
     }
     if run("pipeline-rollouts") {
         let pipe_steps = median(pipeline_rollout_steps(&root, rounds));
