@@ -6,6 +6,9 @@ task: pipeline
 scenario: ../../../scenarios/pipeline_generated.yaml
 seed: 1
 model_version: pipeline-generated-v1
+# Trained on the exact state. Trained on noisy navigation with randomised dynamics
+# instead (pipeline_noise.yaml), it tied this on validation seeds, so this stays.
+navigation: ideal
 ppo:
   envs: 8
   steps_per_env: 128
