@@ -146,6 +146,9 @@ fn padding_dilation_and_groups_match_a_direct_convolution() {
     let mut padded = Case::new([2, 3, 11, 9], [4, 3, 3, 4], 2);
     padded.options.padding = [(1, 2), (3, 0)];
     assert_matches_reference("asymmetric padding", &padded);
+    let mut wide = Case::new([2, 2, 1, 1], [3, 2, 3, 3], 1);
+    wide.options.padding = [(4, 0), (4, 0)];
+    assert_matches_reference("padding wider than the input", &wide);
     let mut dilated = Case::new([2, 2, 13, 12], [3, 2, 3, 3], 1);
     dilated.options.dilation = [2, 3];
     dilated.options.padding = [(2, 2), (1, 1)];
