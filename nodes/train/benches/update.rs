@@ -194,14 +194,9 @@ fn burn_pipeline_updates(d: &Device, seconds: f64, rounds: usize) -> Vec<f64> {
     rates(seconds, rounds, 3, n, net, one)
 }
 
-/// PyTorch's samples/s of the same update on `threads` threads, or why it could not run.
-fn torch_updates(
-    root: &Path,
-    case: &str,
-    threads: usize,
-    seconds: f64,
-    rounds: usize,
-) -> Result<f64, String> {
+/// PyTorch's samples/s of one round of the same update on `threads` threads, or why it
+/// could not run.
+fn torch_updates(root: &Path, case: &str, threads: usize, seconds: f64) -> Result<f64, String> {
     let venv = std::env::var_os("AUV_TORCH_VENV")
         .map(PathBuf::from)
         .ok_or("AUV_TORCH_VENV is not set: run launch_scripts/bench_train.sh")?;
@@ -214,7 +209,7 @@ fn torch_updates(
             "--seconds",
             &seconds.to_string(),
             "--rounds",
-            &rounds.to_string(),
+            "1",
         ])
         .output()
         .map_err(|e| format!("running {}: {e}", venv.display()))?;
@@ -451,7 +446,7 @@ fn main() {
                 n,
                 rounds,
                 || on_threads(n, || median(ours(&device, seconds, 1))),
-                || torch_updates(&root, torch_case, n, seconds, 1),
+                || torch_updates(&root, torch_case, n, seconds),
             );
         }
     }
