@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Replay: a recorded bag's sensor streams drive reward_node and policy_node again, with
 # no simulator: bag_play publishes the bag's sonar/scan (or camera/image_raw), dvl/twist,
-# imu/data and episode/events with /clock from bag time; the nodes reward and decide
+# imu/data and episode/events with /clock from bag time, in bag order across topics
+# (--ordered: each message acknowledged before the next); the nodes reward and decide
 # afresh with the model and parameters given; bag_record keeps what they publish; and
 # each episode's recorded return is printed beside the replayed one, with a report PNG
 # of both (bag_report). For trying a new model or new reward weights on data a vehicle
@@ -124,7 +125,8 @@ graph_start policy_node policy_node --ros-args --params-file "$params" -p model:
 graph_start reward_node reward_node --ros-args --params-file "$params" -p mode:=$task \
     -p use_sim_time:=true -p progress_period_s:=2
 sleep 1
-graph_start bag_play bag_play "$bag" --topics "${inputs[@]}" --clock 100 --rate "$rate" --delay 2
+graph_start bag_play bag_play "$bag" --topics "${inputs[@]}" --clock 100 --rate "$rate" --delay 2 \
+    --ordered
 echo "replaying ${inputs[*]} of $bag ($task) through $(basename "$model") at x$rate, logs in $graph_logs" >&2
 tail -n +1 -f "$graph_logs/reward_node.log" --pid "${graph_pids[bag_play]}" \
     | grep --line-buffered -o "progress: .*" &

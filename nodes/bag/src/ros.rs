@@ -8,6 +8,7 @@ use auv_msgs::RosMessage;
 use auv_runtime::{Publisher, RosNode, RuntimeError, SampleInfo, Subscriber};
 use futures::future::LocalBoxFuture;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+use std::time::Duration;
 
 /// A subscription whose messages come out as CDR bytes.
 pub trait RawSubscriber {
@@ -22,6 +23,8 @@ pub trait RawPublisher {
     /// Decodes `data` as the publisher's type and publishes it.
     fn publish_raw(&self, data: &[u8]) -> Result<(), RuntimeError>;
     fn subscription_count(&self, node: &RosNode) -> usize;
+    /// [`Publisher::wait_delivered`].
+    fn wait_delivered(&self, max_wait: Duration) -> Result<bool, RuntimeError>;
 }
 
 impl<M: RosMessage> RawSubscriber for Subscriber<M> {
@@ -54,6 +57,9 @@ impl<M: RosMessage> RawPublisher for Publisher<M> {
     }
     fn subscription_count(&self, node: &RosNode) -> usize {
         Publisher::subscription_count(self, node)
+    }
+    fn wait_delivered(&self, max_wait: Duration) -> Result<bool, RuntimeError> {
+        Publisher::wait_delivered(self, max_wait)
     }
 }
 

@@ -2,7 +2,8 @@
 //! launch_scripts/netns.sh): girona_sim recorded, the bag checked, replayed into a
 //! fresh graph where a subscriber gets the same messages in order with the original
 //! relative timing (also with the sonar and camera nodes, images included); and a
-//! recorder killed with SIGKILL leaves a recoverable bag.
+//! recorder killed with SIGKILL leaves a recoverable bag; `--ordered` delivers across
+//! topics in bag order.
 //! girona_sim comes from the same target dir (`auv_tests::harness::workspace_binary`).
 
 mod common;
@@ -282,5 +283,159 @@ fn sensor_graph_round_trip() {
         got_scans.len(),
         got_images.len(),
         worst * 1e3
+    );
+}
+
+/// nftables dropping `percent` % of the UDP packets sent to DDS domain `domain`'s
+/// ports (7400 + 250 d and the 249 after it: its discovery and every participant's
+/// data), so the graph tests beside it on other domains are untouched. Dropped with
+/// the table; [`Loss::dropped`] reads its counter back.
+struct Loss {
+    table: String,
+}
+
+impl Loss {
+    fn new(domain: u16, percent: u32) -> Loss {
+        let table = format!("auv_order_{domain}");
+        let first = 7400 + 250 * u32::from(domain);
+        let ports = format!("{first}-{}", first + 249);
+        let nft = |args: &[&str]| {
+            let out = std::process::Command::new("nft").args(args).output();
+            let out = out.expect("nft (nftables) is needed: launch_scripts/test.sh installs it");
+            assert!(out.status.success(), "{}", describe("nft", &out));
+        };
+        nft(&["add", "table", "inet", &table]);
+        let chain = "{ type filter hook output priority 0; policy accept; }";
+        nft(&["add", "chain", "inet", &table, "out", chain]);
+        let rule = format!("udp dport {ports} numgen random mod 100 < {percent} counter drop");
+        nft(&["add", "rule", "inet", &table, "out", &rule]);
+        Loss { table }
+    }
+
+    fn dropped(&self) -> u64 {
+        let out = std::process::Command::new("nft")
+            .args(["list", "table", "inet", &self.table])
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        let packets = text
+            .split("packets ")
+            .nth(1)
+            .and_then(|t| t.split(' ').next());
+        packets
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no counter in {text}"))
+    }
+}
+
+impl Drop for Loss {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("nft")
+            .args(["delete", "table", "inet", &self.table])
+            .output();
+    }
+}
+
+/// The number of odometry messages of `bag_play` (`--ordered` or not) on a bag of
+/// (event k, odometry k) pairs, logged 1 µs apart, that reached a subscriber before
+/// their event could be taken, with 5 % of the domain's packets dropped (a lost event
+/// is resent after its odometry went through): a node reading events when its
+/// odometry arrives (as policy_node and reward_node do with their scans) would apply
+/// that event a step late.
+fn events_taken_late(ordered: bool, pairs: u32) -> usize {
+    use auv_bag::{BagWriter, TopicSpec, WriterOptions};
+    use auv_msgs::{RosMessage, auv::EpisodeEvent};
+    const EVENTS: &str = "/girona500/episode/events";
+    let bag = scratch(&format!("ordered_{ordered}")).join("pairs");
+    let mut writer = BagWriter::create(&bag, WriterOptions::default()).unwrap();
+    let events = writer
+        .add_topic(TopicSpec::known(EVENTS, EpisodeEvent::TYPE_NAME))
+        .unwrap();
+    let odometry = writer
+        .add_topic(TopicSpec::known(ODOM, Odometry::TYPE_NAME))
+        .unwrap();
+    for k in 0..pairs {
+        let t = 1_000_000_000 + u64::from(k) * 2_000_000;
+        let event = EpisodeEvent {
+            waypoint_index: k,
+            ..Default::default()
+        };
+        let mut odom = Odometry::default();
+        odom.pose.pose.position.x = f64::from(k);
+        let event = auv_msgs::encode(&event).unwrap();
+        writer.write(events, t, t, &event).unwrap();
+        let odom = auv_msgs::encode(&odom).unwrap();
+        writer.write(odometry, t + 1_000, t, &odom).unwrap();
+    }
+    writer.finish().unwrap();
+
+    let domain = fresh_domain();
+    let loss = Loss::new(domain, 5);
+    let mut node = test_node("order_listener", domain);
+    let event_sub = node
+        .subscriber::<EpisodeEvent>(EVENTS, qos::reliable(1000))
+        .unwrap();
+    let odom_sub = node
+        .subscriber::<Odometry>(ODOM, qos::reliable(1000))
+        .unwrap();
+    let mut play = ros_command(PLAY, domain);
+    play.arg(&bag).args(["--delay", "2"]);
+    if ordered {
+        play.arg("--ordered");
+    }
+    let player = Guard::spawn("bag_play", &mut play);
+    let (mut seen_events, mut odoms, mut late) = (0u32, 0u32, 0);
+    let deadline = Instant::now() + Duration::from_secs(90);
+    smol::block_on(async {
+        while odoms < pairs && Instant::now() < deadline {
+            let Some(m) = odom_sub
+                .recv_timeout(Duration::from_millis(500))
+                .await
+                .unwrap()
+            else {
+                continue;
+            };
+            while let Some(e) = event_sub.try_recv().unwrap() {
+                assert_eq!(e.waypoint_index, seen_events, "events out of order");
+                seen_events += 1;
+            }
+            assert_eq!(
+                m.pose.pose.position.x,
+                f64::from(odoms),
+                "odometry out of order"
+            );
+            if seen_events <= odoms {
+                late += 1;
+            }
+            odoms += 1;
+        }
+    });
+    let out = player.wait(Duration::from_secs(30));
+    assert!(out.status.success(), "{}", describe("bag_play", &out));
+    assert_eq!(odoms, pairs, "every odometry message played");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if ordered {
+        assert!(stderr.contains(", 0 not acknowledged in time)"), "{stderr}");
+    }
+    let dropped = loss.dropped();
+    assert!(dropped > 0, "nftables dropped no packet");
+    eprintln!(
+        "ordered {ordered}: {late} of {pairs} odometry messages before their event, {dropped} packets dropped"
+    );
+    late
+}
+
+#[test]
+fn ordered_playback_delivers_every_message_after_the_ones_logged_before_it() {
+    require_private_netns();
+    let late = events_taken_late(false, 150);
+    assert!(
+        late > 0,
+        "without --ordered, no odometry overtook its event: no hazard shown"
+    );
+    let late = events_taken_late(true, 150);
+    assert_eq!(
+        late, 0,
+        "with --ordered, odometry messages that overtook their event"
     );
 }

@@ -27,7 +27,7 @@ pub use discovery::{DiscoveryRange, EnvError, RosEnv};
 pub use gaps::SequenceGaps;
 pub use latest::Latest;
 pub use names::NameError;
-pub use node::{NodeConfig, Publisher, RosNode, SampleInfo, Subscriber};
+pub use node::{DELIVERY_WAIT, NodeConfig, Publisher, RosNode, SampleInfo, Subscriber};
 pub use params::{ParamError, ParamSpec};
 pub use ros2_client::{ParameterValue, QosProfile};
 pub use service::{RequestId, RosService, ServiceClient, ServiceServer};

@@ -396,6 +396,11 @@ fn validator(
     }
 }
 
+/// How long [`Publisher::wait_delivered`] callers wait: longer than a reliable
+/// writer's slowest heartbeat period (1 s), after which a subscriber that lost a
+/// message asks for it again.
+pub const DELIVERY_WAIT: Duration = Duration::from_millis(1500);
+
 /// Typed publisher bound to its resolved topic name.
 pub struct Publisher<M: RosMessage> {
     inner: ros2_client::Publisher<M>,
@@ -410,7 +415,22 @@ impl<M: RosMessage> Publisher<M> {
             .publish(message)
             .map_err(|e| RuntimeError::Publish {
                 topic: self.topic.clone(),
-                reason: format!("{e:?}"),
+                reason: e.to_string(),
+            })
+    }
+
+    /// Waits up to `max_wait` ([`DELIVERY_WAIT`] for a lost message to be repaired)
+    /// until every matched reliable subscription has
+    /// acknowledged all that was published here; false when the wait ran out. An
+    /// acknowledged message is in the subscriber's queue, so a message published after
+    /// it on another topic cannot reach that subscriber first (DDS orders delivery per
+    /// writer only).
+    pub fn wait_delivered(&self, max_wait: Duration) -> Result<bool, RuntimeError> {
+        self.inner
+            .wait_for_acknowledgments(max_wait)
+            .map_err(|e| RuntimeError::Publish {
+                topic: self.topic.clone(),
+                reason: format!("waiting for acknowledgements: {e}"),
             })
     }
 

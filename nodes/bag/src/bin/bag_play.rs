@@ -4,7 +4,12 @@
 //! renamed (`--remap FROM:=TO`). Each topic is offered with the QoS its original
 //! publisher offered. `~/pause`, `~/resume` and `~/toggle_paused` (std_srvs/Trigger)
 //! pause and resume playback. Reads bags of any rosbag2 MCAP writer, and damaged bags
-//! up to the damage.
+//! up to the damage. DDS keeps order only per writer, so a node subscribed to two
+//! topics can receive a later message of one before an earlier one of the other;
+//! `--ordered` waits for each message's acknowledgement before the next, so every
+//! reliable subscriber receives the bag in its order (replay.sh uses it: decisions that
+//! depend on an episode event arriving before the scan it precedes come out the same
+//! every run).
 
 use anyhow::{Context, bail};
 use auv_bag::playback::{Playback, Step, Timeline};
@@ -13,7 +18,9 @@ use auv_bag::{BagReader, QosProfile};
 use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::rosgraph_msgs::Clock;
 use auv_msgs::std_srvs::{Trigger, TriggerResponse};
-use auv_runtime::{NodeConfig, RosArgs, RosEnv, RosNode, ServiceServer, Shutdown, qos};
+use auv_runtime::{
+    DELIVERY_WAIT, NodeConfig, RosArgs, RosEnv, RosNode, ServiceServer, Shutdown, qos,
+};
 use clap::{Arg, ArgAction, value_parser};
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
@@ -74,6 +81,15 @@ fn cli() -> clap::Command {
                 .value_parser(value_parser!(f64))
                 .default_value("1")
                 .help("seconds to let subscribers match before the first message"),
+        )
+        .arg(
+            Arg::new("ordered")
+                .long("ordered")
+                .action(ArgAction::SetTrue)
+                .help(
+                    "deliver across topics in bag order: each message waits until every \
+                     reliable subscriber acknowledged the one before (at most 1.5 s)",
+                ),
         )
         .arg(
             Arg::new("start-paused")
@@ -202,8 +218,10 @@ fn main() -> anyhow::Result<()> {
 
     let start_ns = first_ns + (offset_s.max(0.0) * 1e9) as u64;
     let clock_period = clock_hz.map(|hz| Duration::from_secs_f64(1.0 / hz.max(0.001)));
+    let ordered = args.get_flag("ordered");
     let mut published = 0u64;
     let mut errors = 0u64;
+    let mut unacknowledged = 0u64;
     loop {
         let mut timeline = Timeline::new(rate, start_ns, Instant::now());
         if args.get_flag("start-paused") && published == 0 {
@@ -247,6 +265,24 @@ fn main() -> anyhow::Result<()> {
                     log::warn!("{} at {}: {e}", m.topic(), m.location());
                 }
             }
+            if ordered {
+                match publisher.wait_delivered(DELIVERY_WAIT) {
+                    Ok(true) => {}
+                    Ok(false) => {
+                        if unacknowledged == 0 {
+                            log::warn!(
+                                "{} at {}: not acknowledged by every subscriber within {} ms; \
+                                 playing on (the count is in the final line)",
+                                m.topic(),
+                                m.location(),
+                                DELIVERY_WAIT.as_millis()
+                            );
+                        }
+                        unacknowledged += 1;
+                    }
+                    Err(e) => log::warn!("{e}"),
+                }
+            }
             ControlFlow::Continue(())
         })?;
         if let Some(e) = failure {
@@ -257,7 +293,11 @@ fn main() -> anyhow::Result<()> {
         }
         log::info!("looping: {published} messages so far");
     }
-    eprintln!("bag_play: published {published} messages ({errors} refused)");
+    let late = match ordered {
+        true => format!(", {unacknowledged} not acknowledged in time"),
+        false => String::new(),
+    };
+    eprintln!("bag_play: published {published} messages ({errors} refused{late})");
     node.shutdown(Duration::from_millis(500));
     Ok(())
 }

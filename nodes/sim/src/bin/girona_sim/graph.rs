@@ -11,7 +11,8 @@ use auv_msgs::geometry_msgs::WrenchStamped;
 use auv_msgs::std_msgs::Float64MultiArray;
 use auv_msgs::std_srvs::{Trigger, TriggerResponse};
 use auv_runtime::{
-    NodeConfig, ParamSpec, Publisher, RosNode, RuntimeError, ServiceServer, Subscriber, Switch, qos,
+    DELIVERY_WAIT, NodeConfig, ParamSpec, Publisher, RosNode, RuntimeError, ServiceServer,
+    Subscriber, Switch, qos,
 };
 use auv_sim::core::{Interface, Mode, Output, Received, Settings, SimCore};
 use auv_sim::navigator::LatLon;
@@ -302,11 +303,25 @@ impl Shell {
         }
     }
 
-    /// Publishes and logs what the core returned; true when it says to stop.
+    /// Publishes and logs what the core returned; true when it says to stop. Episode
+    /// events are acknowledged by their subscribers before the state that follows them
+    /// goes out: DDS orders delivery per topic only, and a node must not see the first
+    /// state (or the scan made from it) of a new episode or waypoint before its event.
     fn publish(&self, outputs: Vec<Output>) -> Result<bool> {
+        let mut event_sent = false;
         for output in outputs {
             match output {
                 Output::State(s) => {
+                    if std::mem::take(&mut event_sent)
+                        && !self.outputs.events.wait_delivered(DELIVERY_WAIT)?
+                    {
+                        log::warn!(
+                            "{}: an event was not acknowledged by every subscriber within {} \
+                             ms; one may apply it a step late",
+                            self.outputs.events.topic(),
+                            DELIVERY_WAIT.as_millis()
+                        );
+                    }
                     self.outputs.clock.publish(s.clock)?;
                     self.outputs.odometry.publish(s.odometry)?;
                     self.outputs.dvl.publish(s.dvl)?;
@@ -319,7 +334,10 @@ impl Shell {
                         p.publish(n)?;
                     }
                 }
-                Output::Event(e) => self.outputs.events.publish(e)?,
+                Output::Event(e) => {
+                    self.outputs.events.publish(e)?;
+                    event_sent = true;
+                }
                 Output::Log(level, line) => log::log!(level, "{line}"),
                 Output::Stop => return Ok(true),
             }
