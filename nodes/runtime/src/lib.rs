@@ -63,12 +63,12 @@ pub enum RuntimeError {
         action: &'static str,
         reason: String,
     },
-    #[error("service {service}: no server matched within {waited:?}")]
+    #[error("service {service}: no server matched within {:.1} s", .waited.as_secs_f64())]
     ServiceUnavailable {
         service: String,
         waited: std::time::Duration,
     },
-    #[error("service {service}: no response within {timeout:?}")]
+    #[error("service {service}: no response within {:.1} s", .timeout.as_secs_f64())]
     ServiceTimeout {
         service: String,
         timeout: std::time::Duration,
@@ -77,6 +77,6 @@ pub enum RuntimeError {
 
 impl From<ros2_client::CreateError> for RuntimeError {
     fn from(e: ros2_client::CreateError) -> Self {
-        RuntimeError::Middleware(format!("{e:?}"))
+        RuntimeError::Middleware(e.to_string())
     }
 }

@@ -138,10 +138,10 @@ impl RosNode {
         }
         let context = create_context(env)?;
         let ros_name = NodeName::new(&namespace, &name)
-            .map_err(|e| RuntimeError::Middleware(format!("node name {fq_name}: {e:?}")))?;
-        let mut node = context.new_node(ros_name, options).map_err(|e| {
-            RuntimeError::Middleware(format!("cannot create node {fq_name}: {e:?}"))
-        })?;
+            .map_err(|e| RuntimeError::Middleware(format!("node name {fq_name}: {e}")))?;
+        let mut node = context
+            .new_node(ros_name, options)
+            .map_err(|e| RuntimeError::Middleware(format!("cannot create node {fq_name}: {e}")))?;
 
         let clock = NodeClock::new(use_sim_time);
         let logger_name = fq_name.trim_start_matches('/').replace('/', ".");
@@ -174,7 +174,7 @@ impl RosNode {
                 };
                 let spin = async {
                     if let Err(e) = spinner.spin().await {
-                        log::error!("ROS spinner stopped: {e:?}");
+                        log::error!("ROS spinner stopped: {e}");
                     }
                 };
                 smol::block_on(futures::future::select(
@@ -218,7 +218,7 @@ impl RosNode {
         qos: &QosProfile,
     ) -> Result<ros2_client::dds::rustdds::Topic, RuntimeError> {
         let ros_name = Name::parse(full_name)
-            .map_err(|e| RuntimeError::Middleware(format!("topic {full_name}: {e:?}")))?;
+            .map_err(|e| RuntimeError::Middleware(format!("topic {full_name}: {e}")))?;
         let t = M::type_name();
         let type_name = MessageTypeName::new(t.package, t.name);
         Ok(node.create_topic(&ros_name, type_name, qos)?)

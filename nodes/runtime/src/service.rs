@@ -105,11 +105,11 @@ impl RosNode {
     }
 }
 
-fn service_error(service: &str, action: &'static str, e: impl std::fmt::Debug) -> RuntimeError {
+fn service_error(service: &str, action: &'static str, e: impl std::fmt::Display) -> RuntimeError {
     RuntimeError::Service {
         service: service.to_owned(),
         action,
-        reason: format!("{e:?}"),
+        reason: e.to_string(),
     }
 }
 
