@@ -4,11 +4,12 @@
 # network namespace) and --in-process (bag_replay: the nodes' cores, no DDS), both with
 # the bag's own settings. Prints decisions per second of each and their ratio, twice:
 # for the whole script (start-up, replay, reports) and for the replay alone (the DDS
-# one as the bag's span over R, which bag_play paces it to, with the nodes started and
-# their model loaded; the in-process one as bag_replay times itself: reading the bag,
-# deciding, rewarding, writing, without loading the model), and checks that both
-# replays published the same summary. The DDS replay reproduces the run up to about
-# x4 on this 2-core machine (at x10 it no longer does: the summary check fails).
+# one as bag_play's time from its first message to its last, with the nodes started
+# and their model loaded: the bag's span over R until the graph cannot keep up; the
+# in-process one as bag_replay times itself: reading the bag, deciding, rewarding,
+# writing, without loading the model), and checks that both replays published the
+# same summary. bag_play plays --ordered, so the DDS replay reproduces the run at any
+# R; past about x20 on this 2-core machine it runs as fast as the graph goes.
 #
 # usage: launch_scripts/bench_replay.sh [BAG] [--rate R] [--params F]
 #   BAG         default bags/obstacle_stochastic
@@ -53,11 +54,11 @@ cmp -s "$out/dds/summary.txt" "$out/in_process/summary.txt" \
     || { echo "bench_replay.sh: the replays differ:"; diff "$out/dds/summary.txt" "$out/in_process/summary.txt"; exit 1; }
 decisions=$("$AUV_BIN_DIR/bag_info" "$out/in_process/bag" | sed -n 's/.*Topic: [^ ]*policy\/step .*Count: \([0-9]*\).*/\1/p')
 dds_decisions=$("$AUV_BIN_DIR/bag_info" "$out/dds/bag" | sed -n 's/.*Topic: [^ ]*policy\/step .*Count: \([0-9]*\).*/\1/p')
-span_s=$("$AUV_BIN_DIR/bag_info" "$bag" | sed -n 's/^Duration: *\([0-9.]*\)s$/\1/p')
+played_s=$(grep -o "^bag_play: published [0-9]* messages in [0-9.]* s" "$out/dds.log" | awk '{print $6}')
 in_process_s=$(grep -o "rewards in [0-9.]* s" "$out/in_process.log" | awk '{print $3}')
 awk -v d="$decisions" -v dd="$dds_decisions" -v t0="$t0" -v t1="$t1" -v t2="$t2" \
-    -v span="$span_s" -v q="$in_process_s" -v rate="$rate" -v bag="$bag" 'BEGIN {
-    a = t1 - t0; b = t2 - t1; p = span / rate
+    -v played="$played_s" -v q="$in_process_s" -v rate="$rate" -v bag="$bag" 'BEGIN {
+    a = t1 - t0; b = t2 - t1; p = played
     printf "replay of %s (%d decisions; DDS at x%s), same summary both ways\n", bag, d, rate
     printf "%-26s %12s %12s %8s\n", "", "DDS", "in-process", "ratio"
     printf "%-26s %10.0f/s %10.0f/s %7.0fx\n", "whole script (decisions)", dd / a, d / b, (d / b) / (dd / a)

@@ -135,6 +135,7 @@ sleep 1
 graph_stop policy_node
 graph_stop reward_node
 graph_stop bag_record
+grep "^bag_play: published" "$graph_logs/bag_play.log" | tail -n 1
 grep "^bag_record: wrote" "$graph_logs/bag_record.log" | tail -n 1
 summarise
 echo "reports in $out (recorded_K.png, replayed_K.png), the replayed bag in $out/bag"

@@ -220,6 +220,8 @@ fn main() -> anyhow::Result<()> {
     let clock_period = clock_hz.map(|hz| Duration::from_secs_f64(1.0 / hz.max(0.001)));
     let ordered = args.get_flag("ordered");
     let mut published = 0u64;
+    // Wall time from the first message published to the last.
+    let mut playing: Option<(Instant, Instant)> = None;
     let mut errors = 0u64;
     let mut unacknowledged = 0u64;
     loop {
@@ -259,7 +261,11 @@ fn main() -> anyhow::Result<()> {
                 }
             }
             match publisher.publish_raw(m.data) {
-                Ok(()) => published += 1,
+                Ok(()) => {
+                    published += 1;
+                    let now = Instant::now();
+                    playing = Some((playing.map_or(now, |(first, _)| first), now));
+                }
                 Err(e) => {
                     errors += 1;
                     log::warn!("{} at {}: {e}", m.topic(), m.location());
@@ -297,7 +303,10 @@ fn main() -> anyhow::Result<()> {
         true => format!(", {unacknowledged} not acknowledged in time"),
         false => String::new(),
     };
-    eprintln!("bag_play: published {published} messages ({errors} refused{late})");
+    let seconds = playing.map_or(0.0, |(first, last)| (last - first).as_secs_f64());
+    eprintln!(
+        "bag_play: published {published} messages in {seconds:.2} s ({errors} refused{late})"
+    );
     node.shutdown(Duration::from_millis(500));
     Ok(())
 }
