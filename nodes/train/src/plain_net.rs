@@ -156,6 +156,104 @@ fn expm1(x: f32) -> f32 {
     }
 }
 
+dispatched! {
+    fn tanh_slice(v: &mut [f32]) => tanh_slice_kernel
+}
+
+/// [`tanh`] of every value, eight at a time by [`tanh_lanes`].
+#[inline(always)]
+fn tanh_slice_kernel(v: &mut [f32]) {
+    let mut lanes = v.chunks_exact_mut(LANES);
+    for chunk in &mut lanes {
+        tanh_lanes(chunk.try_into().expect("eight lanes"));
+    }
+    for x in lanes.into_remainder() {
+        *x = tanh(*x);
+    }
+}
+
+/// [`tanh`] of eight lanes, bit for bit. Where 2^-24 <= |x| < 22 (all but zeros, tiny
+/// values, the saturated and NaN), every lane computes every branch [`tanh`] and
+/// [`expm1`] could take there and keeps the one they take, so the loop has no branch
+/// and vectorises (the scalar port's branches and divisions were most of a rollout's
+/// policy forward pass). A chunk with any other lane is redone by [`tanh`].
+#[inline(always)]
+fn tanh_lanes(v: &mut [f32; LANES]) {
+    const LN2_HI: f32 = f32::from_bits(0x3f31_7180);
+    const LN2_LO: f32 = f32::from_bits(0x3717_f7d1);
+    const INVLN2: f32 = f32::from_bits(0x3fb8_aa3b);
+    const Q1: f32 = f32::from_bits(0xbd08_8889);
+    const Q2: f32 = f32::from_bits(0x3ad0_0d01);
+    const Q3: f32 = f32::from_bits(0xb8a6_70cd);
+    const Q4: f32 = f32::from_bits(0x3686_7e54);
+    const Q5: f32 = f32::from_bits(0xb457_edbb);
+    let mut out = [0.0f32; LANES];
+    let mut rare = false;
+    for (o, &x) in out.iter_mut().zip(v.iter()) {
+        let ix = x.to_bits() & 0x7fff_ffff;
+        rare |= !(0x3380_0000..0x41b0_0000).contains(&ix);
+        // tanh: expm1(2|x|) for |x| >= 1, expm1(-2|x|) below.
+        let a = f32::from_bits(ix);
+        let big = ix >= 0x3f80_0000;
+        let y = if big { 2.0 * a } else { -2.0 * a };
+        // expm1(y), 2^-23 <= |y| < 44: the argument reduced by k ln2.
+        let hy = y.to_bits() & 0x7fff_ffff;
+        let negative = y < 0.0;
+        let rounded = (INVLN2 * y + if negative { -0.5 } else { 0.5 }) as i32;
+        let k = match (hy > 0x3eb1_7218, hy < 0x3f85_1592) {
+            (false, _) => 0,
+            (true, true) => {
+                if negative {
+                    -1
+                } else {
+                    1
+                }
+            }
+            (true, false) => rounded,
+        };
+        let tk = k as f32;
+        let hi = y - tk * LN2_HI;
+        let lo = tk * LN2_LO;
+        let r = hi - lo;
+        let c = (hi - r) - lo;
+        let hfx = 0.5 * r;
+        let hxs = r * hfx;
+        let r1 = 1.0 + hxs * (Q1 + hxs * (Q2 + hxs * (Q3 + hxs * (Q4 + hxs * Q5))));
+        let t = 3.0 - r1 * hfx;
+        let e0 = hxs * ((r1 - t) / (6.0 - r * t));
+        let e = (r * (e0 - c) - c) - hxs;
+        let scaled = |y: f32| f32::from_bits(y.to_bits().wrapping_add((k << 23) as u32));
+        let mid = f32::from_bits(0x3f80_0000 - 0x0100_0000u32.wrapping_shr(k as u32));
+        let high = f32::from_bits(((0x7f - k) << 23) as u32);
+        let m = if k == 0 {
+            r - (r * e0 - hxs)
+        } else if k == -1 {
+            0.5 * (r - e) - 0.5
+        } else if k == 1 {
+            if r < -0.25 {
+                -2.0 * (e - (r + 0.5))
+            } else {
+                1.0 + 2.0 * (r - e)
+            }
+        } else if k <= -2 || k > 56 {
+            scaled(1.0 - (e - r)) - 1.0
+        } else if k < 23 {
+            scaled(mid - (e - r))
+        } else {
+            scaled(r - (e + high) + 1.0)
+        };
+        let q = if big { 2.0 } else { -m } / (m + 2.0);
+        let z = if big { 1.0 - q } else { q };
+        *o = if x.to_bits() >> 31 == 0 { z } else { -z };
+    }
+    if rare {
+        for (o, &x) in out.iter_mut().zip(v.iter()) {
+            *o = tanh(x);
+        }
+    }
+    *v = out;
+}
+
 /// y = x W + b for rows of `input` floats, W [input, output] row-major as burn keeps it.
 #[derive(Debug, Clone)]
 struct Layer {
@@ -283,31 +381,24 @@ fn dot_rows_kernel(x: &[f32], w: &[f32]) -> f32 {
 
 /// Each output sums its inputs in order by fused multiply-adds from zero (the order of
 /// gemm's AVX2 microkernel, and of its column-major product for one row), then adds
-/// the bias, as burn's linear layer does. The outputs go in blocks of [`BLOCK`] held
-/// in registers across the inputs (summing into `out` itself stores every partial
-/// sum), then one at a time. `mul_add` is one instruction in the AVX2+FMA copy and a
-/// libm call (slow but exact) in the baseline one.
+/// the bias, as burn's linear layer does. The outputs go in blocks held in registers
+/// across the inputs (summing into `out` itself stores every partial sum): [`WIDE`]
+/// at a time, then [`LANES`], then one at a time. A block of 64 is eight independent
+/// chains of fused multiply-adds, enough to hide their latency on two FMA ports (a
+/// block of 16 was two, and the kernel waited on them). `mul_add` is one instruction
+/// in the AVX2+FMA copy and a libm call (slow but exact) in the baseline one.
 #[inline(always)]
 fn affine_kernel(weight: &[f32], bias: &[f32], x: &[f32], out: &mut [f32], squash: bool) {
     let n = out.len();
-    let blocks = n / BLOCK * BLOCK;
-    for start in (0..blocks).step_by(BLOCK) {
-        let mut acc = [0.0f32; BLOCK];
-        for (&xi, w) in x.iter().zip(weight.chunks_exact(n)) {
-            let w: &[f32; BLOCK] = w[start..start + BLOCK].try_into().expect("a block");
-            for (a, &w) in acc.iter_mut().zip(w) {
-                *a = xi.mul_add(w, *a);
-            }
-        }
-        for ((o, a), &b) in out[start..start + BLOCK]
-            .iter_mut()
-            .zip(acc)
-            .zip(&bias[start..])
-        {
-            *o = a + b;
-        }
+    let wide = n / WIDE * WIDE;
+    for start in (0..wide).step_by(WIDE) {
+        affine_block::<WIDE>(weight, bias, x, out, start);
     }
-    for (o, (out, &b)) in out.iter_mut().zip(bias).enumerate().skip(blocks) {
+    let lanes = wide + (n - wide) / LANES * LANES;
+    for start in (wide..lanes).step_by(LANES) {
+        affine_block::<LANES>(weight, bias, x, out, start);
+    }
+    for (o, (out, &b)) in out.iter_mut().zip(bias).enumerate().skip(lanes) {
         let acc = x
             .iter()
             .zip(weight.chunks_exact(n))
@@ -315,15 +406,38 @@ fn affine_kernel(weight: &[f32], bias: &[f32], x: &[f32], out: &mut [f32], squas
         *out = acc + b;
     }
     if squash {
-        // A plain loop: `for_each` is not inlined into the AVX2 copy.
-        for o in out.iter_mut() {
-            *o = tanh(*o);
-        }
+        tanh_slice_kernel(out);
     }
 }
 
-/// Outputs summed together: two AVX registers.
-const BLOCK: usize = 16;
+/// Outputs `start..start + B` of [`affine_kernel`].
+#[inline(always)]
+fn affine_block<const B: usize>(
+    weight: &[f32],
+    bias: &[f32],
+    x: &[f32],
+    out: &mut [f32],
+    start: usize,
+) {
+    let n = out.len();
+    let mut acc = [0.0f32; B];
+    for (&xi, w) in x.iter().zip(weight.chunks_exact(n)) {
+        let w: &[f32; B] = w[start..start + B].try_into().expect("a block");
+        for (a, &w) in acc.iter_mut().zip(w) {
+            *a = xi.mul_add(w, *a);
+        }
+    }
+    for ((o, a), &b) in out[start..start + B]
+        .iter_mut()
+        .zip(acc)
+        .zip(&bias[start..])
+    {
+        *o = a + b;
+    }
+}
+
+/// Outputs summed together in the widest block: eight AVX registers.
+const WIDE: usize = 64;
 
 /// A copy of an [`ObstacleNet`]'s weights that evaluates rows without burn.
 #[derive(Debug, Clone)]
@@ -442,6 +556,32 @@ mod tests {
             .collect::<Vec<_>>();
         assert!(differ.is_empty(), "tanh differs from libm's at {differ:?}");
         assert!(tanh(f32::NAN).is_nan());
+    }
+
+    #[test]
+    fn tanh_by_eights_is_libms_bit_for_bit() {
+        // Every 97th float, then runs of one value (chunks with no rare lane) around
+        // each branch of expm1 (k = 0, -1, 1, 2..22, 23..56, 57..) and tanh (|x| = 1).
+        let mut values: Vec<f32> = (0..=u32::MAX / 97)
+            .map(|i| f32::from_bits(i * 97))
+            .collect();
+        for edge in [0.17f32, 0.26, 0.52, 0.99, 1.0, 1.01, 3.0, 8.0, 19.0, 21.99] {
+            for x in [edge, -edge, f32::from_bits(edge.to_bits() + 1)] {
+                values.extend([x; LANES]);
+            }
+        }
+        let mut got = values.clone();
+        tanh_slice(&mut got);
+        let differ = values
+            .iter()
+            .zip(&got)
+            .filter(|(x, y)| y.to_bits() != x.tanh().to_bits() && !x.is_nan())
+            .take(3)
+            .collect::<Vec<_>>();
+        assert!(
+            differ.is_empty(),
+            "(x, tanh) differ from libm's at {differ:?}"
+        );
     }
 
     #[test]
