@@ -58,21 +58,34 @@ fn tanh(x: f32) -> f32 {
     if positive { z } else { -z }
 }
 
-/// glibc's `expm1f` (fdlibm), for [`tanh`]'s arguments and any other; its constants
-/// by their bits, as glibc writes them.
+/// fdlibm's `expm1f` constants by their bits, as glibc writes them: ln 2 in two parts,
+/// 1 / ln 2, and the polynomial's coefficients.
+const LN2_HI: f32 = f32::from_bits(0x3f31_7180);
+const LN2_LO: f32 = f32::from_bits(0x3717_f7d1);
+const INVLN2: f32 = f32::from_bits(0x3fb8_aa3b);
+const Q1: f32 = f32::from_bits(0xbd08_8889);
+const Q2: f32 = f32::from_bits(0x3ad0_0d01);
+const Q3: f32 = f32::from_bits(0xb8a6_70cd);
+const Q4: f32 = f32::from_bits(0x3686_7e54);
+const Q5: f32 = f32::from_bits(0xb457_edbb);
+
+/// expm1f's rational approximation on the reduced argument `r`: (r^2 / 2, the
+/// correction term e before the reduction's error is folded in).
+#[inline(always)]
+fn expm1_poly(r: f32) -> (f32, f32) {
+    let hfx = 0.5 * r;
+    let hxs = r * hfx;
+    let r1 = 1.0 + hxs * (Q1 + hxs * (Q2 + hxs * (Q3 + hxs * (Q4 + hxs * Q5))));
+    let t = 3.0 - r1 * hfx;
+    (hxs, hxs * ((r1 - t) / (6.0 - r * t)))
+}
+
+/// glibc's `expm1f` (fdlibm), for [`tanh`]'s arguments and any other.
 #[inline(always)]
 fn expm1(x: f32) -> f32 {
     const HUGE: f32 = 1.0e+30;
     const TINY: f32 = 1.0e-30;
     const O_THRESHOLD: f32 = f32::from_bits(0x42b1_7180);
-    const LN2_HI: f32 = f32::from_bits(0x3f31_7180);
-    const LN2_LO: f32 = f32::from_bits(0x3717_f7d1);
-    const INVLN2: f32 = f32::from_bits(0x3fb8_aa3b);
-    const Q1: f32 = f32::from_bits(0xbd08_8889);
-    const Q2: f32 = f32::from_bits(0x3ad0_0d01);
-    const Q3: f32 = f32::from_bits(0xb8a6_70cd);
-    const Q4: f32 = f32::from_bits(0x3686_7e54);
-    const Q5: f32 = f32::from_bits(0xb457_edbb);
     let bits = x.to_bits();
     let negative = bits >> 31 != 0;
     let hx = bits & 0x7fff_ffff;
@@ -117,11 +130,7 @@ fn expm1(x: f32) -> f32 {
     } else {
         (x, 0.0, 0)
     };
-    let hfx = 0.5 * x;
-    let hxs = x * hfx;
-    let r1 = 1.0 + hxs * (Q1 + hxs * (Q2 + hxs * (Q3 + hxs * (Q4 + hxs * Q5))));
-    let t = 3.0 - r1 * hfx;
-    let mut e = hxs * ((r1 - t) / (6.0 - x * t));
+    let (hxs, mut e) = expm1_poly(x);
     if k == 0 {
         return x - (x * e - hxs);
     }
@@ -179,14 +188,6 @@ fn tanh_slice_kernel(v: &mut [f32]) {
 /// policy forward pass). A chunk with any other lane is redone by [`tanh`].
 #[inline(always)]
 fn tanh_lanes(v: &mut [f32; LANES]) {
-    const LN2_HI: f32 = f32::from_bits(0x3f31_7180);
-    const LN2_LO: f32 = f32::from_bits(0x3717_f7d1);
-    const INVLN2: f32 = f32::from_bits(0x3fb8_aa3b);
-    const Q1: f32 = f32::from_bits(0xbd08_8889);
-    const Q2: f32 = f32::from_bits(0x3ad0_0d01);
-    const Q3: f32 = f32::from_bits(0xb8a6_70cd);
-    const Q4: f32 = f32::from_bits(0x3686_7e54);
-    const Q5: f32 = f32::from_bits(0xb457_edbb);
     let mut out = [0.0f32; LANES];
     let mut rare = false;
     for (o, &x) in out.iter_mut().zip(v.iter()) {
@@ -216,11 +217,7 @@ fn tanh_lanes(v: &mut [f32; LANES]) {
         let lo = tk * LN2_LO;
         let r = hi - lo;
         let c = (hi - r) - lo;
-        let hfx = 0.5 * r;
-        let hxs = r * hfx;
-        let r1 = 1.0 + hxs * (Q1 + hxs * (Q2 + hxs * (Q3 + hxs * (Q4 + hxs * Q5))));
-        let t = 3.0 - r1 * hfx;
-        let e0 = hxs * ((r1 - t) / (6.0 - r * t));
+        let (hxs, e0) = expm1_poly(r);
         let e = (r * (e0 - c) - c) - hxs;
         let scaled = |y: f32| f32::from_bits(y.to_bits().wrapping_add((k << 23) as u32));
         let mid = f32::from_bits(0x3f80_0000 - 0x0100_0000u32.wrapping_shr(k as u32));
