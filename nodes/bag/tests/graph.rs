@@ -341,7 +341,9 @@ impl Drop for Loss {
 /// their event could be taken, with 5 % of the domain's packets dropped (a lost event
 /// is resent after its odometry went through): a node reading events when its
 /// odometry arrives (as policy_node and reward_node do with their scans) would apply
-/// that event a step late.
+/// that event a step late. Ordered, every message must arrive, in order; unordered, a
+/// message can be lost for good (one lost at the end, or pushed out of the writer's
+/// history before it was resent).
 fn events_taken_late(ordered: bool, pairs: u32) -> usize {
     use auv_bag::{BagWriter, TopicSpec, WriterOptions};
     use auv_msgs::{RosMessage, auv::EpisodeEvent};
@@ -384,37 +386,43 @@ fn events_taken_late(ordered: bool, pairs: u32) -> usize {
         play.arg("--ordered");
     }
     let player = Guard::spawn("bag_play", &mut play);
-    let (mut seen_events, mut odoms, mut late) = (0u32, 0u32, 0);
+    // The indices of the events and odometry messages in arrival order, and the
+    // odometry messages that came before their event could be taken.
+    let (mut events, mut odoms, mut late) = (Vec::new(), Vec::new(), 0);
     let deadline = Instant::now() + Duration::from_secs(90);
+    let mut last_arrival = Instant::now();
     smol::block_on(async {
-        while odoms < pairs && Instant::now() < deadline {
+        while odoms.last() != Some(&(pairs - 1)) && Instant::now() < deadline {
             let Some(m) = odom_sub
                 .recv_timeout(Duration::from_millis(500))
                 .await
                 .unwrap()
             else {
+                // Unordered, a message lost at the end may never be resent.
+                if !odoms.is_empty() && last_arrival.elapsed() > Duration::from_secs(3) {
+                    break;
+                }
                 continue;
             };
+            last_arrival = Instant::now();
             while let Some(e) = event_sub.try_recv().unwrap() {
-                assert_eq!(e.waypoint_index, seen_events, "events out of order");
-                seen_events += 1;
+                events.push(e.waypoint_index);
             }
-            assert_eq!(
-                m.pose.pose.position.x,
-                f64::from(odoms),
-                "odometry out of order"
-            );
-            if seen_events <= odoms {
+            let k = m.pose.pose.position.x as u32;
+            if !events.contains(&k) {
                 late += 1;
             }
-            odoms += 1;
+            odoms.push(k);
         }
     });
     let out = player.wait(Duration::from_secs(30));
     assert!(out.status.success(), "{}", describe("bag_play", &out));
-    assert_eq!(odoms, pairs, "every odometry message played");
-    let stderr = String::from_utf8_lossy(&out.stderr);
     if ordered {
+        // Every message, each topic in order: nothing was lost for good.
+        let all: Vec<u32> = (0..pairs).collect();
+        assert_eq!(odoms, all, "odometry messages received");
+        assert_eq!(events, all, "events received");
+        let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(stderr.contains(", 0 not acknowledged in time)"), "{stderr}");
     }
     let dropped = loss.dropped();

@@ -419,12 +419,11 @@ impl<M: RosMessage> Publisher<M> {
             })
     }
 
-    /// Waits up to `max_wait` ([`DELIVERY_WAIT`] for a lost message to be repaired)
-    /// until every matched reliable subscription has
-    /// acknowledged all that was published here; false when the wait ran out. An
-    /// acknowledged message is in the subscriber's queue, so a message published after
-    /// it on another topic cannot reach that subscriber first (DDS orders delivery per
-    /// writer only).
+    /// Waits up to `max_wait` ([`DELIVERY_WAIT`] lets a lost message be repaired) until
+    /// every matched reliable subscription has acknowledged all that was published
+    /// here; false when the wait ran out. An acknowledged message is in the
+    /// subscriber's queue, so a message published after it on another topic cannot
+    /// reach that subscriber first (DDS orders delivery per writer only).
     pub fn wait_delivered(&self, max_wait: Duration) -> Result<bool, RuntimeError> {
         self.inner
             .wait_for_acknowledgments(max_wait)

@@ -277,11 +277,11 @@ fn main() -> anyhow::Result<()> {
                     Ok(false) => {
                         if unacknowledged == 0 {
                             log::warn!(
-                                "{} at {}: not acknowledged by every subscriber within {} ms; \
-                                 playing on (the count is in the final line)",
+                                "{} at {}: not acknowledged by every subscriber within {:.1} \
+                                 s; playing on (the count is in the final line)",
                                 m.topic(),
                                 m.location(),
-                                DELIVERY_WAIT.as_millis()
+                                DELIVERY_WAIT.as_secs_f64()
                             );
                         }
                         unacknowledged += 1;

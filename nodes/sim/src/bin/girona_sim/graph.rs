@@ -316,10 +316,10 @@ impl Shell {
                         && !self.outputs.events.wait_delivered(DELIVERY_WAIT)?
                     {
                         log::warn!(
-                            "{}: an event was not acknowledged by every subscriber within {} \
-                             ms; one may apply it a step late",
+                            "{}: an event was not acknowledged by every subscriber within \
+                             {:.1} s; one may apply it a step late",
                             self.outputs.events.topic(),
-                            DELIVERY_WAIT.as_millis()
+                            DELIVERY_WAIT.as_secs_f64()
                         );
                     }
                     self.outputs.clock.publish(s.clock)?;
