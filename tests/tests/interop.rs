@@ -335,11 +335,11 @@ fn service_calls_without_server_fail_in_time_naming_the_service() {
     let cases = [
         (
             "wait_s:=1.0",
-            "service /nobody/trigger: no server matched within 1s",
+            "service /nobody/trigger: no server matched within 1.0 s",
         ),
         (
             "wait_s:=0.0",
-            "service /nobody/trigger: no response within 500ms",
+            "service /nobody/trigger: no response within 0.5 s",
         ),
     ];
     for (wait, needle) in cases {
