@@ -166,6 +166,9 @@ fn expm1(x: f32) -> f32 {
 }
 
 dispatched! {
+    /// The AVX2 copy of [`tanh_slice_kernel`] where the CPU has it, as
+    /// [`affine_kernel`] runs it: what the tests check against libm.
+    #[cfg(test)]
     fn tanh_slice(v: &mut [f32]) => tanh_slice_kernel
 }
 
