@@ -2,7 +2,10 @@
 //! turbid water, pipeline_bend (half buried) at its bend, and one domain-randomised
 //! episode, as 320x240 PNGs; and `camera_gallery.png`, 16 episodes of what pipeline
 //! training draws (pipeline_generated's own `appearance.randomize`, from training's
-//! start spread) at half size in a 4x4 grid. Writes to `docs/images/` of the workspace.
+//! start spread) at half size in a 4x4 grid; `camera_gallery_looks.png` and
+//! `camera_gallery_heldout.png`, the same of pipeline_looks (the pipes of every look
+//! the camera policy trains on) and of its held-out family. Writes to `docs/images/`
+//! of the workspace.
 //!
 //! `cargo run -p auv_sensors --example render_frames [WORKSPACE_ROOT]`
 
@@ -187,5 +190,14 @@ fn main() -> Result<(), Box<dyn Error>> {
         &camera_generated,
         &training_look,
     )?;
+    // The camera policy's looks (issue 27): what it trains on, and the family held
+    // out from training.
+    for (scenario, file) in [
+        ("pipeline_looks", "camera_gallery_looks.png"),
+        ("pipeline_looks_heldout", "camera_gallery_heldout.png"),
+    ] {
+        let (field, camera, look) = load(&root, scenario)?;
+        gallery(&out_dir, file, &field, &camera, &look)?;
+    }
     Ok(())
 }

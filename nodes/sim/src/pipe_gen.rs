@@ -22,6 +22,10 @@ pub struct PipeGenConfig {
     pub bend_range_deg: [f64; 2],
     /// Radius of the bends' arcs, m. Default 10.
     pub bend_radius_m: f64,
+    /// Fraction of the bends that are corners instead of arcs: the whole turn at one
+    /// point, as where two straight pipes are joined by a fitting (pipeline_bend's
+    /// 60 degree corner). Default 0.
+    pub corner_fraction: f64,
     /// Spacing of the polyline's points along arcs, m. Default 2.
     pub spacing_m: f64,
     pub diameter_m: f64,
@@ -38,6 +42,7 @@ impl Default for PipeGenConfig {
             straight_range_m: [10.0, 40.0],
             bend_range_deg: [15.0, 60.0],
             bend_radius_m: 10.0,
+            corner_fraction: 0.0,
             spacing_m: 2.0,
             diameter_m: 0.5,
             color_rgb: [0.8, 0.7, 0.2],
@@ -65,6 +70,9 @@ impl PipeGenConfig {
         }
         if !(self.bend_radius_m.is_finite() && self.bend_radius_m > 0.0) {
             return bad("bend_radius_m must be finite and above 0");
+        }
+        if !(0.0..=1.0).contains(&self.corner_fraction) {
+            return bad("corner_fraction must be in [0, 1]");
         }
         if !(self.spacing_m.is_finite() && self.spacing_m > 0.0) {
             return bad("spacing_m must be finite and above 0");
@@ -99,6 +107,12 @@ pub fn generate(config: &PipeGenConfig, seed: u64) -> PipeSpec {
         }
         let side = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
         let turn = side * rng.random_range(b0..=b1).to_radians();
+        // Drawn only when corners are asked for, so pipes without them stay as they
+        // were.
+        if config.corner_fraction > 0.0 && rng.random_bool(config.corner_fraction) {
+            heading += turn;
+            continue;
+        }
         let r = config.bend_radius_m;
         let arc = r * turn.abs();
         let pieces = (arc / config.spacing_m).ceil().max(1.0) as usize;
@@ -161,6 +175,45 @@ mod tests {
                 assert!(d.abs() <= piece, "seed {seed}: corner of {d} rad");
             }
         }
+    }
+
+    #[test]
+    fn corners_turn_at_one_point() {
+        let c = PipeGenConfig {
+            corner_fraction: 0.5,
+            ..Default::default()
+        };
+        let (mut corners, mut arcs) = (0, 0);
+        for seed in 0..20 {
+            let p = generate(&c, seed).points_m;
+            let headings: Vec<f64> = p
+                .windows(2)
+                .map(|w| (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]))
+                .collect();
+            let piece = c.spacing_m / c.bend_radius_m + 1e-9;
+            for h in headings.windows(2) {
+                let d = (h[1] - h[0] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
+                if d.abs() > piece {
+                    corners += 1;
+                    let deg = d.abs().to_degrees();
+                    assert!((15.0 - 1e-6..=60.0 + 1e-6).contains(&deg), "{deg}");
+                } else if d.abs() > 1e-9 {
+                    arcs += 1;
+                }
+            }
+        }
+        assert!(
+            corners > 20 && arcs > 20,
+            "{corners} corners, {arcs} arc pieces"
+        );
+        // Without corners the stream is what it always was.
+        let plain = PipeGenConfig::default();
+        let with_zero = PipeGenConfig {
+            corner_fraction: 0.0,
+            ..Default::default()
+        };
+        assert_eq!(generate(&plain, 3), generate(&with_zero, 3));
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //! them all off (flat light, no water, no texture, no snow) for tests.
 
 use super::CameraError;
+use super::pipe_surface::PipeSurface;
 use super::randomize::Randomize;
 use auv_sim::scenario::PipeSpec;
 use serde::{Deserialize, Serialize};
@@ -102,6 +103,13 @@ pub struct SeabedLook {
     pub texture_contrast: f64,
     /// Noise octaves, each half the size of the previous (default 4, 1 to 4).
     pub texture_octaves: u32,
+    /// Sand ripples: crest-to-crest distance, m (default 0: none). Rounded so a whole
+    /// number of ripples fits the texture's tile.
+    pub ripple_wavelength_m: f64,
+    /// Weight of the ripples against the sediment noise (default 0.6; 1 is equal).
+    pub ripple_strength: f64,
+    /// Direction the crests run in, degrees anticlockwise from east (default 0).
+    pub ripple_direction_deg: f64,
 }
 
 impl Default for SeabedLook {
@@ -111,6 +119,9 @@ impl Default for SeabedLook {
             texture_scale_m: 0.5,
             texture_contrast: 0.35,
             texture_octaves: 4,
+            ripple_wavelength_m: 0.0,
+            ripple_strength: 0.6,
+            ripple_direction_deg: 0.0,
         }
     }
 }
@@ -155,6 +166,8 @@ pub struct PipeLook {
     /// Per-channel gain on the pipe colour, result clamped to [0, 1] (default
     /// [1, 1, 1]).
     pub color_gain_rgb: [f64; 3],
+    /// Field joints, anodes, wrapping and growth on the coating (default: none).
+    pub surface: PipeSurface,
 }
 
 impl Default for PipeLook {
@@ -163,6 +176,7 @@ impl Default for PipeLook {
             diameter_scale: 1.0,
             color_rgb: None,
             color_gain_rgb: [1.0; 3],
+            surface: PipeSurface::default(),
         }
     }
 }
@@ -179,6 +193,10 @@ pub struct Appearance {
     /// Per-channel gain on the final image (camera white balance under water's
     /// blue-green light) (default [0.90, 1.0, 0.96]; ones switch it off).
     pub color_cast_rgb: [f64; 3],
+    /// Fraction of the light the lens loses at the image corners (natural
+    /// vignetting, falling off as cos^4 of the angle off the axis), 0 to 0.9
+    /// (default 0: none).
+    pub vignetting: f64,
     pub light: LightLook,
     pub seabed: SeabedLook,
     pub marine_snow: MarineSnowLook,
@@ -194,6 +212,7 @@ impl Default for Appearance {
             water: WaterLook::default(),
             backscatter: BackscatterLook::default(),
             color_cast_rgb: [0.90, 1.0, 0.96],
+            vignetting: 0.0,
             light: LightLook::default(),
             seabed: SeabedLook::default(),
             marine_snow: MarineSnowLook::default(),
@@ -226,6 +245,79 @@ fn check3(name: &str, v: &[f64; 3], lo: f64, hi: f64) -> Result<(), CameraError>
             field(name),
             format!("each must be in [{lo}, {hi}], got {v:?}"),
         ))
+    }
+}
+
+impl LightLook {
+    /// Checks every value against its range; `at` is the key this light is under
+    /// (`light`, or a lighting mode's).
+    pub(super) fn validate(&self, at: &str) -> Result<(), CameraError> {
+        let key = |n: &str| format!("{at}.{n}");
+        check3(&key("ambient_rgb"), &self.ambient_rgb, 0.0, 100.0)?;
+        check3(
+            &key("surface_irradiance_rgb"),
+            &self.surface_irradiance_rgb,
+            0.0,
+            100.0,
+        )?;
+        check3(
+            &key("downwelling_attenuation_per_m"),
+            &self.downwelling_attenuation_per_m,
+            0.0,
+            10.0,
+        )?;
+        check(&key("lamp_intensity"), self.lamp_intensity, 0.0, 1000.0)?;
+        check(&key("lamp_beam_deg"), self.lamp_beam_deg, 1.0, 180.0)?;
+        check(&key("pipe_occlusion"), self.pipe_occlusion, 0.0, 1.0)
+    }
+}
+
+impl SeabedLook {
+    /// Checks every value against its range; `at` is the key this look is under
+    /// (`seabed`, or a seabed type's).
+    pub(super) fn validate(&self, at: &str) -> Result<(), CameraError> {
+        let key = |n: &str| format!("{at}.{n}");
+        check3(&key("color_rgb"), &self.color_rgb, 0.0, 1.0)?;
+        check(&key("texture_scale_m"), self.texture_scale_m, 0.01, 100.0)?;
+        check(&key("texture_contrast"), self.texture_contrast, 0.0, 1.0)?;
+        if !(1..=4).contains(&self.texture_octaves) {
+            return Err(CameraError::invalid(
+                field(&key("texture_octaves")),
+                format!("must be in [1, 4], got {}", self.texture_octaves),
+            ));
+        }
+        check(
+            &key("ripple_wavelength_m"),
+            self.ripple_wavelength_m,
+            0.0,
+            100.0,
+        )?;
+        check(&key("ripple_strength"), self.ripple_strength, 0.0, 10.0)?;
+        check(
+            &key("ripple_direction_deg"),
+            self.ripple_direction_deg,
+            -360.0,
+            360.0,
+        )
+    }
+}
+
+impl PipeSurface {
+    /// Checks every value against its range; `at` is the key this surface is under.
+    pub(super) fn validate(&self, at: &str) -> Result<(), CameraError> {
+        for (name, values, lo, hi) in self.checks() {
+            if !values
+                .iter()
+                .all(|v| v.is_finite() && (lo..=hi).contains(v))
+            {
+                let shown: Vec<String> = values.iter().map(|v| v.to_string()).collect();
+                return Err(CameraError::invalid(
+                    field(&format!("{at}.{name}")),
+                    format!("must be in [{lo}, {hi}], got {}", shown.join(", ")),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -263,6 +355,7 @@ impl Appearance {
                 ..BackscatterLook::default()
             },
             color_cast_rgb: [1.0; 3],
+            vignetting: 0.0,
             light: LightLook {
                 ambient_rgb: [1.0; 3],
                 surface_irradiance_rgb: [0.0; 3],
@@ -299,33 +392,9 @@ impl Appearance {
         )?;
         check("backscatter.strength", self.backscatter.strength, 0.0, 10.0)?;
         check3("color_cast_rgb", &self.color_cast_rgb, 0.0, 10.0)?;
-        let l = &self.light;
-        check3("light.ambient_rgb", &l.ambient_rgb, 0.0, 100.0)?;
-        check3(
-            "light.surface_irradiance_rgb",
-            &l.surface_irradiance_rgb,
-            0.0,
-            100.0,
-        )?;
-        check3(
-            "light.downwelling_attenuation_per_m",
-            &l.downwelling_attenuation_per_m,
-            0.0,
-            10.0,
-        )?;
-        check("light.lamp_intensity", l.lamp_intensity, 0.0, 1000.0)?;
-        check("light.lamp_beam_deg", l.lamp_beam_deg, 1.0, 180.0)?;
-        check("light.pipe_occlusion", l.pipe_occlusion, 0.0, 1.0)?;
-        let s = &self.seabed;
-        check3("seabed.color_rgb", &s.color_rgb, 0.0, 1.0)?;
-        check("seabed.texture_scale_m", s.texture_scale_m, 0.01, 100.0)?;
-        check("seabed.texture_contrast", s.texture_contrast, 0.0, 1.0)?;
-        if !(1..=4).contains(&s.texture_octaves) {
-            return Err(CameraError::invalid(
-                field("seabed.texture_octaves"),
-                format!("must be in [1, 4], got {}", s.texture_octaves),
-            ));
-        }
+        check("vignetting", self.vignetting, 0.0, 0.9)?;
+        self.light.validate("light")?;
+        self.seabed.validate("seabed")?;
         let m = &self.marine_snow;
         check("marine_snow.density_per_m3", m.density_per_m3, 0.0, 1000.0)?;
         check("marine_snow.size_m", m.size_m, 1e-4, 0.1)?;
@@ -336,6 +405,7 @@ impl Appearance {
         if let Some(rgb) = &self.pipe.color_rgb {
             check3("pipe.color_rgb", rgb, 0.0, 1.0)?;
         }
+        self.pipe.surface.validate("pipe.surface")?;
         self.randomize.validate()
     }
 
@@ -408,6 +478,29 @@ mod tests {
         assert_eq!(
             field_of("pipe: {diameter_scale: 0}"),
             "appearance.pipe.diameter_scale"
+        );
+        assert_eq!(field_of("vignetting: 1.5"), "appearance.vignetting");
+        assert_eq!(
+            field_of("pipe: {surface: {joints: {spacing_m: -1}}}"),
+            "appearance.pipe.surface.joints.spacing_m"
+        );
+        assert_eq!(
+            field_of("seabed: {ripple_wavelength_m: .nan}"),
+            "appearance.seabed.ripple_wavelength_m"
+        );
+        assert_eq!(
+            field_of("randomize: {seabed_types: [{name: mud, seabed: {texture_octaves: 9}}]}"),
+            "appearance.randomize.seabed_types[0].seabed.texture_octaves"
+        );
+        assert_eq!(
+            field_of("randomize: {light_modes: [{name: night, weight: 0, light: {}}]}"),
+            "appearance.randomize.light_modes[0] (night)"
+        );
+        assert_eq!(
+            field_of(
+                "randomize: {pipe_colors: [{name: grown, rgb: [0.4, 0.4, 0.4], surface: {growth: {coverage: 2}}}]}"
+            ),
+            "appearance.randomize.pipe_colors[0].surface.growth.coverage"
         );
         let e = parse("water: {turbidity: 3}").expect_err("unknown");
         assert!(

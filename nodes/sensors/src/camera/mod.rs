@@ -11,7 +11,8 @@
 //!   returns the [`GroundTruth`] centre line of the pipe in Hough (rho, theta) form.
 //!
 //! Files: `config` (the sensor), `appearance` and `randomize` (the look and its
-//! per-episode draw), `projection` (intrinsics, mount, optical frame), `scene` (the
+//! per-episode draw), `pipe_surface` (joints, anodes, wrapping and growth on the
+//! pipe), `projection` (intrinsics, mount, optical frame), `scene` (the
 //! pipe's cylinders, their image bands and shadow), `texture` (sediment),
 //! `effects/` (water and light, snow, blur, encoding and noise), `ground_truth`,
 //! `render` (the per-row passes that tie them together).
@@ -24,6 +25,7 @@ mod appearance;
 mod config;
 mod effects;
 mod ground_truth;
+mod pipe_surface;
 mod projection;
 mod randomize;
 mod render;
@@ -38,8 +40,9 @@ pub use appearance::{
 };
 pub use config::{CameraConfig, ENCODING_RGB8};
 pub use ground_truth::{GroundTruth, MIN_VISIBLE_PX};
+pub use pipe_surface::{BandsLook, GrowthLook, PipeSurface, WrapLook};
 pub use projection::{CameraPose, Intrinsics};
-pub use randomize::{Randomize, Range};
+pub use randomize::{LightMode, PipeColor, Randomize, Range, SeabedType};
 pub use render::Renderer;
 
 /// What can be wrong with a camera configuration or an appearance.

@@ -7,7 +7,8 @@
 //! The defaults change nothing.
 
 use super::CameraError;
-use super::appearance::Appearance;
+use super::appearance::{Appearance, LightLook, SeabedLook};
+use super::pipe_surface::PipeSurface;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
@@ -44,9 +45,19 @@ pub struct Randomize {
     /// Pipe colour families, one drawn per episode by weight for `pipe.color_rgb`
     /// (then jittered by `pipe_color_jitter`); none: the scenario's colour.
     pub pipe_colors: Vec<PipeColor>,
+    /// Seabed types (sand, mud, gravel, seagrass...), one drawn per episode by
+    /// weight in place of `seabed` (then jittered and scaled as above); none: the
+    /// scenario's seabed.
+    pub seabed_types: Vec<SeabedType>,
+    /// Lighting modes (sunlight, the vehicle's lamps at night...), one drawn per
+    /// episode by weight in place of `light` (then scaled by `light_scale`); none:
+    /// the scenario's light.
+    pub light_modes: Vec<LightMode>,
+    /// Multiplies `vignetting` (capped at 0.9).
+    pub vignetting_scale: Range,
 }
 
-/// A family of pipe colours: concrete grey, black coating, yellow, rust...
+/// A family of pipe looks: concrete grey, black coating, yellow, rust...
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PipeColor {
@@ -57,6 +68,84 @@ pub struct PipeColor {
     /// Relative chance of being drawn (default 1).
     #[serde(default = "one")]
     pub weight: f64,
+    /// What is on this family's coating, in place of `pipe.surface` (default: the
+    /// scenario's).
+    #[serde(default)]
+    pub surface: Option<PipeSurface>,
+}
+
+/// A type of seabed, drawn per episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeabedType {
+    pub name: String,
+    #[serde(default = "one")]
+    pub weight: f64,
+    /// The whole seabed look (keys as under `seabed`; unset ones take the defaults).
+    pub seabed: SeabedLook,
+}
+
+/// A lighting mode, drawn per episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightMode {
+    pub name: String,
+    #[serde(default = "one")]
+    pub weight: f64,
+    /// The whole light (keys as under `light`; unset ones take the defaults).
+    pub light: LightLook,
+    /// Multiplies `backscatter.strength` (default 1): the veiling light is daylight
+    /// scattered by the water, so a mode with less daylight has less of it (at night
+    /// the open water beyond the lamps is black).
+    #[serde(default = "one")]
+    pub backscatter_scale: f64,
+}
+
+/// Anything drawn by weight.
+trait Weighted {
+    fn name(&self) -> &str;
+    fn weight(&self) -> f64;
+}
+
+macro_rules! weighted {
+    ($($t:ty),*) => {$(
+        impl Weighted for $t {
+            fn name(&self) -> &str {
+                &self.name
+            }
+            fn weight(&self) -> f64 {
+                self.weight
+            }
+        }
+    )*};
+}
+weighted!(PipeColor, SeabedType, LightMode);
+
+/// One of `items` drawn by weight (None when there are none); draws nothing then.
+fn pick<'a, T: Weighted>(rng: &mut impl RngExt, items: &'a [T]) -> Option<&'a T> {
+    let first = items.first()?;
+    let total: f64 = items.iter().map(Weighted::weight).sum();
+    let mut left = rng.random_range(0.0..total);
+    Some(
+        items
+            .iter()
+            .find(|c| {
+                left -= c.weight();
+                left < 0.0
+            })
+            .unwrap_or(first),
+    )
+}
+
+/// A family's weight is positive; the error names the family.
+fn check_weight<T: Weighted>(key: &str, i: usize, item: &T) -> Result<String, CameraError> {
+    let key = format!("appearance.randomize.{key}[{i}] ({})", item.name());
+    if item.weight().is_finite() && item.weight() > 0.0 {
+        Ok(key)
+    } else {
+        let why = format!("weight must be positive, got {}", item.weight());
+        Err(CameraError::invalid(key, why))
+    }
 }
 
 fn one() -> f64 {
@@ -78,6 +167,9 @@ impl Default for Randomize {
             pipe_color_jitter: 0.0,
             pipe_diameter_scale: [1.0, 1.0],
             pipe_colors: Vec::new(),
+            seabed_types: Vec::new(),
+            light_modes: Vec::new(),
+            vignetting_scale: [1.0, 1.0],
         }
     }
 }
@@ -94,6 +186,7 @@ impl Randomize {
             ("texture_contrast_scale", self.texture_contrast_scale, 0.0),
             ("snow_density_scale", self.snow_density_scale, 0.0),
             ("pipe_diameter_scale", self.pipe_diameter_scale, 0.05),
+            ("vignetting_scale", self.vignetting_scale, 0.0),
         ];
         for (n, [lo, hi], min) in ranges {
             if !(lo.is_finite() && hi.is_finite() && min <= lo && lo <= hi && hi <= 10.0) {
@@ -119,15 +212,32 @@ impl Randomize {
             }
         }
         for (i, c) in self.pipe_colors.iter().enumerate() {
-            let key = name(&format!("pipe_colors[{i}] ({})", c.name));
+            let key = check_weight("pipe_colors", i, c)?;
             if !c.rgb.iter().all(|v| (0.0..=1.0).contains(v)) {
                 let why = format!("rgb must be in [0, 1], got {:?}", c.rgb);
                 return Err(CameraError::invalid(key, why));
             }
-            if !(c.weight.is_finite() && c.weight > 0.0) {
-                let why = format!("weight must be positive, got {}", c.weight);
+            if let Some(surface) = &c.surface {
+                let at = format!("randomize.pipe_colors[{i}].surface");
+                surface.validate(&at)?;
+            }
+        }
+        for (i, t) in self.seabed_types.iter().enumerate() {
+            check_weight("seabed_types", i, t)?;
+            t.seabed
+                .validate(&format!("randomize.seabed_types[{i}].seabed"))?;
+        }
+        for (i, m) in self.light_modes.iter().enumerate() {
+            let key = check_weight("light_modes", i, m)?;
+            if !(m.backscatter_scale.is_finite() && (0.0..=10.0).contains(&m.backscatter_scale)) {
+                let why = format!(
+                    "backscatter_scale must be in [0, 10], got {}",
+                    m.backscatter_scale
+                );
                 return Err(CameraError::invalid(key, why));
             }
+            m.light
+                .validate(&format!("randomize.light_modes[{i}].light"))?;
         }
         Ok(())
     }
@@ -143,65 +253,122 @@ impl Appearance {
     /// the same seed. Pipe perturbations are in the result's `pipe` (see
     /// [`Appearance::pipe_spec`]).
     pub fn for_episode(&self, seed: u64) -> Appearance {
+        let d = self.draw(seed);
+        let jitter = |v: [f64; 3], g: [f64; 3], max: f64| -> [f64; 3] {
+            std::array::from_fn(|c| (v[c] * g[c]).clamp(0.0, max))
+        };
+        let mut a = self.clone();
+        a.water.attenuation_per_m = jitter(
+            self.water.attenuation_per_m.map(|c| c * d.turbidity),
+            d.attenuation_gain,
+            10.0,
+        );
+        let veil = d.light_mode.map_or(1.0, |m| m.backscatter_scale);
+        a.backscatter.strength = (self.backscatter.strength * d.turbidity * veil).min(10.0);
+        a.backscatter.color_rgb = jitter(self.backscatter.color_rgb, d.backscatter_gain, 1.0);
+        a.color_cast_rgb = jitter(self.color_cast_rgb, d.cast_gain, 10.0);
+        a.vignetting = (self.vignetting * d.vignetting).min(0.9);
+        if let Some(mode) = d.light_mode {
+            a.light = mode.light.clone();
+        }
+        let l = &mut a.light;
+        l.ambient_rgb = l.ambient_rgb.map(|v| (v * d.light).min(100.0));
+        l.surface_irradiance_rgb = l.surface_irradiance_rgb.map(|v| (v * d.light).min(100.0));
+        l.lamp_intensity = (l.lamp_intensity * d.light).min(1000.0);
+        let seabed = d.seabed_type.map_or(&self.seabed, |t| &t.seabed);
+        a.seabed = SeabedLook {
+            color_rgb: jitter(seabed.color_rgb, d.seabed_gain, 1.0),
+            texture_scale_m: (seabed.texture_scale_m * d.texture).clamp(0.01, 100.0),
+            texture_contrast: (seabed.texture_contrast * d.contrast).min(1.0),
+            ..seabed.clone()
+        };
+        a.marine_snow.density_per_m3 = (self.marine_snow.density_per_m3 * d.snow).min(1000.0);
+        a.pipe.color_gain_rgb = jitter(self.pipe.color_gain_rgb, d.pipe_gain, 10.0);
+        a.pipe.diameter_scale = (self.pipe.diameter_scale * d.diameter).clamp(1e-3, 10.0);
+        a.seed = d.texture_seed;
+        if let Some(family) = d.pipe_family {
+            a.pipe.color_rgb = Some(family.rgb);
+            if let Some(surface) = &family.surface {
+                a.pipe.surface = surface.clone();
+            }
+        }
+        a.randomize = Randomize::default();
+        a
+    }
+
+    /// The names of the families the episode seeded `seed` draws (pipe, seabed,
+    /// light; None where the scenario has no families of that kind), for reports.
+    pub fn families(&self, seed: u64) -> [Option<&str>; 3] {
+        let d = self.draw(seed);
+        [
+            d.pipe_family.map(|f| f.name.as_str()),
+            d.seabed_type.map(|f| f.name.as_str()),
+            d.light_mode.map(|f| f.name.as_str()),
+        ]
+    }
+
+    /// Every random value of one episode's look. The draws keep the order they had
+    /// before the seabed and light families and the vignetting existed, so
+    /// appearances without them draw what they always did.
+    fn draw(&self, seed: u64) -> Draws<'_> {
         let r = &self.randomize;
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ STREAM);
-        let mut scale = |[lo, hi]: Range| {
+        let scale = |rng: &mut rand_pcg::Pcg64Mcg, [lo, hi]: Range| {
             if hi > lo {
                 rng.random_range(lo..=hi)
             } else {
                 lo
             }
         };
-        let turbidity = scale(r.turbidity_scale);
-        let light = scale(r.light_scale);
-        let texture = scale(r.texture_scale);
-        let contrast = scale(r.texture_contrast_scale);
-        let snow = scale(r.snow_density_scale);
-        let diameter = scale(r.pipe_diameter_scale);
-        let mut jitter = |v: [f64; 3], j: f64, max: f64| -> [f64; 3] {
-            v.map(|x| {
-                let g = if j > 0.0 {
+        let gains = |rng: &mut rand_pcg::Pcg64Mcg, j: f64| -> [f64; 3] {
+            std::array::from_fn(|_| {
+                if j > 0.0 {
                     rng.random_range(1.0 - j..=1.0 + j)
                 } else {
                     1.0
-                };
-                (x * g).clamp(0.0, max)
+                }
             })
         };
-        let mut a = self.clone();
-        a.water.attenuation_per_m = jitter(
-            self.water.attenuation_per_m.map(|c| c * turbidity),
-            r.attenuation_color_jitter,
-            10.0,
-        );
-        a.backscatter.strength = (self.backscatter.strength * turbidity).min(10.0);
-        a.backscatter.color_rgb =
-            jitter(self.backscatter.color_rgb, r.backscatter_color_jitter, 1.0);
-        a.color_cast_rgb = jitter(self.color_cast_rgb, r.color_cast_jitter, 10.0);
-        let l = &mut a.light;
-        l.ambient_rgb = l.ambient_rgb.map(|v| (v * light).min(100.0));
-        l.surface_irradiance_rgb = l.surface_irradiance_rgb.map(|v| (v * light).min(100.0));
-        l.lamp_intensity = (l.lamp_intensity * light).min(1000.0);
-        a.seabed.color_rgb = jitter(self.seabed.color_rgb, r.seabed_color_jitter, 1.0);
-        a.seabed.texture_scale_m = (self.seabed.texture_scale_m * texture).clamp(0.01, 100.0);
-        a.seabed.texture_contrast = (self.seabed.texture_contrast * contrast).min(1.0);
-        a.marine_snow.density_per_m3 = (self.marine_snow.density_per_m3 * snow).min(1000.0);
-        a.pipe.color_gain_rgb = jitter(self.pipe.color_gain_rgb, r.pipe_color_jitter, 10.0);
-        a.pipe.diameter_scale = (self.pipe.diameter_scale * diameter).clamp(1e-3, 10.0);
-        a.seed = rng.random();
-        // Drawn last, so appearances without families draw what they always did.
-        if !r.pipe_colors.is_empty() {
-            let total: f64 = r.pipe_colors.iter().map(|c| c.weight).sum();
-            let mut pick = rng.random_range(0.0..total);
-            let family = r.pipe_colors.iter().find(|c| {
-                pick -= c.weight;
-                pick < 0.0
-            });
-            a.pipe.color_rgb = Some(family.unwrap_or(&r.pipe_colors[0]).rgb);
+        Draws {
+            turbidity: scale(&mut rng, r.turbidity_scale),
+            light: scale(&mut rng, r.light_scale),
+            texture: scale(&mut rng, r.texture_scale),
+            contrast: scale(&mut rng, r.texture_contrast_scale),
+            snow: scale(&mut rng, r.snow_density_scale),
+            diameter: scale(&mut rng, r.pipe_diameter_scale),
+            attenuation_gain: gains(&mut rng, r.attenuation_color_jitter),
+            backscatter_gain: gains(&mut rng, r.backscatter_color_jitter),
+            cast_gain: gains(&mut rng, r.color_cast_jitter),
+            seabed_gain: gains(&mut rng, r.seabed_color_jitter),
+            pipe_gain: gains(&mut rng, r.pipe_color_jitter),
+            texture_seed: rng.random(),
+            pipe_family: pick(&mut rng, &r.pipe_colors),
+            seabed_type: pick(&mut rng, &r.seabed_types),
+            light_mode: pick(&mut rng, &r.light_modes),
+            vignetting: scale(&mut rng, r.vignetting_scale),
         }
-        a.randomize = Randomize::default();
-        a
     }
+}
+
+/// One episode's draws (struct fields are evaluated in order, which fixes the
+/// stream's order).
+struct Draws<'a> {
+    turbidity: f64,
+    light: f64,
+    texture: f64,
+    contrast: f64,
+    snow: f64,
+    diameter: f64,
+    attenuation_gain: [f64; 3],
+    backscatter_gain: [f64; 3],
+    cast_gain: [f64; 3],
+    seabed_gain: [f64; 3],
+    pipe_gain: [f64; 3],
+    texture_seed: u64,
+    pipe_family: Option<&'a PipeColor>,
+    seabed_type: Option<&'a SeabedType>,
+    light_mode: Option<&'a LightMode>,
+    vignetting: f64,
 }
 
 #[cfg(test)]
@@ -358,6 +525,55 @@ randomize:
         }
         let share = concrete as f64 / 2000.0;
         assert!((share - 0.75).abs() < 0.04, "concrete drawn {share}");
+    }
+
+    #[test]
+    fn seabed_types_and_light_modes_replace_the_scenario_s_then_are_scaled() {
+        let text = "
+randomize:
+  light_scale: [0.5, 1.5]
+  texture_scale: [0.5, 2.0]
+  seabed_color_jitter: 0.1
+  pipe_colors:
+    - {name: concrete, rgb: [0.5, 0.5, 0.5], surface: {joints: {spacing_m: 12.2}}}
+  seabed_types:
+    - {name: mud, seabed: {color_rgb: [0.3, 0.28, 0.22], texture_contrast: 0.1}}
+    - {name: rippled, weight: 3, seabed: {ripple_wavelength_m: 0.4}}
+  light_modes:
+    - {name: night, light: {surface_irradiance_rgb: [0, 0, 0], lamp_intensity: 4}}
+";
+        let value: serde_yaml_ng::Value = serde_yaml_ng::from_str(text).expect("yaml");
+        let base = Appearance::from_yaml(&value).expect("valid");
+        let mut rippled = 0;
+        for seed in 0..400 {
+            let a = base.for_episode(seed);
+            a.validate().expect("valid draw");
+            let [pipe, seabed, light] = base.families(seed);
+            assert_eq!(pipe, Some("concrete"));
+            assert_eq!(light, Some("night"));
+            assert_eq!(a.pipe.surface.joints.spacing_m, 12.2);
+            assert_eq!(a.light.surface_irradiance_rgb, [0.0; 3]);
+            assert!((2.0..=6.0).contains(&a.light.lamp_intensity), "{a:?}");
+            match seabed {
+                Some("mud") => {
+                    assert!(within(a.seabed.color_rgb[0], 0.3, 0.9, 1.1));
+                    assert_eq!(a.seabed.texture_contrast, 0.1);
+                    assert_eq!(a.seabed.ripple_wavelength_m, 0.0);
+                }
+                Some("rippled") => {
+                    rippled += 1;
+                    assert_eq!(a.seabed.ripple_wavelength_m, 0.4);
+                    assert!(within(a.seabed.texture_scale_m, 0.5, 0.5, 2.0));
+                }
+                other => panic!("seed {seed}: {other:?}"),
+            }
+        }
+        assert!(
+            (270..=330).contains(&rippled),
+            "rippled drawn {rippled} of 400"
+        );
+        // Without families there is nothing to name.
+        assert_eq!(Appearance::default().families(3), [None, None, None]);
     }
 
     #[test]

@@ -13,6 +13,7 @@ use super::effects::{
     blur_row, fast_max, fast_min, gaussian_kernel, round_bits,
 };
 use super::ground_truth::{GroundTruth, ground_truth};
+use super::pipe_surface::SurfacePattern;
 use super::projection::{CameraPose, Intrinsics};
 use super::scene::{PipeShape, Segment, ShadowModel, prepare_segments};
 use super::texture::SedimentTexture;
@@ -54,6 +55,10 @@ pub struct Renderer {
     segments: Vec<Segment>,
     /// The contact shadow model and the (radius, axis height, strength) it is for.
     shadow: Option<([f64; 3], ShadowModel)>,
+    /// The pipe's surface pattern and the radius it is for (None: a plain coating).
+    pattern: Option<(f64, SurfacePattern)>,
+    /// The lens's vignetting gain per pixel, row-major (empty: none).
+    vignette: Vec<f32>,
     /// The water table with the seabed's colour and diffuse light folded in
     /// (`WaterLut::seabed_table`), for `seabed_key`.
     seabed_lut: Box<SeabedTable>,
@@ -121,11 +126,32 @@ impl Renderer {
             ray_norm,
             segments: Vec::new(),
             shadow: None,
+            pattern: None,
+            vignette: Vec::new(),
             seabed_lut: Box::new([[0.0; 9]; WATER_ENTRIES]),
             seabed_key: [f32::NAN; 6],
         };
         renderer.build_beam();
+        renderer.build_vignette();
         Ok(renderer)
+    }
+
+    /// The vignetting gain per pixel: 1 - v (1 - cos^4) / (1 - cos^4 at the corner),
+    /// so the corners lose the fraction v of their light; empty when v is 0.
+    fn build_vignette(&mut self) {
+        let v = self.appearance.vignetting as f32;
+        self.vignette.clear();
+        if v <= 0.0 {
+            return;
+        }
+        let cos4 = |n: f32| 1.0 / (n * n * n * n);
+        let corner = self.ray_norm.iter().copied().fold(1.0f32, f32::max);
+        let span = (1.0 - cos4(corner)).max(1e-6);
+        self.vignette = self
+            .ray_norm
+            .iter()
+            .map(|&n| 1.0 - v * (1.0 - cos4(n)) / span)
+            .collect();
     }
 
     fn build_beam(&mut self) {
@@ -164,6 +190,8 @@ impl Renderer {
             self.config.noise_std_dn,
         );
         self.build_beam();
+        self.build_vignette();
+        self.pattern = None;
         Ok(())
     }
 
@@ -229,6 +257,7 @@ impl Renderer {
         let frame = self.frame(field, &pose, altitude.max(1e-3));
         if !inside {
             let shadow = self.shadow_model(&pipe);
+            self.update_pattern(pipe.radius_m);
             prepare_segments(
                 &mut self.segments,
                 &pipe,
@@ -273,6 +302,11 @@ impl Renderer {
             }
             if !inside {
                 Blob::apply_row(&self.blobs, &mut snow_start, j, &mut self.shaded);
+                if let Some(gains) = self.vignette.get(j * w..(j + 1) * w) {
+                    for (px, &g) in self.shaded.chunks_exact_mut(3).zip(gains) {
+                        px.iter_mut().for_each(|c| *c *= g);
+                    }
+                }
             }
             if self.kernel.is_empty() {
                 let dst = &mut out[j * row_len..(j + 1) * row_len];
@@ -310,6 +344,16 @@ impl Renderer {
                 Some(model)
             }
         }
+    }
+
+    /// The surface pattern for a pipe of `radius_m`, rebuilt when the radius changes.
+    fn update_pattern(&mut self, radius_m: f64) {
+        let surface = &self.appearance.pipe.surface;
+        if surface.is_plain() || self.pattern.as_ref().is_some_and(|(r, _)| *r == radius_m) {
+            return;
+        }
+        self.pattern =
+            SurfacePattern::new(surface, radius_m, self.appearance.seed).map(|p| (radius_m, p));
     }
 
     /// Vertical blur and encoding of output row `y` (the rows it needs are blurred
@@ -393,6 +437,10 @@ impl Renderer {
                     s.pipe[i] = true;
                     s.pipe_up[i] = hit.normal_z.max(0.0);
                     s.pipe_facing[i] = (-hit.normal_dot_ray).max(0.0);
+                    if self.pattern.is_some() {
+                        s.pipe_along[i] = hit.along_m;
+                        s.pipe_round[i] = hit.normal_n.atan2(hit.normal_z) / std::f32::consts::TAU;
+                    }
                 }
             }
             if seg.shadow.is_none() {
@@ -438,6 +486,7 @@ impl Renderer {
 
         // Lookups and shading.
         let lights = &f.lights;
+        let pattern = self.pattern.as_ref().map(|(_, p)| p);
         let seabed_lut = &self.seabed_lut;
         let texture = &self.texture;
         let veil = water.veil;
@@ -465,9 +514,17 @@ impl Renderer {
                 } else {
                     0.0
                 };
+                let albedo = match pattern {
+                    Some(p) => p.albedo(
+                        f.pipe_rgb,
+                        s.pipe_along.get(i).copied().unwrap_or(0.0),
+                        s.pipe_round.get(i).copied().unwrap_or(0.0),
+                    ),
+                    None => f.pipe_rgb,
+                };
                 for c in 0..3 {
                     let light = lights.ambient[c] + lights.downwelling[c] * up + lamp * e[c];
-                    px[c] = f.pipe_rgb[c] * light * e[c] + e[3 + c];
+                    px[c] = albedo[c] * light * e[c] + e[3 + c];
                 }
             } else {
                 let tex = texture.texel(ti);
@@ -515,6 +572,10 @@ struct RowScratch {
     /// Pipe surface: upward normal component, and -normal . ray.
     pipe_up: Vec<f32>,
     pipe_facing: Vec<f32>,
+    /// Pipe surface coordinates for its pattern: along the centre line, m, and round
+    /// the circumference from the top, turns.
+    pipe_along: Vec<f32>,
+    pipe_round: Vec<f32>,
 }
 
 impl RowScratch {
@@ -529,6 +590,8 @@ impl RowScratch {
             light: vec![1.0; width],
             pipe_up: vec![0.0; width],
             pipe_facing: vec![0.0; width],
+            pipe_along: vec![0.0; width],
+            pipe_round: vec![0.0; width],
         }
     }
 }

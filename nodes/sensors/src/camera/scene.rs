@@ -47,6 +47,10 @@ pub(super) struct PipeHit {
     /// Surface normal dotted with the ray direction, and its vertical component.
     pub normal_dot_ray: f32,
     pub normal_z: f32,
+    /// The normal's horizontal component across the axis (to the left of it).
+    pub normal_n: f32,
+    /// Where along the pipe's centre line, from its first point, m.
+    pub along_m: f32,
 }
 
 /// Diffuse light on the seabed is occluded by the pipe out to this many radii from
@@ -119,6 +123,8 @@ pub(super) struct Segment {
     /// Extent along the axis (joints are extended to close the bend).
     s_min: f32,
     s_max: f32,
+    /// Length of the centre line before this segment's start, m.
+    s_start: f32,
     axis_height: f32,
     inv_r: f32,
     /// The shadow's model (see [`ShadowModel`]).
@@ -178,6 +184,8 @@ impl Segment {
             t,
             normal_dot_ray: nn * dn + nz * dz,
             normal_z: nz,
+            normal_n: nn,
+            along_m: self.s_start + s,
         })
     }
 
@@ -396,10 +404,13 @@ pub(super) fn prepare_segments(
     let reach = SHADOW_REACH_RADII * r;
     let shadow_radius = reach.hypot(axis_height);
     let extensions = joint_extensions(pipe.points_m, r);
+    let mut s_start = 0.0;
     for (seg, (ext0, ext1)) in pipe.points_m.windows(2).zip(extensions) {
         let p0 = Vector3::new(seg[0][0], seg[0][1], axis_z);
         let p1 = Vector3::new(seg[1][0], seg[1][1], axis_z);
         let length = (p1 - p0).norm();
+        let start = s_start;
+        s_start += length;
         if length <= 0.0 {
             continue;
         }
@@ -437,6 +448,7 @@ pub(super) fn prepare_segments(
             c: c as f32,
             s_min: -ext0 as f32,
             s_max: (length + ext1) as f32,
+            s_start: start as f32,
             axis_height: axis_height as f32,
             inv_r: (1.0 / r) as f32,
             shadow_model: shadow.unwrap_or(ShadowModel {

@@ -546,3 +546,114 @@ fn default_look_shows_the_pipe_in_every_effect_on() {
     let (on, off) = (on.0 / f64::from(on.1), off.0 / f64::from(off.1));
     assert!(on > off + 20.0, "pipe redness {on:.1} vs seabed {off:.1}");
 }
+
+#[test]
+fn pipe_surface_joints_wrap_and_growth_show_where_they_lie() {
+    // Straight down from 2.7 m above the pipe along x: the image's rows run along the
+    // pipe (the top row ahead of the vehicle), the centre column is the pipe's top.
+    let down = CameraConfig {
+        pitch_down_deg: 90.0,
+        ..clean_config()
+    };
+    let f = straight();
+    let position = Vector3::new(0.0, 0.0, -5.0);
+    let plain = Appearance::clean();
+    let (base, _) = render(&down, &plain, &f, position, level(0.0), 0);
+    // Bands 2 m wide every 4 m from the pipe's start at x = -50 m: centred at
+    // x = 0, 4, 8... The camera (0.6 m ahead of the vehicle, 2.1 m above the pipe's
+    // top, 27.7 deg half field of view vertically) sees x from -0.5 m (bottom
+    // row) to 1.7 m (top row): the centre row (x = 0.6) lies in the band round
+    // x = 0, the top rows beyond its end at x = 1.
+    let mut jointed = Appearance::clean();
+    jointed.pipe.surface.joints = BandsLook {
+        spacing_m: 4.0,
+        width_m: 2.0,
+        color_rgb: [0.1, 0.8, 0.1],
+    };
+    let (image, _) = render(&down, &jointed, &f, position, level(0.0), 0);
+    let green = |image: &[u8], j: usize| image[3 * (j * 320 + 160) + 1];
+    assert!(
+        green(&image, 120) > green(&base, 120) + 100,
+        "joint green {} plain {}",
+        green(&image, 120),
+        green(&base, 120)
+    );
+    assert_eq!(green(&image, 5), green(&base, 5));
+    // The seabed beside the pipe is untouched.
+    assert_eq!(image[3 * (120 * 320 + 10)], base[3 * (120 * 320 + 10)]);
+    // Growth covers part of the pipe, not the seabed.
+    let mut grown = Appearance::clean();
+    grown.pipe.surface.growth = GrowthLook {
+        coverage: 0.5,
+        patch_m: 0.2,
+        color_rgb: [0.0, 0.0, 0.9],
+    };
+    let (image, _) = render(&down, &grown, &f, position, level(0.0), 0);
+    let blue_on_pipe = (0..240)
+        .filter(|&j| image[3 * (j * 320 + 160) + 2] > base[3 * (j * 320 + 160) + 2] + 60)
+        .count();
+    assert!(
+        (40..=200).contains(&blue_on_pipe),
+        "grown rows {blue_on_pipe} of 240"
+    );
+    assert_eq!(
+        image[3 * (120 * 320 + 10)..][..3],
+        base[3 * (120 * 320 + 10)..][..3]
+    );
+    // A plain surface renders exactly as before it existed.
+    let (again, _) = render(&down, &Appearance::clean(), &f, position, level(0.0), 0);
+    assert_eq!(again, base);
+}
+
+#[test]
+fn vignetting_darkens_the_corners_by_its_fraction() {
+    let down = CameraConfig {
+        pitch_down_deg: 90.0,
+        ..clean_config()
+    };
+    let f = field(vec![[100.0, 0.0], [120.0, 0.0]], 0.0);
+    let position = Vector3::new(0.0, 0.0, -5.0);
+    let (flat, _) = render(&down, &Appearance::clean(), &f, position, level(0.0), 0);
+    let mut look = Appearance::clean();
+    look.vignetting = 0.5;
+    let (image, _) = render(&down, &look, &f, position, level(0.0), 0);
+    let red = |im: &[u8], i: usize, j: usize| f64::from(im[3 * (j * 320 + i)]);
+    // The seabed is uniform: the centre keeps its light, the corner pixel loses
+    // about half (its centre is half a pixel in from the corner).
+    assert!((red(&image, 160, 120) - red(&flat, 160, 120)).abs() <= 1.0);
+    let ratio = red(&image, 0, 0) / red(&flat, 0, 0);
+    assert!((ratio - 0.5).abs() < 0.03, "corner ratio {ratio}");
+    let mid = red(&image, 80, 60) / red(&flat, 80, 60);
+    assert!(mid > ratio && mid < 1.0, "between {mid}");
+}
+
+#[test]
+fn ripples_stripe_the_seabed_across_their_direction() {
+    let down = CameraConfig {
+        pitch_down_deg: 90.0,
+        ..clean_config()
+    };
+    let f = field(vec![[100.0, 0.0], [120.0, 0.0]], 0.0);
+    let position = Vector3::new(0.0, 0.0, -5.0);
+    let mut look = Appearance::clean();
+    look.seabed.texture_contrast = 0.5;
+    look.seabed.texture_octaves = 1;
+    look.seabed.texture_scale_m = 0.5;
+    look.seabed.ripple_wavelength_m = 0.5;
+    look.seabed.ripple_strength = 4.0;
+    // Crests run north-south (90 deg from east): the seabed varies along the
+    // east axis, which is the image's vertical for a vehicle heading east.
+    look.seabed.ripple_direction_deg = 90.0;
+    let (image, _) = render(&down, &look, &f, position, level(0.0), 0);
+    let red = |i: usize, j: usize| f64::from(image[3 * (j * 320 + i)]);
+    let spread = |values: Vec<f64>| {
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        values.iter().map(|v| (v - mean).abs()).sum::<f64>() / values.len() as f64
+    };
+    let down_column = spread((20..220).map(|j| red(160, j)).collect());
+    let along_row = spread((60..260).map(|i| red(i, 120)).collect());
+    assert!(
+        down_column > 3.0 * along_row,
+        "across the crests {down_column:.1}, along them {along_row:.1}"
+    );
+}

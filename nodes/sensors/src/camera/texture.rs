@@ -34,6 +34,33 @@ fn smooth(t: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
+/// Sand ripples over the noise: crests along `ripple_direction_deg`, a whole
+/// number of them across the tile (so the tile still wraps), with a gentle stoss
+/// side and a steep lee side; `noise_peak` is the noise's largest possible value,
+/// which `ripple_strength` is relative to.
+fn add_ripples(field: &mut [f32], look: &SeabedLook, noise_peak: f32) {
+    if look.ripple_wavelength_m <= 0.0 || look.ripple_strength <= 0.0 {
+        return;
+    }
+    let tile_m = look.texture_scale_m / COARSE_CELL as f64 * SIZE as f64;
+    let cycles = (tile_m / look.ripple_wavelength_m).round().max(1.0);
+    // The wave vector is across the crests, in whole cycles per tile.
+    let dir = look.ripple_direction_deg.to_radians();
+    let (mut kx, ky) = ((-dir.sin() * cycles).round(), (dir.cos() * cycles).round());
+    if kx == 0.0 && ky == 0.0 {
+        kx = cycles;
+    }
+    let (kx, ky) = ((kx / SIZE as f64) as f32, (ky / SIZE as f64) as f32);
+    let amplitude = look.ripple_strength as f32 * noise_peak;
+    for (k, v) in field.iter_mut().enumerate() {
+        let (x, y) = ((k % SIZE) as f32 + 0.5, (k / SIZE) as f32 + 0.5);
+        let phase = kx * x + ky * y;
+        let f = phase - phase.floor();
+        let height = if f < 0.75 { f / 0.75 } else { (1.0 - f) / 0.25 };
+        *v += amplitude * height;
+    }
+}
+
 impl SedimentTexture {
     pub fn new(look: &SeabedLook, seed: u64) -> SedimentTexture {
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ 0x7365_6469_6d65_6e74);
@@ -56,6 +83,7 @@ impl SedimentTexture {
             }
             amplitude *= 0.5;
         }
+        add_ripples(&mut field, look, 2.0 * (1.0 - amplitude));
         let (lo, hi) = field
             .iter()
             .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| {
