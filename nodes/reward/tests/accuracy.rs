@@ -236,3 +236,97 @@ fn accuracy_on_rendered_frames() {
         assert!(agree.0 * 10 >= agree.1 * 6, "{w}x{h}: agreement {agree:?}");
     }
 }
+
+/// Frames per appearance scenario: enough that one missed frame moves the rate by
+/// under a point.
+const FAMILY_FRAMES: usize = 240;
+
+/// Validation seeds (2^39), as for every constant chosen by measurement.
+const VALIDATION_SEED: u64 = 1 << 39;
+
+/// The extraction on the camera policy's training looks (pipeline_looks) and its
+/// held-out family (pipeline_looks_heldout), from poses of a vehicle following the
+/// pipe, broken down by family to say which look fails. Issue 27 asks for >= 95 %
+/// detection and a mean heading error <= 2 deg on both; the floors here are the
+/// levels measured on 2026-12-24 (93.1 % and 59.7 % detected, median errors 0.38 and
+/// 3.35 deg), so a change that loses ground fails while the extraction is improved
+/// towards the target.
+#[test]
+fn accuracy_on_every_appearance_family() {
+    let params = ExtractorParams::default();
+    // (scenario, min detection rate, max median heading error deg)
+    let floors = [
+        ("pipeline_looks", 0.90, 1.0),
+        ("pipeline_looks_heldout", 0.55, 4.0),
+    ];
+    for (scenario, min_rate, max_median_deg) in floors {
+        let frames = frames::render_scenario(scenario, FAMILY_FRAMES, VALIDATION_SEED);
+        let all = evaluate(&frames, &params);
+        all.report(scenario);
+        for (kind, k) in [("pipe", 0), ("seabed", 1), ("light", 2)] {
+            let mut names: Vec<&str> = frames.iter().map(|f| f.families[k].as_str()).collect();
+            names.sort_unstable();
+            names.dedup();
+            for name in names {
+                let subset: Vec<Frame> = frames
+                    .iter()
+                    .filter(|f| f.families[k] == name)
+                    .map(Frame::clone)
+                    .collect();
+                evaluate(&subset, &params).report(&format!("{scenario} {kind} {name}"));
+            }
+        }
+        assert!(all.visible >= FAMILY_FRAMES * 3 / 4, "{scenario}: {all:?}");
+        assert!(
+            all.rate() >= min_rate,
+            "{scenario}: detection rate {:.3}",
+            all.rate()
+        );
+        let median = Stats::quantile(&all.angle_err_deg, 0.5);
+        assert!(
+            median <= max_median_deg,
+            "{scenario}: median heading error {median:.2} deg"
+        );
+    }
+}
+
+/// The default grey weights are the best of the candidates on the training looks
+/// (validation seeds): the frame the edges are found in, and the frame the policy
+/// sees, are made with them.
+#[test]
+fn default_grey_weights_are_the_best_measured() {
+    let frames = frames::render_scenario("pipeline_looks", FAMILY_FRAMES, VALIDATION_SEED);
+    let candidates: [(&str, [f64; 3]); 5] = [
+        ("blue", [0.0, 0.0, 1.0]),
+        ("green", [0.0, 1.0, 0.0]),
+        ("red", [1.0, 0.0, 0.0]),
+        ("luma (BT.601)", [0.299, 0.587, 0.114]),
+        ("mean", [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0]),
+    ];
+    let default = ExtractorParams::default().grey_weights;
+    let score = |weights: [f64; 3]| {
+        let params = ExtractorParams {
+            grey_weights: weights,
+            ..ExtractorParams::default()
+        };
+        let stats = evaluate(&frames, &params);
+        stats.report(&format!("grey weights {weights:?}"));
+        stats.rate()
+    };
+    let best = candidates
+        .iter()
+        .map(|&(name, w)| (name, w, score(w)))
+        .fold(None, |best: Option<(&str, [f64; 3], f64)>, c| match best {
+            Some(b) if b.2 >= c.2 => Some(b),
+            _ => Some(c),
+        })
+        .expect("candidates");
+    let ours = score(default);
+    assert!(
+        ours >= best.2 - 0.005,
+        "default grey weights {default:?} detect {ours:.3}; {} {:?} detects {:.3}",
+        best.0,
+        best.1,
+        best.2
+    );
+}

@@ -14,8 +14,12 @@ use rand::{RngExt, SeedableRng};
 use std::path::Path;
 
 /// One rendered frame.
+#[derive(Clone)]
 pub struct Frame {
     pub name: String,
+    /// The appearance families it was drawn from (pipe, seabed, light), "-" where
+    /// the scenario has none.
+    pub families: [String; 3],
     pub width: usize,
     pub height: usize,
     /// rgb8, row-major.
@@ -69,6 +73,65 @@ fn along(field: &PipelineField, f: f64) -> (Vector2<f64>, f64) {
     (pts[pts.len() - 1], d.y.atan2(d.x))
 }
 
+/// A pose over `field`: a point along the pipe (5-95 % of its length), up to
+/// `max_offset_m` to the side, `altitude_m` up, heading within `max_yaw_deg` of the
+/// pipe's, roll and pitch within 5 deg.
+fn pose(
+    rng: &mut rand_pcg::Pcg64Mcg,
+    field: &PipelineField,
+    max_offset_m: f64,
+    altitude_m: std::ops::Range<f64>,
+    max_yaw_deg: f64,
+) -> (Vector3<f64>, UnitQuaternion<f64>) {
+    let (p, heading) = along(field, rng.random_range(0.05..0.95));
+    let side = Vector2::new(-heading.sin(), heading.cos());
+    let xy = p + side * rng.random_range(-max_offset_m..=max_offset_m);
+    let altitude = rng.random_range(altitude_m);
+    let yaw = heading + rng.random_range(-max_yaw_deg..max_yaw_deg).to_radians();
+    let tilt = |rng: &mut rand_pcg::Pcg64Mcg| rng.random_range(-5f64..5.0).to_radians();
+    let attitude = UnitQuaternion::from_euler_angles(tilt(rng), tilt(rng), yaw);
+    let position = Vector3::new(xy.x, xy.y, -field.seabed_depth_m + altitude);
+    (position, attitude)
+}
+
+/// `count` frames of a scenario's own episodes as its vehicle's camera sees them:
+/// episode k (seeded `first_seed + k`) draws its pipe and its look as training
+/// does, and one frame is rendered from a pose of a vehicle following the pipe
+/// (up to 1 m to the side, 2.5-3.5 m up, heading within 30 deg of the pipe's).
+pub fn render_scenario(name: &str, count: usize, first_seed: u64) -> Vec<Frame> {
+    let scenario = Scenario::load(&root().join(format!("scenarios/{name}.yaml"))).expect(name);
+    let camera = CameraConfig::from_sensors(&scenario.vehicle.sensors).expect("camera");
+    let look = Appearance::from_mapping(&scenario.spec.appearance).expect("appearance");
+    let mut renderer = Renderer::new(&camera, &look).expect("renderer");
+    let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(first_seed);
+    (0..count as u64)
+        .map(|k| {
+            let seed = first_seed + k;
+            let World::Pipeline(field) = World::for_episode(&scenario.spec.world, seed)
+                .expect(name)
+                .world
+            else {
+                panic!("{name} is not a pipeline scenario")
+            };
+            renderer
+                .set_appearance(&look.for_episode(seed))
+                .expect("drawn look");
+            let (position, attitude) = pose(&mut rng, &field, 1.0, 2.5..3.5, 30.0);
+            let mut rgb = Vec::new();
+            let truth = renderer.render(&field, position, attitude, rng.random(), &mut rgb);
+            Frame {
+                name: format!("{name}_{seed}"),
+                families: look.families(seed).map(|f| f.unwrap_or("-").to_owned()),
+                width: camera.width as usize,
+                height: camera.height as usize,
+                rgb,
+                truth,
+                turbidity: 1.0,
+            }
+        })
+        .collect()
+}
+
 /// `count` frames of `width` x `height` at each turbidity level, seeded. Poses: a
 /// point along one of the shipped pipes, up to `max_offset_m` to the side, 1.5-4 m up,
 /// heading within 40 deg of the pipe's, roll and pitch within 5 deg.
@@ -97,18 +160,12 @@ pub fn render(
             let field = &fields[k % fields.len()];
             let appearance = base.for_episode(rng.random());
             let mut renderer = Renderer::new(&camera, &appearance).unwrap();
-            let (p, heading) = along(field, rng.random_range(0.05..0.95));
-            let side = Vector2::new(-heading.sin(), heading.cos());
-            let xy = p + side * rng.random_range(-max_offset_m..=max_offset_m);
-            let altitude = rng.random_range(1.5..4.0);
-            let yaw = heading + rng.random_range(-40f64..40.0).to_radians();
-            let tilt = |rng: &mut rand_pcg::Pcg64Mcg| rng.random_range(-5f64..5.0).to_radians();
-            let attitude = UnitQuaternion::from_euler_angles(tilt(&mut rng), tilt(&mut rng), yaw);
-            let position = Vector3::new(xy.x, xy.y, -field.seabed_depth_m + altitude);
+            let (position, attitude) = pose(&mut rng, field, max_offset_m, 1.5..4.0, 40.0);
             let mut rgb = Vec::new();
             let truth = renderer.render(field, position, attitude, rng.random(), &mut rgb);
             frames.push(Frame {
                 name: format!("{width}x{height}_t{turbidity:.1}_{k:03}"),
+                families: Default::default(),
                 width: width as usize,
                 height: height as usize,
                 rgb,
