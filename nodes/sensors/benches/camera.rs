@@ -1,9 +1,10 @@
 //! Camera frames per second on one core, every effect on (attenuation, backscatter,
 //! cast, down-welling light and lamp, pipe shadow, textured seabed, marine snow,
 //! blur, noise), at the policy's 84x84, the default 320x240 and 640x480, plus the
-//! default look at 320x240. Target: 1,000 frames/s at 320x240.
+//! default look at 320x240, and that look with issue 27's pipe surface, sand ripples
+//! and vignetting. Target: 1,000 frames/s at 320x240.
 
-use auv_sensors::camera::{Appearance, CameraConfig, Renderer};
+use auv_sensors::camera::{Appearance, BandsLook, CameraConfig, GrowthLook, Renderer};
 use auv_sim::scenario::PipeSpec;
 use auv_sim::world::PipelineField;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -56,6 +57,30 @@ fn render(c: &mut Criterion) {
         let mut image = Vec::new();
         let mut seed = 0u64;
         group.bench_function("320x240 default look", |b| {
+            b.iter(|| {
+                seed += 1;
+                black_box(renderer.render(&field, position, attitude, seed, &mut image));
+            })
+        });
+    }
+    // What pipeline_looks adds (issue 27): a jointed pipe with growth, rippled sand,
+    // vignetting, on top of the default look.
+    let mut looks = Appearance::default();
+    looks.pipe.surface.joints = BandsLook {
+        spacing_m: 12.2,
+        width_m: 0.6,
+        color_rgb: [0.26, 0.25, 0.23],
+    };
+    looks.pipe.surface.growth = GrowthLook {
+        coverage: 0.5,
+        ..GrowthLook::default()
+    };
+    looks.seabed.ripple_wavelength_m = 0.4;
+    looks.vignetting = 0.3;
+    if let Ok(mut renderer) = Renderer::new(&config, &looks) {
+        let mut image = Vec::new();
+        let mut seed = 0u64;
+        group.bench_function("320x240 pipe surface, ripples, vignetting", |b| {
             b.iter(|| {
                 seed += 1;
                 black_box(renderer.render(&field, position, attitude, seed, &mut image));

@@ -180,12 +180,13 @@ pub(super) struct SurfacePattern {
     anodes: Option<Bands>,
     /// Turns per metre along the pipe, and the rope's width as a fraction of a turn.
     wrap: Option<(f32, f32, [f32; 3])>,
-    growth: Option<Growth>,
+    growth: Option<GrowthCover>,
 }
 
 /// Patches of growth: smooth value noise over cells of about `patch_m` in (along,
-/// round) coordinates, wrapping round the circumference, thresholded at the
-/// coverage's quantile with a soft edge.
+/// round) coordinates, wrapping round the circumference and repeating every
+/// [`PERIOD_CELLS`] cells along the pipe, thresholded at the coverage's quantile with
+/// a soft edge.
 #[derive(Debug, Clone, Copy)]
 struct Growth {
     inv_cell_along: f32,
@@ -198,6 +199,64 @@ struct Growth {
 
 /// The width of a growth patch's soft edge, in noise units.
 const GROWTH_EDGE: f32 = 0.06;
+
+/// The growth pattern repeats every this many patch cells along the pipe (26 m for
+/// 0.4 m patches: no repeat is seen in one view).
+const PERIOD_CELLS: i64 = 64;
+
+/// Table samples per patch cell, along and round (2.5 cm for 0.4 m patches, about
+/// 2 px at 3 m).
+const SAMPLES_PER_CELL: usize = 16;
+
+/// The growth's cover fraction tabulated over one period, so a pipe pixel costs one
+/// lookup instead of eight hashes (the renderer's pipe pixels would otherwise nearly
+/// double a frame's time).
+#[derive(Debug, Clone)]
+struct GrowthCover {
+    /// Cover in 0..=255, `along` samples per row, one row per round sample.
+    table: Vec<u8>,
+    along: usize,
+    round: usize,
+    samples_per_m: f32,
+    rgb: [f32; 3],
+}
+
+impl GrowthCover {
+    fn new(growth: &Growth) -> GrowthCover {
+        let along = PERIOD_CELLS as usize * SAMPLES_PER_CELL;
+        let round = growth.cells_round as usize * SAMPLES_PER_CELL;
+        let cell = 1.0 / growth.inv_cell_along;
+        let table = (0..round * along)
+            .map(|k| {
+                let a = ((k % along) as f32 + 0.5) / SAMPLES_PER_CELL as f32 * cell;
+                let r = ((k / along) as f32 + 0.5) / round as f32 - 0.5;
+                let cover =
+                    ((growth.noise(a, r) - growth.threshold) / GROWTH_EDGE + 0.5).clamp(0.0, 1.0);
+                (cover * 255.0).round() as u8
+            })
+            .collect();
+        GrowthCover {
+            table,
+            along,
+            round,
+            samples_per_m: SAMPLES_PER_CELL as f32 * growth.inv_cell_along,
+            rgb: growth.rgb,
+        }
+    }
+
+    /// The cover fraction at (along, round), nearest sample.
+    #[inline]
+    fn at(&self, along_m: f32, round: f32) -> f32 {
+        let a = ((along_m * self.samples_per_m).floor() as i64).rem_euclid(self.along as i64);
+        let r = (((round + 0.5) * self.round as f32).floor() as i64).rem_euclid(self.round as i64);
+        let v = self
+            .table
+            .get(r as usize * self.along + a as usize)
+            .copied()
+            .unwrap_or(0);
+        f32::from(v) * (1.0 / 255.0)
+    }
+}
 
 impl SurfacePattern {
     /// The pattern of `surface` on a pipe of `radius_m`; None when it is plain.
@@ -227,9 +286,15 @@ impl SurfacePattern {
                     seed: mix64(seed ^ 0x6772_6f77_7468),
                 };
                 growth.threshold = growth.quantile(1.0 - g.coverage);
-                growth
+                GrowthCover::new(&growth)
             }),
         })
+    }
+
+    /// Whether the albedo depends on where round the pipe a point is (wrapping and
+    /// growth do; bands do not), so the renderer can skip computing it.
+    pub fn needs_round(&self) -> bool {
+        self.wrap.is_some() || self.growth.is_some()
     }
 
     /// The albedo at `along_m` along the centre line and `round` (the angle from the
@@ -250,8 +315,7 @@ impl SurfacePattern {
             }
         }
         if let Some(g) = &self.growth {
-            let v = g.noise(along_m, round);
-            let cover = ((v - g.threshold) / GROWTH_EDGE + 0.5).clamp(0.0, 1.0);
+            let cover = g.at(along_m, round);
             for (v, &grown) in rgb.iter_mut().zip(&g.rgb) {
                 *v += (grown - *v) * cover;
             }
@@ -295,9 +359,11 @@ impl Growth {
         values[at]
     }
 
-    /// A lattice value in [0, 1) for cell (i, j) of octave `o`.
+    /// A lattice value in [0, 1) for cell (i, j) of octave `o` (i taken modulo the
+    /// octave's period, so the pattern repeats every [`PERIOD_CELLS`] cells).
     #[inline]
     fn lattice(&self, i: i64, j: u32, o: u64) -> f32 {
+        let i = i.rem_euclid(PERIOD_CELLS * (o >> 56) as i64);
         let h = mix64(self.seed ^ (i as u64).wrapping_mul(0x9e37_79b9) ^ (u64::from(j) << 40) ^ o);
         (h >> 40) as f32 / (1u64 << 24) as f32
     }

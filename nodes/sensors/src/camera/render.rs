@@ -10,7 +10,7 @@ use super::appearance::Appearance;
 use super::config::CameraConfig;
 use super::effects::{
     Blob, Encoder, Lights, SeabedTable, Snow, WATER_ENTRIES, WaterLut, WyRand, blur_column_row,
-    blur_row, fast_max, fast_min, gaussian_kernel, round_bits,
+    blur_row, fast_atan2, fast_max, fast_min, gaussian_kernel, round_bits,
 };
 use super::ground_truth::{GroundTruth, ground_truth};
 use super::pipe_surface::SurfacePattern;
@@ -437,9 +437,12 @@ impl Renderer {
                     s.pipe[i] = true;
                     s.pipe_up[i] = hit.normal_z.max(0.0);
                     s.pipe_facing[i] = (-hit.normal_dot_ray).max(0.0);
-                    if self.pattern.is_some() {
+                    if let Some((_, pattern)) = &self.pattern {
                         s.pipe_along[i] = hit.along_m;
-                        s.pipe_round[i] = hit.normal_n.atan2(hit.normal_z) / std::f32::consts::TAU;
+                        if pattern.needs_round() {
+                            s.pipe_round[i] =
+                                fast_atan2(hit.normal_n, hit.normal_z) / std::f32::consts::TAU;
+                        }
                     }
                 }
             }

@@ -27,6 +27,23 @@ pub(super) fn fast_min(a: f32, b: f32) -> f32 {
     if a < b { a } else { b }
 }
 
+/// atan2(y, x) within 3e-4 rad (0.02 deg), without a libm call: the pipe surface's
+/// coordinate round the circumference needs it for every pipe pixel.
+#[inline(always)]
+pub(super) fn fast_atan2(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let a = fast_min(ax, ay) / fast_max(fast_max(ax, ay), f32::MIN_POSITIVE);
+    let s = a * a;
+    let mut r = ((-0.046_496_473 * s + 0.159_314_22) * s - 0.327_622_77) * s * a + a;
+    if ay > ax {
+        r = std::f32::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = std::f32::consts::PI - r;
+    }
+    if y < 0.0 { -r } else { r }
+}
+
 /// Adding 1.5 * 2^23 to an f32 of magnitude below 2^22 leaves it rounded to an
 /// integer in the low mantissa bits: a float-to-int conversion in two instructions,
 /// exact modulo 2^22, for table indices and texel coordinates.
@@ -57,5 +74,25 @@ impl WyRand {
         self.0 = self.0.wrapping_add(0xa076_1d64_78bd_642f);
         let t = u128::from(self.0) * u128::from(self.0 ^ 0xe703_7ed1_a0b4_28db);
         ((t >> 64) as u64) ^ (t as u64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_atan2_is_libm_s_within_3e_4() {
+        let mut worst = 0.0f32;
+        for k in 0..20_000 {
+            let t = k as f32 / 20_000.0 * std::f32::consts::TAU;
+            for r in [1e-3f32, 0.7, 1.0, 40.0] {
+                let (y, x) = (r * t.sin(), r * t.cos());
+                worst = worst.max((fast_atan2(y, x) - y.atan2(x)).abs());
+            }
+        }
+        assert!(worst < 3e-4, "worst error {worst} rad");
+        assert_eq!(fast_atan2(0.0, 1.0), 0.0);
+        assert!((fast_atan2(1.0, 0.0) - std::f32::consts::FRAC_PI_2).abs() < 1e-6);
     }
 }
