@@ -157,21 +157,31 @@ mod tests {
         assert!(a.points_m.windows(2).all(|w| w[0] != w[1]));
     }
 
+    /// The first segment's heading and the turn at every vertex after it, rad.
+    fn turns(points: &[[f64; 2]]) -> (f64, Vec<f64>) {
+        let headings: Vec<f64> = points
+            .windows(2)
+            .map(|w| (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]))
+            .collect();
+        let turns = headings
+            .windows(2)
+            .map(|h| {
+                (h[1] - h[0] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI
+            })
+            .collect();
+        (headings[0], turns)
+    }
+
     #[test]
     fn bends_turn_within_the_range() {
         let c = PipeGenConfig::default();
         for seed in 0..20 {
-            let p = generate(&c, seed).points_m;
-            let headings: Vec<f64> = p
-                .windows(2)
-                .map(|w| (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]))
-                .collect();
-            assert!(headings[0].abs() < 1e-12, "starts east");
+            let (first, bends) = turns(&generate(&c, seed).points_m);
+            assert!(first.abs() < 1e-12, "starts east");
             // No corner turns more than one arc piece's worth.
             let piece = c.spacing_m / c.bend_radius_m + 1e-9;
-            for h in headings.windows(2) {
-                let d = (h[1] - h[0] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                    - std::f64::consts::PI;
+            for d in bends {
                 assert!(d.abs() <= piece, "seed {seed}: corner of {d} rad");
             }
         }
@@ -185,15 +195,8 @@ mod tests {
         };
         let (mut corners, mut arcs) = (0, 0);
         for seed in 0..20 {
-            let p = generate(&c, seed).points_m;
-            let headings: Vec<f64> = p
-                .windows(2)
-                .map(|w| (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]))
-                .collect();
             let piece = c.spacing_m / c.bend_radius_m + 1e-9;
-            for h in headings.windows(2) {
-                let d = (h[1] - h[0] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                    - std::f64::consts::PI;
+            for d in turns(&generate(&c, seed).points_m).1 {
                 if d.abs() > piece {
                     corners += 1;
                     let deg = d.abs().to_degrees();
