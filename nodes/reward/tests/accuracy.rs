@@ -248,8 +248,8 @@ const VALIDATION_SEED: u64 = 1 << 39;
 /// held-out family (pipeline_looks_heldout), from poses of a vehicle following the
 /// pipe, broken down by family to say which look fails. Issue 27 asks for >= 95 %
 /// detection and a mean heading error <= 2 deg on both; the floors here are the
-/// levels measured on 2026-12-24 (93.1 % and 59.7 % detected, median errors 0.38 and
-/// 3.35 deg), so a change that loses ground fails while the extraction is improved
+/// levels measured on 2026-12-24 (92.3 % and 62.2 % detected, median errors 0.37 and
+/// 3.20 deg), so a change that loses ground fails while the extraction is improved
 /// towards the target.
 #[test]
 fn accuracy_on_every_appearance_family() {
