@@ -111,7 +111,7 @@ fn grey_of(extractor: &mut Extractor, f: &Frame, out: &mut Extraction) -> Vec<u8
     extractor.grey().to_vec()
 }
 
-fn evaluate(frames: &[Frame], params: &ExtractorParams) -> Stats {
+fn evaluate<'a>(frames: impl IntoIterator<Item = &'a Frame>, params: &ExtractorParams) -> Stats {
     let mut extractor = Extractor::new(params.clone()).unwrap();
     let mut out = Extraction::default();
     let mut stats = Stats::default();
@@ -268,12 +268,8 @@ fn accuracy_on_every_appearance_family() {
             names.sort_unstable();
             names.dedup();
             for name in names {
-                let subset: Vec<Frame> = frames
-                    .iter()
-                    .filter(|f| f.families[k] == name)
-                    .map(Frame::clone)
-                    .collect();
-                evaluate(&subset, &params).report(&format!("{scenario} {kind} {name}"));
+                let subset = frames.iter().filter(|f| f.families[k] == name);
+                evaluate(subset, &params).report(&format!("{scenario} {kind} {name}"));
             }
         }
         assert!(all.visible >= FAMILY_FRAMES * 3 / 4, "{scenario}: {all:?}");

@@ -23,13 +23,35 @@ fn field() -> PipelineField {
     }
 }
 
+/// Benchmarks rendering `appearance` through `config` as `name`; an invalid
+/// configuration is reported and skipped.
+fn bench_look(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    config: &CameraConfig,
+    appearance: &Appearance,
+) {
+    let field = field();
+    let position = Vector3::new(5.0, 0.8, -5.0);
+    let attitude = UnitQuaternion::from_euler_angles(0.02, -0.03, 0.2);
+    let Ok(mut renderer) = Renderer::new(config, appearance) else {
+        eprintln!("invalid benchmark configuration {name}");
+        return;
+    };
+    let mut image = Vec::new();
+    let mut seed = 0u64;
+    group.bench_function(name, |b| {
+        b.iter(|| {
+            seed += 1;
+            black_box(renderer.render(&field, position, attitude, seed, &mut image));
+        })
+    });
+}
+
 fn render(c: &mut Criterion) {
     let mut appearance = Appearance::default();
     appearance.light.lamp_intensity = 1.0;
     appearance.marine_snow.density_per_m3 = 10.0;
-    let field = field();
-    let position = Vector3::new(5.0, 0.8, -5.0);
-    let attitude = UnitQuaternion::from_euler_angles(0.02, -0.03, 0.2);
     let mut group = c.benchmark_group("camera_render");
     group.throughput(Throughput::Elements(1));
     for (width, height) in [(84, 84), (320, 240), (640, 480)] {
@@ -38,31 +60,21 @@ fn render(c: &mut Criterion) {
             height,
             ..CameraConfig::default()
         };
-        let Ok(mut renderer) = Renderer::new(&config, &appearance) else {
-            eprintln!("invalid benchmark configuration {width}x{height}");
-            continue;
-        };
-        let mut image = Vec::new();
-        let mut seed = 0u64;
-        group.bench_function(format!("{width}x{height}"), |b| {
-            b.iter(|| {
-                seed += 1;
-                black_box(renderer.render(&field, position, attitude, seed, &mut image));
-            })
-        });
+        bench_look(
+            &mut group,
+            &format!("{width}x{height}"),
+            &config,
+            &appearance,
+        );
     }
     // The scenario defaults (no lamp, light snow) for comparison.
     let config = CameraConfig::default();
-    if let Ok(mut renderer) = Renderer::new(&config, &Appearance::default()) {
-        let mut image = Vec::new();
-        let mut seed = 0u64;
-        group.bench_function("320x240 default look", |b| {
-            b.iter(|| {
-                seed += 1;
-                black_box(renderer.render(&field, position, attitude, seed, &mut image));
-            })
-        });
-    }
+    bench_look(
+        &mut group,
+        "320x240 default look",
+        &config,
+        &Appearance::default(),
+    );
     // What pipeline_looks adds (issue 27): a jointed pipe with growth, rippled sand,
     // vignetting, on top of the default look.
     let mut looks = Appearance::default();
@@ -77,16 +89,8 @@ fn render(c: &mut Criterion) {
     };
     looks.seabed.ripple_wavelength_m = 0.4;
     looks.vignetting = 0.3;
-    if let Ok(mut renderer) = Renderer::new(&config, &looks) {
-        let mut image = Vec::new();
-        let mut seed = 0u64;
-        group.bench_function("320x240 pipe surface, ripples, vignetting", |b| {
-            b.iter(|| {
-                seed += 1;
-                black_box(renderer.render(&field, position, attitude, seed, &mut image));
-            })
-        });
-    }
+    let name = "320x240 pipe surface, ripples, vignetting";
+    bench_look(&mut group, name, &config, &looks);
     group.finish();
 }
 

@@ -14,7 +14,6 @@ use rand::{RngExt, SeedableRng};
 use std::path::Path;
 
 /// One rendered frame.
-#[derive(Clone)]
 pub struct Frame {
     pub name: String,
     /// The appearance families it was drawn from (pipe, seabed, light), "-" where

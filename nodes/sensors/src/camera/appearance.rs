@@ -305,19 +305,25 @@ impl SeabedLook {
 impl PipeSurface {
     /// Checks every value against its range; `at` is the key this surface is under.
     pub(super) fn validate(&self, at: &str) -> Result<(), CameraError> {
-        for (name, values, lo, hi) in self.checks() {
-            if !values
-                .iter()
-                .all(|v| v.is_finite() && (lo..=hi).contains(v))
-            {
-                let shown: Vec<String> = values.iter().map(|v| v.to_string()).collect();
-                return Err(CameraError::invalid(
-                    field(&format!("{at}.{name}")),
-                    format!("must be in [{lo}, {hi}], got {}", shown.join(", ")),
-                ));
-            }
+        let key = |n: &str| format!("{at}.{n}");
+        for (part, bands) in [("joints", &self.joints), ("anodes", &self.anodes)] {
+            let spacing = key(&format!("{part}.spacing_m"));
+            check(&spacing, bands.spacing_m, 0.0, 1000.0)?;
+            check(&key(&format!("{part}.width_m")), bands.width_m, 0.0, 100.0)?;
+            check3(
+                &key(&format!("{part}.color_rgb")),
+                &bands.color_rgb,
+                0.0,
+                1.0,
+            )?;
         }
-        Ok(())
+        let (w, g) = (&self.wrap, &self.growth);
+        check(&key("wrap.pitch_m"), w.pitch_m, 0.0, 100.0)?;
+        check(&key("wrap.width_m"), w.width_m, 0.0, 100.0)?;
+        check3(&key("wrap.color_rgb"), &w.color_rgb, 0.0, 1.0)?;
+        check(&key("growth.coverage"), g.coverage, 0.0, 1.0)?;
+        check(&key("growth.patch_m"), g.patch_m, 0.01, 100.0)?;
+        check3(&key("growth.color_rgb"), &g.color_rgb, 0.0, 1.0)
     }
 }
 

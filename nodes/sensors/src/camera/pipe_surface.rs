@@ -6,7 +6,7 @@
 //! the reward's edge detector the edges across and along the pipe that real
 //! footage has. Every part is off by default.
 
-use super::effects::mix64;
+use super::effects::{mix64, smooth};
 use serde::{Deserialize, Serialize};
 
 /// Bands round the pipe at a regular spacing along it (field joints, anodes).
@@ -85,9 +85,6 @@ pub struct PipeSurface {
     pub growth: GrowthLook,
 }
 
-/// Checks of one part's values: (key, value, lo, hi).
-type Check<'a> = (&'static str, &'a [f64], f64, f64);
-
 impl PipeSurface {
     /// Whether any part is drawn.
     pub fn is_plain(&self) -> bool {
@@ -95,55 +92,6 @@ impl PipeSurface {
             && self.anodes.spacing_m <= 0.0
             && self.wrap.pitch_m <= 0.0
             && self.growth.coverage <= 0.0
-    }
-
-    /// Every value with its key (under `pipe.surface.`) and range, for validation.
-    pub(super) fn checks(&self) -> Vec<Check<'_>> {
-        let (j, a, w, g) = (&self.joints, &self.anodes, &self.wrap, &self.growth);
-        vec![
-            (
-                "joints.spacing_m",
-                std::slice::from_ref(&j.spacing_m),
-                0.0,
-                1000.0,
-            ),
-            (
-                "joints.width_m",
-                std::slice::from_ref(&j.width_m),
-                0.0,
-                100.0,
-            ),
-            ("joints.color_rgb", &j.color_rgb, 0.0, 1.0),
-            (
-                "anodes.spacing_m",
-                std::slice::from_ref(&a.spacing_m),
-                0.0,
-                1000.0,
-            ),
-            (
-                "anodes.width_m",
-                std::slice::from_ref(&a.width_m),
-                0.0,
-                100.0,
-            ),
-            ("anodes.color_rgb", &a.color_rgb, 0.0, 1.0),
-            ("wrap.pitch_m", std::slice::from_ref(&w.pitch_m), 0.0, 100.0),
-            ("wrap.width_m", std::slice::from_ref(&w.width_m), 0.0, 100.0),
-            ("wrap.color_rgb", &w.color_rgb, 0.0, 1.0),
-            (
-                "growth.coverage",
-                std::slice::from_ref(&g.coverage),
-                0.0,
-                1.0,
-            ),
-            (
-                "growth.patch_m",
-                std::slice::from_ref(&g.patch_m),
-                0.01,
-                100.0,
-            ),
-            ("growth.color_rgb", &g.color_rgb, 0.0, 1.0),
-        ]
     }
 }
 
@@ -183,17 +131,14 @@ pub(super) struct SurfacePattern {
     growth: Option<GrowthCover>,
 }
 
-/// Patches of growth: smooth value noise over cells of about `patch_m` in (along,
-/// round) coordinates, wrapping round the circumference and repeating every
-/// [`PERIOD_CELLS`] cells along the pipe, thresholded at the coverage's quantile with
-/// a soft edge.
+/// The noise growth patches are cut from: smooth value noise over cells of about
+/// `patch_m` in (along, round) coordinates, wrapping round the circumference and
+/// repeating every [`PERIOD_CELLS`] cells along the pipe.
 #[derive(Debug, Clone, Copy)]
-struct Growth {
+struct GrowthNoise {
     inv_cell_along: f32,
     /// Cells round the circumference.
     cells_round: u32,
-    threshold: f32,
-    rgb: [f32; 3],
     seed: u64,
 }
 
@@ -208,8 +153,9 @@ const PERIOD_CELLS: i64 = 64;
 /// 2 px at 3 m).
 const SAMPLES_PER_CELL: usize = 16;
 
-/// The growth's cover fraction tabulated over one period, so a pipe pixel costs one
-/// lookup instead of eight hashes (the renderer's pipe pixels would otherwise nearly
+/// The growth's cover fraction (the noise thresholded at the coverage's quantile,
+/// with a soft edge) tabulated over one period, so a pipe pixel costs one lookup
+/// instead of eight hashes (the renderer's pipe pixels would otherwise nearly
 /// double a frame's time).
 #[derive(Debug, Clone)]
 struct GrowthCover {
@@ -222,16 +168,23 @@ struct GrowthCover {
 }
 
 impl GrowthCover {
-    fn new(growth: &Growth) -> GrowthCover {
+    fn new(look: &GrowthLook, radius_m: f64, seed: u64) -> GrowthCover {
+        let noise = GrowthNoise {
+            inv_cell_along: (1.0 / look.patch_m) as f32,
+            cells_round: (std::f64::consts::TAU * radius_m / look.patch_m)
+                .round()
+                .max(1.0) as u32,
+            seed: mix64(seed ^ 0x6772_6f77_7468),
+        };
+        let threshold = noise.quantile(1.0 - look.coverage);
         let along = PERIOD_CELLS as usize * SAMPLES_PER_CELL;
-        let round = growth.cells_round as usize * SAMPLES_PER_CELL;
-        let cell = 1.0 / growth.inv_cell_along;
+        let round = noise.cells_round as usize * SAMPLES_PER_CELL;
+        let cell = 1.0 / noise.inv_cell_along;
         let table = (0..round * along)
             .map(|k| {
                 let a = ((k % along) as f32 + 0.5) / SAMPLES_PER_CELL as f32 * cell;
                 let r = ((k / along) as f32 + 0.5) / round as f32 - 0.5;
-                let cover =
-                    ((growth.noise(a, r) - growth.threshold) / GROWTH_EDGE + 0.5).clamp(0.0, 1.0);
+                let cover = ((noise.noise(a, r) - threshold) / GROWTH_EDGE + 0.5).clamp(0.0, 1.0);
                 (cover * 255.0).round() as u8
             })
             .collect();
@@ -239,8 +192,8 @@ impl GrowthCover {
             table,
             along,
             round,
-            samples_per_m: SAMPLES_PER_CELL as f32 * growth.inv_cell_along,
-            rgb: growth.rgb,
+            samples_per_m: SAMPLES_PER_CELL as f32 * noise.inv_cell_along,
+            rgb: look.color_rgb.map(|v| v as f32),
         }
     }
 
@@ -266,7 +219,6 @@ impl SurfacePattern {
         }
         let w = &surface.wrap;
         let g = &surface.growth;
-        let circumference = std::f64::consts::TAU * radius_m;
         Some(SurfacePattern {
             joints: Bands::new(&surface.joints),
             anodes: Bands::new(&surface.anodes),
@@ -277,17 +229,7 @@ impl SurfacePattern {
                     w.color_rgb.map(|v| v as f32),
                 )
             }),
-            growth: (g.coverage > 0.0).then(|| {
-                let mut growth = Growth {
-                    inv_cell_along: (1.0 / g.patch_m) as f32,
-                    cells_round: (circumference / g.patch_m).round().max(1.0) as u32,
-                    threshold: 0.0,
-                    rgb: g.color_rgb.map(|v| v as f32),
-                    seed: mix64(seed ^ 0x6772_6f77_7468),
-                };
-                growth.threshold = growth.quantile(1.0 - g.coverage);
-                GrowthCover::new(&growth)
-            }),
+            growth: (g.coverage > 0.0).then(|| GrowthCover::new(g, radius_m, seed)),
         })
     }
 
@@ -330,16 +272,12 @@ impl SurfacePattern {
     }
 }
 
-fn smooth(t: f32) -> f32 {
-    t * t * (3.0 - 2.0 * t)
-}
-
 /// Noise samples the coverage threshold is measured on.
 const THRESHOLD_SAMPLES: usize = 4096;
 
-impl Growth {
+impl GrowthNoise {
     /// The noise level below which fraction `q` of the surface lies, measured on a
-    /// grid over 64 cells along the pipe (the noise's distribution has no closed
+    /// grid over one period along the pipe (the noise's distribution has no closed
     /// form); 1 past the top, so a coverage of 0 covers nothing.
     fn quantile(&self, q: f64) -> f32 {
         if q >= 1.0 {
@@ -349,7 +287,7 @@ impl Growth {
         let cell = 1.0 / self.inv_cell_along;
         let mut values: Vec<f32> = (0..side * side)
             .map(|k| {
-                let along = (k % side) as f32 * 64.0 * cell / side as f32 + 0.013;
+                let along = (k % side) as f32 * PERIOD_CELLS as f32 * cell / side as f32 + 0.013;
                 let round = (k / side) as f32 / side as f32 - 0.5 + 0.007;
                 self.noise(along, round)
             })

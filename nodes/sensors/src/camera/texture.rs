@@ -3,7 +3,7 @@
 //! distant seabed does not alias into edges that the reward's Canny would pick up.
 
 use super::appearance::SeabedLook;
-use super::effects::round_bits;
+use super::effects::{round_bits, smooth};
 use rand::{RngExt, SeedableRng};
 
 /// Tile side, texels (a power of two: lookups wrap with a mask).
@@ -28,10 +28,6 @@ pub(super) struct SedimentTexture {
     pub tile_m: f64,
     pub offset: f32,
     pub gain: f32,
-}
-
-fn smooth(t: f32) -> f32 {
-    t * t * (3.0 - 2.0 * t)
 }
 
 /// Sand ripples over the noise: crests along `ripple_direction_deg`, a whole

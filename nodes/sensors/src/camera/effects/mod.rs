@@ -27,6 +27,12 @@ pub(super) fn fast_min(a: f32, b: f32) -> f32 {
     if a < b { a } else { b }
 }
 
+/// The smoothstep 3t^2 - 2t^3 of value-noise interpolation, for t in [0, 1].
+#[inline(always)]
+pub(super) fn smooth(t: f32) -> f32 {
+    t * t * (3.0 - 2.0 * t)
+}
+
 /// atan2(y, x) within 3e-4 rad (0.02 deg), without a libm call: the pipe surface's
 /// coordinate round the circumference needs it for every pipe pixel.
 #[inline(always)]
