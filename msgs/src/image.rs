@@ -152,6 +152,49 @@ impl<'a> ImageView<'a> {
         out
     }
 
+    /// Converts to three 8-bit opponent-colour planes (each resized to width *
+    /// height, row-major): red against green `128 + r - g`, yellow against blue
+    /// `128 + (r + g) / 2 - b` (both clamped to 0-255, division rounding down) and
+    /// brightness `(r + g + b) / 3`. A pipe whose brightness matches the seabed's
+    /// (rust on dark weed, a yellow coating under green water) still differs in
+    /// one of the colour planes. Grey images give flat colour planes (128).
+    pub fn to_opponent(&self, planes: &mut [Vec<u8>; 3]) {
+        for plane in planes.iter_mut() {
+            plane.resize(self.width * self.height, 0);
+        }
+        let channels = self.encoding.channels();
+        let offsets = self.encoding.rgb_offsets();
+        let [rg, yb, bright] = planes;
+        // Blocks of a row's channels apart first (on the stack), so the arithmetic
+        // runs over plain byte arrays and vectorises.
+        const BLOCK: usize = 64;
+        for y in 0..self.height {
+            let src = self.row(y);
+            let start = y * self.width;
+            for (k, pixels) in src.chunks(BLOCK * channels).enumerate() {
+                let n = pixels.len() / channels;
+                let mut split = [[0u8; BLOCK]; 3];
+                for (channel, &offset) in split.iter_mut().zip(&offsets) {
+                    for (d, px) in channel.iter_mut().zip(pixels.chunks_exact(channels)) {
+                        *d = px[offset];
+                    }
+                }
+                let range = start + k * BLOCK..start + k * BLOCK + n;
+                let [r, g, b] = &split;
+                let outs = rg[range.clone()]
+                    .iter_mut()
+                    .zip(&mut yb[range.clone()])
+                    .zip(&mut bright[range]);
+                for ((((o1, o2), o3), &r), (&g, &b)) in outs.zip(r).zip(g.iter().zip(b)) {
+                    let (r, g, b) = (i16::from(r), i16::from(g), i16::from(b));
+                    *o1 = (128 + r - g).clamp(0, 255) as u8;
+                    *o2 = (128 + ((r + g) >> 1) - b).clamp(0, 255) as u8;
+                    *o3 = ((r + g + b) / 3) as u8;
+                }
+            }
+        }
+    }
+
     /// Converts to 8-bit grey into `out` (resized to width * height, row-major) as
     /// the weighted sum of red, green and blue (mono8 is copied as it is).
     pub fn to_grey(&self, weights: &GreyWeights, out: &mut Vec<u8>) {
@@ -408,6 +451,41 @@ mod tests {
             .unwrap()
             .to_grey(&GreyWeights::LUMA, &mut out);
         assert_eq!(out, [1, 2, 3, 4, 5, 6]);
+    }
+
+    #[test]
+    fn opponent_planes_in_every_encoding() {
+        // Red, a rust brown, saturated blue and white.
+        let rgb = [[255u8, 0, 0], [150, 80, 40], [0, 0, 255], [255, 255, 255]];
+        let expected = [
+            [255, 255, 85],
+            [198, 203, 90],
+            [128, 0, 85],
+            [128, 128, 255],
+        ];
+        for (name, order) in [("rgb8", [0, 1, 2]), ("bgra8", [2, 1, 0])] {
+            let channels = if name == "rgb8" { 3 } else { 4 };
+            let data: Vec<u8> = rgb
+                .iter()
+                .flat_map(|p| {
+                    let mut px = vec![p[order[0]], p[order[1]], p[order[2]]];
+                    px.resize(channels, 7);
+                    px
+                })
+                .collect();
+            let view = ImageView::new(name, 2, 2, 2 * channels as u32, &data).unwrap();
+            let mut planes = Default::default();
+            view.to_opponent(&mut planes);
+            for (k, e) in expected.iter().enumerate() {
+                let got = [planes[0][k], planes[1][k], planes[2][k]];
+                assert_eq!(got, *e, "{name} pixel {k}");
+            }
+        }
+        let mut planes = Default::default();
+        ImageView::new("mono8", 2, 1, 2, &[30, 200])
+            .unwrap()
+            .to_opponent(&mut planes);
+        assert_eq!(planes, [vec![128, 128], vec![128, 128], vec![30, 200]]);
     }
 
     #[test]
