@@ -7,10 +7,14 @@
 //! Run it with `launch_scripts/bench_hough.sh` (creates the venv), or
 //! `AUV_VENV=... cargo bench -p auv_reward --bench extract [-- --frames N --repeat N]`.
 //!
-//! Both sides get the same grey data: each frame's grey (the extractor's default
-//! blue-channel conversion) is stored as a PNG with the grey in all three channels,
-//! which OpenCV reads and converts with COLOR_BGR2GRAY and we convert with the same
-//! BT.601 weights, so the grey stages do the same work and give the same bytes.
+//! The comparison is the paper's chain (`ExtractorParams::paper`: one grey frame,
+//! OpenCV's own stages). Both sides get the same grey data: each frame's grey (the
+//! chain's blue-channel conversion) is stored as a PNG with the grey in all three
+//! channels, which OpenCV reads and converts with COLOR_BGR2GRAY and we convert with
+//! the same BT.601 weights, so the grey stages do the same work and give the same
+//! bytes. After each size, the default chain (three opponent-colour planes, the band
+//! check) is timed on the colour frames themselves, as a ratio to the paper's chain:
+//! OpenCV has no counterpart of it.
 
 #[path = "../tests/frames/mod.rs"]
 mod frames;
@@ -32,7 +36,7 @@ fn stage(t: &StageTimes, name: &str) -> Duration {
         "canny" => t.canny,
         // Voting and peaks, plus our histogram (OpenCV's HoughLines has none; it costs
         // a few microseconds).
-        "hough" => t.hough + t.histogram,
+        "hough" => t.hough + t.centre_line,
         _ => t.total(),
     }
 }
@@ -123,7 +127,7 @@ fn main() {
         });
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/python/hough_opencv.py");
     let dir = std::env::temp_dir().join(format!("auv_bench_hough_{}", std::process::id()));
-    let params = ExtractorParams::default();
+    let params = ExtractorParams::paper();
     let luma = ExtractorParams {
         grey_weights: [0.299, 0.587, 0.114],
         ..params.clone()
@@ -202,6 +206,23 @@ fn main() {
             "{:>8} {edges} edge pixels per frame; at 30 Hz ours takes {:.2} % of one core",
             format!("{w}x{h}"),
             ours[STAGES.len() - 1] * 30.0 / 1e4
+        );
+        let colour: Vec<Vec<u8>> = frames.iter().map(|f| f.rgb.clone()).collect();
+        let (default, edges) = time_ours(&ExtractorParams::default(), &colour, w, h, args.repeat);
+        let (paper, _) = time_ours(&params, &colour, w, h, args.repeat);
+        let total = STAGES.len() - 1;
+        println!(
+            "{:>8} default chain on the colour frames: {}; total {:.1} us, {:.2}x the paper's chain ({:.1} us) on the same frames; {edges} edge pixels",
+            format!("{w}x{h}"),
+            STAGES[..total]
+                .iter()
+                .zip(&default)
+                .map(|(s, t)| format!("{s} {t:.1}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            default[total],
+            default[total] / paper[total],
+            paper[total]
         );
     }
     println!("{opencv}");

@@ -66,15 +66,21 @@ pub struct CentreLine {
 
 /// A line as a heading and a signed offset from the image centre.
 #[derive(Debug, Clone, Copy)]
-struct Folded {
-    heading: f64,
-    offset: f64,
-    bin: usize,
+pub(crate) struct Folded {
+    pub(crate) heading: f64,
+    pub(crate) offset: f64,
+    pub(crate) bin: usize,
 }
 
 /// Folds a Hough line in pixel-index coordinates (OpenCV's) of a `width` x `height`
 /// image.
-fn fold(line: &Line, width: usize, height: usize, bin_width: f64, bins: usize) -> Folded {
+pub(crate) fn fold(
+    line: &Line,
+    width: usize,
+    height: usize,
+    bin_width: f64,
+    bins: usize,
+) -> Folded {
     // The image centre in pixel-index coordinates.
     let (cx, cy) = ((width as f64 - 1.0) / 2.0, (height as f64 - 1.0) / 2.0);
     let offset = line.rho - (cx * line.theta.cos() + cy * line.theta.sin());
@@ -93,7 +99,7 @@ fn fold(line: &Line, width: usize, height: usize, bin_width: f64, bins: usize) -
 
 /// Moves a heading by multiples of pi to within pi/2 of `centre` (flipping the
 /// offset with the normal each time).
-fn unwrap_near(mut heading: f64, mut offset: f64, centre: f64) -> (f64, f64) {
+pub(crate) fn unwrap_near(mut heading: f64, mut offset: f64, centre: f64) -> (f64, f64) {
     while heading - centre >= FRAC_PI_2 {
         heading -= PI;
         offset = -offset;
@@ -148,8 +154,7 @@ pub fn centre_line(
         .filter(|f| in_window.contains(&f.bin))
         .map(|f| unwrap_near(f.heading, f.offset, centre))
         .collect();
-    // The nearest and farthest lines, and the bisector between them: the points
-    // equidistant from both satisfy (n_a + n_b) . p = o_a + o_b.
+    // The nearest and farthest lines, and the bisector between them.
     let cmp = |p: &&(f64, f64), q: &&(f64, f64)| p.1.total_cmp(&q.1);
     let near = *family
         .iter()
@@ -159,6 +164,20 @@ pub fn centre_line(
         .iter()
         .max_by(cmp)
         .expect("the modal window has a line");
+    bisector(near, far, width, height, family.len())
+}
+
+/// The centre line between two edges given as (heading, offset from the image
+/// centre), `far`'s heading within pi/2 of `near`'s: the points equidistant from
+/// both satisfy (n_a + n_b) . p = o_a + o_b. `num_lines` is what the result reports
+/// as the lines it came from.
+pub(crate) fn bisector(
+    near: (f64, f64),
+    far: (f64, f64),
+    width: usize,
+    height: usize,
+    num_lines: usize,
+) -> CentreLine {
     let (nx, ny) = (near.0.cos() + far.0.cos(), near.0.sin() + far.0.sin());
     let norm = nx.hypot(ny);
     let (heading, offset) = unwrap_near(ny.atan2(nx), (near.1 + far.1) / norm, 0.0);
@@ -177,8 +196,8 @@ pub fn centre_line(
         rho,
         theta,
         distance_to_centre: offset.abs(),
-        num_lines: family.len(),
-        spread: far.1 - near.1,
+        num_lines,
+        spread: (far.1 - near.1).abs(),
     }
 }
 

@@ -15,6 +15,7 @@
 //! Pure and deterministic: reward_node only moves messages between DDS and
 //! [`core::RewardCore`]; the trainer calls the rewards in-process.
 
+pub mod band;
 pub mod blur;
 pub mod canny;
 pub mod centre_line;

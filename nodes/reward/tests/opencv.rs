@@ -39,7 +39,9 @@ fn read_pgm(path: &Path) -> (usize, usize, Vec<u8>) {
 
 #[test]
 fn edges_and_lines_match_opencv_exactly() {
-    check_against_opencv(ExtractorParams::default(), "l1");
+    // The paper's chain: one grey frame in, OpenCV's edges and lines out. The default
+    // chain runs the same kernels on each of its three planes.
+    check_against_opencv(ExtractorParams::paper(), "l1");
 }
 
 #[test]
@@ -49,7 +51,7 @@ fn l2_gradient_and_another_kernel_match_opencv_exactly() {
         canny_low: 12.0,
         canny_high: 36.0,
         blur_ksize: 7,
-        ..Default::default()
+        ..ExtractorParams::paper()
     };
     check_against_opencv(params, "l2");
 }

@@ -25,7 +25,15 @@ pub struct Frame {
     pub rgb: Vec<u8>,
     pub truth: GroundTruth,
     pub turbidity: f64,
+    /// How far the pipe turns within [`BEND_REACH_M`] of the point the pose was
+    /// placed by (the largest heading change either way), deg: near 0 on a straight
+    /// stretch, where the truth's one segment is the whole pipe in view.
+    pub turn_in_view_deg: f64,
 }
+
+/// Path length either side of a pose's point along the pipe that its camera sees at
+/// the following poses' altitude, m.
+pub const BEND_REACH_M: f64 = 8.0;
 
 fn root() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
@@ -72,6 +80,20 @@ fn along(field: &PipelineField, f: f64) -> (Vector2<f64>, f64) {
     (pts[pts.len() - 1], d.y.atan2(d.x))
 }
 
+/// The largest heading change of the pipe within [`BEND_REACH_M`] of fraction `f` of
+/// its length, deg.
+fn turn_near(field: &PipelineField, f: f64) -> f64 {
+    let length = field.length_m();
+    let (_, heading) = along(field, f);
+    (-8..=8)
+        .map(|k| {
+            let g = (f + f64::from(k) * BEND_REACH_M / 8.0 / length).clamp(0.0, 1.0);
+            let d = (along(field, g).1 - heading).rem_euclid(2.0 * std::f64::consts::PI);
+            d.min(2.0 * std::f64::consts::PI - d).to_degrees()
+        })
+        .fold(0.0, f64::max)
+}
+
 /// A pose over `field`: a point along the pipe (5-95 % of its length), up to
 /// `max_offset_m` to the side, `altitude_m` up, heading within `max_yaw_deg` of the
 /// pipe's, roll and pitch within 5 deg.
@@ -81,8 +103,9 @@ fn pose(
     max_offset_m: f64,
     altitude_m: std::ops::Range<f64>,
     max_yaw_deg: f64,
-) -> (Vector3<f64>, UnitQuaternion<f64>) {
-    let (p, heading) = along(field, rng.random_range(0.05..0.95));
+) -> (Vector3<f64>, UnitQuaternion<f64>, f64) {
+    let f = rng.random_range(0.05..0.95);
+    let (p, heading) = along(field, f);
     let side = Vector2::new(-heading.sin(), heading.cos());
     let xy = p + side * rng.random_range(-max_offset_m..=max_offset_m);
     let altitude = rng.random_range(altitude_m);
@@ -90,7 +113,7 @@ fn pose(
     let tilt = |rng: &mut rand_pcg::Pcg64Mcg| rng.random_range(-5f64..5.0).to_radians();
     let attitude = UnitQuaternion::from_euler_angles(tilt(rng), tilt(rng), yaw);
     let position = Vector3::new(xy.x, xy.y, -field.seabed_depth_m + altitude);
-    (position, attitude)
+    (position, attitude, turn_near(field, f))
 }
 
 /// `count` frames of a scenario's own episodes as its vehicle's camera sees them:
@@ -115,7 +138,7 @@ pub fn render_scenario(name: &str, count: usize, first_seed: u64) -> Vec<Frame> 
             renderer
                 .set_appearance(&look.for_episode(seed))
                 .expect("drawn look");
-            let (position, attitude) = pose(&mut rng, &field, 1.0, 2.5..3.5, 30.0);
+            let (position, attitude, turn) = pose(&mut rng, &field, 1.0, 2.5..3.5, 30.0);
             let mut rgb = Vec::new();
             let truth = renderer.render(&field, position, attitude, rng.random(), &mut rgb);
             Frame {
@@ -126,6 +149,7 @@ pub fn render_scenario(name: &str, count: usize, first_seed: u64) -> Vec<Frame> 
                 rgb,
                 truth,
                 turbidity: 1.0,
+                turn_in_view_deg: turn,
             }
         })
         .collect()
@@ -159,7 +183,7 @@ pub fn render(
             let field = &fields[k % fields.len()];
             let appearance = base.for_episode(rng.random());
             let mut renderer = Renderer::new(&camera, &appearance).unwrap();
-            let (position, attitude) = pose(&mut rng, field, max_offset_m, 1.5..4.0, 40.0);
+            let (position, attitude, turn) = pose(&mut rng, field, max_offset_m, 1.5..4.0, 40.0);
             let mut rgb = Vec::new();
             let truth = renderer.render(field, position, attitude, rng.random(), &mut rgb);
             frames.push(Frame {
@@ -170,6 +194,7 @@ pub fn render(
                 rgb,
                 truth,
                 turbidity,
+                turn_in_view_deg: turn,
             });
         }
     }
