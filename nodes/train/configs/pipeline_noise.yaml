@@ -44,6 +44,14 @@ vehicle_randomization:
 pipeline_reward:
   lost_penalty: 1.0
   lost_frames: 10
+# The extraction this model trained with: the paper's chain (the blue channel's grey
+# frame, Canny 15/45, the angle histogram), reward_node's default before issue 27.
+# New models train with today's default (docs/reward.md).
+extractor:
+  colour_edges: false
+  canny_low: 15.0
+  canny_high: 45.0
+  band: false
 eval:
   episodes: 50
   seed: 1099511627776

@@ -4,6 +4,7 @@
 //! (batch, minibatches, iterations) are computed once, here.
 
 use auv_policy::contract::ActionMeta;
+use auv_reward::ExtractorParams;
 use auv_reward::reward::obstacle::ObstacleRewardParams;
 use auv_reward::reward::pipeline::PipelineRewardParams;
 use serde::{Deserialize, Serialize};
@@ -239,6 +240,10 @@ pub struct TrainConfig {
     /// The pipeline task's reward (eq. 7): the lost-pipe penalty and patience.
     #[serde(default)]
     pub pipeline_reward: PipelineRewardParams,
+    /// The pipeline task's centre-line extraction, reward_node's `extractor`
+    /// section (default: reward_node's default).
+    #[serde(default)]
+    pub extractor: ExtractorParams,
     #[serde(default)]
     pub strategies: Strategies,
     #[serde(default)]
@@ -280,6 +285,14 @@ fn invalid(field: &'static str, value: impl ToString, requirement: &'static str)
 }
 
 impl TrainConfig {
+    /// The pipeline task's reward as this config sets it.
+    pub fn pipeline_setup(&self) -> crate::pipeline_env::PipelineRewardSetup {
+        crate::pipeline_env::PipelineRewardSetup {
+            extractor: self.extractor.clone(),
+            reward: self.pipeline_reward.clone(),
+        }
+    }
+
     /// Reads, resolves the scenario path against the file's folder, and validates.
     pub fn load(path: &Path) -> Result<TrainConfig, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|error| ConfigError::Io {
@@ -413,6 +426,9 @@ impl TrainConfig {
             self.pipeline_reward
                 .validate()
                 .map_err(|e| invalid("pipeline_reward", e, "see the reward weights"))?;
+            self.extractor
+                .validate()
+                .map_err(|e| invalid("extractor", e, "see docs/reward.md"))?;
         }
         if let Some(v) = &self.vehicle_randomization {
             v.validate()

@@ -94,6 +94,14 @@ fn view<'a>(config: &CameraConfig, frame: &'a [u8]) -> ImageView<'a> {
     .expect("the renderer's own frame")
 }
 
+/// How the pipeline task's reward is found: the centre-line extraction and eq. 7's
+/// settings (reward_node's `extractor` and `pipeline` sections).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PipelineRewardSetup {
+    pub extractor: ExtractorParams,
+    pub reward: PipelineRewardParams,
+}
+
 /// The encoder a pipeline model trained on a scenario needs.
 pub fn pipeline_encoder_meta(params: &ExtractorParams) -> PipelineEncoderMeta {
     PipelineEncoderMeta {
@@ -115,7 +123,7 @@ pub fn vectorised(
         .map(|i| {
             PipelineEnv::new(
                 scenario,
-                config.pipeline_reward.clone(),
+                config.pipeline_setup(),
                 config.action.clone(),
                 Seeds {
                     first: first + i,
@@ -143,7 +151,7 @@ pub fn obs_stats(clip: f32) -> ObsStats {
 impl PipelineEnv {
     pub fn new(
         scenario: &Scenario,
-        reward: PipelineRewardParams,
+        setup: PipelineRewardSetup,
         mapping: ActionMeta,
         seeds: Seeds,
     ) -> Result<PipelineEnv, EnvError> {
@@ -154,7 +162,10 @@ impl PipelineEnv {
         }
         let (config, appearance) = camera(scenario)?;
         let renderer = Renderer::new(&config, &appearance.for_episode(first))?;
-        let params = ExtractorParams::default();
+        let PipelineRewardSetup {
+            extractor: params,
+            reward,
+        } = setup;
         let encoder = PipelineEncoder::new(pipeline_encoder_meta(&params));
         let mut env = PipelineEnv {
             sim,

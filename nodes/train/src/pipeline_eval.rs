@@ -11,10 +11,9 @@
 
 use crate::env::Seeds;
 use crate::eval::{EvalError, ending_name};
-use crate::pipeline_env::{LossRule, PIPE_END_MARGIN_M, PipelineEnv};
+use crate::pipeline_env::{LossRule, PIPE_END_MARGIN_M, PipelineEnv, PipelineRewardSetup};
 use auv_policy::contract::THRUSTERS;
 use auv_policy::{Mode, Model, Observation, Runner, Sampler};
-use auv_reward::reward::pipeline::PipelineRewardParams;
 use auv_sim::{Ending, Scenario};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -68,7 +67,7 @@ pub struct PipelineReport {
 pub fn pipeline_track(
     model_path: &Path,
     scenario: &Scenario,
-    reward: &PipelineRewardParams,
+    reward: &PipelineRewardSetup,
     seed: u64,
 ) -> Result<Vec<(f64, f64, f64)>, EvalError> {
     let mut track = Vec::new();
@@ -84,7 +83,7 @@ pub fn pipeline_track(
 fn episode(
     model_path: &Path,
     scenario: &Scenario,
-    reward: &PipelineRewardParams,
+    reward: &PipelineRewardSetup,
     seed: u64,
     after_step: &mut dyn FnMut(&auv_sim::Simulator),
 ) -> Result<PipelineEpisodeReport, EvalError> {
@@ -148,7 +147,7 @@ fn episode(
         seen += u32::from(truth.in_view);
         along = truth.relation.along_m;
         unseen = if truth.in_view { 0 } else { unseen + 1 };
-        if unseen == reward.lost_frames && lost_at.is_none() && along < end_m {
+        if unseen == reward.reward.lost_frames && lost_at.is_none() && along < end_m {
             lost_at = Some(along);
         }
     }
@@ -160,7 +159,7 @@ fn episode(
 pub fn evaluate_pipeline(
     model_path: &Path,
     scenario: &Scenario,
-    reward: &PipelineRewardParams,
+    reward: &PipelineRewardSetup,
     episodes: usize,
     first_seed: u64,
 ) -> Result<PipelineReport, EvalError> {

@@ -4,6 +4,7 @@
 //! carried through the model's h/c inputs and outputs.
 
 use auv_policy::Model;
+use auv_reward::ExtractorParams;
 use auv_sim::{Ending, Scenario};
 use auv_train::config::TrainConfig;
 use auv_train::env::Seeds;
@@ -44,7 +45,7 @@ fn env(scenario: &str, seed: u64) -> PipelineEnv {
     let s = Scenario::load(&root().join(scenario)).unwrap();
     PipelineEnv::new(
         &s,
-        c.pipeline_reward.clone(),
+        c.pipeline_setup(),
         c.action.clone(),
         Seeds {
             first: seed,
@@ -52,6 +53,20 @@ fn env(scenario: &str, seed: u64) -> PipelineEnv {
         },
     )
     .unwrap()
+}
+
+/// The shipped pipeline configs keep the extraction their models were trained with
+/// (the paper's chain), so they still reproduce them; a config without the section
+/// trains on reward_node's default.
+#[test]
+fn shipped_configs_pin_the_extraction_their_models_trained_with() {
+    let configs = root().join("nodes/train/configs");
+    for name in ["pipeline.yaml", "pipeline_noise.yaml"] {
+        let c = TrainConfig::load(&configs.join(name)).unwrap();
+        assert_eq!(c.pipeline_setup().extractor, ExtractorParams::paper(), "{name}");
+    }
+    let c = TrainConfig::load(&configs.join("obstacle.yaml")).unwrap();
+    assert_eq!(c.extractor, ExtractorParams::default());
 }
 
 #[test]

@@ -4,7 +4,6 @@
 use anyhow::{Context, Result, bail};
 use auv_policy::Task;
 use auv_reward::reward::obstacle::ObstacleRewardParams;
-use auv_reward::reward::pipeline::PipelineRewardParams;
 use auv_sim::navigation::NavigationNoise;
 use auv_train::compute::Compute;
 use auv_train::config::EVAL_SEED_FLOOR;
@@ -12,6 +11,7 @@ use auv_train::config::TaskKind;
 use auv_train::eval::{Flyer, ObstacleReport, evaluate_obstacle, obstacle_recording};
 use auv_train::offline::{OfflineData, OfflineReport};
 use auv_train::pilot::Sight;
+use auv_train::pipeline_env::PipelineRewardSetup;
 use auv_train::pipeline_eval::{PipelineReport, evaluate_pipeline};
 use auv_train::plain_net::PlainNet;
 use auv_train::plot::learning_curve;
@@ -205,7 +205,7 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
             TaskKind::Obstacle => Task::Obstacle,
             TaskKind::Pipeline => Task::Pipeline,
         };
-        let rewards = (c.reward.clone(), c.pipeline_reward.clone());
+        let rewards = (c.reward.clone(), c.pipeline_setup());
         // The scenario as written, without the training's vehicle randomisation.
         let scenario = auv_sim::Scenario::load(&c.scenario)?;
         let report = Report::of(
@@ -360,7 +360,7 @@ impl Report {
         flyer: Flyer,
         task: Task,
         scenario: &auv_sim::Scenario,
-        (reward, pipeline_reward): &(ObstacleRewardParams, PipelineRewardParams),
+        (reward, pipeline_reward): &(ObstacleRewardParams, PipelineRewardSetup),
         episodes: usize,
         seed: u64,
     ) -> Result<Report> {
@@ -481,7 +481,7 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
     let rewards = match args.get_one::<PathBuf>("config") {
         Some(p) => {
             let c = TrainConfig::load(p)?;
-            (c.reward, c.pipeline_reward)
+            (c.reward.clone(), c.pipeline_setup())
         }
         None => Default::default(),
     };
