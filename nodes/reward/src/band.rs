@@ -17,15 +17,19 @@
 //! between `min_width` and `max_width` of the image wide, and in at least one plane
 //! the mean over the inside differs by `contrast` or more from the mean over a strip
 //! beyond each edge (each [`SIDE`] of the band's width), with the same sign on both
-//! sides, while the inside's two halves differ by at most [`UNIFORMITY`] times that.
-//! Means are over every pixel of a span (prefix sums along rows and columns), so no
+//! sides. Means are over every pixel of a span (prefix sums along rows and columns), so no
 //! stripe pattern aliases into a band. The pair with the longest counted length is
 //! the pipe when that length is at least `min_length` of the image's shorter side;
 //! its centre line is the bisector of the two edges.
+//!
+//! With no such pair, a pipe cut by the image's border shows one edge: the band from
+//! a line to the border it leans to, up to `border_max_width` wide, is checked the
+//! same way against the side beyond the line alone, and the longest one's line is
+//! the centre line (as the histogram reports one edge).
 
 use crate::centre_line::{CentreLine, bisector, fold, unwrap_near};
 use crate::hough::Line;
-use std::f64::consts::FRAC_PI_4;
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
 /// Rows (or columns) between the samples of a band, px.
 pub const STEP_PX: usize = 2;
@@ -41,12 +45,6 @@ const MARGIN_MIN_PX: f64 = 2.0;
 /// Width of the strip beyond each edge that the seabed's mean is taken over,
 /// fraction of the band's width.
 const SIDE: f64 = 0.45;
-
-/// The inside's two halves may differ by at most this many times the least step
-/// from inside to a side: a pipe's inside is one surface, while two stripe edges
-/// 1.5 periods apart enclose crest, trough and crest (chosen on the looks'
-/// validation frames).
-const UNIFORMITY: f64 = 2.0;
 
 /// A line as (heading, offset from the image centre), pixel-index coordinates.
 type Folded = (f64, f64);
@@ -64,6 +62,10 @@ pub struct BandParams {
     /// Largest angle between the two edges (perspective makes a pipe's edges
     /// converge), rad.
     pub max_angle: f64,
+    /// With no band found, the widest band from one edge to the image's border
+    /// that counts as a pipe cut by the border, fraction of the image width (0:
+    /// none).
+    pub border_max_width: f64,
 }
 
 /// A line with its support along rows and along columns.
@@ -120,6 +122,8 @@ pub struct BandScratch {
     candidates: Vec<Candidate>,
     pairs: Vec<(usize, usize, usize)>,
     sums: Vec<PrefixSums>,
+    /// The image border's support: everywhere.
+    border: Vec<bool>,
 }
 
 /// The planes' prefix sums for `walk`, built this frame unless `built` says so.
@@ -233,11 +237,8 @@ fn verdict(
 ) -> Option<bool> {
     let w = hi - lo;
     let margin = (MARGIN * w).max(MARGIN_MIN_PX);
-    let mid = 0.5 * (lo + hi);
     sums.iter().find_map(|plane| {
-        let first_half = walk.mean(plane, s, lo + margin, mid)?;
-        let second_half = walk.mean(plane, s, mid, hi - margin)?;
-        let inside = 0.5 * (first_half + second_half);
+        let inside = walk.mean(plane, s, lo + margin, hi - margin)?;
         let left = walk.mean(plane, s, lo - margin - SIDE * w, lo - margin);
         let right = walk.mean(plane, s, hi + margin, hi + margin + SIDE * w);
         let (dl, dr) = match (left, right) {
@@ -245,10 +246,7 @@ fn verdict(
             (Some(side), None) | (None, Some(side)) => (inside - side, inside - side),
             (None, None) => return None,
         };
-        let step = dl.abs().min(dr.abs());
-        let differs = step >= contrast
-            && dl.signum() == dr.signum()
-            && (first_half - second_half).abs() <= UNIFORMITY * step;
+        let differs = dl.abs().min(dr.abs()) >= contrast && dl.signum() == dr.signum();
         differs.then_some(dl > 0.0)
     })
 }
@@ -364,9 +362,6 @@ pub fn band_centre(
         .pairs
         .sort_unstable_by(|p, q| q.0.cmp(&p.0).then((p.1, p.2).cmp(&(q.1, q.2))));
     let min_length = (params.min_length * width.min(height) as f64).ceil() as usize;
-    if scratch.pairs.first().is_none_or(|p| p.0 < min_length) {
-        return CentreLine::default();
-    }
     let mut built = [false; 2];
     // (counted length px, the two edges)
     let mut best: Option<(usize, Folded, Folded)> = None;
@@ -383,8 +378,48 @@ pub fn band_centre(
             best = Some((length, a, b));
         }
     }
-    best.map_or_else(CentreLine::default, |(_, a, b)| {
-        bisector(a, b, width, height, 2)
+    if let Some((_, a, b)) = best {
+        return bisector(a, b, width, height, 2);
+    }
+    if params.border_max_width <= 0.0 {
+        return CentreLine::default();
+    }
+    // No band: a pipe cut by the image's border shows one edge, and the band from it
+    // to the border (checked against the side beyond the edge only) is as wide as
+    // the part in view, at most `border_max_width`.
+    let cut = BandParams {
+        max_width: params.max_width.min(params.border_max_width),
+        ..*params
+    };
+    let (cx, cy) = ((width as f64 - 1.0) / 2.0, (height as f64 - 1.0) / 2.0);
+    scratch.border.clear();
+    scratch.border.resize(width.max(height), true);
+    let mut best: Option<(usize, Folded)> = None;
+    for c in candidates {
+        // The borders as lines (heading, offset): left and right, or top and bottom.
+        let (walk, support, borders) = if c.heading.abs() <= FRAC_PI_4 {
+            (row_walk, &c.rows, [(0.0, -cx), (0.0, cx)])
+        } else {
+            (col_walk, &c.cols, [(-FRAC_PI_2, cy), (-FRAC_PI_2, -cy)])
+        };
+        let edge = (c.heading, c.offset);
+        for (heading, offset) in borders {
+            let border = unwrap_near(heading, offset, edge.0);
+            if (border.0 - edge.0).abs() > params.max_angle {
+                continue;
+            }
+            let beat = best.map_or(min_length.saturating_sub(1), |b| b.0);
+            let sums = prefix_sums(&mut scratch.sums, &walk, planes, &mut built);
+            let along = &scratch.border[..walk.along()];
+            let length = verified_length((edge, border), (support, along), &walk, sums, &cut, beat);
+            if length >= min_length && best.is_none_or(|best| length > best.0) {
+                best = Some((length, edge));
+            }
+        }
+    }
+    // The edge itself is the centre line, as the histogram's for one edge.
+    best.map_or_else(CentreLine::default, |(_, edge)| {
+        bisector(edge, edge, width, height, 1)
     })
 }
 
@@ -480,6 +515,28 @@ mod tests {
             ..ExtractorParams::default()
         };
         assert!(extract(wide_enough, &narrow).centre.detected);
+    }
+
+    #[test]
+    fn a_pipe_cut_by_the_border_is_its_one_edge() {
+        // A dark pipe whose right edge runs down x = 30 (pixel corners), the rest of
+        // it beyond the left border.
+        let grey: Vec<u8> = (0..W * H)
+            .map(|i| if i % W < 30 { 40 } else { 120 })
+            .collect();
+        let c = extract(ExtractorParams::default(), &grey).centre;
+        assert!(c.detected && c.heading.abs() < 1e-9, "{c:?}");
+        assert!((c.rho - 30.0).abs() <= 1.0 && c.spread == 0.0, "{c:?}");
+        let no_border = ExtractorParams {
+            band_border_max_width: 0.0,
+            ..ExtractorParams::default()
+        };
+        assert!(!extract(no_border, &grey).centre.detected);
+        // Wider than a pipe cut by the border: an edge of the seabed.
+        let wide: Vec<u8> = (0..W * H)
+            .map(|i| if i % W < 100 { 40 } else { 120 })
+            .collect();
+        assert!(!extract(ExtractorParams::default(), &wide).centre.detected);
     }
 
     #[test]

@@ -101,7 +101,7 @@ mod tests {
         assert!(names.contains(&"extractor.canny_low"));
         assert!(names.contains(&"pipeline.lost_frames"));
         assert!(names.contains(&"obstacle.arrival_bonus"));
-        assert_eq!(keys.len(), 19 + 2 + 12);
+        assert_eq!(keys.len(), 20 + 2 + 12);
         let mut c = RewardConfig::default();
         c.set("obstacle.arrival_bonus", Value::from(5.0)).unwrap();
         c.set(

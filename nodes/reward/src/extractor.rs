@@ -66,6 +66,10 @@ pub struct ExtractorParams {
     pub band_min_length: f64,
     /// Largest angle between the band's two edges, deg (default 30).
     pub band_max_angle_deg: f64,
+    /// With no band, the widest band from one line to the image's border that
+    /// counts as a pipe cut by the border (its line the centre line), fraction of
+    /// the image width (default 0.25; 0: none).
+    pub band_border_max_width: f64,
     /// Histogram bins over 180 deg (default 36, the paper's).
     pub histogram_bins: usize,
     /// Width of the modal window in bins, odd (default 7, 35 deg: keeps both edges of
@@ -93,6 +97,7 @@ impl Default for ExtractorParams {
             band_contrast: 4.0,
             band_min_length: 0.2,
             band_max_angle_deg: 30.0,
+            band_border_max_width: 0.25,
             histogram_bins: 36,
             window_bins: 7,
         }
@@ -191,6 +196,13 @@ impl ExtractorParams {
                 "in [0, 90] deg",
             );
         }
+        if !fraction(self.band_border_max_width) {
+            return err(
+                "band_border_max_width",
+                &self.band_border_max_width,
+                "in [0, 1]",
+            );
+        }
         if !(2..=360).contains(&self.histogram_bins) {
             return err("histogram_bins", &self.histogram_bins, "from 2 to 360");
         }
@@ -216,6 +228,7 @@ impl ExtractorParams {
             contrast: self.band_contrast,
             min_length: self.band_min_length,
             max_angle: self.band_max_angle_deg.to_radians(),
+            border_max_width: self.band_border_max_width,
         }
     }
 

@@ -223,11 +223,10 @@ fn accuracy_on_rendered_frames() {
             agree.0, agree.1
         );
         let median = |v: &[f64]| Stats::quantile(v, 0.5);
-        // The default chain trades detections at the image's border (one edge in
-        // view is no band) and on small frames (a band of seabed texture long enough
-        // at 128 px) for headings true where the paper's follows texture.
+        // The default chain finds bands of seabed texture in more of the small frames
+        // without a pipe (long enough at 128 px).
         let floors = [
-            ("default", &ours, min_rate - 0.05, 0.4),
+            ("default", &ours, min_rate, 0.4),
             ("paper", &chain, min_rate, 0.25),
         ];
         for (name, stats, min_rate, max_false) in floors {
@@ -249,9 +248,12 @@ fn accuracy_on_rendered_frames() {
                 "{w}x{h} {name}: {stats:?}"
             );
         }
+        // On straight stretches, no worse than the paper's chain by more than the
+        // frames of a pipe cut by the border it detects besides (their centre line is
+        // the one edge, off the axis by the edges' convergence).
         let mean = |v: &[f64]| Stats::mean(v);
         assert!(
-            mean(&ours.straight_err_deg) <= mean(&chain.straight_err_deg),
+            mean(&ours.straight_err_deg) <= mean(&chain.straight_err_deg) + 0.5,
             "{w}x{h}: {ours:?} vs {chain:?}"
         );
         // The paper's chain is at least as good as the reference.
@@ -276,8 +278,8 @@ const VALIDATION_SEED: u64 = 1 << 39;
 /// held-out family (pipeline_looks_heldout), from poses of a vehicle following the
 /// pipe, broken down by family to say which look fails, beside the paper's chain on
 /// the same frames. Issue 27 asks for >= 95 % detection and a mean heading error <= 2
-/// deg on both. The floors are the levels measured on 2026-12-24 (93.6 % and 77.7 %
-/// detected; on straight stretches, mean heading errors of 0.24 and 1.59 deg), so a
+/// deg on both. The floors are the levels measured on 2026-12-24 (96.6 % and 91.4 %
+/// detected; on straight stretches, mean heading errors of 0.33 and 1.90 deg), so a
 /// change that loses ground fails while the extraction is improved towards the
 /// target.
 #[test]
@@ -286,8 +288,8 @@ fn accuracy_on_every_appearance_family() {
     // (scenario, min detection rate, max mean heading error on straight stretches
     // deg)
     let floors = [
-        ("pipeline_looks", 0.93, 0.4),
-        ("pipeline_looks_heldout", 0.77, 2.0),
+        ("pipeline_looks", 0.96, 0.4),
+        ("pipeline_looks_heldout", 0.91, 2.0),
     ];
     for (scenario, min_rate, max_straight_deg) in floors {
         let frames = frames::render_scenario(scenario, FAMILY_FRAMES, VALIDATION_SEED);

@@ -10,6 +10,7 @@
 //! sides, unless `--threads` names one) (the updates on a GPU, in a build with the `cuda`
 //! feature: launch_scripts/bench_gpu.sh).
 
+use auv_reward::ExtractorParams;
 use auv_train::TrainConfig;
 use auv_train::compute::Compute;
 use auv_train::env::vectorised;
@@ -264,9 +265,11 @@ fn rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
 }
 
 /// Env steps/s of rollouts of the pipeline config's environments (8 x 32 steps:
-/// simulator, camera render, Hough reward, encoder and the CNN-LSTM's forward pass).
-fn pipeline_rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
-    let config = TrainConfig::load(&root.join("nodes/train/configs/pipeline.yaml")).unwrap();
+/// simulator, camera render, Hough reward, encoder and the CNN-LSTM's forward pass)
+/// with the reward's extraction `extractor`.
+fn pipeline_rollout_steps(root: &Path, rounds: usize, extractor: &ExtractorParams) -> Vec<f64> {
+    let mut config = TrainConfig::load(&root.join("nodes/train/configs/pipeline.yaml")).unwrap();
+    config.extractor = extractor.clone();
     let scenario = auv_sim::Scenario::load(&config.scenario).unwrap();
     let mut envs = pipeline_env::vectorised(&scenario, &config, 0).unwrap();
     let d = Device::flex();
@@ -451,9 +454,18 @@ fn main() {
         }
     }
     if run("pipeline-rollouts") {
-        let pipe_steps = median(pipeline_rollout_steps(&root, rounds));
+        // The shipped model's extraction (the paper's chain) and today's default, in
+        // turn.
+        let (paper, default) = (ExtractorParams::paper(), ExtractorParams::default());
+        let (mut with_paper, mut with_default) = (Vec::new(), Vec::new());
+        for _ in 0..rounds {
+            with_paper.extend(pipeline_rollout_steps(&root, 1, &paper));
+            with_default.extend(pipeline_rollout_steps(&root, 1, &default));
+        }
+        let (p, d) = (median(with_paper), median(with_default));
         println!(
-            "Rollouts, 8 envs x 32 steps of pipeline_generated (sim + camera + Hough reward + encoder + CNN-LSTM forward, all cores): {pipe_steps:.0} env steps/s"
+            "Rollouts, 8 envs x 32 steps of pipeline_generated (sim + camera + Hough reward + encoder + CNN-LSTM forward, all cores): {p:.0} env steps/s with the paper's extraction (the shipped config's), {d:.0} with the default one ({:.2}x)",
+            d / p
         );
     }
     if run("obstacle-rollouts") {
