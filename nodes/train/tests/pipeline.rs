@@ -63,7 +63,11 @@ fn shipped_configs_pin_the_extraction_their_models_trained_with() {
     let configs = root().join("nodes/train/configs");
     for name in ["pipeline.yaml", "pipeline_noise.yaml"] {
         let c = TrainConfig::load(&configs.join(name)).unwrap();
-        assert_eq!(c.pipeline_setup().extractor, ExtractorParams::paper(), "{name}");
+        assert_eq!(
+            c.pipeline_setup().extractor,
+            ExtractorParams::paper(),
+            "{name}"
+        );
     }
     let c = TrainConfig::load(&configs.join("obstacle.yaml")).unwrap();
     assert_eq!(c.extractor, ExtractorParams::default());
