@@ -57,7 +57,8 @@ pub struct CentreLine {
     pub theta: f64,
     /// Distance from the image centre to the line (d_c), px.
     pub distance_to_centre: f64,
-    /// Lines in the modal window.
+    /// Lines the centre line came from: the modal window's (the histogram), 2 (a
+    /// band), 1 (a pipe cut by the border).
     pub num_lines: usize,
     /// Spread between the nearest and farthest of them, px: about the pipe's apparent
     /// width when both edges were found, near 0 for one edge only.
