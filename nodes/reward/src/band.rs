@@ -27,7 +27,7 @@
 //! same way against the side beyond the line alone, and the longest one's line is
 //! the centre line (as the histogram reports one edge).
 
-use crate::centre_line::{CentreLine, bisector, fold, unwrap_near};
+use crate::centre_line::{CentreLine, bisector, heading_offset, unwrap_near};
 use crate::hough::Line;
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
@@ -319,9 +319,7 @@ pub fn band_centre(
         .candidates
         .resize_with(lines.len(), Candidate::default);
     for (c, line) in scratch.candidates.iter_mut().zip(lines) {
-        let f = fold(line, width, height, 1.0, 1);
-        c.heading = f.heading;
-        c.offset = f.offset;
+        (c.heading, c.offset) = heading_offset(line, width, height);
         support(&row_walk, edges, c.heading, c.offset, &mut c.rows);
         support(&col_walk, edges, c.heading, c.offset, &mut c.cols);
     }

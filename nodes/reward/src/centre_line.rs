@@ -67,34 +67,34 @@ pub struct CentreLine {
 
 /// A line as a heading and a signed offset from the image centre.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Folded {
-    pub(crate) heading: f64,
-    pub(crate) offset: f64,
-    pub(crate) bin: usize,
+struct Folded {
+    heading: f64,
+    offset: f64,
+    bin: usize,
 }
 
 /// Folds a Hough line in pixel-index coordinates (OpenCV's) of a `width` x `height`
 /// image.
-pub(crate) fn fold(
-    line: &Line,
-    width: usize,
-    height: usize,
-    bin_width: f64,
-    bins: usize,
-) -> Folded {
-    // The image centre in pixel-index coordinates.
-    let (cx, cy) = ((width as f64 - 1.0) / 2.0, (height as f64 - 1.0) / 2.0);
-    let offset = line.rho - (cx * line.theta.cos() + cy * line.theta.sin());
-    let (heading, offset) = if line.theta >= FRAC_PI_2 {
-        (line.theta - PI, -offset)
-    } else {
-        (line.theta, offset)
-    };
+fn fold(line: &Line, width: usize, height: usize, bin_width: f64, bins: usize) -> Folded {
+    let (heading, offset) = heading_offset(line, width, height);
     let bin = ((heading / bin_width).round() as isize).rem_euclid(bins as isize) as usize;
     Folded {
         heading,
         offset,
         bin,
+    }
+}
+
+/// A Hough line in pixel-index coordinates of a `width` x `height` image as its
+/// folded heading and its signed offset from the image centre.
+pub(crate) fn heading_offset(line: &Line, width: usize, height: usize) -> (f64, f64) {
+    // The image centre in pixel-index coordinates.
+    let (cx, cy) = ((width as f64 - 1.0) / 2.0, (height as f64 - 1.0) / 2.0);
+    let offset = line.rho - (cx * line.theta.cos() + cy * line.theta.sin());
+    if line.theta >= FRAC_PI_2 {
+        (line.theta - PI, -offset)
+    } else {
+        (line.theta, offset)
     }
 }
 
