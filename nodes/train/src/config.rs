@@ -414,11 +414,11 @@ impl TrainConfig {
                     "must divide ppo.steps_per_env and ppo.minibatch (whole sequences)",
                 ));
             }
-            if self.offline.is_some() || self.init.is_some() {
+            if self.offline.is_some() {
                 return Err(invalid(
-                    "offline/init",
+                    "offline",
                     "set",
-                    "training from bags and from an earlier model are for the feed-forward obstacle network; recurrent networks (the pipeline task, network.recurrent) train online from fresh weights",
+                    "training from bags is for the feed-forward obstacle network; recurrent networks (the pipeline task, network.recurrent) train online",
                 ));
             }
         }

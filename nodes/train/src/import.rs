@@ -1,14 +1,17 @@
-//! The inverse of [`crate::onnx`]: an obstacle model file back into a trainable
-//! network, so a deployed policy (or one recorded in a bag) is where training starts.
-//! Only files of our writer's layout are read: the initialisers are looked up by the
-//! names it gives them, after the contract check, and each layer is read out of the
-//! block of the fused Gemm the writer put it in (the rest of each Gemm must be zero).
+//! The inverse of [`crate::onnx`]: a model file back into a trainable network, so a
+//! deployed policy (or one recorded in a bag) is where training starts. Only files of
+//! our writer's layout are read: the initialisers are looked up by the names it gives
+//! them, after the contract check. A feed-forward obstacle network's layers are read
+//! out of the blocks of the fused Gemms the writer put them in (the rest of each Gemm
+//! must be zero); a recurrent network's each have their own initialiser.
 
+use crate::lstm_net::{LstmNet, LstmSizes, SensorEncoder, SensorShape};
 use crate::net::{MlpSizes, ObstacleNet};
-use crate::onnx::{FusedGemm, obstacle_layout};
+use crate::onnx::{FusedGemm, obstacle_layout, transposed};
 use auv_policy::contract::{self, ContractError, EncoderMeta, ModelMeta, Task};
 use burn::module::Param;
 use burn::nn::Linear;
+use burn::nn::conv::Conv2d;
 use burn::prelude::*;
 use prost::Message;
 use std::collections::BTreeMap;
@@ -31,17 +34,19 @@ pub enum ImportError {
         path: PathBuf,
         source: ContractError,
     },
-    #[error("{path}: a {task} model; only obstacle models can be trained from a file yet")]
+    #[error("{path}: a {task} model where a feed-forward obstacle model is needed")]
     Task { path: PathBuf, task: &'static str },
     #[error(
-        "{path}: a recurrent obstacle model (inputs h_in, c_in); training from a file or \
-         from bags needs a feed-forward one"
+        "{path}: a recurrent obstacle model (inputs h_in, c_in); bags and a feed-forward \
+         network (network.recurrent false) need a feed-forward one"
     )]
     Recurrent { path: PathBuf },
     #[error(
-        "{path}: initialiser {name}: {reason} (expected the layout auv_train writes: \
-         encoders, hidden, heads .weight/.bias and log_std)"
+        "{path}: a feed-forward obstacle model; a recurrent network (network.recurrent) \
+         trains from a recurrent one (inputs h_in, c_in)"
     )]
+    FeedForward { path: PathBuf },
+    #[error("{path}: initialiser {name}: {reason} (expected the layout auv_train writes)")]
     Layout {
         path: PathBuf,
         name: String,
@@ -49,8 +54,8 @@ pub enum ImportError {
     },
 }
 
-/// The network and contract of an obstacle model written by [`crate::onnx`].
-pub fn obstacle_net(path: &Path, device: &Device) -> Result<(ObstacleNet, ModelMeta), ImportError> {
+/// A model file, decoded and its contract checked.
+fn read(path: &Path) -> Result<(pb::ModelProto, ModelMeta), ImportError> {
     let bytes = std::fs::read(path).map_err(|error| ImportError::Io {
         path: path.to_owned(),
         error,
@@ -63,6 +68,13 @@ pub fn obstacle_net(path: &Path, device: &Device) -> Result<(ObstacleNet, ModelM
         path: path.to_owned(),
         source,
     })?;
+    Ok((proto, meta))
+}
+
+/// The network and contract of a feed-forward obstacle model written by
+/// [`crate::onnx::obstacle_model`].
+pub fn obstacle_net(path: &Path, device: &Device) -> Result<(ObstacleNet, ModelMeta), ImportError> {
+    let (proto, meta) = read(path)?;
     let EncoderMeta::Obstacle(_) = &meta.encoder else {
         return Err(ImportError::Task {
             path: path.to_owned(),
@@ -74,17 +86,7 @@ pub fn obstacle_net(path: &Path, device: &Device) -> Result<(ObstacleNet, ModelM
             path: path.to_owned(),
         });
     }
-    let initializers: BTreeMap<&str, &pb::TensorProto> = proto
-        .graph
-        .iter()
-        .flat_map(|g| &g.initializer)
-        .map(|t| (t.name.as_str(), t))
-        .collect();
-    let tensors = Tensors {
-        path,
-        initializers,
-        device,
-    };
+    let tensors = Tensors::of(path, &proto, device);
     let sizes = MlpSizes {
         sensor: meta.sensor_len(),
         motion: meta.motion_len(),
@@ -123,13 +125,124 @@ pub fn obstacle_net(path: &Path, device: &Device) -> Result<(ObstacleNet, ModelM
     Ok((net, meta))
 }
 
+/// The network and contract of a recurrent model (either task) written by
+/// [`crate::onnx::lstm_model`]; its sizes are the file's (compare
+/// [`LstmNet::sizes`] with the config's).
+pub fn lstm_net(path: &Path, device: &Device) -> Result<(LstmNet, ModelMeta), ImportError> {
+    let (proto, meta) = read(path)?;
+    if !meta.recurrent() {
+        return Err(ImportError::FeedForward {
+            path: path.to_owned(),
+        });
+    }
+    let tensors = Tensors::of(path, &proto, device);
+    let sensor = match &meta.encoder {
+        EncoderMeta::Pipeline(e) => SensorShape::Frame {
+            width: e.width,
+            height: e.height,
+        },
+        EncoderMeta::Obstacle(_) => SensorShape::Vector(meta.sensor_len()),
+    };
+    let lstm_r = tensors.dims("lstm.R")?;
+    let sizes = LstmSizes {
+        sensor,
+        motion: meta.motion_len(),
+        lstm: lstm_r.get(2).copied().unwrap_or(0),
+        hidden: tensors
+            .dims("motion_encoder.weight")?
+            .get(1)
+            .copied()
+            .unwrap_or(0),
+        actions: meta.actions(),
+    };
+    if sizes.lstm == 0 || sizes.hidden == 0 {
+        return Err(tensors.error("lstm.R", format!("shape {lstm_r:?}, expected [1, 4 h, h]")));
+    }
+    // A network of the file's sizes, every parameter then read over its own.
+    let mut net = LstmNet::new(sizes, 0.0, 0, device);
+    match &mut net.sensor_encoder {
+        SensorEncoder::Cnn(cnn) => {
+            for (k, conv) in [&mut cnn.conv1, &mut cnn.conv2, &mut cnn.conv3]
+                .into_iter()
+                .enumerate()
+            {
+                tensors.read_conv(&format!("conv{}", k + 1), conv)?;
+            }
+            tensors.read_linear("cnn_fc", &mut cnn.fc)?;
+        }
+        SensorEncoder::Mlp(layer) => tensors.read_linear("sensor_encoder", layer)?,
+    }
+    let (l, f) = (sizes.lstm, sizes.features());
+    // ONNX's W [1, 4 l, f] and R [1, 4 l, l] are the layers' [input, output] weights
+    // transposed; B [1, 8 l] is W's bias, then R's.
+    let w = tensors.floats("lstm.W", &[1, 4 * l, f])?;
+    let r = tensors.floats("lstm.R", &[1, 4 * l, l])?;
+    let b = tensors.floats("lstm.B", &[1, 8 * l])?;
+    let layer = |w: Vec<f32>, bias: &[f32], input: usize| Linear {
+        weight: Param::from_tensor(Tensor::from_data(
+            TensorData::new(transposed(&w, 4 * l, input), [input, 4 * l]),
+            device,
+        )),
+        bias: Some(Param::from_tensor(Tensor::from_data(
+            TensorData::new(bias.to_vec(), [4 * l]),
+            device,
+        ))),
+    };
+    net.lstm_input = layer(w, &b[..4 * l], f);
+    net.lstm_hidden = layer(r, &b[4 * l..], l);
+    tensors.read_linear("motion_encoder", &mut net.motion_encoder)?;
+    tensors.read_linear("shared", &mut net.shared)?;
+    tensors.read_linear("policy_mean", &mut net.policy_mean)?;
+    tensors.read_linear("value_out", &mut net.value_out)?;
+    net.log_std = Param::from_tensor(
+        tensors
+            .get("log_std", &[1, sizes.actions])?
+            .reshape([sizes.actions]),
+    );
+    Ok((net, meta))
+}
+
 struct Tensors<'a> {
     path: &'a Path,
     initializers: BTreeMap<&'a str, &'a pb::TensorProto>,
     device: &'a Device,
 }
 
-impl Tensors<'_> {
+impl<'a> Tensors<'a> {
+    fn of(path: &'a Path, proto: &'a pb::ModelProto, device: &'a Device) -> Tensors<'a> {
+        let initializers = proto
+            .graph
+            .iter()
+            .flat_map(|g| &g.initializer)
+            .map(|t| (t.name.as_str(), t))
+            .collect();
+        Tensors {
+            path,
+            initializers,
+            device,
+        }
+    }
+
+    /// `layer`'s weight and bias from `name`.weight and `name`.bias, which must have
+    /// its shapes (burn's [input, output] weight is the writer's Gemm B).
+    fn read_linear(&self, name: &str, layer: &mut Linear) -> Result<(), ImportError> {
+        layer.weight =
+            Param::from_tensor(self.get(&format!("{name}.weight"), &layer.weight.dims())?);
+        let [_, o] = layer.weight.dims();
+        layer.bias = Some(Param::from_tensor(self.get(&format!("{name}.bias"), &[o])?));
+        Ok(())
+    }
+
+    /// `conv`'s [out, in, k, k] weight and bias, as [`Tensors::read_linear`].
+    fn read_conv(&self, name: &str, conv: &mut Conv2d) -> Result<(), ImportError> {
+        conv.weight = Param::from_tensor(self.get(&format!("{name}.weight"), &conv.weight.dims())?);
+        let out = conv.weight.dims()[0];
+        conv.bias = Some(Param::from_tensor(
+            self.get(&format!("{name}.bias"), &[out])?,
+        ));
+        Ok(())
+    }
+
     fn error(&self, name: &str, reason: String) -> ImportError {
         ImportError::Layout {
             path: self.path.to_owned(),

@@ -6,7 +6,7 @@
 //! gates are stored in ONNX's order (input, output, forget, cell), so the export
 //! copies them as they are.
 
-use crate::net::{Heads, orthogonal};
+use crate::net::{Heads, log_std, orthogonal};
 use burn::module::{Module, Param};
 use burn::nn::conv::Conv2d;
 use burn::nn::{Linear, PaddingConfig2d};
@@ -232,8 +232,13 @@ impl LstmNet {
                 device,
             ),
             value_out: linear(h, 1, 1.0, zeros(1), &mut rng, device),
-            log_std: Param::from_tensor(Tensor::full([sizes.actions], init_log_std, device)),
+            log_std: log_std(sizes.actions, init_log_std, device),
         }
+    }
+
+    /// Starts the Gaussian's log standard deviation afresh at `value` for every action.
+    pub fn reset_log_std(&mut self, value: f64, device: &Device) {
+        self.log_std = log_std(self.log_std.dims()[0], value, device);
     }
 
     pub fn sizes(&self) -> LstmSizes {

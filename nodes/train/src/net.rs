@@ -88,7 +88,7 @@ fn linear(input: usize, output: usize, gain: f64, rng: &mut Pcg64Mcg, device: &D
 }
 
 /// A state-independent log standard deviation of `value` for `actions` actions.
-fn log_std(actions: usize, value: f64, device: &Device) -> Param<Tensor<1>> {
+pub(crate) fn log_std(actions: usize, value: f64, device: &Device) -> Param<Tensor<1>> {
     Param::from_tensor(Tensor::full([actions], value, device))
 }
 

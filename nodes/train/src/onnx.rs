@@ -359,7 +359,7 @@ fn finish(
 }
 
 /// A [rows, cols] matrix transposed, row-major.
-fn transposed(m: &[f32], rows: usize, cols: usize) -> Vec<f32> {
+pub(crate) fn transposed(m: &[f32], rows: usize, cols: usize) -> Vec<f32> {
     let mut t = vec![0.0; m.len()];
     for r in 0..rows {
         for c in 0..cols {

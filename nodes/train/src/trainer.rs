@@ -18,7 +18,7 @@ use crate::ppo::{LossConfig, LossInputs, gae, normalise_advantages};
 use crate::recurrent::{self, RecurrentPolicy};
 use crate::rollout::{Batch, Carry, Environment, ObsStats, Rollout, column, rows};
 use crate::update;
-use auv_policy::contract::{EncoderMeta, ObstacleEncoderMeta};
+use auv_policy::contract::{EncoderMeta, ModelMeta, ObstacleEncoderMeta};
 use auv_sim::{Ending, Scenario};
 use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer};
@@ -295,8 +295,9 @@ fn obstacle_learner(
             .into_iter()
             .map(|e| Box::new(e) as Box<dyn Environment>)
             .collect();
-        let learner = recurrent_learner(EncoderMeta::Obstacle(encoder), lstm, envs, config, device);
-        return Ok((learner, fresh_stats));
+        let (learner, meta) =
+            recurrent_learner(EncoderMeta::Obstacle(encoder), lstm, envs, config, device)?;
+        return Ok((learner, meta.as_ref().map_or(fresh_stats, frozen_stats)));
     }
     let (net, stats, model) = match &config.init {
         None => (
@@ -306,35 +307,11 @@ fn obstacle_learner(
         ),
         Some(path) => {
             let (mut net, meta) = import::obstacle_net(path, device)?;
+            check_init(path, &meta, &EncoderMeta::Obstacle(encoder.clone()), config)?;
             if config.network.reset_log_std {
                 net.reset_log_std(config.network.init_log_std, device);
             }
-            let mismatch = |what: &str, model: String, config: String| TrainError::Init {
-                path: path.clone(),
-                reason: format!("its {what} {model} differs from the config's {config}"),
-            };
-            let wanted = EncoderMeta::Obstacle(encoder.clone());
-            if meta.encoder != wanted {
-                return Err(mismatch(
-                    "encoder",
-                    format!("({})", meta.encoder),
-                    format!("({wanted}; from the scenario and strategies)"),
-                ));
-            }
-            if meta.action != config.action {
-                return Err(mismatch(
-                    "action mapping",
-                    format!("({})", meta.action),
-                    format!("({})", config.action),
-                ));
-            }
-            let n = &meta.normalization;
-            let stats = ObsStats {
-                sensor: RunningStats::frozen(&n.sensor),
-                motion: RunningStats::frozen(&n.motion),
-                clip: n.clip,
-            };
-            (net, stats, Some(meta))
+            (net, frozen_stats(&meta), Some(meta))
         }
     };
     let offline = match (&config.offline, &model) {
@@ -384,25 +361,89 @@ fn obstacle_learner(
     ))
 }
 
-/// A fresh LSTM network of `sizes` over `envs`.
+/// Inits train on with the normalisation they were trained with.
+fn frozen_stats(meta: &ModelMeta) -> ObsStats {
+    let n = &meta.normalization;
+    ObsStats {
+        sensor: RunningStats::frozen(&n.sensor),
+        motion: RunningStats::frozen(&n.motion),
+        clip: n.clip,
+    }
+}
+
+/// The init model's encoder and action mapping must be the config's.
+fn check_init(
+    path: &Path,
+    meta: &ModelMeta,
+    wanted: &EncoderMeta,
+    config: &TrainConfig,
+) -> Result<(), TrainError> {
+    let mismatch = |what: &str, model: String, config: String| TrainError::Init {
+        path: path.to_owned(),
+        reason: format!("its {what} ({model}) differs from the config's ({config})"),
+    };
+    if meta.encoder != *wanted {
+        return Err(mismatch(
+            "encoder",
+            meta.encoder.to_string(),
+            format!("{wanted}; from the scenario and strategies"),
+        ));
+    }
+    if meta.action != config.action {
+        return Err(mismatch(
+            "action mapping",
+            meta.action.to_string(),
+            config.action.to_string(),
+        ));
+    }
+    Ok(())
+}
+
+/// An LSTM network of `sizes` over `envs`: fresh, or the config's init model (and
+/// its contract) when it names one.
 fn recurrent_learner(
     encoder: EncoderMeta,
     sizes: LstmSizes,
     envs: Vec<Box<dyn Environment>>,
     config: &TrainConfig,
     device: &Device,
-) -> Learner {
-    let net = LstmNet::new(sizes, config.network.init_log_std, config.seed, device);
+) -> Result<(Learner, Option<ModelMeta>), TrainError> {
+    let (net, meta) = match &config.init {
+        None => (
+            LstmNet::new(sizes, config.network.init_log_std, config.seed, device),
+            None,
+        ),
+        Some(path) => {
+            let (mut net, meta) = import::lstm_net(path, device)?;
+            check_init(path, &meta, &encoder, config)?;
+            let found = net.sizes();
+            if found != sizes {
+                return Err(TrainError::Init {
+                    path: path.clone(),
+                    reason: format!(
+                        "its LSTM state of {} and hidden width {} differ from the config's \
+                         network.lstm {} and network.hidden {}",
+                        found.lstm, found.hidden, sizes.lstm, sizes.hidden
+                    ),
+                });
+            }
+            if config.network.reset_log_std {
+                net.reset_log_std(config.network.init_log_std, device);
+            }
+            (net, Some(meta))
+        }
+    };
     let carry = Carry {
         state: LstmState::zeros(envs.len(), sizes.lstm, &device.clone().inner()),
         starts: vec![true; envs.len()],
     };
-    Learner::Recurrent {
+    let learner = Learner::Recurrent {
         encoder,
         net,
         envs,
         carry,
-    }
+    };
+    Ok((learner, meta))
 }
 
 /// The pipeline task's fresh network and environments.
@@ -427,7 +468,8 @@ fn pipeline_learner(
         .into_iter()
         .map(|e| Box::new(e) as Box<dyn Environment>)
         .collect();
-    let learner = recurrent_learner(EncoderMeta::Pipeline(encoder), sizes, envs, config, device);
+    let (learner, _) =
+        recurrent_learner(EncoderMeta::Pipeline(encoder), sizes, envs, config, device)?;
     Ok((learner, pipeline_env::obs_stats(config.ppo.obs_clip as f32)))
 }
 

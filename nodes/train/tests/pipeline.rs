@@ -116,6 +116,38 @@ fn generated_pipes_differ_per_episode_and_the_vehicle_starts_on_them() {
     assert!(ends[0] != ends[1] && ends[1] != ends[2], "{ends:?}");
 }
 
+/// A recurrent init starts training where the shipped model is (the second stage of
+/// launch_scripts/train_pipeline.sh); a model that does not fit is refused by name.
+#[test]
+fn the_shipped_pipeline_model_is_where_a_fine_tune_starts() {
+    let shipped = root().join("nodes/policy/models/pipeline.onnx");
+    let out = tmp("init");
+    let mut c = small(1);
+    c.init = Some(shipped.clone());
+    let t = Trainer::new(c.clone(), &out).unwrap();
+    let worst = support::lstm_export_gap(&t, &shipped, 4);
+    assert!(
+        worst < 1e-5,
+        "tract on the file vs the imported network: {worst}"
+    );
+    drop(t);
+    let mut smaller = c.clone();
+    smaller.network.lstm = 32;
+    let e = Trainer::new(smaller, &out).err().unwrap().to_string();
+    assert!(
+        e.contains("pipeline.onnx: its LSTM state of 64 and hidden width 64 differ from the config's network.lstm 32"),
+        "{e}"
+    );
+    let mut other = c;
+    other.init = Some(root().join("nodes/policy/models/obstacle.onnx"));
+    let e = Trainer::new(other, &out).err().unwrap().to_string();
+    assert!(
+        e.contains("obstacle.onnx: a feed-forward obstacle model; a recurrent network"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
 #[test]
 fn recurrent_ppo_runs_resumes_and_exports_what_tract_runs() {
     let out = tmp("train");

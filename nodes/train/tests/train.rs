@@ -128,10 +128,34 @@ fn a_recurrent_obstacle_network_trains_resumes_exports_and_evaluates() {
     let report =
         auv_train::eval::evaluate_obstacle(&path, r.scenario(), &c.reward, 2, c.eval.seed).unwrap();
     assert_eq!(report.per_episode.len(), 2);
-    // Recurrent networks train online from fresh weights only.
+    // The recurrent model is where a further run starts (its weights as tract runs
+    // them); a feed-forward model, or bags, are refused by name.
+    let again = tmp("recurrent_init");
+    let mut from = c.clone();
+    from.init = Some(path.clone());
+    let t = Trainer::new(from, &again).unwrap();
+    let gap = support::lstm_export_gap(&t, &path, 6);
+    assert!(
+        gap < 1e-5,
+        "tract on the file vs the imported network: {gap}"
+    );
+    drop(t);
     c.init = Some(root().join("nodes/policy/models/obstacle.onnx"));
+    let e = Trainer::new(c.clone(), &again).err().unwrap().to_string();
+    assert!(
+        e.contains("obstacle.onnx: a feed-forward obstacle model; a recurrent network"),
+        "{e}"
+    );
+    c.offline = Some(auv_train::config::OfflineConfig {
+        bags: vec![out.clone()],
+        iterations: 1,
+        online: false,
+        behaviour_cloning: false,
+        pilot_episodes: 0,
+    });
     let e = c.validate().unwrap_err().to_string();
-    assert!(e.contains("network.recurrent"), "{e}");
+    assert!(e.contains("network.recurrent") && e.contains("bags"), "{e}");
+    std::fs::remove_dir_all(&again).unwrap();
     std::fs::remove_dir_all(&out).unwrap();
 }
 
