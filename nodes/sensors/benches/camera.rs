@@ -1,10 +1,13 @@
 //! Camera frames per second on one core, every effect on (attenuation, backscatter,
 //! cast, down-welling light and lamp, pipe shadow, textured seabed, marine snow,
 //! blur, noise), at the policy's 84x84, the default 320x240 and 640x480, plus the
-//! default look at 320x240, and that look with issue 27's pipe surface, sand ripples
-//! and vignetting. Target: 1,000 frames/s at 320x240.
+//! default look at 320x240, that look with issue 27's pipe surface, sand ripples and
+//! vignetting, and through a degraded camera link (resolution, chroma, JPEG).
+//! Target: 1,000 frames/s at 320x240.
 
-use auv_sensors::camera::{Appearance, BandsLook, CameraConfig, GrowthLook, Renderer};
+use auv_sensors::camera::{
+    Appearance, BandsLook, CameraConfig, Chroma, Degradation, GrowthLook, Renderer,
+};
 use auv_sim::scenario::PipeSpec;
 use auv_sim::world::PipelineField;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -91,6 +94,18 @@ fn render(c: &mut Criterion) {
     looks.vignetting = 0.3;
     let name = "320x240 pipe surface, ripples, vignetting";
     bench_look(&mut group, name, &config, &looks);
+    // The camera link's degradation on the default look: a half-resolution camera,
+    // 4:2:0 chroma, JPEG at quality 50.
+    let link = Appearance {
+        degradation: Degradation {
+            resolution_scale: 0.5,
+            chroma_subsampling: Chroma::Quarter,
+            jpeg_quality: 50,
+        },
+        ..Appearance::default()
+    };
+    let name = "320x240 default look, half resolution, 4:2:0, JPEG 50";
+    bench_look(&mut group, name, &config, &link);
     group.finish();
 }
 

@@ -181,6 +181,48 @@ impl Default for PipeLook {
     }
 }
 
+/// How colour is sampled on the camera's link (`degradation.chroma_subsampling`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Chroma {
+    /// Colour at every pixel (the default).
+    #[default]
+    #[serde(rename = "4:4:4")]
+    Full,
+    /// Colour at every second column, as broadcast video and many JPEG writers.
+    #[serde(rename = "4:2:2")]
+    Half,
+    /// Colour at every second column and row, as H.264 streams and most JPEG
+    /// cameras.
+    #[serde(rename = "4:2:0")]
+    Quarter,
+}
+
+/// What the camera's hardware and link do to the finished frame: a camera of lower
+/// resolution than the stream, chroma subsampling, JPEG compression. The defaults
+/// change nothing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Degradation {
+    /// The camera's resolution over the stream's, (0, 1]: the frame is averaged
+    /// down to it and scaled back up bilinearly (default 1: none).
+    pub resolution_scale: f64,
+    /// Colour sampling on the link: `4:4:4` (default), `4:2:2` or `4:2:0`.
+    pub chroma_subsampling: Chroma,
+    /// Each frame JPEG-compressed at this quality, 1-100, and decoded, as a camera
+    /// that streams or records JPEG (default 0: not compressed).
+    pub jpeg_quality: u8,
+}
+
+impl Default for Degradation {
+    fn default() -> Degradation {
+        Degradation {
+            resolution_scale: 1.0,
+            chroma_subsampling: Chroma::Full,
+            jpeg_quality: 0,
+        }
+    }
+}
+
 /// The whole look of a scenario (`appearance` in the scenario file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -201,6 +243,7 @@ pub struct Appearance {
     pub seabed: SeabedLook,
     pub marine_snow: MarineSnowLook,
     pub pipe: PipeLook,
+    pub degradation: Degradation,
     /// Ranges of the per-episode domain randomisation (default: none).
     pub randomize: Randomize,
 }
@@ -217,6 +260,7 @@ impl Default for Appearance {
             seabed: SeabedLook::default(),
             marine_snow: MarineSnowLook::default(),
             pipe: PipeLook::default(),
+            degradation: Degradation::default(),
             randomize: Randomize::default(),
         }
     }
@@ -378,6 +422,7 @@ impl Appearance {
                 ..MarineSnowLook::default()
             },
             pipe: PipeLook::default(),
+            degradation: Degradation::default(),
             randomize: Randomize::default(),
         }
     }
@@ -412,6 +457,25 @@ impl Appearance {
             check3("pipe.color_rgb", rgb, 0.0, 1.0)?;
         }
         self.pipe.surface.validate("pipe.surface")?;
+        let d = &self.degradation;
+        if !(d.resolution_scale.is_finite()
+            && d.resolution_scale > 0.0
+            && d.resolution_scale <= 1.0)
+        {
+            return Err(CameraError::invalid(
+                field("degradation.resolution_scale"),
+                format!("must be in (0, 1], got {}", d.resolution_scale),
+            ));
+        }
+        if d.jpeg_quality > 100 {
+            return Err(CameraError::invalid(
+                field("degradation.jpeg_quality"),
+                format!(
+                    "must be 0 (none) or a quality in [1, 100], got {}",
+                    d.jpeg_quality
+                ),
+            ));
+        }
         self.randomize.validate()
     }
 

@@ -5,7 +5,8 @@
 //!
 //! - [`CameraConfig`]: the vehicle file's `sensors.camera` entry (resolution, field of
 //!   view, mount, rate, noise, blur) and the ROS `CameraInfo` it implies.
-//! - [`Appearance`]: the scenario's `appearance` mapping (water, light, seabed, snow)
+//! - [`Appearance`]: the scenario's `appearance` mapping (water, light, seabed, snow,
+//!   the camera link's degradation)
 //!   and its seeded per-episode randomisation, [`Appearance::for_episode`].
 //! - [`Renderer`]: built once per camera; [`Renderer::render`] draws one frame and
 //!   returns the [`GroundTruth`] centre line of the pipe in Hough (rho, theta) form.
@@ -14,7 +15,8 @@
 //! per-episode draw), `pipe_surface` (joints, anodes, wrapping and growth on the
 //! pipe), `projection` (intrinsics, mount, optical frame), `scene` (the
 //! pipe's cylinders, their image bands and shadow), `texture` (sediment),
-//! `effects/` (water and light, snow, blur, encoding and noise), `ground_truth`,
+//! `effects/` (water and light, snow, blur, encoding and noise, the camera's
+//! resolution, chroma subsampling and JPEG), `ground_truth`,
 //! `render` (the per-row passes that tie them together).
 //!
 //! Frames: the world is ENU, the vehicle attitude rotates body FLU to world ENU, the
@@ -36,7 +38,8 @@ mod texture;
 mod tests;
 
 pub use appearance::{
-    Appearance, BackscatterLook, LightLook, MarineSnowLook, PipeLook, SeabedLook, WaterLook,
+    Appearance, BackscatterLook, Chroma, Degradation, LightLook, MarineSnowLook, PipeLook,
+    SeabedLook, WaterLook,
 };
 pub use config::{CameraConfig, ENCODING_RGB8};
 pub use ground_truth::{GroundTruth, MIN_VISIBLE_PX};

@@ -55,6 +55,13 @@ pub struct Randomize {
     pub light_modes: Vec<LightMode>,
     /// Multiplies `vignetting` (capped at 0.9).
     pub vignetting_scale: Range,
+    /// Multiplies `degradation.resolution_scale` (capped at 1): cameras of lower
+    /// resolution than the stream.
+    pub resolution_scale: Range,
+    /// `degradation.jpeg_quality` drawn uniformly from `[lo, hi]`, within
+    /// [1, 100], in place of the scenario's (default: the scenario's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jpeg_quality: Option<[u8; 2]>,
 }
 
 /// A family of pipe looks: concrete grey, black coating, yellow, rust...
@@ -170,6 +177,8 @@ impl Default for Randomize {
             seabed_types: Vec::new(),
             light_modes: Vec::new(),
             vignetting_scale: [1.0, 1.0],
+            resolution_scale: [1.0, 1.0],
+            jpeg_quality: None,
         }
     }
 }
@@ -187,6 +196,7 @@ impl Randomize {
             ("snow_density_scale", self.snow_density_scale, 0.0),
             ("pipe_diameter_scale", self.pipe_diameter_scale, 0.05),
             ("vignetting_scale", self.vignetting_scale, 0.0),
+            ("resolution_scale", self.resolution_scale, 0.05),
         ];
         for (n, [lo, hi], min) in ranges {
             if !(lo.is_finite() && hi.is_finite() && min <= lo && lo <= hi && hi <= 10.0) {
@@ -195,6 +205,14 @@ impl Randomize {
                     format!("must be [lo, hi] with {min} <= lo <= hi <= 10, got [{lo}, {hi}]"),
                 ));
             }
+        }
+        if let Some([lo, hi]) = self.jpeg_quality
+            && !(1 <= lo && lo <= hi && hi <= 100)
+        {
+            return Err(CameraError::invalid(
+                name("jpeg_quality"),
+                format!("must be [lo, hi] with 1 <= lo <= hi <= 100, got [{lo}, {hi}]"),
+            ));
         }
         let jitters = [
             ("attenuation_color_jitter", self.attenuation_color_jitter),
@@ -286,6 +304,11 @@ impl Appearance {
         a.pipe.color_gain_rgb = jitter(self.pipe.color_gain_rgb, d.pipe_gain, 10.0);
         a.pipe.diameter_scale = (self.pipe.diameter_scale * d.diameter).clamp(1e-3, 10.0);
         a.seed = d.texture_seed;
+        a.degradation.resolution_scale =
+            (self.degradation.resolution_scale * d.resolution).min(1.0);
+        if let Some(q) = d.jpeg_quality {
+            a.degradation.jpeg_quality = q;
+        }
         if let Some(family) = d.pipe_family {
             a.pipe.color_rgb = Some(family.rgb);
             if let Some(surface) = &family.surface {
@@ -308,8 +331,8 @@ impl Appearance {
     }
 
     /// Every random value of one episode's look. The draws keep the order they had
-    /// before the seabed and light families and the vignetting existed, so
-    /// appearances without them draw what they always did.
+    /// before the seabed and light families, the vignetting and the degradation
+    /// existed, so appearances without them draw what they always did.
     fn draw(&self, seed: u64) -> Draws<'_> {
         let r = &self.randomize;
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ STREAM);
@@ -346,6 +369,8 @@ impl Appearance {
             seabed_type: pick(&mut rng, &r.seabed_types),
             light_mode: pick(&mut rng, &r.light_modes),
             vignetting: scale(&mut rng, r.vignetting_scale),
+            resolution: scale(&mut rng, r.resolution_scale),
+            jpeg_quality: r.jpeg_quality.map(|[lo, hi]| rng.random_range(lo..=hi)),
         }
     }
 }
@@ -369,6 +394,8 @@ struct Draws<'a> {
     seabed_type: Option<&'a SeabedType>,
     light_mode: Option<&'a LightMode>,
     vignetting: f64,
+    resolution: f64,
+    jpeg_quality: Option<u8>,
 }
 
 #[cfg(test)]
@@ -495,6 +522,46 @@ randomize:
             field_of("randomize: {seabed_color_jitter: 1.5}"),
             "appearance.randomize.seabed_color_jitter"
         );
+        assert_eq!(
+            field_of("randomize: {resolution_scale: [0.01, 1]}"),
+            "appearance.randomize.resolution_scale"
+        );
+        assert_eq!(
+            field_of("randomize: {jpeg_quality: [0, 50]}"),
+            "appearance.randomize.jpeg_quality"
+        );
+        assert_eq!(
+            field_of("degradation: {resolution_scale: 1.5}"),
+            "appearance.degradation.resolution_scale"
+        );
+        assert_eq!(
+            field_of("degradation: {jpeg_quality: 101}"),
+            "appearance.degradation.jpeg_quality"
+        );
+        let value = serde_yaml_ng::from_str("degradation: {chroma_subsampling: '4:1:1'}").unwrap();
+        let err = Appearance::from_yaml(&value).unwrap_err().to_string();
+        assert!(err.contains("4:2:0") && err.contains("4:1:1"), "{err}");
+    }
+
+    #[test]
+    fn the_camera_link_is_drawn_after_every_other_draw() {
+        let base = randomised();
+        let mut degraded = base.clone();
+        degraded.degradation.resolution_scale = 0.8;
+        degraded.randomize.resolution_scale = [0.25, 1.25];
+        degraded.randomize.jpeg_quality = Some([20, 90]);
+        let (mut small, mut qualities) = (0, std::collections::BTreeSet::new());
+        for seed in 0..200 {
+            let (a, mut b) = (base.for_episode(seed), degraded.for_episode(seed));
+            let d = b.degradation.clone();
+            assert!((0.2 - 1e-12..=1.0).contains(&d.resolution_scale), "{d:?}");
+            assert!((20..=90).contains(&d.jpeg_quality), "{d:?}");
+            small += usize::from(d.resolution_scale < 0.5);
+            qualities.insert(d.jpeg_quality);
+            b.degradation = a.degradation.clone();
+            assert_eq!(a, b, "seed {seed}: the other draws changed");
+        }
+        assert!(small > 20 && qualities.len() > 40, "{small} {qualities:?}");
     }
 
     #[test]

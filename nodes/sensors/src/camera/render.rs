@@ -9,8 +9,8 @@ use super::CameraError;
 use super::appearance::Appearance;
 use super::config::CameraConfig;
 use super::effects::{
-    Blob, Encoder, Lights, SeabedTable, Snow, WATER_ENTRIES, WaterLut, WyRand, blur_column_row,
-    blur_row, fast_atan2, fast_max, fast_min, gaussian_kernel, round_bits,
+    Blob, Degrade, Encoder, JPEG_MAX_PX, Lights, SeabedTable, Snow, WATER_ENTRIES, WaterLut,
+    WyRand, blur_column_row, blur_row, fast_atan2, fast_max, fast_min, gaussian_kernel, round_bits,
 };
 use super::ground_truth::{GroundTruth, ground_truth};
 use super::pipe_surface::SurfacePattern;
@@ -36,6 +36,7 @@ pub struct Renderer {
     snow: Snow,
     kernel: Vec<f32>,
     encoder: Encoder,
+    degrade: Degrade,
     // Per-frame scratch, kept to avoid allocating per frame.
     /// One shaded row, rgb.
     shaded: Vec<f32>,
@@ -66,6 +67,24 @@ pub struct Renderer {
     seabed_key: [f32; 6],
 }
 
+/// Validates `appearance`, and that a camera of `config`'s size can make the JPEG
+/// frames it asks for.
+fn check_degradation(config: &CameraConfig, appearance: &Appearance) -> Result<(), CameraError> {
+    appearance.validate()?;
+    let jpeg =
+        appearance.degradation.jpeg_quality > 0 || appearance.randomize.jpeg_quality.is_some();
+    if jpeg && config.width.max(config.height) > JPEG_MAX_PX {
+        return Err(CameraError::invalid(
+            "appearance.degradation.jpeg_quality",
+            format!(
+                "JPEG frames are at most {JPEG_MAX_PX} px a side; the camera is {}x{}",
+                config.width, config.height
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// What the shading of one frame needs besides the ray.
 struct Frame {
     altitude_m: f32,
@@ -85,7 +104,7 @@ impl Renderer {
     /// A renderer for `config` showing `appearance` (both validated here).
     pub fn new(config: &CameraConfig, appearance: &Appearance) -> Result<Renderer, CameraError> {
         config.validate()?;
-        appearance.validate()?;
+        check_degradation(config, appearance)?;
         let k = config.intrinsics();
         let (w, h) = (config.width as usize, config.height as usize);
         let tan_x: Vec<f32> = (0..w)
@@ -112,6 +131,7 @@ impl Renderer {
             snow: Snow::new(appearance),
             kernel,
             encoder: Encoder::new(appearance.color_cast_rgb, config.gamma, config.noise_std_dn),
+            degrade: Degrade::new(&appearance.degradation, config.width, config.height),
             shaded: vec![0.0; 3 * w],
             blurred: vec![0.0; 3 * w * (2 * (kernel_len / 2) + 1)],
             row: vec![0.0; 3 * w],
@@ -178,7 +198,7 @@ impl Renderer {
     /// Switches to another appearance (a new episode): rebuilds the texture and the
     /// tables (about 6 ms, mostly the sediment tile).
     pub fn set_appearance(&mut self, appearance: &Appearance) -> Result<(), CameraError> {
-        appearance.validate()?;
+        check_degradation(&self.config, appearance)?;
         self.appearance = appearance.clone();
         self.texture = SedimentTexture::new(&appearance.seabed, appearance.seed);
         self.water = WaterLut::new(appearance);
@@ -188,6 +208,11 @@ impl Renderer {
             appearance.color_cast_rgb,
             self.config.gamma,
             self.config.noise_std_dn,
+        );
+        self.degrade = Degrade::new(
+            &appearance.degradation,
+            self.config.width,
+            self.config.height,
         );
         self.build_beam();
         self.build_vignette();
@@ -325,6 +350,8 @@ impl Renderer {
                 self.emit_blurred(y, out, &mut rng);
             }
         }
+        let (width, height) = (self.config.width, self.config.height);
+        self.degrade.apply(out, width, height);
         truth
     }
 

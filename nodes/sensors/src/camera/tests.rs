@@ -657,3 +657,57 @@ fn ripples_stripe_the_seabed_across_their_direction() {
         "across the crests {down_column:.1}, along them {along_row:.1}"
     );
 }
+
+#[test]
+fn the_camera_link_degrades_the_frame_after_the_sensor_and_keeps_the_pipe() {
+    let config = CameraConfig::default();
+    let f = straight();
+    let position = Vector3::new(0.0, 1.0, -5.0);
+    let (sharp, truth) = render(&config, &Appearance::default(), &f, position, level(0.0), 7);
+    let look = Appearance {
+        degradation: Degradation {
+            resolution_scale: 0.4,
+            chroma_subsampling: Chroma::Quarter,
+            jpeg_quality: 30,
+        },
+        ..Appearance::default()
+    };
+    let (degraded, degraded_truth) = render(&config, &look, &f, position, level(0.0), 7);
+    assert_eq!(truth, degraded_truth, "the truth is the geometry's");
+    let diff = sharp
+        .iter()
+        .zip(&degraded)
+        .filter(|(a, b)| a.abs_diff(**b) > 8)
+        .count();
+    // The default look is soft (the water blurs it): still, over 1 % of the bytes move
+    // by more than 8 levels.
+    assert!(diff > sharp.len() / 100, "{diff} bytes differ");
+    // Brightness along the true centre line still stands out from the seabed
+    // beside it (the reward's extraction relies on that).
+    let w = config.width as usize;
+    let (c, s) = (truth.theta_rad.cos(), truth.theta_rad.sin());
+    let (mut on, mut off) = ((0.0, 0), (0.0, 0));
+    for j in 0..config.height as usize {
+        for i in 0..w {
+            let d = ((i as f64 + 0.5) * c + (j as f64 + 0.5) * s - truth.rho_px).abs();
+            let k = 3 * (j * w + i);
+            let redness = f64::from(degraded[k]) - f64::from(degraded[k + 2]);
+            if d < 3.0 {
+                on = (on.0 + redness, on.1 + 1);
+            } else if d > 60.0 {
+                off = (off.0 + redness, off.1 + 1);
+            }
+        }
+    }
+    let (on, off) = (on.0 / f64::from(on.1), off.0 / f64::from(off.1));
+    assert!(on > off + 20.0, "pipe redness {on:.1} vs seabed {off:.1}");
+    // A renderer switched to the degraded look renders its frames, and back.
+    let mut r = Renderer::new(&config, &Appearance::default()).unwrap();
+    let mut image = Vec::new();
+    r.set_appearance(&look).unwrap();
+    r.render(&f, position, level(0.0), 7, &mut image);
+    assert_eq!(image, degraded);
+    r.set_appearance(&Appearance::default()).unwrap();
+    r.render(&f, position, level(0.0), 7, &mut image);
+    assert_eq!(image, sharp);
+}

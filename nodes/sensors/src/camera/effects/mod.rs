@@ -1,15 +1,18 @@
 //! What the water and the sensor do to the light, as tables built once per
 //! appearance so a frame costs lookups and vector arithmetic: water and light
-//! ([`water`]), marine snow ([`snow`]), the optics' blur ([`blur`]) and the sensor's
-//! encoding with noise ([`encode`]). Shared here: the cheap float and hash helpers
+//! ([`water`]), marine snow ([`snow`]), the optics' blur ([`blur`]), the sensor's
+//! encoding with noise ([`encode`]), and what the camera's hardware and link do to
+//! the finished frame ([`degrade`]). Shared here: the cheap float and hash helpers
 //! the per-pixel passes use.
 
 pub(super) mod blur;
+pub(super) mod degrade;
 pub(super) mod encode;
 pub(super) mod snow;
 pub(super) mod water;
 
 pub(super) use blur::{blur_column_row, blur_row, gaussian_kernel};
+pub(super) use degrade::{Degrade, JPEG_MAX_PX};
 pub(super) use encode::Encoder;
 pub(super) use snow::{Blob, Snow};
 pub(super) use water::{Lights, SeabedTable, WATER_ENTRIES, WaterLut};
