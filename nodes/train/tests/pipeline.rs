@@ -116,8 +116,8 @@ fn generated_pipes_differ_per_episode_and_the_vehicle_starts_on_them() {
     assert!(ends[0] != ends[1] && ends[1] != ends[2], "{ends:?}");
 }
 
-/// A recurrent init starts training where the shipped model is (the second stage of
-/// launch_scripts/train_pipeline.sh); a model that does not fit is refused by name.
+/// A recurrent init starts training where the shipped model is (as
+/// configs/pipeline_looks.yaml does); a model that does not fit is refused by name.
 #[test]
 fn the_shipped_pipeline_model_is_where_a_fine_tune_starts() {
     let shipped = root().join("nodes/policy/models/pipeline.onnx");
