@@ -527,6 +527,17 @@ fn default_look_shows_the_pipe_in_every_effect_on() {
     let position = Vector3::new(0.0, 1.0, -5.0);
     let (image, truth) = render(&config, &Appearance::default(), &f, position, level(0.0), 7);
     assert!(truth.visible);
+    let (on, off) = redness_on_and_off_the_pipe(&config, &image, &truth);
+    assert!(on > off + 20.0, "pipe redness {on:.1} vs seabed {off:.1}");
+}
+
+/// Mean red minus blue of `image` within 3 px of the true centre line, and beyond
+/// 60 px of it.
+fn redness_on_and_off_the_pipe(
+    config: &CameraConfig,
+    image: &[u8],
+    truth: &GroundTruth,
+) -> (f64, f64) {
     let w = config.width as usize;
     let (c, s) = (truth.theta_rad.cos(), truth.theta_rad.sin());
     let (mut on, mut off) = ((0.0, 0), (0.0, 0));
@@ -543,8 +554,7 @@ fn default_look_shows_the_pipe_in_every_effect_on() {
             }
         }
     }
-    let (on, off) = (on.0 / f64::from(on.1), off.0 / f64::from(off.1));
-    assert!(on > off + 20.0, "pipe redness {on:.1} vs seabed {off:.1}");
+    (on.0 / f64::from(on.1), off.0 / f64::from(off.1))
 }
 
 #[test]
@@ -684,22 +694,7 @@ fn the_camera_link_degrades_the_frame_after_the_sensor_and_keeps_the_pipe() {
     assert!(diff > sharp.len() / 100, "{diff} bytes differ");
     // Brightness along the true centre line still stands out from the seabed
     // beside it (the reward's extraction relies on that).
-    let w = config.width as usize;
-    let (c, s) = (truth.theta_rad.cos(), truth.theta_rad.sin());
-    let (mut on, mut off) = ((0.0, 0), (0.0, 0));
-    for j in 0..config.height as usize {
-        for i in 0..w {
-            let d = ((i as f64 + 0.5) * c + (j as f64 + 0.5) * s - truth.rho_px).abs();
-            let k = 3 * (j * w + i);
-            let redness = f64::from(degraded[k]) - f64::from(degraded[k + 2]);
-            if d < 3.0 {
-                on = (on.0 + redness, on.1 + 1);
-            } else if d > 60.0 {
-                off = (off.0 + redness, off.1 + 1);
-            }
-        }
-    }
-    let (on, off) = (on.0 / f64::from(on.1), off.0 / f64::from(off.1));
+    let (on, off) = redness_on_and_off_the_pipe(&config, &degraded, &truth);
     assert!(on > off + 20.0, "pipe redness {on:.1} vs seabed {off:.1}");
     // A renderer switched to the degraded look renders its frames, and back.
     let mut r = Renderer::new(&config, &Appearance::default()).unwrap();
