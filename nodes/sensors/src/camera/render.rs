@@ -69,7 +69,7 @@ pub struct Renderer {
 
 /// Validates `appearance`, and that a camera of `config`'s size can make the JPEG
 /// frames it asks for.
-fn check_degradation(config: &CameraConfig, appearance: &Appearance) -> Result<(), CameraError> {
+fn validate_for_camera(config: &CameraConfig, appearance: &Appearance) -> Result<(), CameraError> {
     appearance.validate()?;
     let jpeg =
         appearance.degradation.jpeg_quality > 0 || appearance.randomize.jpeg_quality.is_some();
@@ -104,7 +104,7 @@ impl Renderer {
     /// A renderer for `config` showing `appearance` (both validated here).
     pub fn new(config: &CameraConfig, appearance: &Appearance) -> Result<Renderer, CameraError> {
         config.validate()?;
-        check_degradation(config, appearance)?;
+        validate_for_camera(config, appearance)?;
         let k = config.intrinsics();
         let (w, h) = (config.width as usize, config.height as usize);
         let tan_x: Vec<f32> = (0..w)
@@ -198,7 +198,7 @@ impl Renderer {
     /// Switches to another appearance (a new episode): rebuilds the texture and the
     /// tables (about 6 ms, mostly the sediment tile).
     pub fn set_appearance(&mut self, appearance: &Appearance) -> Result<(), CameraError> {
-        check_degradation(&self.config, appearance)?;
+        validate_for_camera(&self.config, appearance)?;
         self.appearance = appearance.clone();
         self.texture = SedimentTexture::new(&appearance.seabed, appearance.seed);
         self.water = WaterLut::new(appearance);
