@@ -24,15 +24,11 @@ use auv_msgs::sensor_msgs::{Imu, LaserScan};
 use auv_msgs::setpoints::Setpoints;
 use auv_msgs::std_msgs::Header;
 use auv_timing::dvl::DvlHold;
-use auv_timing::{EventQueue, Recent, Throttle, held_back, supersedes};
+use auv_timing::{EventQueue, Recent, SYNC_HISTORY, Throttle, held_back, supersedes};
 use std::time::{Duration, Instant};
 
 /// How often a repeated warning is said again (with the count held back).
 pub const WARN_PERIOD: Duration = Duration::from_secs(5);
-
-/// Twists and IMU messages held, so a step finds its own when a later one overtook
-/// it (a recorder's or a slow link's delivery order).
-const SYNC_HISTORY: usize = 16;
 
 /// The node's parameters that decide behaviour.
 #[derive(Debug, Clone)]
@@ -204,6 +200,8 @@ pub struct PolicyCore {
     slewing: Throttle,
     bad_message: Throttle,
     late: Throttle,
+    /// Rate limit of the warning that the twist and IMU held are all of later steps.
+    ahead: Throttle,
     overtaken: Throttle,
     out: Vec<Output>,
 }
@@ -240,6 +238,7 @@ impl PolicyCore {
             slewing: Throttle::new(WARN_PERIOD),
             bad_message: Throttle::new(WARN_PERIOD),
             late: Throttle::new(WARN_PERIOD),
+            ahead: Throttle::new(WARN_PERIOD),
             overtaken: Throttle::new(WARN_PERIOD),
             out: Vec::new(),
             settings,
@@ -446,9 +445,12 @@ impl PolicyCore {
             self.twist.fresh_for(stamp, timeout, now),
             self.imu.fresh_for(stamp, timeout, now),
         );
-        let (motion, oldest) = match (twist, imu) {
+        let (motion, oldest, newest) = match (twist, imu) {
             (Some(t), Some(i)) => match motion_of_messages(&mut self.dvl, t, i) {
-                Ok(m) => (m, t.header.stamp.min(i.header.stamp)),
+                Ok(m) => {
+                    let (a, b) = (t.header.stamp, i.header.stamp);
+                    (m, a.min(b), a.max(b))
+                }
                 Err(lost) => {
                     let why = lost.describe(&self.topics.twist);
                     return self.hold(&why, Some(stamp), now);
@@ -472,6 +474,21 @@ impl PolicyCore {
                 stamp.as_secs_f64(),
                 self.settings.sync_wait.as_secs_f64(),
                 oldest.as_secs_f64(),
+                held_back(n)
+            );
+            self.log(log::Level::Warn, line);
+        }
+        if newest > stamp
+            && let Some(n) = self.ahead.hit_at(now)
+        {
+            let line = format!(
+                "{} and {} hold nothing stamped at or before {:.3} s (this node fell more than \
+                 {SYNC_HISTORY} messages behind them, or joined after): deciding with those up \
+                 to {:.3} s{}",
+                self.topics.twist,
+                self.topics.imu,
+                stamp.as_secs_f64(),
+                newest.as_secs_f64(),
                 held_back(n)
             );
             self.log(log::Level::Warn, line);

@@ -260,6 +260,42 @@ fn a_decision_waits_for_the_inputs_of_its_stamp_then_takes_older_ones() {
     );
 }
 
+/// A node far behind its twist and IMU (a lockstep run's bag played at its recorded
+/// pace on a loaded machine) still decides each scan with those of its stamp; past
+/// the history it holds, it says so.
+#[test]
+fn a_node_far_behind_its_twist_and_imu_still_decides_with_those_of_its_stamp() {
+    let t0 = Instant::now();
+    let mut c = core("obstacle.onnx", t0);
+    c.poll(t0);
+    let mut reference = runner("obstacle.onnx");
+    for k in 1..=1000 {
+        c.on_twist(twist(k), t0);
+        c.on_imu(imu(k), t0);
+    }
+    c.on_observation(scan(1), t0);
+    let out = c.poll(t0);
+    assert_eq!(
+        setpoints(&out),
+        vec![(Some(stamp(1)), want(&mut reference, 1))]
+    );
+    assert_eq!(logs(&out), [resumed(&c)]);
+    for k in 1001..=2100 {
+        c.on_twist(twist(k), t0);
+        c.on_imu(imu(k), t0);
+    }
+    c.on_observation(scan(2), t0);
+    let logs = logs(&c.poll(t0));
+    assert_eq!(
+        logs,
+        [
+            "dvl/twist and imu/data hold nothing stamped at or before 0.200 s (this node fell \
+          more than 1024 messages behind them, or joined after): deciding with those up to \
+          107.700 s"
+        ]
+    );
+}
+
 #[test]
 fn a_stale_input_holds_zero_thrust_and_control_resumes_when_it_returns() {
     let t0 = Instant::now();

@@ -19,14 +19,11 @@ use auv_msgs::sensor_frame::SensorFrame;
 use auv_msgs::sensor_msgs::Image;
 use auv_msgs::std_msgs::Header;
 use auv_timing::dvl::DvlHold;
-use auv_timing::{EventQueue, Recent, Throttle, held_back};
+use auv_timing::{EventQueue, Recent, SYNC_HISTORY, Throttle, held_back};
 use std::time::{Duration, Instant};
 
 /// How often a repeating warning is repeated.
 pub const WARN_PERIOD: Duration = Duration::from_secs(5);
-/// Twists held for sensor messages that arrive behind the state (the simulator does
-/// not wait for this node, so its queue can lag): 10 s at the 10 Hz control rate.
-const TWIST_HISTORY: usize = 100;
 /// No fix for this long (stamps) is warned about: the approach term is 0 meanwhile.
 const BEACON_SILENCE_NS: u64 = 2_000_000_000;
 
@@ -202,7 +199,7 @@ impl RewardCore {
             progress: Progress::new(settings.progress_period, now),
             settings,
             topics,
-            twist: Recent::new(TWIST_HISTORY),
+            twist: Recent::new(SYNC_HISTORY),
             dvl: DvlHold::default(),
             events: EventQueue::new(),
             pending: None,

@@ -11,5 +11,5 @@ pub mod recent;
 pub mod throttle;
 
 pub use events::EventQueue;
-pub use recent::{OVERTAKEN_WITHIN, Recent, supersedes};
+pub use recent::{OVERTAKEN_WITHIN, Recent, SYNC_HISTORY, supersedes};
 pub use throttle::{Throttle, held_back};

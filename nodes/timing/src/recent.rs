@@ -15,6 +15,13 @@ use std::time::{Duration, Instant};
 /// restarted clock (a restarted simulator takes longer than this to publish again).
 pub const OVERTAKEN_WITHIN: Duration = Duration::from_secs(1);
 
+/// Messages of an input a core holds for the step it decides on. A live vehicle at
+/// 10 Hz needs a few; a bag of a lockstep run plays at its recorded pace (hundreds of
+/// steps per wall-clock second), where a consumer stalled for a second by a loaded
+/// machine falls hundreds of messages behind its other inputs and must still find
+/// the ones of its stamp.
+pub const SYNC_HISTORY: usize = 1024;
+
 /// Whether a message stamped `stamp` arriving at `now` replaces the held one,
 /// stamped `held` and arrived at `held_at`: newer, or older by a restarted clock.
 pub fn supersedes(held: Option<(Time, Instant)>, stamp: Time, now: Instant) -> bool {
