@@ -244,6 +244,12 @@ pub struct TrainConfig {
     /// section (default: reward_node's default).
     #[serde(default)]
     pub extractor: ExtractorParams,
+    /// The pipeline task's training episodes end after this many camera frames in a
+    /// row without a centre line (default: the reward's `lost_frames`, when
+    /// PIPELINE_LOST fires). Longer lets the policy learn to find a pipe it lost, as
+    /// it must on a dive, where nothing ends on a loss (nor does the evaluation).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_after_unseen_frames: Option<u32>,
     #[serde(default)]
     pub strategies: Strategies,
     #[serde(default)]
@@ -429,6 +435,19 @@ impl TrainConfig {
             self.extractor
                 .validate()
                 .map_err(|e| invalid("extractor", e, "see docs/reward.md"))?;
+            if self.end_after_unseen_frames == Some(0) {
+                return Err(invalid(
+                    "end_after_unseen_frames",
+                    0,
+                    "must be at least 1 (camera frames)",
+                ));
+            }
+        } else if self.end_after_unseen_frames.is_some() {
+            return Err(invalid(
+                "end_after_unseen_frames",
+                "set",
+                "is for the pipeline task (camera frames without a pipe)",
+            ));
         }
         if let Some(v) = &self.vehicle_randomization {
             v.validate()

@@ -44,9 +44,10 @@ pub struct PipeTruth {
 /// What decides that the pipe is lost.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LossRule {
-    /// The reward's extraction found no centre line in `lost_frames` frames in a row
-    /// (PIPELINE_LOST, what training ends episodes on).
-    Reward,
+    /// The reward's extraction found no centre line in this many frames in a row
+    /// (what training ends episodes on: by default the reward's `lost_frames`, when
+    /// PIPELINE_LOST fires; longer leaves the policy time to find the pipe again).
+    Unseen(u32),
     /// Never: the episode goes on to the pipe's end or the time limit, as girona_sim
     /// runs it (it does not end an episode on PIPELINE_LOST); what an evaluation
     /// measures the policy over.
@@ -69,6 +70,8 @@ pub struct PipelineEnv {
     frame: Vec<u8>,
     truth: GroundTruth,
     loss_rule: LossRule,
+    /// Frames in a row without a centre line.
+    unseen: u32,
     ep_return: f64,
     ep_steps: u32,
     final_obs: Obs,
@@ -121,7 +124,7 @@ pub fn vectorised(
     let n = config.ppo.envs as u64;
     (0..n)
         .map(|i| {
-            PipelineEnv::new(
+            let mut env = PipelineEnv::new(
                 scenario,
                 config.pipeline_setup(),
                 config.action.clone(),
@@ -129,7 +132,11 @@ pub fn vectorised(
                     first: first + i,
                     stride: n,
                 },
-            )
+            )?;
+            if let Some(frames) = config.end_after_unseen_frames {
+                env.set_loss_rule(LossRule::Unseen(frames));
+            }
+            Ok(env)
         })
         .collect()
 }
@@ -167,6 +174,7 @@ impl PipelineEnv {
             reward,
         } = setup;
         let encoder = PipelineEncoder::new(pipeline_encoder_meta(&params));
+        let loss_rule = LossRule::Unseen(reward.lost_frames);
         let mut env = PipelineEnv {
             sim,
             renderer,
@@ -180,7 +188,8 @@ impl PipelineEnv {
             episodes: 0,
             frame: Vec::new(),
             truth: GroundTruth::NOT_VISIBLE,
-            loss_rule: LossRule::Reward,
+            loss_rule,
+            unseen: 0,
             ep_return: 0.0,
             ep_steps: 0,
             final_obs: Obs::default(),
@@ -195,7 +204,7 @@ impl PipelineEnv {
     }
 
     /// Decides that the pipe is lost by this rule from now on (default
-    /// [`LossRule::Reward`]).
+    /// [`LossRule::Unseen`] the reward's `lost_frames`).
     pub fn set_loss_rule(&mut self, rule: LossRule) {
         self.loss_rule = rule;
     }
@@ -268,7 +277,12 @@ impl PipelineEnv {
         let r = outcome.terms.total;
         self.ep_return += r;
         self.ep_steps += 1;
-        let lost = outcome.lost && self.loss_rule == LossRule::Reward;
+        self.unseen = if self.extraction.centre.detected {
+            0
+        } else {
+            self.unseen.saturating_add(1)
+        };
+        let lost = self.loss_rule == LossRule::Unseen(self.unseen);
         let ending = if lost {
             let World::Pipeline(field) = self.sim.world() else {
                 unreachable!("checked at construction");
@@ -308,6 +322,7 @@ impl PipelineEnv {
         self.renderer
             .set_appearance(&self.appearance.for_episode(seed))?;
         self.reward.reset();
+        self.unseen = 0;
         self.navigation.reset();
         self.ep_return = 0.0;
         self.ep_steps = 0;

@@ -8,7 +8,7 @@ use auv_reward::ExtractorParams;
 use auv_sim::{Ending, Scenario};
 use auv_train::config::TrainConfig;
 use auv_train::env::Seeds;
-use auv_train::pipeline_env::PipelineEnv;
+use auv_train::pipeline_env::{PipelineEnv, vectorised};
 use auv_train::pipeline_eval::evaluate_pipeline;
 use auv_train::trainer::files;
 use auv_train::{Metrics, Trainer};
@@ -98,6 +98,34 @@ fn surging_along_a_straight_pipe_is_rewarded_and_turning_away_loses_it() {
     }
     let (k, ending) = ended.expect("the pipe is lost");
     assert_eq!(ending, Ending::PipelineLost, "after {k} steps");
+}
+
+/// Training ends an episode after the config's number of frames in a row without a
+/// pipe (by default the reward's `lost_frames`), so a longer setting leaves the policy
+/// time to find it again.
+#[test]
+fn a_training_episode_ends_after_its_frames_without_a_pipe() {
+    let s = Scenario::load(&root().join("scenarios/pipeline_straight.yaml")).unwrap();
+    for (setting, frames) in [(None, 10), (Some(40), 40)] {
+        let mut c = small(1);
+        c.ppo.envs = 1;
+        c.end_after_unseen_frames = setting;
+        c.validate().unwrap();
+        let mut e = vectorised(&s, &c, 3).unwrap().remove(0);
+        let mut unseen = 0;
+        let ending = (0..3000).find_map(|_| {
+            let t = e.step_action(&[0.6, 1.0]).unwrap();
+            // A frame without a pipe is worth exactly -lost_penalty (-1).
+            unseen = if t.reward == -1.0 { unseen + 1 } else { 0 };
+            t.episode.map(|stats| stats.ending)
+        });
+        assert_eq!(ending, Some(Ending::PipelineLost), "{setting:?}");
+        assert_eq!(unseen, frames, "{setting:?}");
+    }
+    let mut c = small(1);
+    c.end_after_unseen_frames = Some(0);
+    let e = c.validate().unwrap_err().to_string();
+    assert!(e.contains("end_after_unseen_frames"), "{e}");
 }
 
 #[test]

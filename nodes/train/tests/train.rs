@@ -189,6 +189,13 @@ fn bad_configs_are_refused_by_name() {
     let mut c = small(1000);
     c.eval.seed = 5;
     assert!(c.validate().unwrap_err().to_string().contains("eval.seed"));
+    let mut c = small(1000);
+    c.end_after_unseen_frames = Some(40);
+    let e = c.validate().unwrap_err().to_string();
+    assert!(
+        e.contains("end_after_unseen_frames") && e.contains("pipeline"),
+        "{e}"
+    );
     let dir = tmp("badyaml");
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("c.yaml");
