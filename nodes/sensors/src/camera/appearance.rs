@@ -223,6 +223,22 @@ impl Default for Degradation {
     }
 }
 
+/// The camera tilted off the mount the vehicle file gives (a knocked bracket, a
+/// mount never surveyed, a vehicle trimmed nose-up), which nothing on board knows:
+/// the camera's published transform keeps the nominal mount. The defaults change
+/// nothing.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MountError {
+    /// Added to the mount's `pitch_down_deg`: positive looks further down, deg.
+    pub pitch_deg: f64,
+    /// Roll about the optical axis, positive turning the image clockwise, deg.
+    pub roll_deg: f64,
+}
+
+/// Largest mount error, deg.
+pub const MAX_MOUNT_ERROR_DEG: f64 = 30.0;
+
 /// The whole look of a scenario (`appearance` in the scenario file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -244,6 +260,7 @@ pub struct Appearance {
     pub marine_snow: MarineSnowLook,
     pub pipe: PipeLook,
     pub degradation: Degradation,
+    pub mount_error: MountError,
     /// Ranges of the per-episode domain randomisation (default: none).
     pub randomize: Randomize,
 }
@@ -261,6 +278,7 @@ impl Default for Appearance {
             marine_snow: MarineSnowLook::default(),
             pipe: PipeLook::default(),
             degradation: Degradation::default(),
+            mount_error: MountError::default(),
             randomize: Randomize::default(),
         }
     }
@@ -423,6 +441,7 @@ impl Appearance {
             },
             pipe: PipeLook::default(),
             degradation: Degradation::default(),
+            mount_error: MountError::default(),
             randomize: Randomize::default(),
         }
     }
@@ -476,6 +495,9 @@ impl Appearance {
                 ),
             ));
         }
+        let m = MAX_MOUNT_ERROR_DEG;
+        check("mount_error.pitch_deg", self.mount_error.pitch_deg, -m, m)?;
+        check("mount_error.roll_deg", self.mount_error.roll_deg, -m, m)?;
         self.randomize.validate()
     }
 

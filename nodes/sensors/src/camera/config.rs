@@ -167,7 +167,7 @@ impl CameraConfig {
     /// carries): the optical centre, m, and the rotation taking optical-frame
     /// coordinates to body FLU.
     pub fn mount_in_body_flu(&self) -> (Vector3<f64>, UnitQuaternion<f64>) {
-        let (position, rotation) = super::projection::mount(self);
+        let (position, rotation) = super::projection::mount(self, &Default::default());
         (position, UnitQuaternion::from_rotation_matrix(&rotation))
     }
 

@@ -38,8 +38,8 @@ mod texture;
 mod tests;
 
 pub use appearance::{
-    Appearance, BackscatterLook, Chroma, Degradation, LightLook, MarineSnowLook, PipeLook,
-    SeabedLook, WaterLook,
+    Appearance, BackscatterLook, Chroma, Degradation, LightLook, MarineSnowLook, MountError,
+    PipeLook, SeabedLook, WaterLook,
 };
 pub use config::{CameraConfig, ENCODING_RGB8};
 pub use ground_truth::{GroundTruth, MIN_VISIBLE_PX};

@@ -7,7 +7,7 @@
 //! `CameraInfo` puts pixel centres at integers instead (see
 //! [`super::CameraConfig::camera_info`]).
 
-use super::CameraConfig;
+use super::{CameraConfig, MountError};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
 
 /// Pinhole intrinsics in corner-origin pixel coordinates.
@@ -67,14 +67,15 @@ pub struct CameraPose {
 }
 
 impl CameraPose {
-    /// The camera of `config` on a vehicle at `position_enu` with attitude `attitude`
-    /// (body FLU -> world ENU).
+    /// The camera of `config`, tilted off its mount by `error`, on a vehicle at
+    /// `position_enu` with attitude `attitude` (body FLU -> world ENU).
     pub fn new(
         config: &CameraConfig,
+        error: &MountError,
         position_enu: Vector3<f64>,
         attitude: UnitQuaternion<f64>,
     ) -> CameraPose {
-        let (mount_flu, body_from_optical) = mount(config);
+        let (mount_flu, body_from_optical) = mount(config, error);
         CameraPose {
             origin_enu: position_enu + attitude.transform_vector(&mount_flu),
             world_from_optical: attitude.to_rotation_matrix() * body_from_optical,
@@ -91,15 +92,23 @@ impl CameraPose {
 /// The camera mount in body FLU: the optical centre, and the rotation taking optical
 /// coordinates to body FLU (what a static transform base_link -> camera_optical
 /// carries). The optical axis is body forward pitched down by `pitch_down_deg`,
-/// image right is body starboard.
-pub(super) fn mount(config: &CameraConfig) -> (Vector3<f64>, Rotation3<f64>) {
+/// image right is body starboard; `error` tilts it further (none for the nominal
+/// mount).
+pub(super) fn mount(config: &CameraConfig, error: &MountError) -> (Vector3<f64>, Rotation3<f64>) {
     let [x, y, z] = config.position_m;
-    let (s, c) = config.pitch_down_deg.to_radians().sin_cos();
+    let (s, c) = (config.pitch_down_deg + error.pitch_deg)
+        .to_radians()
+        .sin_cos();
     let x_opt = Vector3::new(0.0, -1.0, 0.0);
     let y_opt = Vector3::new(-s, 0.0, -c);
     let z_opt = Vector3::new(c, 0.0, -s);
     let m = Matrix3::from_columns(&[x_opt, y_opt, z_opt]);
-    (Vector3::new(x, -y, -z), Rotation3::from_matrix_unchecked(m))
+    let mut body_from_optical = Rotation3::from_matrix_unchecked(m);
+    if error.roll_deg != 0.0 {
+        body_from_optical *=
+            Rotation3::from_axis_angle(&Vector3::z_axis(), error.roll_deg.to_radians());
+    }
+    (Vector3::new(x, -y, -z), body_from_optical)
 }
 
 #[cfg(test)]
@@ -109,7 +118,7 @@ mod tests {
     #[test]
     fn mount_axes_follow_rep103_optical() {
         let config = CameraConfig::default();
-        let (p, r) = mount(&config);
+        let (p, r) = mount(&config, &MountError::default());
         assert_eq!(p, Vector3::new(0.6, 0.0, -0.3));
         assert!((r.matrix().determinant() - 1.0).abs() < 1e-12);
         assert!((r.matrix() * r.matrix().transpose() - Matrix3::identity()).norm() < 1e-12);
@@ -130,6 +139,7 @@ mod tests {
         // the top of the centre column.
         let pose = CameraPose::new(
             &config,
+            &MountError::default(),
             Vector3::new(0.0, 0.0, 2.0),
             UnitQuaternion::identity(),
         );
@@ -141,5 +151,42 @@ mod tests {
         assert!((uv.y - (k.cy_px - 0.5 * k.fy_px)).abs() < 1e-9);
         let back = k.ray(uv.x, uv.y);
         assert!((back - Vector3::new(0.0, -0.5, 1.0)).norm() < 1e-12);
+    }
+
+    /// A pitch error is the same as a steeper mount; a roll turns the camera
+    /// clockwise about its axis, so the scene turns anticlockwise in the image.
+    #[test]
+    fn a_mount_error_pitches_and_rolls_the_optical_frame() {
+        let config = CameraConfig::default();
+        let pitched = MountError {
+            pitch_deg: 10.0,
+            roll_deg: 0.0,
+        };
+        let steeper = CameraConfig {
+            pitch_down_deg: config.pitch_down_deg + 10.0,
+            ..config.clone()
+        };
+        assert_eq!(
+            mount(&config, &pitched),
+            mount(&steeper, &MountError::default())
+        );
+        let down = CameraConfig {
+            pitch_down_deg: 90.0,
+            position_m: [0.0; 3],
+            ..CameraConfig::default()
+        };
+        let rolled = MountError {
+            pitch_deg: 0.0,
+            roll_deg: 90.0,
+        };
+        let pose = CameraPose::new(
+            &down,
+            &rolled,
+            Vector3::new(0.0, 0.0, 2.0),
+            UnitQuaternion::identity(),
+        );
+        // The point ahead, at the top of the image without the roll, is at its left.
+        let p = pose.to_optical(&Vector3::new(1.0, 0.0, 0.0));
+        assert!((p - Vector3::new(-1.0, 0.0, 2.0)).norm() < 1e-12, "{p}");
     }
 }

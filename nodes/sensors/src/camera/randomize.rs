@@ -3,11 +3,12 @@
 //! pipe (the paper tests its policy on real pipeline images).
 //!
 //! Scales are drawn uniformly from `[lo, hi]` and multiply the scenario's value;
-//! jitters `j` multiply each colour channel by a uniform draw from [1 - j, 1 + j].
+//! jitters `j` multiply each colour channel by a uniform draw from [1 - j, 1 + j];
+//! the mount's angles are drawn from `[lo, hi]` deg and added.
 //! The defaults change nothing.
 
 use super::CameraError;
-use super::appearance::{Appearance, LightLook, SeabedLook};
+use super::appearance::{Appearance, LightLook, MAX_MOUNT_ERROR_DEG, SeabedLook};
 use super::pipe_surface::PipeSurface;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -62,6 +63,11 @@ pub struct Randomize {
     /// [1, 100], in place of the scenario's (default: the scenario's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub jpeg_quality: Option<[u8; 2]>,
+    /// Added to `mount_error.pitch_deg`, deg: cameras that look steeper or
+    /// shallower than the vehicle file says.
+    pub mount_pitch_deg: Range,
+    /// Added to `mount_error.roll_deg`, deg.
+    pub mount_roll_deg: Range,
 }
 
 /// A family of pipe looks: concrete grey, black coating, yellow, rust...
@@ -179,6 +185,8 @@ impl Default for Randomize {
             vignetting_scale: [1.0, 1.0],
             resolution_scale: [1.0, 1.0],
             jpeg_quality: None,
+            mount_pitch_deg: [0.0, 0.0],
+            mount_roll_deg: [0.0, 0.0],
         }
     }
 }
@@ -213,6 +221,18 @@ impl Randomize {
                 name("jpeg_quality"),
                 format!("must be [lo, hi] with 1 <= lo <= hi <= 100, got [{lo}, {hi}]"),
             ));
+        }
+        let m = MAX_MOUNT_ERROR_DEG;
+        for (n, [lo, hi]) in [
+            ("mount_pitch_deg", self.mount_pitch_deg),
+            ("mount_roll_deg", self.mount_roll_deg),
+        ] {
+            if !(lo.is_finite() && hi.is_finite() && -m <= lo && lo <= hi && hi <= m) {
+                return Err(CameraError::invalid(
+                    name(n),
+                    format!("must be [lo, hi] deg with -{m} <= lo <= hi <= {m}, got [{lo}, {hi}]"),
+                ));
+            }
         }
         let jitters = [
             ("attenuation_color_jitter", self.attenuation_color_jitter),
@@ -309,6 +329,9 @@ impl Appearance {
         if let Some(q) = d.jpeg_quality {
             a.degradation.jpeg_quality = q;
         }
+        let tilt = |v: f64| v.clamp(-MAX_MOUNT_ERROR_DEG, MAX_MOUNT_ERROR_DEG);
+        a.mount_error.pitch_deg = tilt(self.mount_error.pitch_deg + d.mount_pitch_deg);
+        a.mount_error.roll_deg = tilt(self.mount_error.roll_deg + d.mount_roll_deg);
         if let Some(family) = d.pipe_family {
             a.pipe.color_rgb = Some(family.rgb);
             if let Some(surface) = &family.surface {
@@ -331,8 +354,8 @@ impl Appearance {
     }
 
     /// Every random value of one episode's look. The draws keep the order they had
-    /// before the seabed and light families, the vignetting and the degradation
-    /// existed, so appearances without them draw what they always did.
+    /// before the seabed and light families, the vignetting, the degradation and the
+    /// mount error existed, so appearances without them draw what they always did.
     fn draw(&self, seed: u64) -> Draws<'_> {
         let r = &self.randomize;
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ STREAM);
@@ -371,6 +394,8 @@ impl Appearance {
             vignetting: scale(&mut rng, r.vignetting_scale),
             resolution: scale(&mut rng, r.resolution_scale),
             jpeg_quality: r.jpeg_quality.map(|[lo, hi]| rng.random_range(lo..=hi)),
+            mount_pitch_deg: scale(&mut rng, r.mount_pitch_deg),
+            mount_roll_deg: scale(&mut rng, r.mount_roll_deg),
         }
     }
 }
@@ -396,6 +421,8 @@ struct Draws<'a> {
     vignetting: f64,
     resolution: f64,
     jpeg_quality: Option<u8>,
+    mount_pitch_deg: f64,
+    mount_roll_deg: f64,
 }
 
 #[cfg(test)]
@@ -538,6 +565,14 @@ randomize:
             field_of("degradation: {jpeg_quality: 101}"),
             "appearance.degradation.jpeg_quality"
         );
+        assert_eq!(
+            field_of("randomize: {mount_roll_deg: [-40, 0]}"),
+            "appearance.randomize.mount_roll_deg"
+        );
+        assert_eq!(
+            field_of("mount_error: {pitch_deg: 45}"),
+            "appearance.mount_error.pitch_deg"
+        );
         let value = serde_yaml_ng::from_str("degradation: {chroma_subsampling: '4:1:1'}").unwrap();
         let err = Appearance::from_yaml(&value).unwrap_err().to_string();
         assert!(err.contains("4:2:0") && err.contains("4:1:1"), "{err}");
@@ -562,6 +597,28 @@ randomize:
             assert_eq!(a, b, "seed {seed}: the other draws changed");
         }
         assert!(small > 20 && qualities.len() > 40, "{small} {qualities:?}");
+    }
+
+    #[test]
+    fn the_mount_error_is_drawn_last_and_added() {
+        let base = randomised();
+        let mut tilted = base.clone();
+        tilted.mount_error.pitch_deg = 5.0;
+        tilted.randomize.mount_pitch_deg = [-10.0, 10.0];
+        tilted.randomize.mount_roll_deg = [-5.0, 5.0];
+        let (mut steeper, mut rolled_right) = (0, 0);
+        for seed in 0..200 {
+            let (a, mut b) = (base.for_episode(seed), tilted.for_episode(seed));
+            let m = b.mount_error.clone();
+            assert!((-5.0..=15.0).contains(&m.pitch_deg), "{m:?}");
+            assert!((-5.0..=5.0).contains(&m.roll_deg), "{m:?}");
+            steeper += usize::from(m.pitch_deg > 5.0);
+            rolled_right += usize::from(m.roll_deg > 0.0);
+            b.mount_error = a.mount_error.clone();
+            assert_eq!(a, b, "seed {seed}: the other draws changed");
+        }
+        assert!((70..130).contains(&steeper), "{steeper}");
+        assert!((70..130).contains(&rolled_right), "{rolled_right}");
     }
 
     #[test]

@@ -232,9 +232,14 @@ impl Renderer {
         self.intrinsics
     }
 
-    /// The optical frame for a vehicle pose.
+    /// The optical frame for a vehicle pose, with this appearance's mount error.
     pub fn pose(&self, position_enu: Vector3<f64>, attitude: UnitQuaternion<f64>) -> CameraPose {
-        CameraPose::new(&self.config, position_enu, attitude)
+        CameraPose::new(
+            &self.config,
+            &self.appearance.mount_error,
+            position_enu,
+            attitude,
+        )
     }
 
     /// The pipe's centre line in the image for a vehicle pose, without rendering.

@@ -609,6 +609,7 @@ mod tests {
         // 3 m above a pipe along x; one segment ahead of the view, one far behind.
         let pose = CameraPose::new(
             &config,
+            &Default::default(),
             Vector3::new(0.0, 0.0, -5.0),
             UnitQuaternion::identity(),
         );

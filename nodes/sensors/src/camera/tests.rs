@@ -333,6 +333,35 @@ fn half_buried_bend_and_tilted_vehicle_render_on_the_truth() {
     );
 }
 
+/// A camera tilted off its mount sees the pipe elsewhere, and the truth moves with it:
+/// a roll turns the pipe's line in the image by about the roll.
+#[test]
+fn a_mount_error_moves_the_pipe_in_the_image_and_the_truth_follows() {
+    let config = clean_config();
+    let nominal = Appearance::clean();
+    let mut tilted = nominal.clone();
+    tilted.mount_error = MountError {
+        pitch_deg: 6.0,
+        roll_deg: 8.0,
+    };
+    let position = Vector3::new(0.0, 0.3, -5.0);
+    let (_, before) = render(&config, &nominal, &straight(), position, level(0.0), 0);
+    let (image, truth) = render(&config, &tilted, &straight(), position, level(0.0), 0);
+    assert!(before.visible && truth.visible);
+    let turned = (truth.theta_rad - before.theta_rad).to_degrees();
+    assert!(
+        (5.0..11.0).contains(&turned.abs()),
+        "turned {turned:.2} deg"
+    );
+    let fit = fit_rows(&image, config.width as usize, truth.rho_px, truth.theta_rad);
+    assert!(
+        fit.offset_px < 1.0 && fit.angle_deg < 1.0,
+        "{:.3} {:.3}",
+        fit.offset_px,
+        fit.angle_deg
+    );
+}
+
 #[test]
 fn pipe_out_of_view_is_not_visible() {
     let config = clean_config();
