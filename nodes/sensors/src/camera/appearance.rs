@@ -409,6 +409,51 @@ impl Appearance {
         Appearance::from_yaml(&serde_yaml_ng::Value::Mapping(mapping.clone()))
     }
 
+    /// Sets one key of a scenario's `appearance` mapping from `KEY=VALUE`: the key
+    /// dotted through its sections (`degradation.jpeg_quality`, sections made as
+    /// needed), the value YAML (`30`, `[0.5, 1.0]`, `4:2:0`). How a command line
+    /// flies a scenario under another look; the result is validated, so a misspelt
+    /// key or a value out of range is refused by name.
+    pub fn set_in_mapping(
+        mapping: &mut serde_yaml_ng::Mapping,
+        assignment: &str,
+    ) -> Result<(), CameraError> {
+        use serde_yaml_ng::Value;
+        let Some((key, text)) = assignment.split_once('=') else {
+            let why = "must be KEY=VALUE, e.g. degradation.jpeg_quality=30".to_owned();
+            return Err(CameraError::invalid(field(assignment), why));
+        };
+        let keys: Vec<&str> = key.trim().split('.').collect();
+        if keys.iter().any(|k| k.is_empty()) {
+            let why = "needs a key, dotted through its sections".to_owned();
+            return Err(CameraError::invalid(field(key), why));
+        }
+        let value: Value = serde_yaml_ng::from_str(text).map_err(|e| {
+            CameraError::invalid(field(key), format!("{text:?} is not a YAML value: {e}"))
+        })?;
+        let (last, sections) = keys.split_last().expect("at least one key");
+        let mut at = &mut *mapping;
+        for (i, k) in sections.iter().enumerate() {
+            let entry = at
+                .entry(Value::from(*k))
+                .or_insert_with(|| Value::Mapping(Default::default()));
+            let Value::Mapping(next) = entry else {
+                let why = "is a value, not a section".to_owned();
+                return Err(CameraError::invalid(field(&keys[..=i].join(".")), why));
+            };
+            at = next;
+        }
+        at.insert(Value::from(*last), value);
+        match Appearance::from_mapping(mapping) {
+            Ok(_) => Ok(()),
+            Err(CameraError::Parse { source, .. }) => Err(CameraError::invalid(
+                field(key),
+                format!("not taken: {source}"),
+            )),
+            Err(e) => Err(e),
+        }
+    }
+
     /// Everything that is not geometry switched off: uniform white light with no
     /// direction, no water, no texture, no snow, no cast. A pixel then shows exactly
     /// the albedo of what its centre ray meets (black for open water).
@@ -543,6 +588,59 @@ mod tests {
             Appearance::from_mapping(&m).expect("mapping"),
             Appearance::default()
         );
+    }
+
+    #[test]
+    fn a_key_set_from_the_command_line_reaches_the_look_or_is_refused_by_name() {
+        let mut m: serde_yaml_ng::Mapping =
+            serde_yaml_ng::from_str("vignetting: 0.3\ndegradation: {resolution_scale: 0.5}")
+                .expect("yaml");
+        for set in [
+            "degradation.jpeg_quality=30",
+            "degradation.chroma_subsampling=4:2:0",
+            "mount_error.pitch_deg=-7.5",
+            "randomize.mount_roll_deg=[-3, 3]",
+        ] {
+            Appearance::set_in_mapping(&mut m, set).expect(set);
+        }
+        let a = Appearance::from_mapping(&m).expect("valid");
+        assert_eq!(a.vignetting, 0.3);
+        assert_eq!(a.degradation.resolution_scale, 0.5);
+        assert_eq!(a.degradation.jpeg_quality, 30);
+        assert_eq!(a.degradation.chroma_subsampling, Chroma::Quarter);
+        assert_eq!(a.mount_error.pitch_deg, -7.5);
+        assert_eq!(a.randomize.mount_roll_deg, [-3.0, 3.0]);
+        let refused = |set: &str| {
+            let mut m = serde_yaml_ng::Mapping::new();
+            Appearance::set_in_mapping(&mut m, set)
+                .expect_err(set)
+                .to_string()
+        };
+        let e = refused("degradation.jpeg_quality");
+        assert!(e.contains("KEY=VALUE"), "{e}");
+        let e = refused("mount_error.pitch_deg=45");
+        assert!(
+            e.starts_with("appearance.mount_error.pitch_deg: must be in"),
+            "{e}"
+        );
+        let e = refused("mount_error.tilt_deg=4");
+        assert!(e.contains("unknown field `tilt_deg`"), "{e}");
+        let e = refused("vignetting.strength=0.3");
+        assert!(
+            e.starts_with("appearance.vignetting.strength: not taken:"),
+            "{e}"
+        );
+        let mut m = serde_yaml_ng::Mapping::new();
+        Appearance::set_in_mapping(&mut m, "vignetting=0.3").expect("a value");
+        let e = Appearance::set_in_mapping(&mut m, "vignetting.strength=0.3")
+            .expect_err("a value is not a section")
+            .to_string();
+        assert!(
+            e.contains("appearance.vignetting: is a value, not a section"),
+            "{e}"
+        );
+        let e = refused("..=1");
+        assert!(e.contains("needs a key"), "{e}");
     }
 
     #[test]

@@ -56,6 +56,7 @@ fn cli() -> clap::Command {
         .arg(Arg::new("perturb-vehicle").long("perturb-vehicle").value_parser(value_parser!(f64)).help("scale the vehicle's added mass, damping, thrust and propeller lag by factors in [1 - F, 1 + F] drawn per episode (overrides the scenario's vehicle_randomization)"))
         .arg(Arg::new("navigation").long("navigation").value_parser(["ideal", "vehicle"]).help("navigation sensors: 'vehicle' reads dvl/twist, imu/data and pressure through the vehicle file's noise models, 'ideal' the exact state (overrides the scenario's navigation_noise)"))
         .arg(Arg::new("start-jitter").long("start-jitter").num_args(2).value_names(["M", "RAD"]).value_parser(value_parser!(f64)).help("start position and heading jitter in place of the scenario's (m, rad)"))
+        .arg(Arg::new("appearance").long("appearance").value_name("KEY=VALUE").action(ArgAction::Append).help("pipeline task: set a key of the scenario's camera look (its appearance section), e.g. degradation.jpeg_quality=30 or mount_error.pitch_deg=10 (repeatable)"))
         .arg(Arg::new("draw-failures").long("draw-failures").value_name("DIR").value_parser(value_parser!(PathBuf)).help("obstacle task: draw every episode that did not finish (track over the maze, rewards, events) as DIR/seed_<seed>_<ending>.png"))
         .arg(Arg::new("json").long("json").action(ArgAction::SetTrue).help("print the whole report as JSON"));
     let bags = clap::Command::new("bags")
@@ -478,6 +479,18 @@ fn eval(args: &clap::ArgMatches) -> Result<()> {
         (Some(_), _) | (None, Flyer::MapPilot(_)) => Task::Obstacle,
         (None, Flyer::Model(model)) => auv_policy::Model::load(model)?.meta().task,
     };
+    let looks: Vec<&String> = args
+        .get_many::<String>("appearance")
+        .into_iter()
+        .flatten()
+        .collect();
+    if !looks.is_empty() && task != Task::Pipeline {
+        bail!("--appearance is for pipeline models (the camera's look)");
+    }
+    for set in looks {
+        auv_sensors::camera::Appearance::set_in_mapping(&mut scenario.spec.appearance, set)
+            .map_err(|e| anyhow::anyhow!("--appearance {set}: {e}"))?;
+    }
     let rewards = match args.get_one::<PathBuf>("config") {
         Some(p) => {
             let c = TrainConfig::load(p)?;
