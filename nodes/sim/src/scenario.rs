@@ -30,6 +30,11 @@ pub struct StartSpec {
     /// Uniform jitter of the heading per episode, +/- rad.
     #[serde(default)]
     pub heading_jitter_rad: f64,
+    /// Uniform jitter of the depth per episode, +/- m; the depth hold holds the
+    /// jittered depth, so the episode flies at another altitude (a survey flown
+    /// higher or lower, where the pipe looks narrower or wider).
+    #[serde(default)]
+    pub depth_jitter_m: f64,
 }
 
 /// The autopilot that holds depth on the heave thrusters, as the vehicle's own
@@ -196,9 +201,9 @@ impl Scenario {
             .map_err(SimError::Scenario)?;
         let s = &spec.start;
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !finite(&[s.depth_m, s.position_jitter_m, s.heading_jitter_rad])
-            || s.position_jitter_m < 0.0
-            || s.heading_jitter_rad < 0.0
+        let jitters = [s.position_jitter_m, s.heading_jitter_rad, s.depth_jitter_m];
+        if !finite(&[s.depth_m])
+            || !jitters.iter().all(|j| j.is_finite() && *j >= 0.0)
             || !finite(&s.position_m.unwrap_or_default())
             || !s.heading_rad.unwrap_or_default().is_finite()
         {

@@ -48,6 +48,9 @@ pub struct Simulator {
     navigation: Navigation,
     /// What the navigation sensors read at the current state.
     reading: Reading,
+    /// This episode's depth off the scenario's (`start.depth_jitter_m`), m, down
+    /// positive: the depth hold holds it too.
+    depth_offset_m: f64,
 }
 
 impl Simulator {
@@ -88,6 +91,7 @@ impl Simulator {
                 scenario.spec.navigation_noise,
             ),
             reading: Reading::default(),
+            depth_offset_m: 0.0,
             scenario,
         };
         let event = sim.reset(seed)?;
@@ -120,8 +124,10 @@ impl Simulator {
         let x = xy[0] + jitter(start.position_jitter_m, &mut rng);
         let y = xy[1] + jitter(start.position_jitter_m, &mut rng);
         let yaw = heading + jitter(start.heading_jitter_rad, &mut rng);
+        self.depth_offset_m = jitter(start.depth_jitter_m, &mut rng);
+        let depth = start.depth_m + self.depth_offset_m;
         self.state = State::at_rest(
-            frames::swap_enu_ned(&Vector3::new(x, y, -start.depth_m)),
+            frames::swap_enu_ned(&Vector3::new(x, y, -depth)),
             frames::swap_heading(yaw),
         );
         self.world = layout.world;
@@ -227,7 +233,8 @@ impl Simulator {
             .attitude
             .transform_vector(&self.state.velocity.fixed_rows::<3>(0).into_owned())
             .z;
-        let force_down = hold.kp_n_per_m * (hold.depth_m - self.state.position_ned_m.z)
+        let target_m = hold.depth_m + self.depth_offset_m;
+        let force_down = hold.kp_n_per_m * (target_m - self.state.position_ned_m.z)
             - hold.kd_n_per_m_s * down_rate;
         let share = force_down / self.heave.len() as f64;
         for &(i, down) in &self.heave {

@@ -311,3 +311,34 @@ fn every_shipped_scenario_loads_and_runs() {
     }
     assert!(count >= 7, "{count} scenarios");
 }
+
+/// `start.depth_jitter_m` moves each episode's depth, and the depth hold holds the
+/// episode's depth, not the scenario's: the survey flies at another altitude.
+#[test]
+fn a_jittered_start_depth_is_the_depth_the_hold_keeps() {
+    let mut scenario = Scenario::load(&repo("scenarios/pipeline_straight.yaml")).unwrap();
+    let nominal = scenario.spec.start.depth_m;
+    scenario.spec.start.depth_jitter_m = 1.0;
+    let mut depths = Vec::new();
+    for seed in 0..6 {
+        let (mut sim, _) = Simulator::new(scenario.clone(), seed).unwrap();
+        let start = -sim.position_enu().z;
+        assert!((start - nominal).abs() <= 1.0, "seed {seed}: {start} m");
+        for _ in 0..300 {
+            sim.step(Command::Setpoints(&[0.5, 0.5, 0.0, 0.0, 0.0]))
+                .unwrap();
+        }
+        let held = -sim.position_enu().z;
+        assert!(
+            (held - start).abs() < 0.05,
+            "seed {seed}: {start} m, then {held} m"
+        );
+        depths.push(start);
+    }
+    let spread = depths.iter().copied().fold(f64::MIN, f64::max)
+        - depths.iter().copied().fold(f64::MAX, f64::min);
+    assert!(spread > 0.5, "{depths:?}");
+    scenario.spec.start.depth_jitter_m = -1.0;
+    let refused = Scenario::new(scenario.spec.clone(), scenario.vehicle.clone());
+    assert!(refused.is_err_and(|e| e.to_string().contains("jitters >= 0")));
+}
