@@ -108,7 +108,7 @@ fn main() -> Result<()> {
             let truth = renderer.render(field, position, attitude, frame_seed, &mut buffer);
             let header = Header::new(stamp, &frame);
             images.publish(config.image(stamp, &frame, buffer.clone()))?;
-            infos.publish(config.camera_info(stamp, &frame))?;
+            infos.publish(config.camera_info(&renderer.intrinsics(), stamp, &frame))?;
             truths.publish(center_line(&truth, header, &config))?;
         }
         #[allow(unreachable_code)]

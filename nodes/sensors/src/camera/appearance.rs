@@ -261,6 +261,10 @@ pub struct Appearance {
     pub pipe: PipeLook,
     pub degradation: Degradation,
     pub mount_error: MountError,
+    /// The lens's horizontal field of view over the vehicle file's, [0.1, 3] (a
+    /// wider or narrower camera than the one configured; default 1). The camera's
+    /// published calibration follows it.
+    pub fov_scale: f64,
     /// Ranges of the per-episode domain randomisation (default: none).
     pub randomize: Randomize,
 }
@@ -279,6 +283,7 @@ impl Default for Appearance {
             pipe: PipeLook::default(),
             degradation: Degradation::default(),
             mount_error: MountError::default(),
+            fov_scale: 1.0,
             randomize: Randomize::default(),
         }
     }
@@ -487,6 +492,7 @@ impl Appearance {
             pipe: PipeLook::default(),
             degradation: Degradation::default(),
             mount_error: MountError::default(),
+            fov_scale: 1.0,
             randomize: Randomize::default(),
         }
     }
@@ -543,6 +549,7 @@ impl Appearance {
         let m = MAX_MOUNT_ERROR_DEG;
         check("mount_error.pitch_deg", self.mount_error.pitch_deg, -m, m)?;
         check("mount_error.roll_deg", self.mount_error.roll_deg, -m, m)?;
+        check("fov_scale", self.fov_scale, 0.1, 3.0)?;
         self.randomize.validate()
     }
 

@@ -128,11 +128,12 @@ impl CameraConfig {
         Intrinsics::from_fov(self.width, self.height, self.horizontal_fov_deg)
     }
 
-    /// The calibration message (plumb_bob, no distortion). K and P use the ROS /
-    /// OpenCV pixel convention (pixel centres at integer coordinates), so the
-    /// principal point is ((width - 1) / 2, (height - 1) / 2).
-    pub fn camera_info(&self, stamp: Time, frame_id: &str) -> CameraInfo {
-        let k = self.intrinsics();
+    /// The calibration message of the lens `k` (plumb_bob, no distortion; the
+    /// renderer's [`super::Renderer::intrinsics`], which the appearance's `fov_scale`
+    /// may change). K and P use the ROS / OpenCV pixel convention (pixel centres at
+    /// integer coordinates), so the principal point is ((width - 1) / 2,
+    /// (height - 1) / 2).
+    pub fn camera_info(&self, k: &Intrinsics, stamp: Time, frame_id: &str) -> CameraInfo {
         let (fx, fy) = (k.fx_px, k.fy_px);
         let (cx, cy) = (k.cx_px - 0.5, k.cy_px - 0.5);
         CameraInfo {
@@ -250,7 +251,8 @@ mod tests {
     #[test]
     fn camera_info_is_plumb_bob_pinhole() {
         let c = CameraConfig::default();
-        let info = c.camera_info(Time { sec: 3, nanosec: 5 }, "girona500/camera_optical");
+        let stamp = Time { sec: 3, nanosec: 5 };
+        let info = c.camera_info(&c.intrinsics(), stamp, "girona500/camera_optical");
         let fx = 160.0 / (35.0f64).to_radians().tan();
         assert_eq!(info.distortion_model, "plumb_bob");
         assert_eq!(info.d, vec![0.0; 5]);

@@ -68,6 +68,8 @@ pub struct Randomize {
     pub mount_pitch_deg: Range,
     /// Added to `mount_error.roll_deg`, deg.
     pub mount_roll_deg: Range,
+    /// Multiplies `fov_scale` (lenses of other fields of view).
+    pub fov_scale: Range,
 }
 
 /// A family of pipe looks: concrete grey, black coating, yellow, rust...
@@ -187,6 +189,7 @@ impl Default for Randomize {
             jpeg_quality: None,
             mount_pitch_deg: [0.0, 0.0],
             mount_roll_deg: [0.0, 0.0],
+            fov_scale: [1.0, 1.0],
         }
     }
 }
@@ -205,6 +208,7 @@ impl Randomize {
             ("pipe_diameter_scale", self.pipe_diameter_scale, 0.05),
             ("vignetting_scale", self.vignetting_scale, 0.0),
             ("resolution_scale", self.resolution_scale, 0.05),
+            ("fov_scale", self.fov_scale, 0.1),
         ];
         for (n, [lo, hi], min) in ranges {
             if !(lo.is_finite() && hi.is_finite() && min <= lo && lo <= hi && hi <= 10.0) {
@@ -332,6 +336,7 @@ impl Appearance {
         let tilt = |v: f64| v.clamp(-MAX_MOUNT_ERROR_DEG, MAX_MOUNT_ERROR_DEG);
         a.mount_error.pitch_deg = tilt(self.mount_error.pitch_deg + d.mount_pitch_deg);
         a.mount_error.roll_deg = tilt(self.mount_error.roll_deg + d.mount_roll_deg);
+        a.fov_scale = (self.fov_scale * d.fov).clamp(0.1, 3.0);
         if let Some(family) = d.pipe_family {
             a.pipe.color_rgb = Some(family.rgb);
             if let Some(surface) = &family.surface {
@@ -354,8 +359,8 @@ impl Appearance {
     }
 
     /// Every random value of one episode's look. The draws keep the order they had
-    /// before the seabed and light families, the vignetting, the degradation and the
-    /// mount error existed, so appearances without them draw what they always did.
+    /// before the seabed and light families, the vignetting, the degradation, the
+    /// mount error and the lens existed, so appearances without them draw what they always did.
     fn draw(&self, seed: u64) -> Draws<'_> {
         let r = &self.randomize;
         let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(seed ^ STREAM);
@@ -396,6 +401,7 @@ impl Appearance {
             jpeg_quality: r.jpeg_quality.map(|[lo, hi]| rng.random_range(lo..=hi)),
             mount_pitch_deg: scale(&mut rng, r.mount_pitch_deg),
             mount_roll_deg: scale(&mut rng, r.mount_roll_deg),
+            fov: scale(&mut rng, r.fov_scale),
         }
     }
 }
@@ -423,6 +429,7 @@ struct Draws<'a> {
     jpeg_quality: Option<u8>,
     mount_pitch_deg: f64,
     mount_roll_deg: f64,
+    fov: f64,
 }
 
 #[cfg(test)]
@@ -600,12 +607,13 @@ randomize:
     }
 
     #[test]
-    fn the_mount_error_is_drawn_last_and_added() {
+    fn the_mount_error_and_the_lens_are_drawn_last() {
         let base = randomised();
         let mut tilted = base.clone();
         tilted.mount_error.pitch_deg = 5.0;
         tilted.randomize.mount_pitch_deg = [-10.0, 10.0];
         tilted.randomize.mount_roll_deg = [-5.0, 5.0];
+        tilted.randomize.fov_scale = [0.8, 1.2];
         let (mut steeper, mut rolled_right) = (0, 0);
         for seed in 0..200 {
             let (a, mut b) = (base.for_episode(seed), tilted.for_episode(seed));
@@ -614,7 +622,9 @@ randomize:
             assert!((-5.0..=5.0).contains(&m.roll_deg), "{m:?}");
             steeper += usize::from(m.pitch_deg > 5.0);
             rolled_right += usize::from(m.roll_deg > 0.0);
+            assert!((0.8..=1.2).contains(&b.fov_scale), "{}", b.fov_scale);
             b.mount_error = a.mount_error.clone();
+            b.fov_scale = a.fov_scale;
             assert_eq!(a, b, "seed {seed}: the other draws changed");
         }
         assert!((70..130).contains(&steeper), "{steeper}");

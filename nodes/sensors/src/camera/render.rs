@@ -71,6 +71,16 @@ pub struct Renderer {
 /// frames it asks for.
 fn validate_for_camera(config: &CameraConfig, appearance: &Appearance) -> Result<(), CameraError> {
     appearance.validate()?;
+    let fov_deg = config.horizontal_fov_deg * appearance.fov_scale;
+    if !(1.0..=170.0).contains(&fov_deg) {
+        return Err(CameraError::invalid(
+            "appearance.fov_scale",
+            format!(
+                "{} makes the camera's {} deg field of view {fov_deg} deg, outside [1, 170]",
+                appearance.fov_scale, config.horizontal_fov_deg
+            ),
+        ));
+    }
     let jpeg =
         appearance.degradation.jpeg_quality > 0 || appearance.randomize.jpeg_quality.is_some();
     if jpeg && config.width.max(config.height) > JPEG_MAX_PX {
@@ -105,26 +115,15 @@ impl Renderer {
     pub fn new(config: &CameraConfig, appearance: &Appearance) -> Result<Renderer, CameraError> {
         config.validate()?;
         validate_for_camera(config, appearance)?;
-        let k = config.intrinsics();
-        let (w, h) = (config.width as usize, config.height as usize);
-        let tan_x: Vec<f32> = (0..w)
-            .map(|i| ((i as f64 + 0.5 - k.cx_px) / k.fx_px) as f32)
-            .collect();
-        let tan_y: Vec<f32> = (0..h)
-            .map(|j| ((j as f64 + 0.5 - k.cy_px) / k.fy_px) as f32)
-            .collect();
-        let ray_norm = tan_y
-            .iter()
-            .flat_map(|b| tan_x.iter().map(move |a| (1.0 + a * a + b * b).sqrt()))
-            .collect();
+        let w = config.width as usize;
         let kernel = gaussian_kernel(config.blur_sigma_px);
         let kernel_len = kernel.len();
         let mut renderer = Renderer {
             config: config.clone(),
-            intrinsics: k,
+            intrinsics: config.intrinsics(),
             appearance: appearance.clone(),
-            tan_x,
-            tan_y,
+            tan_x: Vec::new(),
+            tan_y: Vec::new(),
             lamp_profile: Vec::new(),
             texture: SedimentTexture::new(&appearance.seabed, appearance.seed),
             water: WaterLut::new(appearance),
@@ -143,7 +142,7 @@ impl Renderer {
             scratch: RowScratch::new(w),
             blobs: Vec::new(),
             row_axis: [0.0; 3],
-            ray_norm,
+            ray_norm: Vec::new(),
             segments: Vec::new(),
             shadow: None,
             pattern: None,
@@ -151,9 +150,34 @@ impl Renderer {
             seabed_lut: Box::new([[0.0; 9]; WATER_ENTRIES]),
             seabed_key: [f32::NAN; 6],
         };
-        renderer.build_beam();
-        renderer.build_vignette();
+        renderer.build_lens();
         Ok(renderer)
+    }
+
+    /// The intrinsics of the appearance's lens and every table built on them: the
+    /// ray tangents, their norms, the lamp's beam and the vignetting.
+    fn build_lens(&mut self) {
+        let (config, fov_scale) = (&self.config, self.appearance.fov_scale);
+        let k = Intrinsics::from_fov(
+            config.width,
+            config.height,
+            config.horizontal_fov_deg * fov_scale,
+        );
+        let (w, h) = (config.width as usize, config.height as usize);
+        self.tan_x = (0..w)
+            .map(|i| ((i as f64 + 0.5 - k.cx_px) / k.fx_px) as f32)
+            .collect();
+        self.tan_y = (0..h)
+            .map(|j| ((j as f64 + 0.5 - k.cy_px) / k.fy_px) as f32)
+            .collect();
+        let (tan_x, tan_y) = (&self.tan_x, &self.tan_y);
+        self.ray_norm = tan_y
+            .iter()
+            .flat_map(|b| tan_x.iter().map(move |a| (1.0 + a * a + b * b).sqrt()))
+            .collect();
+        self.intrinsics = k;
+        self.build_beam();
+        self.build_vignette();
     }
 
     /// The vignetting gain per pixel: 1 - v (1 - cos^4) / (1 - cos^4 at the corner),
@@ -214,8 +238,7 @@ impl Renderer {
             self.config.width,
             self.config.height,
         );
-        self.build_beam();
-        self.build_vignette();
+        self.build_lens();
         self.pattern = None;
         Ok(())
     }

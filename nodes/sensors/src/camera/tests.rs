@@ -362,6 +362,53 @@ fn a_mount_error_moves_the_pipe_in_the_image_and_the_truth_follows() {
     );
 }
 
+/// A lens of another field of view (`fov_scale`): the intrinsics the renderer uses
+/// and publishes follow it, the pipe's pixels stay on the truth, and a field of view
+/// the camera cannot have is refused by name.
+#[test]
+fn another_lens_changes_the_intrinsics_and_the_pixels_follow() {
+    let config = clean_config();
+    let mut narrow = Appearance::clean();
+    narrow.fov_scale = 0.7;
+    let r = Renderer::new(&config, &narrow).expect("renderer");
+    let fx = 160.0 / (0.5 * 70.0 * 0.7f64).to_radians().tan();
+    assert!(
+        (r.intrinsics().fx_px - fx).abs() < 1e-9,
+        "{:?}",
+        r.intrinsics()
+    );
+    let position = Vector3::new(0.0, 0.3, -5.0);
+    let (_, wide) = render(
+        &config,
+        &Appearance::clean(),
+        &straight(),
+        position,
+        level(0.0),
+        0,
+    );
+    let (image, truth) = render(&config, &narrow, &straight(), position, level(0.0), 0);
+    assert!(
+        truth.visible && (truth.rho_px - wide.rho_px).abs() > 5.0,
+        "{truth:?} {wide:?}"
+    );
+    let fit = fit_rows(&image, config.width as usize, truth.rho_px, truth.theta_rad);
+    assert!(
+        fit.offset_px < 1.0 && fit.angle_deg < 1.0,
+        "{:.3} {:.3}",
+        fit.offset_px,
+        fit.angle_deg
+    );
+    let mut impossible = Appearance::clean();
+    impossible.fov_scale = 2.5;
+    let e = Renderer::new(&config, &impossible)
+        .err()
+        .expect("175 deg refused");
+    assert!(
+        e.to_string().starts_with("appearance.fov_scale: 2.5 makes"),
+        "{e}"
+    );
+}
+
 #[test]
 fn pipe_out_of_view_is_not_visible() {
     let config = clean_config();
