@@ -9,11 +9,13 @@
 //! girona_sim runs them, to the pipe's end or the time limit, whatever happens on
 //! the way ([`LossRule::Never`]), so the fraction in view is over the whole episode.
 
+use crate::env::EnvError;
 use crate::env::Seeds;
 use crate::eval::{EvalError, ending_name};
 use crate::pipeline_env::{LossRule, PIPE_END_MARGIN_M, PipelineEnv, PipelineRewardSetup};
 use auv_policy::contract::THRUSTERS;
 use auv_policy::{Mode, Model, Observation, Runner, Sampler};
+use auv_sensors::camera::Appearance;
 use auv_sim::{Ending, Scenario};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -37,6 +39,51 @@ pub struct PipelineEpisodeReport {
     pub mean_offset_m: f64,
     pub in_view_fraction: f64,
     pub steps: u32,
+    /// The look families the episode drew (where the scenario has families).
+    #[serde(skip_serializing_if = "Looks::is_empty")]
+    pub looks: Looks,
+}
+
+/// The names of the families one episode's look was drawn from.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Looks {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pipe: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seabed: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub light: Option<String>,
+}
+
+impl Looks {
+    /// The kinds of family, in report order.
+    const KINDS: [&'static str; 3] = ["pipe", "seabed", "light"];
+
+    fn is_empty(&self) -> bool {
+        *self == Looks::default()
+    }
+
+    /// The family of `kind` (one of [`Looks::KINDS`]).
+    fn of(&self, kind: &str) -> Option<&String> {
+        match kind {
+            "pipe" => self.pipe.as_ref(),
+            "seabed" => self.seabed.as_ref(),
+            _ => self.light.as_ref(),
+        }
+    }
+}
+
+/// The episodes that drew one family, summed up: which looks the policy fails on.
+#[derive(Debug, Clone, Serialize)]
+pub struct LookStats {
+    /// pipe, seabed or light.
+    pub kind: &'static str,
+    pub name: String,
+    pub episodes: usize,
+    /// Over every step of these episodes.
+    pub in_view_fraction: f64,
+    pub done_rate: f64,
+    pub lost_rate: f64,
 }
 
 /// The evaluation of one pipeline model on one scenario.
@@ -58,6 +105,8 @@ pub struct PipelineReport {
     /// a row).
     pub lost_rate: f64,
     pub mean_return: f64,
+    /// Per look family, in the order families first appear (empty without families).
+    pub by_look: Vec<LookStats>,
     pub per_episode: Vec<PipelineEpisodeReport>,
 }
 
@@ -138,6 +187,7 @@ fn episode(
                 mean_offset_m: offset / n,
                 in_view_fraction: f64::from(seen) / n,
                 steps: stats.steps,
+                looks: Looks::default(),
             });
         }
         after_step(env.simulator());
@@ -171,10 +221,19 @@ pub fn evaluate_pipeline(
             expected: "pipeline",
         });
     }
-    let results: Vec<PipelineEpisodeReport> = (0..episodes as u64)
+    let appearance = Appearance::from_mapping(&scenario.spec.appearance).map_err(EnvError::from)?;
+    let mut results: Vec<PipelineEpisodeReport> = (0..episodes as u64)
         .into_par_iter()
         .map(|k| episode(model_path, scenario, reward, first_seed + k, &mut |_| {}))
         .collect::<Result<_, _>>()?;
+    for r in &mut results {
+        let [pipe, seabed, light] = appearance.families(r.seed).map(|f| f.map(str::to_owned));
+        r.looks = Looks {
+            pipe,
+            seabed,
+            light,
+        };
+    }
     let n = episodes.max(1) as f64;
     let steps = results
         .iter()
@@ -205,6 +264,48 @@ pub fn evaluate_pipeline(
         done_rate: rate(&|r| r.ending == done),
         lost_rate: rate(&|r| r.lost),
         mean_return: results.iter().map(|r| r.return_).sum::<f64>() / n,
+        by_look: by_look(&results),
         per_episode: results,
     })
+}
+
+/// [`LookStats`] of every family the episodes drew.
+fn by_look(results: &[PipelineEpisodeReport]) -> Vec<LookStats> {
+    let done = ending_name(Ending::Done);
+    let mut stats = Vec::new();
+    for kind in Looks::KINDS {
+        let mut names: Vec<&String> = Vec::new();
+        for r in results {
+            if let Some(name) = r.looks.of(kind)
+                && !names.contains(&name)
+            {
+                names.push(name);
+            }
+        }
+        for name in names {
+            let drew: Vec<&PipelineEpisodeReport> = results
+                .iter()
+                .filter(|r| r.looks.of(kind) == Some(name))
+                .collect();
+            let n = drew.len() as f64;
+            let steps: f64 = drew
+                .iter()
+                .map(|r| f64::from(r.steps))
+                .sum::<f64>()
+                .max(1.0);
+            stats.push(LookStats {
+                kind,
+                name: name.clone(),
+                episodes: drew.len(),
+                in_view_fraction: drew
+                    .iter()
+                    .map(|r| r.in_view_fraction * f64::from(r.steps))
+                    .sum::<f64>()
+                    / steps,
+                done_rate: drew.iter().filter(|r| r.ending == done).count() as f64 / n,
+                lost_rate: drew.iter().filter(|r| r.lost).count() as f64 / n,
+            });
+        }
+    }
+    stats
 }

@@ -128,6 +128,46 @@ fn a_training_episode_ends_after_its_frames_without_a_pipe() {
     assert!(e.contains("end_after_unseen_frames"), "{e}");
 }
 
+/// An evaluation on pipes of every look says which families each episode drew and
+/// sums each family up, so a user sees which looks a model fails on.
+#[test]
+fn an_evaluation_sums_up_each_look_family() {
+    let mut scenario = Scenario::load(&root().join("scenarios/pipeline_looks.yaml")).unwrap();
+    scenario.spec.episode.timeout_s = 2.0;
+    let model = root().join("nodes/policy/models/pipeline.onnx");
+    let r = evaluate_pipeline(&model, &scenario, &Default::default(), 6, 1 << 40).unwrap();
+    let appearance =
+        auv_sensors::camera::Appearance::from_mapping(&scenario.spec.appearance).unwrap();
+    for e in &r.per_episode {
+        let [pipe, seabed, light] = appearance.families(e.seed);
+        assert_eq!(e.looks.pipe.as_deref(), pipe);
+        assert_eq!(e.looks.seabed.as_deref(), seabed);
+        assert_eq!(e.looks.light.as_deref(), light);
+    }
+    for kind in ["pipe", "seabed", "light"] {
+        let of_kind: Vec<_> = r.by_look.iter().filter(|l| l.kind == kind).collect();
+        assert_eq!(
+            of_kind.iter().map(|l| l.episodes).sum::<usize>(),
+            6,
+            "{kind}"
+        );
+        assert!(of_kind.len() >= 2, "six episodes draw more than one {kind}");
+    }
+    let first = &r.by_look[0];
+    let drew: Vec<_> = r
+        .per_episode
+        .iter()
+        .filter(|e| e.looks.pipe.as_ref() == Some(&first.name))
+        .collect();
+    let lost = drew.iter().filter(|e| e.lost).count() as f64 / drew.len() as f64;
+    assert_eq!((first.episodes, first.lost_rate), (drew.len(), lost));
+    // A scenario without families has no breakdown.
+    let mut plain = Scenario::load(&root().join("scenarios/pipeline_straight.yaml")).unwrap();
+    plain.spec.episode.timeout_s = 1.0;
+    let r = evaluate_pipeline(&model, &plain, &Default::default(), 1, 1 << 40).unwrap();
+    assert!(r.by_look.is_empty() && r.per_episode[0].looks.pipe.is_none());
+}
+
 #[test]
 fn generated_pipes_differ_per_episode_and_the_vehicle_starts_on_them() {
     let mut e = env("scenarios/pipeline_generated.yaml", 5);

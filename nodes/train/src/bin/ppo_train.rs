@@ -392,20 +392,33 @@ impl Report {
     fn print_summary(&self) {
         match self {
             Report::Obstacle(r) => print_obstacle_summary(r),
-            Report::Pipeline(r) => println!(
-                "{} on {}: {} episodes from seed {}: mean |heading error| {:.1} deg, mean offset {:.2} m, pipe in view {:.1}%, followed {:.1} m on average, pipe end reached {:.0}%, lost {:.0}%, mean return {:.1}",
-                r.model,
-                r.scenario,
-                r.episodes,
-                r.first_seed,
-                r.mean_abs_heading_error_deg,
-                r.mean_offset_m,
-                100.0 * r.in_view_fraction,
-                r.mean_distance_followed_m,
-                100.0 * r.done_rate,
-                100.0 * r.lost_rate,
-                r.mean_return
-            ),
+            Report::Pipeline(r) => {
+                println!(
+                    "{} on {}: {} episodes from seed {}: mean |heading error| {:.1} deg, mean offset {:.2} m, pipe in view {:.1}%, followed {:.1} m on average, pipe end reached {:.0}%, lost {:.0}%, mean return {:.1}",
+                    r.model,
+                    r.scenario,
+                    r.episodes,
+                    r.first_seed,
+                    r.mean_abs_heading_error_deg,
+                    r.mean_offset_m,
+                    100.0 * r.in_view_fraction,
+                    r.mean_distance_followed_m,
+                    100.0 * r.done_rate,
+                    100.0 * r.lost_rate,
+                    r.mean_return
+                );
+                for l in &r.by_look {
+                    println!(
+                        "  {} {}: {} episodes, pipe in view {:.1}%, pipe end reached {:.0}%, lost {:.0}%",
+                        l.kind,
+                        l.name,
+                        l.episodes,
+                        100.0 * l.in_view_fraction,
+                        100.0 * l.done_rate,
+                        100.0 * l.lost_rate
+                    );
+                }
+            }
         }
     }
 }
