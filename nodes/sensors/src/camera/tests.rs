@@ -173,6 +173,17 @@ fn fit_rows(image: &[u8], width: usize, rho: f64, theta: f64) -> Fit {
     }
 }
 
+/// The pipe's pixels lie on the line (rho, theta) within 1 px and 1 deg.
+fn assert_pipe_on_line(image: &[u8], config: &CameraConfig, rho: f64, theta: f64) {
+    let fit = fit_rows(image, config.width as usize, rho, theta);
+    assert!(
+        fit.offset_px < 1.0 && fit.angle_deg < 1.0,
+        "{:.3} {:.3}",
+        fit.offset_px,
+        fit.angle_deg
+    );
+}
+
 fn render(
     config: &CameraConfig,
     appearance: &Appearance,
@@ -291,13 +302,7 @@ fn half_buried_bend_and_tilted_vehicle_render_on_the_truth() {
     );
     assert!(truth.visible);
     assert!((truth.rho_px - rho).abs() < 1e-6 && (truth.theta_rad - theta).abs() < 1e-9);
-    let fit = fit_rows(&image, config.width as usize, rho, theta);
-    assert!(
-        fit.offset_px < 1.0 && fit.angle_deg < 1.0,
-        "{:.3} {:.3}",
-        fit.offset_px,
-        fit.angle_deg
-    );
+    assert_pipe_on_line(&image, &config, rho, theta);
 
     // Past the bend the second leg is the one under the optical axis.
     let position = Vector3::new(40.0, 17.3, -5.0);
@@ -324,13 +329,7 @@ fn half_buried_bend_and_tilted_vehicle_render_on_the_truth() {
         0,
     );
     assert!(truth.visible);
-    let fit = fit_rows(&image, config.width as usize, truth.rho_px, truth.theta_rad);
-    assert!(
-        fit.offset_px < 1.0 && fit.angle_deg < 1.0,
-        "{:.3} {:.3}",
-        fit.offset_px,
-        fit.angle_deg
-    );
+    assert_pipe_on_line(&image, &config, truth.rho_px, truth.theta_rad);
 }
 
 /// A camera tilted off its mount sees the pipe elsewhere, and the truth moves with it:
@@ -353,13 +352,7 @@ fn a_mount_error_moves_the_pipe_in_the_image_and_the_truth_follows() {
         (5.0..11.0).contains(&turned.abs()),
         "turned {turned:.2} deg"
     );
-    let fit = fit_rows(&image, config.width as usize, truth.rho_px, truth.theta_rad);
-    assert!(
-        fit.offset_px < 1.0 && fit.angle_deg < 1.0,
-        "{:.3} {:.3}",
-        fit.offset_px,
-        fit.angle_deg
-    );
+    assert_pipe_on_line(&image, &config, truth.rho_px, truth.theta_rad);
 }
 
 /// A lens of another field of view (`fov_scale`): the intrinsics the renderer uses
@@ -391,13 +384,7 @@ fn another_lens_changes_the_intrinsics_and_the_pixels_follow() {
         truth.visible && (truth.rho_px - wide.rho_px).abs() > 5.0,
         "{truth:?} {wide:?}"
     );
-    let fit = fit_rows(&image, config.width as usize, truth.rho_px, truth.theta_rad);
-    assert!(
-        fit.offset_px < 1.0 && fit.angle_deg < 1.0,
-        "{:.3} {:.3}",
-        fit.offset_px,
-        fit.angle_deg
-    );
+    assert_pipe_on_line(&image, &config, truth.rho_px, truth.theta_rad);
     let mut impossible = Appearance::clean();
     impossible.fov_scale = 2.5;
     let e = Renderer::new(&config, &impossible)
