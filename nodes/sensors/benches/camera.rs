@@ -94,18 +94,26 @@ fn render(c: &mut Criterion) {
     looks.vignetting = 0.3;
     let name = "320x240 pipe surface, ripples, vignetting";
     bench_look(&mut group, name, &config, &looks);
-    // The camera link's degradation on the default look: a half-resolution camera,
-    // 4:2:0 chroma, JPEG at quality 50.
-    let link = Appearance {
-        degradation: Degradation {
-            resolution_scale: 0.5,
-            chroma_subsampling: Chroma::Quarter,
-            jpeg_quality: 50,
-        },
-        ..Appearance::default()
-    };
-    let name = "320x240 default look, half resolution, 4:2:0, JPEG 50";
-    bench_look(&mut group, name, &config, &link);
+    // The camera link's degradation on the default look, each part alone and all
+    // together: a half-resolution camera, 4:2:0 chroma, JPEG at quality 50.
+    let links = [
+        ("half resolution", 0.5, Chroma::Full, 0),
+        ("4:2:0", 1.0, Chroma::Quarter, 0),
+        ("JPEG 50", 1.0, Chroma::Full, 50),
+        ("half resolution, 4:2:0, JPEG 50", 0.5, Chroma::Quarter, 50),
+    ];
+    for (what, resolution_scale, chroma_subsampling, jpeg_quality) in links {
+        let link = Appearance {
+            degradation: Degradation {
+                resolution_scale,
+                chroma_subsampling,
+                jpeg_quality,
+            },
+            ..Appearance::default()
+        };
+        let name = format!("320x240 default look, {what}");
+        bench_look(&mut group, &name, &config, &link);
+    }
     group.finish();
 }
 

@@ -81,11 +81,12 @@ fn area_down(src: &[u8], w: usize, h: usize, dst: &mut [u8], sw: usize, sh: usiz
                         .for_each(|(s, &v)| *s += u32::from(v));
                 }
             }
-            let n = ((y1 - y0) * (x1 - x0)) as u32;
+            // A multiply, not a division per channel (that was most of this pass).
+            let inv_n = 1.0 / ((y1 - y0) * (x1 - x0)) as f32;
             let out = &mut dst[(j * sw + i) * 3..(j * sw + i) * 3 + 3];
             out.iter_mut()
                 .zip(sum)
-                .for_each(|(o, s)| *o = ((s + n / 2) / n) as u8);
+                .for_each(|(o, s)| *o = to_u8(s as f32 * inv_n));
         }
     }
 }
@@ -95,36 +96,40 @@ fn area_down(src: &[u8], w: usize, h: usize, dst: &mut [u8], sw: usize, sh: usiz
 /// full-range BT.601 Y) and shares the block's mean Cb and Cr, as a decoder that
 /// replicates the chroma samples shows it.
 fn subsample_chroma(frame: &mut [u8], w: usize, h: usize, rows: usize) {
-    let y_of =
-        |p: &[u8]| 0.299 * f32::from(p[0]) + 0.587 * f32::from(p[1]) + 0.114 * f32::from(p[2]);
+    let stride = 3 * w;
     for y0 in (0..h).step_by(rows) {
+        let y1 = (y0 + rows).min(h);
         for x0 in (0..w).step_by(2) {
-            let block = || {
-                (y0..(y0 + rows).min(h))
-                    .flat_map(move |y| (x0..(x0 + 2).min(w)).map(move |x| (y * w + x) * 3))
-            };
-            let (mut cb, mut cr, mut n) = (0.0f32, 0.0f32, 0.0f32);
-            for k in block() {
-                let p = &frame[k..k + 3];
-                let [r, g, b] = [0, 1, 2].map(|c| f32::from(p[c]));
-                cb += -0.168_736 * r - 0.331_264 * g + 0.5 * b;
-                cr += 0.5 * r - 0.418_688 * g - 0.081_312 * b;
-                n += 1.0;
+            let x1 = (x0 + 2).min(w);
+            let span = |y: usize| y * stride + 3 * x0..y * stride + 3 * x1;
+            let (mut cb, mut cr) = (0.0f32, 0.0f32);
+            for y in y0..y1 {
+                for p in frame[span(y)].chunks_exact(3) {
+                    let [r, g, b] = [0, 1, 2].map(|c| f32::from(p[c]));
+                    cb += -0.168_736 * r - 0.331_264 * g + 0.5 * b;
+                    cr += 0.5 * r - 0.418_688 * g - 0.081_312 * b;
+                }
             }
+            let n = ((y1 - y0) * (x1 - x0)) as f32;
             let (cb, cr) = (cb / n, cr / n);
-            for k in block() {
-                let luma = y_of(&frame[k..k + 3]);
-                let rgb = [
-                    luma + 1.402 * cr,
-                    luma - 0.344_136 * cb - 0.714_136 * cr,
-                    luma + 1.772 * cb,
-                ];
-                for (o, v) in frame[k..k + 3].iter_mut().zip(rgb) {
-                    *o = v.round().clamp(0.0, 255.0) as u8;
+            for y in y0..y1 {
+                for p in frame[span(y)].chunks_exact_mut(3) {
+                    let luma =
+                        0.299 * f32::from(p[0]) + 0.587 * f32::from(p[1]) + 0.114 * f32::from(p[2]);
+                    p[0] = to_u8(luma + 1.402 * cr);
+                    p[1] = to_u8(luma - 0.344_136 * cb - 0.714_136 * cr);
+                    p[2] = to_u8(luma + 1.772 * cb);
                 }
             }
         }
     }
+}
+
+/// `v` rounded half up and saturated to [0, 255]: `f32::round` is a libm call per
+/// channel on the baseline x86-64 target, most of these passes' time.
+#[inline(always)]
+fn to_u8(v: f32) -> u8 {
+    (v + 0.5) as u8
 }
 
 /// Source position and weight of the next sample for each destination index, pixel
@@ -143,14 +148,16 @@ fn taps(n_dst: usize, n_src: usize) -> Vec<(usize, usize, f32)> {
 /// Bilinear interpolation of `src` (sw x sh) up to `dst` (w x h).
 fn bilinear_up(src: &[u8], sw: usize, sh: usize, dst: &mut [u8], w: usize, h: usize) {
     let (xs, ys) = (taps(w, sw), taps(h, sh));
-    for (j, &(y0, y1, fy)) in ys.iter().enumerate() {
-        let (r0, r1) = (&src[y0 * sw * 3..], &src[y1 * sw * 3..]);
-        for (i, &(x0, x1, fx)) in xs.iter().enumerate() {
-            for c in 0..3 {
-                let v = |r: &[u8], x: usize| f32::from(r[x * 3 + c]);
-                let top = v(r0, x0) + (v(r0, x1) - v(r0, x0)) * fx;
-                let bottom = v(r1, x0) + (v(r1, x1) - v(r1, x0)) * fx;
-                dst[(j * w + i) * 3 + c] = (top + (bottom - top) * fy).round() as u8;
+    let src_row = |y: usize| &src[y * sw * 3..(y + 1) * sw * 3];
+    for (row, &(y0, y1, fy)) in dst.chunks_exact_mut(3 * w).zip(&ys) {
+        let (r0, r1) = (src_row(y0), src_row(y1));
+        for (px, &(x0, x1, fx)) in row.chunks_exact_mut(3).zip(&xs) {
+            let (a, b) = (&r0[3 * x0..3 * x0 + 3], &r0[3 * x1..3 * x1 + 3]);
+            let (c, d) = (&r1[3 * x0..3 * x0 + 3], &r1[3 * x1..3 * x1 + 3]);
+            for k in 0..3 {
+                let lerp = |p: u8, q: u8| f32::from(p) + (f32::from(q) - f32::from(p)) * fx;
+                let (top, bottom) = (lerp(a[k], b[k]), lerp(c[k], d[k]));
+                px[k] = to_u8(top + (bottom - top) * fy);
             }
         }
     }
