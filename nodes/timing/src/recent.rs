@@ -75,16 +75,34 @@ impl<M: Stamped> Recent<M> {
             .is_some_and(|m| m.stamp().to_nanos() >= stamp.to_nanos())
     }
 
+    /// How many held messages are stamped before `nanos`, or at it when `inclusive`:
+    /// a binary search, as [`Recent::offer`] keeps them in stamp order and a core
+    /// looks up every step in up to [`SYNC_HISTORY`] of them.
+    fn count_before(&self, nanos: i64, inclusive: bool) -> usize {
+        self.messages.partition_point(|(m, _)| {
+            let s = m.stamp().to_nanos();
+            s < nanos || (inclusive && s == nanos)
+        })
+    }
+
     /// The held message stamped closest to `stamp` (the earlier of two equally
     /// close), within `tolerance`.
     pub fn closest(&self, stamp: Time, tolerance: Duration) -> Option<&M> {
         let target = stamp.to_nanos();
-        let dt = |m: &M| (m.stamp().to_nanos() - target).unsigned_abs();
-        self.messages
-            .iter()
-            .map(|(m, _)| m)
-            .min_by_key(|m| dt(m))
-            .filter(|m| dt(m) <= tolerance.as_nanos() as u64)
+        let dt = |k: usize| (self.messages[k].0.stamp().to_nanos() - target).unsigned_abs();
+        let after = self.count_before(target, false);
+        // The first of the messages stamped just before, as the earlier wins a tie.
+        let before = after.checked_sub(1).map(|k| {
+            let s = self.messages[k].0.stamp().to_nanos();
+            self.count_before(s, false)
+        });
+        let after = (after < self.messages.len()).then_some(after);
+        let k = match (before, after) {
+            (Some(b), Some(a)) if dt(a) < dt(b) => a,
+            (Some(b), _) => b,
+            (None, a) => a?,
+        };
+        (dt(k) <= tolerance.as_nanos() as u64).then(|| &self.messages[k].0)
     }
 
     /// The newest message if it arrived within `timeout` of `now`.
@@ -102,12 +120,8 @@ impl<M: Stamped> Recent<M> {
     /// otherwise only if it arrived within `timeout` of `now`.
     pub fn fresh_for(&self, stamp: Time, timeout: Duration, now: Instant) -> Option<&M> {
         let target = stamp.to_nanos();
-        let (m, at) = self
-            .messages
-            .iter()
-            .rev()
-            .find(|(m, _)| m.stamp().to_nanos() <= target)
-            .or_else(|| self.messages.front())?;
+        let k = self.count_before(target, true).saturating_sub(1);
+        let (m, at) = self.messages.get(k)?;
         let recent = now.saturating_duration_since(*at) <= timeout;
         (m.stamp().to_nanos() >= target || recent).then_some(m)
     }

@@ -70,8 +70,6 @@ pub struct PipelineEnv {
     frame: Vec<u8>,
     truth: GroundTruth,
     loss_rule: LossRule,
-    /// Frames in a row without a centre line.
-    unseen: u32,
     ep_return: f64,
     ep_steps: u32,
     final_obs: Obs,
@@ -189,7 +187,6 @@ impl PipelineEnv {
             frame: Vec::new(),
             truth: GroundTruth::NOT_VISIBLE,
             loss_rule,
-            unseen: 0,
             ep_return: 0.0,
             ep_steps: 0,
             final_obs: Obs::default(),
@@ -277,12 +274,7 @@ impl PipelineEnv {
         let r = outcome.terms.total;
         self.ep_return += r;
         self.ep_steps += 1;
-        self.unseen = if self.extraction.centre.detected {
-            0
-        } else {
-            self.unseen.saturating_add(1)
-        };
-        let lost = self.loss_rule == LossRule::Unseen(self.unseen);
+        let lost = self.loss_rule == LossRule::Unseen(self.reward.unseen_frames());
         let ending = if lost {
             let World::Pipeline(field) = self.sim.world() else {
                 unreachable!("checked at construction");
@@ -322,7 +314,6 @@ impl PipelineEnv {
         self.renderer
             .set_appearance(&self.appearance.for_episode(seed))?;
         self.reward.reset();
-        self.unseen = 0;
         self.navigation.reset();
         self.ep_return = 0.0;
         self.ep_steps = 0;

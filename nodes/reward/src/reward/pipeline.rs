@@ -75,6 +75,11 @@ impl PipelineReward {
         self.missing = 0;
     }
 
+    /// Frames in a row without a pipe, up to the last one stepped.
+    pub fn unseen_frames(&self) -> u32 {
+        self.missing
+    }
+
     /// The reward of a frame of `width` x `height` px whose centre line is `centre`,
     /// with surge velocity `surge_m_s`.
     pub fn step(
