@@ -63,6 +63,7 @@ pub fn run(data: &[u8]) -> bool {
         width,
         height,
         grey_weights: [0.299, 0.587, 0.114],
+        centre_line: Some(ExtractorParams::paper()),
     });
     let (mut sensor, mut motion) = (Vec::new(), Vec::new());
     if encoder
@@ -72,6 +73,11 @@ pub fn run(data: &[u8]) -> bool {
         return false;
     }
     assert_eq!(sensor.len(), width * height, "encoded frame size");
+    assert_eq!(motion.len(), 10, "motion with the centre line");
+    assert!(
+        motion.iter().all(|v| v.is_finite()),
+        "encoded centre line is finite"
+    );
     assert!(
         sensor.iter().all(|v| v.is_finite()),
         "encoded frame is finite"

@@ -129,6 +129,23 @@ pub struct PipelineEncoderMeta {
     pub height: usize,
     /// Red, green, blue weights of the grey frame.
     pub grey_weights: [f64; 3],
+    /// The pipe's centre line, found in the full frame by this extraction (reward_node's
+    /// `extractor` section, as in training), in the motion input beside the frame
+    /// ([`crate::centre_input`]); absent in models that see the frame alone (the
+    /// paper's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub centre_line: Option<auv_reward::ExtractorParams>,
+}
+
+impl PipelineEncoderMeta {
+    /// Length of the motion vector: u, v, r, cos and sin of the heading, then the
+    /// centre line's inputs.
+    pub fn motion_len(&self) -> usize {
+        5 + self
+            .centre_line
+            .as_ref()
+            .map_or(0, |_| crate::centre_input::CENTRE_LINE_INPUTS)
+    }
 }
 
 /// How observations are encoded.
@@ -157,11 +174,17 @@ impl std::fmt::Display for EncoderMeta {
                 }
                 Ok(())
             }
-            EncoderMeta::Pipeline(e) => write!(
-                f,
-                "a {}x{} grey frame (weights {:?})",
-                e.width, e.height, e.grey_weights
-            ),
+            EncoderMeta::Pipeline(e) => {
+                write!(
+                    f,
+                    "a {}x{} grey frame (weights {:?})",
+                    e.width, e.height, e.grey_weights
+                )?;
+                if e.centre_line.is_some() {
+                    write!(f, " and the centre line extracted from it")?;
+                }
+                Ok(())
+            }
         }
     }
 }
@@ -262,11 +285,12 @@ impl ModelMeta {
     }
 
     /// Length of the motion vector: u, v, r, cos and sin of the heading, then the
-    /// one-hot waypoint code and the beacon fix (obstacle task).
+    /// one-hot waypoint code and the beacon fix (obstacle task) or the centre line
+    /// (pipeline task).
     pub fn motion_len(&self) -> usize {
         match &self.encoder {
             EncoderMeta::Obstacle(e) => e.motion_len(),
-            EncoderMeta::Pipeline(_) => 5,
+            EncoderMeta::Pipeline(e) => e.motion_len(),
         }
     }
 
@@ -383,6 +407,10 @@ pub fn check(model: &pb::ModelProto) -> Result<ModelMeta, ContractError> {
             }
             if auv_msgs::image::GreyWeights::new(e.grey_weights).is_err() {
                 return Err(bad("auv.encoder", "grey_weights must be >= 0 and sum to 1"));
+            }
+            if let Some(p) = &e.centre_line {
+                p.validate()
+                    .map_err(|why| bad("auv.encoder", format!("centre_line: {why}")))?;
             }
             EncoderMeta::Pipeline(e)
         }

@@ -3,10 +3,12 @@
 //! the model's grey input for pipeline following, the motion vector for both, and the
 //! running mean/std normalisation that travels with the model.
 
+use crate::centre_input::{self, CentreLineFinder};
 use crate::contract::{
     BeaconEncoderMeta, NormalizationMeta, ObstacleEncoderMeta, PipelineEncoderMeta, Stats,
 };
 use auv_msgs::image::{GreyWeights, ImageError, ImageView};
+use auv_reward::CentreLine;
 use std::collections::VecDeque;
 use thiserror::Error;
 
@@ -241,7 +243,9 @@ fn area_taps(src: usize, dst: usize) -> Taps {
 /// The pipeline task's encoder: the frame in the model's grey weights, resized to the
 /// model's input by area averaging (each output pixel the mean of the source area it
 /// covers, as OpenCV's INTER_AREA), scaled to [0, 1]; and the motion vector.
-#[derive(Debug, Clone)]
+/// Models with the centre-line input also get the pipe's centre line in the motion
+/// vector ([`crate::centre_input`]).
+#[derive(Debug)]
 pub struct PipelineEncoder {
     meta: PipelineEncoderMeta,
     weights: GreyWeights,
@@ -249,13 +253,20 @@ pub struct PipelineEncoder {
     rows: Vec<f32>,
     /// Taps for the last source size.
     taps: Option<((usize, usize), Taps, Taps)>,
+    /// The extraction, for models with the centre-line input, and the centre line of
+    /// the last frame encoded.
+    finder: Option<CentreLineFinder>,
+    centre: Option<CentreLine>,
 }
 
 impl PipelineEncoder {
-    /// Panics on grey weights the contract check has not validated.
+    /// Panics on grey weights or extraction parameters the contract check has not
+    /// validated.
     pub fn new(meta: PipelineEncoderMeta) -> PipelineEncoder {
         let weights = GreyWeights::new(meta.grey_weights).expect("validated by the contract");
         PipelineEncoder {
+            finder: meta.centre_line.clone().map(CentreLineFinder::new),
+            centre: None,
             meta,
             weights,
             grey: Vec::new(),
@@ -265,7 +276,8 @@ impl PipelineEncoder {
     }
 
     /// Encodes one frame and motion into `sensor` (height x width, row-major) and
-    /// `motion` (both cleared first).
+    /// `motion` (both cleared first), finding the frame's centre line for models that
+    /// take it.
     pub fn encode(
         &mut self,
         image: &ImageView,
@@ -273,9 +285,35 @@ impl PipelineEncoder {
         sensor: &mut Vec<f32>,
         motion_out: &mut Vec<f32>,
     ) -> Result<(), EncodeError> {
+        self.encode_extracted(image, motion, None, sensor, motion_out)
+    }
+
+    /// The centre line of the last frame encoded, for models with the centre-line
+    /// input.
+    pub fn centre_line(&self) -> Option<&CentreLine> {
+        self.centre.as_ref()
+    }
+
+    /// As [`PipelineEncoder::encode`], with the centre line already found in this
+    /// frame by the model's own extraction parameters, if the caller has it (the
+    /// trainer's reward extraction); ignored by a model without the centre-line
+    /// input.
+    pub fn encode_extracted(
+        &mut self,
+        image: &ImageView,
+        motion: &Motion,
+        centre: Option<&CentreLine>,
+        sensor: &mut Vec<f32>,
+        motion_out: &mut Vec<f32>,
+    ) -> Result<(), EncodeError> {
         sensor.clear();
         motion_out.clear();
         motion.encode(motion_out)?;
+        if let Some(finder) = &mut self.finder {
+            let centre = centre.copied().unwrap_or_else(|| *finder.find(image));
+            centre_input::encode(&centre, image.width, image.height, motion_out);
+            self.centre = Some(centre);
+        }
         image.to_grey(&self.weights, &mut self.grey);
         let (sw, sh) = (image.width, image.height);
         let (w, h) = (self.meta.width, self.meta.height);
@@ -519,6 +557,7 @@ mod tests {
             width: 2,
             height: 2,
             grey_weights: [0.0, 0.0, 1.0],
+            centre_line: None,
         });
         // A 4x2 mono8 frame: each output pixel averages a 2x1 block.
         let data = [0u8, 255, 10, 20, 100, 100, 30, 50];

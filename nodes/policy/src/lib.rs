@@ -1,5 +1,6 @@
 //! The PPO policy as the vehicle runs it: observation encoders shared with the
-//! trainer ([`encoder`]), the ONNX model contract checked at load ([`contract`],
+//! trainer ([`encoder`], with the pipe's centre line a pipeline model may take:
+//! [`centre_input`]), the ONNX model contract checked at load ([`contract`],
 //! docs/policy_contract.md), tract inference with a plan built once ([`model`]), and
 //! the Gaussian policy's decision and action mapping ([`decision`]), the motion input
 //! from the navigation messages ([`navigation`]), the onboard planner whose heading a
@@ -8,6 +9,7 @@
 //! safety layer between its decisions and the thrusters ([`safety`]). Pure:
 //! policy_node only moves messages between DDS and [`core::PolicyCore`].
 
+pub mod centre_input;
 pub mod contract;
 pub mod core;
 pub mod decision;

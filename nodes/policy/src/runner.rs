@@ -13,6 +13,7 @@ use crate::target::{Retarget, Target};
 use auv_geometry::reckoning::Pose;
 use auv_msgs::auv::EpisodeEvent;
 use auv_msgs::image::ImageView;
+use auv_reward::CentreLine;
 use thiserror::Error;
 
 /// One step's inputs.
@@ -60,7 +61,7 @@ pub struct SwapError {
 enum Encoder {
     /// With the onboard planner, for models that take its heading.
     Obstacle(ObstacleEncoder, Option<Box<Planner>>),
-    Pipeline(PipelineEncoder),
+    Pipeline(Box<PipelineEncoder>),
 }
 
 impl Encoder {
@@ -70,7 +71,9 @@ impl Encoder {
                 ObstacleEncoder::new(e.clone()),
                 e.planner.as_ref().map(|p| Box::new(Planner::new(p))),
             ),
-            EncoderMeta::Pipeline(e) => Encoder::Pipeline(PipelineEncoder::new(e.clone())),
+            EncoderMeta::Pipeline(e) => {
+                Encoder::Pipeline(Box::new(PipelineEncoder::new(e.clone())))
+            }
         }
     }
 
@@ -133,6 +136,15 @@ impl Runner {
     /// The waypoint whose one-hot code the obstacle observation carries.
     pub fn waypoint(&self) -> usize {
         self.target.waypoint()
+    }
+
+    /// The pipe's centre line in the last frame encoded, for pipeline models with the
+    /// centre-line input.
+    pub fn centre_line(&self) -> Option<&CentreLine> {
+        match &self.encoder {
+            Encoder::Pipeline(e) => e.centre_line(),
+            Encoder::Obstacle(..) => None,
+        }
     }
 
     /// The onboard planner's dead-reckoned pose at the last step (origin where the

@@ -115,14 +115,30 @@ fn a_graph_output_no_node_computes_is_refused() {
 /// A change to a model's `auv.encoder` JSON.
 type Edit<'a> = dyn Fn(&mut serde_json::Value) + 'a;
 
-#[test]
-fn a_planner_the_model_cannot_run_is_refused() {
+/// Why the shipped model `name` is refused once `edit` has changed its encoder.
+fn refusal(name: &str, edit: &Edit<'_>) -> String {
     use tract_onnx::prelude::Framework;
-    let shipped = auv_tests::harness::repo_root().join("nodes/policy/models/obstacle_beacon.onnx");
+    let shipped = auv_tests::harness::repo_root()
+        .join("nodes/policy/models")
+        .join(name);
     let bytes = std::fs::read(shipped).unwrap();
-    let proto = tract_onnx::onnx()
+    let mut proto = tract_onnx::onnx()
         .proto_model_for_read(&mut &bytes[..])
         .unwrap();
+    let entry = (proto.metadata_props.iter_mut())
+        .find(|p| p.key == "auv.encoder")
+        .unwrap();
+    let mut encoder: serde_json::Value = serde_json::from_str(&entry.value).unwrap();
+    edit(&mut encoder);
+    entry.value = encoder.to_string();
+    auv_policy::contract::check(&proto)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn a_planner_the_model_cannot_run_is_refused() {
     let planner = serde_json::json!({
         "sonar_mount_flu_m": [0.6, 0.0],
         "beam_bearings_deg": [-60.0, -30.0, 0.0, 30.0, 60.0],
@@ -130,19 +146,6 @@ fn a_planner_the_model_cannot_run_is_refused() {
         "beacon_range_std_m": 0.5,
         "beacon_bearing_std_deg": 2.0,
     });
-    let with_encoder = |edit: &Edit<'_>| {
-        let mut proto = proto.clone();
-        let entry = (proto.metadata_props.iter_mut())
-            .find(|p| p.key == "auv.encoder")
-            .unwrap();
-        let mut encoder: serde_json::Value = serde_json::from_str(&entry.value).unwrap();
-        edit(&mut encoder);
-        entry.value = encoder.to_string();
-        auv_policy::contract::check(&proto)
-            .map(|_| ())
-            .unwrap_err()
-            .to_string()
-    };
     let set = |e: &mut serde_json::Value, key: &str, value: serde_json::Value| {
         e["planner"] = planner.clone();
         e["planner"][key] = value;
@@ -174,7 +177,32 @@ fn a_planner_the_model_cannot_run_is_refused() {
         ),
     ];
     for (edit, expected) in cases {
-        let err = with_encoder(edit);
+        let err = refusal("obstacle_beacon.onnx", edit);
+        assert!(err.contains(expected), "{expected}: {err}");
+    }
+}
+
+#[test]
+fn a_centre_line_input_the_model_cannot_run_is_refused() {
+    let with = |e: &mut serde_json::Value, params: serde_json::Value| e["centre_line"] = params;
+    let cases: [(&Edit<'_>, &str); 3] = [
+        (
+            &|e| with(e, serde_json::json!({"blur_ksize": 4})),
+            "centre_line: extractor.blur_ksize = 4",
+        ),
+        (
+            &|e| with(e, serde_json::json!({"canny_lo": 4})),
+            "unknown field `canny_lo`",
+        ),
+        // The centre line's five motion inputs are part of the graph's shape: the
+        // shipped model, trained on the frame alone, has five motion inputs, not ten.
+        (
+            &|e| with(e, serde_json::json!({})),
+            "input `motion`: expected shape [1, 10] float32, found [1, 5]",
+        ),
+    ];
+    for (edit, expected) in cases {
+        let err = refusal("pipeline.onnx", edit);
         assert!(err.contains(expected), "{expected}: {err}");
     }
 }

@@ -292,7 +292,8 @@ fn pipeline_rollout_steps(root: &Path, rounds: usize, extractor: &ExtractorParam
         state: policy.initial(envs.len()),
         starts: vec![true; envs.len()],
     };
-    let mut stats = pipeline_env::obs_stats(5.0);
+    let mut stats =
+        pipeline_env::obs_stats(&pipeline_env::pipeline_encoder_meta(extractor, false), 5.0);
     let mut rng = Pcg64Mcg::seed_from_u64(1);
     (0..rounds)
         .map(|_| {

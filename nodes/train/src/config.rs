@@ -250,6 +250,11 @@ pub struct TrainConfig {
     /// it must on a dive, where nothing ends on a loss (nor does the evaluation).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub end_after_unseen_frames: Option<u32>,
+    /// The pipeline model also takes the pipe's centre line, found in each frame by
+    /// the `extractor` above, as inputs beside the frame (`auv_policy::centre_input`;
+    /// default false: the frame alone, as the paper's).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub centre_line_input: bool,
     #[serde(default)]
     pub strategies: Strategies,
     #[serde(default)]
@@ -447,6 +452,12 @@ impl TrainConfig {
                 "end_after_unseen_frames",
                 "set",
                 "is for the pipeline task (camera frames without a pipe)",
+            ));
+        } else if self.centre_line_input {
+            return Err(invalid(
+                "centre_line_input",
+                true,
+                "is for the pipeline task (the pipe's centre line in the camera frame)",
             ));
         }
         if let Some(v) = &self.vehicle_randomization {

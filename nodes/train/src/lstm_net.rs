@@ -236,6 +236,22 @@ impl LstmNet {
         }
     }
 
+    /// Appends `inputs` motion inputs whose weights start at zero, so the network
+    /// computes what it did until training gives them weight (a frame-only pipeline
+    /// model fine-tuned with the centre-line input).
+    pub fn widen_motion(&mut self, inputs: usize, device: &Device) {
+        let [_, hidden] = self.motion_encoder.weight.dims();
+        let weight = Tensor::cat(
+            vec![
+                self.motion_encoder.weight.val(),
+                Tensor::zeros([inputs, hidden], device),
+            ],
+            0,
+        );
+        // A new leaf of the graph, as a weight read from a file is.
+        self.motion_encoder.weight = Param::from_tensor(weight.detach());
+    }
+
     /// Starts the Gaussian's log standard deviation afresh at `value` for every action.
     pub fn reset_log_std(&mut self, value: f64, device: &Device) {
         self.log_std = log_std(self.log_std.dims()[0], value, device);

@@ -103,12 +103,17 @@ pub struct PipelineRewardSetup {
     pub reward: PipelineRewardParams,
 }
 
-/// The encoder a pipeline model trained on a scenario needs.
-pub fn pipeline_encoder_meta(params: &ExtractorParams) -> PipelineEncoderMeta {
+/// The encoder of a pipeline model trained with the reward's extraction `params`:
+/// the frame, and with `centre_line_input` the centre line that extraction finds.
+pub fn pipeline_encoder_meta(
+    params: &ExtractorParams,
+    centre_line_input: bool,
+) -> PipelineEncoderMeta {
     PipelineEncoderMeta {
         width: FRAME_PX,
         height: FRAME_PX,
-        grey_weights: params.grey_weights,
+        grey_weights: ExtractorParams::default().grey_weights,
+        centre_line: centre_line_input.then(|| params.clone()),
     }
 }
 
@@ -125,6 +130,7 @@ pub fn vectorised(
             let mut env = PipelineEnv::new(
                 scenario,
                 config.pipeline_setup(),
+                config.centre_line_input,
                 config.action.clone(),
                 Seeds {
                     first: first + i,
@@ -139,24 +145,28 @@ pub fn vectorised(
         .collect()
 }
 
-/// The pipeline task's observation statistics: frames pass through as the encoder
-/// scales them ([0, 1]); u, v, r are normalised, the heading's cos and sin pass
-/// through.
-pub fn obs_stats(clip: f32) -> ObsStats {
+/// The observation statistics of a pipeline model with this encoder: frames pass
+/// through as the encoder scales them ([0, 1]); u, v, r are normalised, the heading's
+/// cos and sin and the centre line's inputs (each within [-1, 1]) pass through.
+pub fn obs_stats(encoder: &PipelineEncoderMeta, clip: f32) -> ObsStats {
     ObsStats {
         sensor: RunningStats::frozen(&Stats {
             mean: vec![0.0],
             std: vec![1.0],
         }),
-        motion: RunningStats::fixed_from(5, 3),
+        motion: RunningStats::fixed_from(encoder.motion_len(), 3),
         clip,
     }
 }
 
 impl PipelineEnv {
+    /// An environment whose reward is found by `setup`, observed as a model of
+    /// [`pipeline_encoder_meta`] sees it (with `centre_line_input`, the reward's own
+    /// centre line of each frame).
     pub fn new(
         scenario: &Scenario,
         setup: PipelineRewardSetup,
+        centre_line_input: bool,
         mapping: ActionMeta,
         seeds: Seeds,
     ) -> Result<PipelineEnv, EnvError> {
@@ -171,7 +181,7 @@ impl PipelineEnv {
             extractor: params,
             reward,
         } = setup;
-        let encoder = PipelineEncoder::new(pipeline_encoder_meta(&params));
+        let encoder = PipelineEncoder::new(pipeline_encoder_meta(&params, centre_line_input));
         let loss_rule = LossRule::Unseen(reward.lost_frames);
         let mut env = PipelineEnv {
             sim,
@@ -243,8 +253,13 @@ impl PipelineEnv {
     pub fn observe(&mut self, obs: &mut Obs) -> Result<(), EnvError> {
         let image = view(self.renderer.config(), &self.frame);
         let motion = self.motion();
-        self.encoder
-            .encode(&image, &motion, &mut obs.sensor, &mut obs.motion)?;
+        self.encoder.encode_extracted(
+            &image,
+            &motion,
+            Some(&self.extraction.centre),
+            &mut obs.sensor,
+            &mut obs.motion,
+        )?;
         Ok(())
     }
 
@@ -265,9 +280,7 @@ impl PipelineEnv {
         let setpoints = self.navigation.setpoints(setpoints);
         self.sim.step(Command::Setpoints(&setpoints))?;
         self.render();
-        let image = view(self.renderer.config(), &self.frame);
-        let (w, h) = (image.width, image.height);
-        self.extractor.extract(&image, &mut self.extraction);
+        let (w, h) = (self.extraction.width, self.extraction.height);
         let outcome = self
             .reward
             .step(&self.extraction.centre, w, h, self.motion().surge_m_s)?;
@@ -321,8 +334,8 @@ impl PipelineEnv {
         Ok(())
     }
 
-    /// Reads the navigation sensors and renders the frame at the current pose, seeded
-    /// as camera_publisher seeds it.
+    /// Reads the navigation sensors, renders the frame at the current pose, seeded as
+    /// camera_publisher seeds it, and finds its centre line.
     fn render(&mut self) {
         self.navigation.measure(&self.sim);
         let World::Pipeline(field) = self.sim.world() else {
@@ -337,5 +350,7 @@ impl PipelineEnv {
             frame_seed,
             &mut self.frame,
         );
+        let image = view(self.renderer.config(), &self.frame);
+        self.extractor.extract(&image, &mut self.extraction);
     }
 }

@@ -138,9 +138,12 @@ fn episode(
 ) -> Result<PipelineEpisodeReport, EvalError> {
     let model = Model::load(model_path)?;
     let mapping = model.meta().action.clone();
+    // The runner encodes the frames as the node does; the environment's own encoder
+    // is not used.
     let mut env = PipelineEnv::new(
         scenario,
         reward.clone(),
+        false,
         mapping,
         Seeds {
             first: seed,

@@ -18,7 +18,7 @@ use crate::ppo::{LossConfig, LossInputs, gae, normalise_advantages};
 use crate::recurrent::{self, RecurrentPolicy};
 use crate::rollout::{Batch, Carry, Environment, ObsStats, Rollout, column, rows};
 use crate::update;
-use auv_policy::contract::{EncoderMeta, ModelMeta, ObstacleEncoderMeta};
+use auv_policy::contract::{EncoderMeta, ModelMeta, ObstacleEncoderMeta, Stats};
 use auv_sim::{Ending, Scenario};
 use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer};
@@ -371,7 +371,38 @@ fn frozen_stats(meta: &ModelMeta) -> ObsStats {
     }
 }
 
-/// The init model's encoder and action mapping must be the config's.
+/// Whether `init` is `wanted` but for the centre-line input, which `wanted` adds: a
+/// frame-only pipeline model that a run with the input starts from (its motion
+/// encoder widened by [`LstmNet::widen_motion`]).
+fn adds_centre_line(init: &EncoderMeta, wanted: &EncoderMeta) -> bool {
+    match (init, wanted) {
+        (EncoderMeta::Pipeline(i), EncoderMeta::Pipeline(w)) => {
+            i.centre_line.is_none()
+                && w.centre_line.is_some()
+                && *i
+                    == auv_policy::contract::PipelineEncoderMeta {
+                        centre_line: None,
+                        ..w.clone()
+                    }
+        }
+        _ => false,
+    }
+}
+
+/// Appends `extra` elements that normalisation passes through (mean 0, std 1) to
+/// the statistics of `len` elements.
+fn pass_through(stats: &mut Stats, len: usize, extra: usize) {
+    for v in [&mut stats.mean, &mut stats.std] {
+        if v.len() == 1 {
+            *v = vec![v[0]; len];
+        }
+    }
+    stats.mean.extend(std::iter::repeat_n(0.0, extra));
+    stats.std.extend(std::iter::repeat_n(1.0, extra));
+}
+
+/// The init model's encoder (but for a centre-line input the config adds) and action
+/// mapping must be the config's.
 fn check_init(
     path: &Path,
     meta: &ModelMeta,
@@ -382,7 +413,7 @@ fn check_init(
         path: path.to_owned(),
         reason: format!("its {what} ({model}) differs from the config's ({config})"),
     };
-    if meta.encoder != *wanted {
+    if meta.encoder != *wanted && !adds_centre_line(&meta.encoder, wanted) {
         return Err(mismatch(
             "encoder",
             meta.encoder.to_string(),
@@ -414,8 +445,15 @@ fn recurrent_learner(
             None,
         ),
         Some(path) => {
-            let (mut net, meta) = import::lstm_net(path, device)?;
+            let (mut net, mut meta) = import::lstm_net(path, device)?;
             check_init(path, &meta, &encoder, config)?;
+            if adds_centre_line(&meta.encoder, &encoder) {
+                let extra = auv_policy::centre_input::CENTRE_LINE_INPUTS;
+                net.widen_motion(extra, device);
+                let len = meta.motion_len();
+                pass_through(&mut meta.normalization.motion, len, extra);
+                meta.encoder = encoder.clone();
+            }
             let found = net.sizes();
             if found != sizes {
                 return Err(TrainError::Init {
@@ -453,13 +491,13 @@ fn pipeline_learner(
     base: u64,
     device: &Device,
 ) -> Result<(Learner, ObsStats), TrainError> {
-    let encoder = pipeline_encoder_meta(&Default::default());
+    let encoder = pipeline_encoder_meta(&config.extractor, config.centre_line_input);
     let sizes = LstmSizes {
         sensor: SensorShape::Frame {
             width: encoder.width,
             height: encoder.height,
         },
-        motion: 5,
+        motion: encoder.motion_len(),
         lstm: config.network.lstm,
         hidden: config.network.hidden,
         actions: config.action.names.len(),
@@ -468,9 +506,10 @@ fn pipeline_learner(
         .into_iter()
         .map(|e| Box::new(e) as Box<dyn Environment>)
         .collect();
-    let (learner, _) =
+    let fresh_stats = pipeline_env::obs_stats(&encoder, config.ppo.obs_clip as f32);
+    let (learner, meta) =
         recurrent_learner(EncoderMeta::Pipeline(encoder), sizes, envs, config, device)?;
-    Ok((learner, pipeline_env::obs_stats(config.ppo.obs_clip as f32)))
+    Ok((learner, meta.as_ref().map_or(fresh_stats, frozen_stats)))
 }
 
 impl Trainer {

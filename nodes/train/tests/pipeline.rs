@@ -3,11 +3,12 @@
 //! exported CNN-LSTM equals the burn network in tract step by step, the LSTM state
 //! carried through the model's h/c inputs and outputs.
 
-use auv_policy::Model;
+use auv_policy::contract::EncoderMeta;
+use auv_policy::{Model, PipelineEncoder};
 use auv_reward::ExtractorParams;
 use auv_sim::{Ending, Scenario};
 use auv_train::config::TrainConfig;
-use auv_train::env::Seeds;
+use auv_train::env::{Obs, Seeds};
 use auv_train::pipeline_env::{PipelineEnv, vectorised};
 use auv_train::pipeline_eval::evaluate_pipeline;
 use auv_train::trainer::files;
@@ -41,11 +42,15 @@ fn small(iterations: u64) -> TrainConfig {
 }
 
 fn env(scenario: &str, seed: u64) -> PipelineEnv {
-    let c = small(1);
+    env_of(&small(1), scenario, seed)
+}
+
+fn env_of(c: &TrainConfig, scenario: &str, seed: u64) -> PipelineEnv {
     let s = Scenario::load(&root().join(scenario)).unwrap();
     PipelineEnv::new(
         &s,
         c.pipeline_setup(),
+        c.centre_line_input,
         c.action.clone(),
         Seeds {
             first: seed,
@@ -269,5 +274,114 @@ fn recurrent_ppo_runs_resumes_and_exports_what_tract_runs() {
             .contains("is a model for the obstacle task; this evaluation is for pipeline models"),
         "{e}"
     );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// A model with the centre-line input is fed the pipe's centre line as the reward
+/// finds it; the node, running the extraction its metadata names, encodes each frame
+/// to the observation the trainer made of it.
+#[test]
+fn a_centre_line_model_sees_what_the_reward_finds_and_the_node_encodes_the_same() {
+    let mut c = small(1);
+    c.centre_line_input = true;
+    let out = tmp("centre");
+    let mut t = Trainer::new(c.clone(), &out).unwrap();
+    t.iterate().unwrap();
+    let path = out.join(files::MODEL);
+    t.export(&path).unwrap();
+    let worst = support::lstm_export_gap(&t, &path, 4);
+    assert!(worst < 1e-5, "tract vs burn over 4 steps: {worst}");
+    let model = Model::load(&path).unwrap();
+    assert_eq!(model.meta().motion_len(), 10);
+    let EncoderMeta::Pipeline(meta) = &model.meta().encoder else {
+        panic!("a pipeline model");
+    };
+    assert_eq!(meta.centre_line.as_ref(), Some(&c.extractor));
+    assert!(
+        (model.meta().encoder.to_string()).ends_with("and the centre line extracted from it"),
+        "{}",
+        model.meta().encoder
+    );
+
+    let mut e = env_of(&c, "scenarios/pipeline_straight.yaml", 1 << 40);
+    let mut node = PipelineEncoder::new(meta.clone());
+    let (mut obs, mut sensor, mut motion) = (Obs::default(), Vec::new(), Vec::new());
+    let mut detected = 0;
+    for _ in 0..20 {
+        e.observe(&mut obs).unwrap();
+        node.encode(&e.image(), &e.motion(), &mut sensor, &mut motion)
+            .unwrap();
+        assert_eq!(obs.sensor, sensor);
+        assert_eq!(obs.motion, motion);
+        assert!(motion[5] == 0.0 || motion[5] == 1.0, "{motion:?}");
+        detected += usize::from(motion[5] == 1.0);
+        e.step_action(&[0.5, 0.0]).unwrap();
+    }
+    // Starting on the straight pipe, surging along it, the pipe is found in nearly
+    // every frame.
+    assert!(detected >= 18, "the centre line in {detected} of 20 frames");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// A frame-only model starts a run with the centre-line input where it was: the new
+/// inputs' weights start at zero, so the export decides as the init does whatever
+/// centre line it is given, with the init's normalisation (the new inputs passed
+/// through).
+#[test]
+fn a_frame_only_model_starts_a_centre_line_run_as_it_was() {
+    let shipped = root().join("nodes/policy/models/pipeline.onnx");
+    let out = tmp("widen");
+    let mut c = small(1);
+    c.init = Some(shipped.clone());
+    c.centre_line_input = true;
+    let mut t = Trainer::new(c, &out).unwrap();
+    let widened = out.join("widened.onnx");
+    t.export(&widened).unwrap();
+    // Training gives the new inputs weight.
+    t.iterate().unwrap();
+    let w = t.lstm_net().unwrap().motion_encoder.weight.val();
+    let new_rows: f32 = w.slice(5..10).abs().max().into_scalar();
+    assert!(new_rows > 0.0, "the centre line's weights stayed at zero");
+    drop(t);
+    let (mut init, mut wide) = (
+        Model::load(&shipped).unwrap(),
+        Model::load(&widened).unwrap(),
+    );
+    assert_eq!(wide.meta().motion_len(), 10);
+    let (n, m) = (&init.meta().normalization, &wide.meta().normalization);
+    assert_eq!(m.motion.mean[..5], n.motion.mean[..]);
+    assert_eq!(m.motion.std[..5], n.motion.std[..]);
+    assert_eq!(m.motion.mean[5..], [0.0; 5]);
+    assert_eq!(m.motion.std[5..], [1.0; 5]);
+    let (mut ri, mut rw) = (
+        auv_policy::Recurrent::zeros(init.meta()),
+        auv_policy::Recurrent::zeros(wide.meta()),
+    );
+    for k in 0..4 {
+        let sensor: Vec<f32> = (0..84 * 84)
+            .map(|i| ((i * 31 + k * 17) % 97) as f32 / 96.0)
+            .collect();
+        let motion: Vec<f32> = (0..5)
+            .map(|i| ((i * 5 + k * 3) % 13) as f32 * 0.25 - 1.5)
+            .collect();
+        let line = [1.0, 0.3 * k as f32, -0.5, 0.2, -0.1];
+        let a = init.run(&sensor, &motion, &mut ri).unwrap();
+        let wide_motion: Vec<f32> = motion.iter().chain(&line).copied().collect();
+        let b = wide.run(&sensor, &wide_motion, &mut rw).unwrap();
+        for (x, y) in a
+            .action_mean
+            .iter()
+            .zip(&b.action_mean)
+            .chain(ri.h.iter().zip(&rw.h))
+        {
+            assert!((x - y).abs() < 1e-5, "step {k}: {x} vs {y}");
+        }
+        assert!(
+            (a.value - b.value).abs() < 1e-4,
+            "step {k}: {} vs {}",
+            a.value,
+            b.value
+        );
+    }
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -7,7 +7,9 @@
 //! starts afresh on each, and sees it `--warmup` times before the decision printed.
 //! A bag's frames are one sequence per episode (an episode/events RESET starts the
 //! next): the warm-up is on each sequence's first frame only. Frames are read and
-//! decided one at a time, so a long bag needs no more memory than a short one.
+//! decided one at a time, so a long bag needs no more memory than a short one. For a
+//! model with the centre-line input, each row also gives the centre line it was
+//! given (the extraction of the frame, as the node runs it).
 
 use anyhow::{Context, Result, bail};
 use auv_bag::BagReader;
@@ -16,6 +18,7 @@ use auv_msgs::image::ImageView;
 use auv_msgs::sensor_msgs::Image;
 use auv_msgs::{cdr, image_file};
 use auv_policy::{Mode, Model, Motion, Observation, Runner, Sampler, Step, Task};
+use auv_reward::CentreLine;
 use clap::{Arg, ArgAction, value_parser};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -214,14 +217,18 @@ pub fn run(args: &[String]) -> Result<()> {
     for_each_frame(&args.inputs, |frame| {
         let step = decide(&mut runner, &frame, args.warmup, args.motion)?;
         let d = &step.decision;
-        rows.push(serde_json::json!({
+        let mut row = serde_json::json!({
             "frame": frame.name,
             "width": frame.image.width,
             "height": frame.image.height,
             "action": names.iter().zip(&d.action).map(|(n, a)| (n.clone(), serde_json::json!(a))).collect::<serde_json::Map<_, _>>(),
             "setpoints": d.setpoints,
             "value": d.value,
-        }));
+        });
+        if let Some(c) = runner.centre_line() {
+            row["centre_line"] = centre_line_json(c);
+        }
+        rows.push(row);
         Ok(())
     })?;
     if args.json {
@@ -229,12 +236,18 @@ pub fn run(args: &[String]) -> Result<()> {
         return Ok(());
     }
     let actions: Vec<String> = names.iter().map(|n| format!("{n:>8}")).collect();
+    let with_line = rows.iter().any(|r| r.get("centre_line").is_some());
     println!(
-        "{:<40} {} {:>34} {:>7}",
+        "{:<40} {} {:>34} {:>7}{}",
         "frame",
         actions.join(" "),
         "setpoints (5 thrusters)",
-        "value"
+        "value",
+        if with_line {
+            "  centre line it was given"
+        } else {
+            ""
+        }
     );
     for r in &rows {
         let action: Vec<String> = names
@@ -244,8 +257,17 @@ pub fn run(args: &[String]) -> Result<()> {
         let setpoints: Vec<String> = (0..5)
             .map(|i| format!("{:>6.3}", r["setpoints"][i].as_f64().unwrap_or(f64::NAN)))
             .collect();
+        let line = match r.get("centre_line") {
+            Some(c) if c["detected"] == true => format!(
+                "  {:+.1} deg, {:+.0} px from the centre",
+                c["angle_deg"].as_f64().unwrap_or(f64::NAN),
+                c["offset_px"].as_f64().unwrap_or(f64::NAN)
+            ),
+            Some(_) => "  no pipe found".to_owned(),
+            None => String::new(),
+        };
         println!(
-            "{:<40} {} {:>34} {:>7.3}",
+            "{:<40} {} {:>34} {:>7.3}{line}",
             r["frame"].as_str().unwrap_or(""),
             action.join(" "),
             setpoints.join(" "),
@@ -253,4 +275,18 @@ pub fn run(args: &[String]) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The centre line a model with that input was given: its angle from the image's
+/// vertical (positive leaning right towards the top), deg, and its signed distance
+/// from the image centre along its normal, px.
+fn centre_line_json(c: &CentreLine) -> serde_json::Value {
+    if !c.detected {
+        return serde_json::json!({"detected": false});
+    }
+    serde_json::json!({
+        "detected": true,
+        "angle_deg": c.heading.to_degrees(),
+        "offset_px": c.offset,
+    })
 }
