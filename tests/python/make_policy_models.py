@@ -14,6 +14,10 @@ scaled by 1/sqrt(fan_in) (tanh) or sqrt(2/fan_in) (relu) so activations stay O(1
         in:  sensor [1,1,84,84], motion [1,5], h_in [1,1,64], c_in [1,1,64]
         out: action_mean [1,2], action_log_std [1,2], value [1,1], h_out [1,1,64],
              c_out [1,1,64]
+    pipeline_cnn_lstm_centre_line.onnx
+                            the same with the centre-line input: motion [1,10] and
+                            auv.encoder.centre_line (Canny 10 and 30, the rest
+                            reward_node's defaults)
     obstacle_mlp_v2.onnx    obstacle_mlp with seed+1 weights, model_version test-<seed+1>
                             (hot reload)
     obstacle_mlp_lstm.onnx  obstacle actor-critic with memory: sonar encoder, LSTM 16,
@@ -206,7 +210,10 @@ def obstacle_lstm_model(seed):
                   metadata)
 
 
-def pipeline_model(seed):
+def pipeline_model(seed, centre_line=False):
+    """The paper's CNN-LSTM; with centre_line, five more motion inputs (the pipe's
+    centre line the extraction finds) and the extraction's parameters in the encoder."""
+    motion_len = 10 if centre_line else 5
     rng = np.random.default_rng([seed, 2])
     b = Builder(rng)
     x = b.conv("sensor", "conv1", 1, 32, 8, 4)     # [1,32,20,20]
@@ -215,7 +222,7 @@ def pipeline_model(seed):
     x = b.node("Flatten", [x], ["cnn.flat"], "cnn.flatten", axis=1)  # [1,3136]
     f = b.gemm(x, "cnn.fc", 3136, 512, "Relu")     # [1,512]
     lf = lstm_step(b, rng, f, 512, HIDDEN)
-    m = b.gemm("motion", "motion_enc", 5, 64, "Relu")
+    m = b.gemm("motion", "motion_enc", motion_len, 64, "Relu")
     cat = b.node("Concat", [f, lf, m], ["features"], "concat", axis=1)  # [1,640]
     h = b.gemm(cat, "shared", 640, 256, "Relu")
     b.node("Gemm", [h, b.weight("actor.weight", (2, 256), 256), b.bias("actor.bias", 2)],
@@ -224,13 +231,16 @@ def pipeline_model(seed):
     b.node("Gemm", [h, b.weight("critic.weight", (1, 256), 256), b.bias("critic.bias", 1)],
            ["value"], "critic", transB=1)
     nrng = np.random.default_rng([seed, 3])
-    mm, ms = norm_stats(nrng, 5, 0.0, 1.0)
+    mm, ms = norm_stats(nrng, motion_len, 0.0, 1.0)
+    encoder = {"width": 84, "height": 84, "grey_weights": [0.299, 0.587, 0.114]}
+    if centre_line:
+        # Parameters left out take reward_node's defaults.
+        encoder["centre_line"] = {"canny_low": 10.0, "canny_high": 30.0}
     metadata = {
         "auv.contract": "1",
         "auv.task": "pipeline",
         "auv.model_version": f"test-{seed}",
-        "auv.encoder": meta_json({"width": 84, "height": 84,
-                                  "grey_weights": [0.299, 0.587, 0.114]}),
+        "auv.encoder": meta_json(encoder),
         "auv.normalization": meta_json({"clip": 5.0,
                                         "sensor": {"mean": [0.5], "std": [0.25]},
                                         "motion": {"mean": mm, "std": ms}}),
@@ -239,7 +249,8 @@ def pipeline_model(seed):
                                                [0, 0]]}),
     }
     return finish(b, "pipeline_cnn_lstm",
-                  [("sensor", [1, 1, 84, 84]), ("motion", [1, 5]), ("h_in", [1, 1, HIDDEN]),
+                  [("sensor", [1, 1, 84, 84]), ("motion", [1, motion_len]),
+                   ("h_in", [1, 1, HIDDEN]),
                    ("c_in", [1, 1, HIDDEN])],
                   [("action_mean", [1, 2]), ("action_log_std", [1, 2]), ("value", [1, 1]),
                    ("h_out", [1, 1, HIDDEN]), ("c_out", [1, 1, HIDDEN])],
@@ -342,6 +353,13 @@ def pipeline_inputs():
     return {"sensor": sensor, "motion": motion, **lstm_state(HIDDEN)}
 
 
+def pipeline_centre_line_inputs():
+    inputs = pipeline_inputs()
+    line = np.array([[1.0, 0.2, 0.98, 0.1, -0.05]], np.float32)
+    inputs["motion"] = np.concatenate([inputs["motion"], line], axis=1)
+    return inputs
+
+
 def save(model, path):
     onnx.save_model(model, path)
     return os.path.getsize(path)
@@ -375,7 +393,9 @@ def main(argv=None):
         good = [("obstacle_mlp.onnx", obstacle_model(a.seed), obstacle_inputs),
                 ("obstacle_mlp_v2.onnx", obstacle_model(a.seed + 1), obstacle_inputs),
                 ("obstacle_mlp_lstm.onnx", obstacle_lstm_model(a.seed), obstacle_lstm_inputs),
-                ("pipeline_cnn_lstm.onnx", pipeline_model(a.seed), pipeline_inputs)]
+                ("pipeline_cnn_lstm.onnx", pipeline_model(a.seed), pipeline_inputs),
+                ("pipeline_cnn_lstm_centre_line.onnx", pipeline_model(a.seed, centre_line=True),
+                 pipeline_centre_line_inputs)]
         for name, model, inputs in good:
             size = save(model, out(name))
             sess = check(out(name), model)

@@ -37,6 +37,21 @@ fn good_models_load_with_their_metadata() {
         (p.meta().task, p.meta().hidden, p.meta().actions()),
         (Task::Pipeline, 64, 2)
     );
+    // The centre-line input: five more motion inputs, and the extraction's parameters
+    // (those left out are reward_node's defaults).
+    let c = load("pipeline_cnn_lstm_centre_line.onnx").unwrap();
+    assert_eq!(c.meta().motion_len(), 10);
+    let EncoderMeta::Pipeline(e) = &c.meta().encoder else {
+        panic!("{:?}", c.meta())
+    };
+    assert_eq!(
+        e.centre_line,
+        Some(auv_reward::ExtractorParams {
+            canny_low: 10.0,
+            canny_high: 30.0,
+            ..Default::default()
+        })
+    );
 }
 
 #[test]
@@ -46,6 +61,7 @@ fn outputs_equal_onnxruntimes() {
         "obstacle_mlp.onnx",
         "obstacle_mlp_lstm.onnx",
         "pipeline_cnn_lstm.onnx",
+        "pipeline_cnn_lstm_centre_line.onnx",
     ] {
         let mut m = load(name).unwrap();
         let steps = reference[name]["steps"].as_array().unwrap();
