@@ -38,10 +38,32 @@ pub struct PipelineEpisodeReport {
     pub mean_abs_heading_error_deg: f64,
     pub mean_offset_m: f64,
     pub in_view_fraction: f64,
+    /// Distance to the pipe's centre line at the last step, m.
+    pub end_offset_m: f64,
     pub steps: u32,
     /// The look families the episode drew (where the scenario has families).
     #[serde(skip_serializing_if = "Looks::is_empty")]
     pub looks: Looks,
+}
+
+/// A pass of the pipe's end counts as reaching it only this close to the centre line,
+/// m: the camera sees about 2 m to each side of its look-ahead point, while a vehicle
+/// that lost the pipe and flies on can cross the line past the end tens of metres off
+/// it (girona_sim's DONE, which ends the episode all the same).
+pub const END_ON_PIPE_M: f64 = 3.0;
+
+impl PipelineEpisodeReport {
+    /// Whether the episode passed the pipe's end on the pipe (DONE within
+    /// [`END_ON_PIPE_M`] of its centre line).
+    pub fn reached_end(&self) -> bool {
+        self.passed_end() && self.end_offset_m <= END_ON_PIPE_M
+    }
+
+    /// Whether the simulator ended the episode past the pipe's end, wherever the
+    /// vehicle was.
+    pub fn passed_end(&self) -> bool {
+        self.ending == ending_name(Ending::Done)
+    }
 }
 
 /// The names of the families one episode's look was drawn from.
@@ -82,6 +104,7 @@ pub struct LookStats {
     pub episodes: usize,
     /// Over every step of these episodes.
     pub in_view_fraction: f64,
+    /// Reached the pipe's end on it.
     pub done_rate: f64,
     pub lost_rate: f64,
 }
@@ -99,8 +122,12 @@ pub struct PipelineReport {
     pub mean_offset_m: f64,
     pub in_view_fraction: f64,
     pub mean_distance_followed_m: f64,
-    /// Episodes that reached the pipe's end.
+    /// Episodes that reached the pipe's end on it
+    /// ([`PipelineEpisodeReport::reached_end`]).
     pub done_rate: f64,
+    /// Episodes the simulator ended past the pipe's end, wherever the vehicle was
+    /// (what `done_rate` counted before 2026-12-25).
+    pub passed_end_rate: f64,
     /// Episodes that lost the pipe somewhere (out of view for `lost_frames` frames in
     /// a row).
     pub lost_rate: f64,
@@ -160,6 +187,9 @@ fn episode(
         auv_sim::world::World::Obstacles(_) => f64::INFINITY,
     };
     let (mut heading, mut offset, mut seen, mut along) = (0.0, 0.0, 0u32, start_along);
+    // The last step's distance to the centre line (the environment has reset by the
+    // time the step that ended the episode returns).
+    let mut end_offset_m = env.truth().relation.distance_m;
     // Frames in a row with the pipe out of view; the distance where that first
     // reached `lost_frames`.
     let (mut unseen, mut lost_at) = (0u32, None);
@@ -189,6 +219,7 @@ fn episode(
                 mean_abs_heading_error_deg: (heading / n).to_degrees(),
                 mean_offset_m: offset / n,
                 in_view_fraction: f64::from(seen) / n,
+                end_offset_m,
                 steps: stats.steps,
                 looks: Looks::default(),
             });
@@ -197,6 +228,7 @@ fn episode(
         let truth = env.truth();
         heading += truth.heading_error_rad.abs();
         offset += truth.relation.distance_m;
+        end_offset_m = truth.relation.distance_m;
         seen += u32::from(truth.in_view);
         along = truth.relation.along_m;
         unseen = if truth.in_view { 0 } else { unseen + 1 };
@@ -250,7 +282,6 @@ pub fn evaluate_pipeline(
             .sum::<f64>()
             / steps
     };
-    let done = ending_name(Ending::Done);
     let rate = |f: &dyn Fn(&PipelineEpisodeReport) -> bool| {
         results.iter().filter(|r| f(r)).count() as f64 / n
     };
@@ -264,7 +295,8 @@ pub fn evaluate_pipeline(
         mean_offset_m: weighted(|r| r.mean_offset_m),
         in_view_fraction: weighted(|r| r.in_view_fraction),
         mean_distance_followed_m: results.iter().map(|r| r.distance_followed_m).sum::<f64>() / n,
-        done_rate: rate(&|r| r.ending == done),
+        done_rate: rate(&PipelineEpisodeReport::reached_end),
+        passed_end_rate: rate(&PipelineEpisodeReport::passed_end),
         lost_rate: rate(&|r| r.lost),
         mean_return: results.iter().map(|r| r.return_).sum::<f64>() / n,
         by_look: by_look(&results),
@@ -274,7 +306,6 @@ pub fn evaluate_pipeline(
 
 /// [`LookStats`] of every family the episodes drew.
 fn by_look(results: &[PipelineEpisodeReport]) -> Vec<LookStats> {
-    let done = ending_name(Ending::Done);
     let mut stats = Vec::new();
     for kind in Looks::KINDS {
         let mut names: Vec<&String> = Vec::new();
@@ -305,7 +336,7 @@ fn by_look(results: &[PipelineEpisodeReport]) -> Vec<LookStats> {
                     .map(|r| r.in_view_fraction * f64::from(r.steps))
                     .sum::<f64>()
                     / steps,
-                done_rate: drew.iter().filter(|r| r.ending == done).count() as f64 / n,
+                done_rate: drew.iter().filter(|r| r.reached_end()).count() as f64 / n,
                 lost_rate: drew.iter().filter(|r| r.lost).count() as f64 / n,
             });
         }

@@ -173,6 +173,31 @@ fn an_evaluation_sums_up_each_look_family() {
     assert!(r.by_look.is_empty() && r.per_episode[0].looks.pipe.is_none());
 }
 
+/// The pipe's end counts as reached only on the pipe: an episode that passes the line
+/// beyond the end far off it (a vehicle that lost the pipe and flew on) ends as DONE
+/// in the simulator, and the evaluation says it passed the end without reaching it.
+#[test]
+fn passing_the_pipes_end_off_the_pipe_is_not_reaching_it() {
+    let model = root().join("nodes/policy/models/pipeline.onnx");
+    let mut s = Scenario::load(&root().join("scenarios/pipeline_straight.yaml")).unwrap();
+    // Beyond the 80 m pipe's end and 12 m to its side, facing on.
+    s.spec.start.position_m = Some([84.0, 12.0]);
+    s.spec.start.position_jitter_m = 0.0;
+    let r = evaluate_pipeline(&model, &s, &Default::default(), 1, 1 << 40).unwrap();
+    let e = &r.per_episode[0];
+    assert_eq!(e.ending, "done", "{e:?}");
+    assert!(e.end_offset_m > 10.0, "{e:?}");
+    assert!(e.passed_end() && !e.reached_end(), "{e:?}");
+    assert_eq!((r.passed_end_rate, r.done_rate), (1.0, 0.0));
+    // Starting on the pipe 6 m before its end, surging along it, it is reached.
+    s.spec.start.position_m = Some([74.0, 0.5]);
+    s.spec.start.heading_jitter_rad = 0.0;
+    let r = evaluate_pipeline(&model, &s, &Default::default(), 1, 1 << 40).unwrap();
+    let e = &r.per_episode[0];
+    assert!(e.reached_end() && e.end_offset_m < 1.5, "{e:?}");
+    assert_eq!(r.done_rate, 1.0);
+}
+
 #[test]
 fn generated_pipes_differ_per_episode_and_the_vehicle_starts_on_them() {
     let mut e = env("scenarios/pipeline_generated.yaml", 5);

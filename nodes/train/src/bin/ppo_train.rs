@@ -394,7 +394,7 @@ impl Report {
             Report::Obstacle(r) => print_obstacle_summary(r),
             Report::Pipeline(r) => {
                 println!(
-                    "{} on {}: {} episodes from seed {}: mean |heading error| {:.1} deg, mean offset {:.2} m, pipe in view {:.1}%, followed {:.1} m on average, pipe end reached {:.0}%, lost {:.0}%, mean return {:.1}",
+                    "{} on {}: {} episodes from seed {}: mean |heading error| {:.1} deg, mean offset {:.2} m, pipe in view {:.1}%, followed {:.1} m on average, pipe end reached on the pipe {:.0}% (passed its end {:.0}%, on the pipe or not), lost {:.0}%, mean return {:.1}",
                     r.model,
                     r.scenario,
                     r.episodes,
@@ -404,6 +404,7 @@ impl Report {
                     100.0 * r.in_view_fraction,
                     r.mean_distance_followed_m,
                     100.0 * r.done_rate,
+                    100.0 * r.passed_end_rate,
                     100.0 * r.lost_rate,
                     r.mean_return
                 );
