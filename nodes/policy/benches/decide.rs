@@ -1,7 +1,8 @@
 //! Decision latency side by side with onnxruntime: tract's encode + infer + map for
 //! the shipped obstacle policy (nodes/policy/models/obstacle.onnx, the model the
 //! vehicle runs), the contract tests' obstacle MLP and 84x84 CNN-LSTM (from a 320x240
-//! rgb8 frame) against
+//! rgb8 frame of a pipe), the CNN-LSTM with the centre-line input (whose encoding
+//! includes the centre-line extraction of that frame), against
 //! onnxruntime (Python, one thread) running the same ONNX files, in one run. Ours
 //! includes the encoding and the action mapping; onnxruntime's is inference alone.
 //!
@@ -99,7 +100,12 @@ fn main() {
         yaw_rate_rad_s: 0.1,
         heading_rad: 0.2,
     };
-    let frame: Vec<u8> = (0..320 * 240 * 3).map(|i| (i * 7 % 251) as u8).collect();
+    // A rendered 320x240 frame of a pipe (what the centre-line extraction sees).
+    let frame = image::open(repo_root().join("docs/images/camera_clear.png"))
+        .expect("docs/images/camera_clear.png")
+        .to_rgb8()
+        .into_raw();
+    assert_eq!(frame.len(), 320 * 240 * 3, "camera_clear.png is 320x240");
     let models = [
         (
             "obstacle.onnx (shipped)",
@@ -109,6 +115,10 @@ fn main() {
         (
             "pipeline_cnn_lstm.onnx",
             models::path("pipeline_cnn_lstm.onnx"),
+        ),
+        (
+            "... with the centre line",
+            models::path("pipeline_cnn_lstm_centre_line.onnx"),
         ),
     ];
     for (name, path) in models {
@@ -141,6 +151,7 @@ fn main() {
             std::hint::black_box(model.run(&sensor, &motion_in, &mut state).unwrap());
         });
         // The encoding alone (pipeline: grey + area resize of the 320x240 frame).
+        // (pipeline with the centre line: and the extraction of the frame.)
         let encode = if let auv_policy::contract::EncoderMeta::Pipeline(e) = &model.meta().encoder {
             let mut enc = auv_policy::PipelineEncoder::new(e.clone());
             let (mut s, mut m) = (Vec::new(), Vec::new());
