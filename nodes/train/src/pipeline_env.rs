@@ -104,7 +104,8 @@ pub struct PipelineRewardSetup {
 }
 
 /// The encoder of a pipeline model trained with the reward's extraction `params`:
-/// the frame, and with `centre_line_input` the centre line that extraction finds.
+/// the frame in its grey weights, and with `centre_line_input` the centre line that
+/// extraction finds.
 pub fn pipeline_encoder_meta(
     params: &ExtractorParams,
     centre_line_input: bool,
@@ -112,7 +113,7 @@ pub fn pipeline_encoder_meta(
     PipelineEncoderMeta {
         width: FRAME_PX,
         height: FRAME_PX,
-        grey_weights: ExtractorParams::default().grey_weights,
+        grey_weights: params.grey_weights,
         centre_line: centre_line_input.then(|| params.clone()),
     }
 }
