@@ -13,6 +13,10 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/CenterLine.msg"
   "msg/EpisodeEvent.msg"
   "msg/PolicyStep.msg"
+  "msg/ModelChunk.msg"
+  "msg/ExperienceBatch.msg"
+  "msg/WorkerHello.msg"
+  "msg/WorkerAssignment.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -77,3 +77,70 @@ pub struct PolicyStep {
     pub model_id: String,
 }
 ros_message!(PolicyStep, "auv_msgs/msg/PolicyStep");
+
+/// One piece of a model the learner publishes (`msg/ModelChunk.msg`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ModelChunk {
+    pub version: u64,
+    pub run_finished: bool,
+    pub sha256: String,
+    pub size: u64,
+    pub index: u32,
+    pub count: u32,
+    #[serde(with = "serde_bytes")]
+    pub data: Vec<u8>,
+}
+ros_message!(ModelChunk, "auv_msgs/msg/ModelChunk");
+
+/// One rollout of a worker's environments (`msg/ExperienceBatch.msg`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ExperienceBatch {
+    pub header: Header,
+    pub worker: String,
+    pub worker_nonce: u64,
+    pub sequence: u64,
+    pub model_version: u64,
+    pub envs: u32,
+    pub steps: u32,
+    pub sensor: Vec<f32>,
+    pub motion: Vec<f32>,
+    pub actions: Vec<f32>,
+    pub log_probs: Vec<f32>,
+    pub values: Vec<f32>,
+    pub rewards: Vec<f32>,
+    pub next_values: Vec<f32>,
+    pub ended: Vec<bool>,
+    pub episode_seeds: Vec<u64>,
+    #[serde(with = "serde_bytes")]
+    pub episode_endings: Vec<u8>,
+    pub episode_returns: Vec<f64>,
+    pub episode_steps: Vec<u32>,
+    pub episode_waypoints: Vec<u32>,
+    pub episode_time_s: Vec<f64>,
+    pub observed_rows: f64,
+    pub sensor_mean: Vec<f64>,
+    pub sensor_var: Vec<f64>,
+    pub motion_mean: Vec<f64>,
+    pub motion_var: Vec<f64>,
+    pub mean_reward: f64,
+}
+ros_message!(ExperienceBatch, "auv_msgs/msg/ExperienceBatch");
+
+/// A worker asking for episode seeds (`msg/WorkerHello.msg`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct WorkerHello {
+    pub worker: String,
+    pub nonce: u64,
+    pub envs: u32,
+}
+ros_message!(WorkerHello, "auv_msgs/msg/WorkerHello");
+
+/// The seeds a worker run may use (`msg/WorkerAssignment.msg`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct WorkerAssignment {
+    pub worker: String,
+    pub nonce: u64,
+    pub first_seed: u64,
+    pub seed_count: u64,
+}
+ros_message!(WorkerAssignment, "auv_msgs/msg/WorkerAssignment");

@@ -40,6 +40,8 @@ TYPES = [
     # Our own and COLA2's, from the packages build_overlay.sh built into the venv.
     "auv_msgs/msg/RewardTerm", "auv_msgs/msg/Reward", "auv_msgs/msg/CenterLine",
     "auv_msgs/msg/EpisodeEvent", "auv_msgs/msg/PolicyStep",
+    "auv_msgs/msg/ModelChunk", "auv_msgs/msg/ExperienceBatch",
+    "auv_msgs/msg/WorkerHello", "auv_msgs/msg/WorkerAssignment",
     "cola2_msgs/msg/DecimalLatLon", "cola2_msgs/msg/NED", "cola2_msgs/msg/RPY",
     "cola2_msgs/msg/NavSts", "cola2_msgs/msg/Setpoints", "cola2_msgs/msg/Bool6Axis",
     "cola2_msgs/msg/GoalDescriptor", "cola2_msgs/msg/BodyVelocityReq",

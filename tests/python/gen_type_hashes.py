@@ -17,7 +17,8 @@ import sysconfig
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SHARE = pathlib.Path(sysconfig.get_paths()['data']) / 'share'
 TABLE = ROOT / 'nodes/bag/src/type_hashes.txt'
-OWN = ['RewardTerm', 'Reward', 'CenterLine', 'EpisodeEvent', 'PolicyStep']
+OWN = ['RewardTerm', 'Reward', 'CenterLine', 'EpisodeEvent', 'PolicyStep', 'ModelChunk',
+       'ExperienceBatch', 'WorkerHello', 'WorkerAssignment']
 STANDARD = [
     'builtin_interfaces/Time', 'builtin_interfaces/Duration', 'std_msgs/Header',
     'std_msgs/Float32', 'std_msgs/UInt32', 'std_msgs/String', 'std_msgs/MultiArrayDimension',

@@ -32,5 +32,11 @@ pub fn reliable(depth: usize) -> QosProfile {
 /// Reliable, transient local, keep last 1: late joiners get the last value (like
 /// `/tf_static` or a latched map).
 pub fn latched() -> QosProfile {
-    reliable(1).durability(Durability::TransientLocal)
+    transient_local(1)
+}
+
+/// Reliable, transient local, keep last `depth`: late joiners get the last `depth`
+/// messages (a model in chunks, the assignments of every worker).
+pub fn transient_local(depth: usize) -> QosProfile {
+    reliable(depth).durability(Durability::TransientLocal)
 }

@@ -240,6 +240,7 @@ fn rollout_steps(root: &Path, rounds: usize) -> Vec<f64> {
         sensor: RunningStats::new(5),
         motion: RunningStats::fixed_from(8, 3),
         clip: 5.0,
+        observed: None,
     };
     let mut rng = Pcg64Mcg::seed_from_u64(1);
     (0..rounds)

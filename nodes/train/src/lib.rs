@@ -6,6 +6,7 @@
 pub mod compute;
 pub mod config;
 pub mod demonstrations;
+pub mod distributed;
 pub mod env;
 pub mod eval;
 pub mod import;

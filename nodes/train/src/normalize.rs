@@ -65,6 +65,18 @@ impl RunningStats {
         self.mean.is_empty()
     }
 
+    /// No observations yet and no prior: the moments of what is folded in next, exactly
+    /// (what a rollout worker sends the learner, [`RunningStats::merge`]).
+    pub fn empty(len: usize) -> RunningStats {
+        RunningStats {
+            mean: vec![0.0; len],
+            var: vec![0.0; len],
+            count: 0.0,
+            fixed: vec![false; len],
+            frozen: false,
+        }
+    }
+
     /// Folds in a batch of rows, each `len()` long, stored one after another.
     pub fn update(&mut self, rows: &[f32]) {
         let n = self.len();
@@ -72,17 +84,31 @@ impl RunningStats {
             return;
         }
         let k = (rows.len() / n) as f64;
+        let (mut means, mut vars) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for j in 0..n {
             let col = rows.iter().skip(j).step_by(n).map(|&v| f64::from(v));
             let mean_b = col.clone().sum::<f64>() / k;
-            let var_b = col.map(|v| (v - mean_b).powi(2)).sum::<f64>() / k;
-            let delta = mean_b - self.mean[j];
-            let total = self.count + k;
-            let m2 = self.var[j] * self.count + var_b * k + delta * delta * self.count * k / total;
+            means.push(mean_b);
+            vars.push(col.map(|v| (v - mean_b).powi(2)).sum::<f64>() / k);
+        }
+        self.merge(k, &means, &vars);
+    }
+
+    /// Folds in `k` observations of per-element mean `mean_b` and variance `var_b`
+    /// (parallel Welford; [`RunningStats::update`] computes the same in one step).
+    pub fn merge(&mut self, k: f64, mean_b: &[f64], var_b: &[f64]) {
+        if self.frozen || k <= 0.0 {
+            return;
+        }
+        let total = self.count + k;
+        for j in 0..self.len() {
+            let delta = mean_b[j] - self.mean[j];
+            let m2 =
+                self.var[j] * self.count + var_b[j] * k + delta * delta * self.count * k / total;
             self.mean[j] += delta * k / total;
             self.var[j] = m2 / total;
         }
-        self.count += k;
+        self.count = total;
     }
 
     /// The contract's statistics: mean and sqrt(var + 1e-8), or 0 and 1 for a fixed

@@ -157,6 +157,7 @@ pub fn obs_stats(encoder: &PipelineEncoderMeta, clip: f32) -> ObsStats {
         }),
         motion: RunningStats::fixed_from(encoder.motion_len(), 3),
         clip,
+        observed: None,
     }
 }
 

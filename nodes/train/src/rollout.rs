@@ -19,9 +19,24 @@ pub struct ObsStats {
     pub sensor: RunningStats,
     pub motion: RunningStats,
     pub clip: f32,
+    /// When set, the moments of every raw observation folded in, whatever the
+    /// statistics above do with them (a rollout worker normalises with its model's
+    /// frozen statistics and sends these to the learner).
+    #[serde(skip)]
+    pub observed: Option<(RunningStats, RunningStats)>,
 }
 
 impl ObsStats {
+    /// Folds one step's raw observations (rows one after another) in.
+    pub fn observe(&mut self, sensor: &[f32], motion: &[f32]) {
+        self.sensor.update(sensor);
+        self.motion.update(motion);
+        if let Some((s, m)) = &mut self.observed {
+            s.update(sensor);
+            m.update(motion);
+        }
+    }
+
     /// The statistics as the model carries them (`auv.normalization`).
     pub fn meta(&self) -> NormalizationMeta {
         NormalizationMeta {
@@ -257,8 +272,7 @@ impl Rollout {
                 r.starts[rows.clone()].copy_from_slice(&carry.starts);
                 let flat_s: Vec<f32> = raw.iter().flat_map(|o| o.sensor.iter().copied()).collect();
                 let flat_m: Vec<f32> = raw.iter().flat_map(|o| o.motion.iter().copied()).collect();
-                stats.sensor.update(&flat_s);
-                stats.motion.update(&flat_m);
+                stats.observe(&flat_s, &flat_m);
                 let meta = stats.meta();
                 for (i, o) in raw.iter().enumerate() {
                     let row = t * n + i;

@@ -5,6 +5,8 @@
 use crate::config::TaskKind;
 use crate::config::{TrainConfig, VALIDATION_SEED_FLOOR};
 use crate::demonstrations::pilot_demonstrations;
+use crate::distributed::experience::{Experience, Widths};
+use crate::distributed::fleet::Fleet;
 use crate::env::{EnvError, EpisodeStats, ObstacleEnv, encoder_meta, vectorised};
 use crate::import::{self, ImportError};
 use crate::lstm_net::{LstmNet, LstmSizes, LstmState, SensorShape};
@@ -63,6 +65,8 @@ pub enum TrainError {
     Diverged(f32, u64),
     #[error(transparent)]
     Compute(#[from] crate::compute::ComputeError),
+    #[error("{0}")]
+    Distributed(String),
 }
 
 /// A checkpoint file that could not be read or written, with why.
@@ -187,6 +191,9 @@ struct Progress {
     /// The last 100 episodes: how they ended, return, steps. (The sampling
     /// generator is re-derived from the seed and the iteration.)
     recent: Vec<(EndingCode, f64, u32, u32)>,
+    /// A distributed run's workers and their seeds.
+    #[serde(default)]
+    fleet: Fleet,
 }
 
 /// An episode ending as checkpoints store it.
@@ -282,6 +289,7 @@ fn obstacle_learner(
         // beacon fix pass through.
         motion: RunningStats::fixed_from(sizes.motion, 3),
         clip: config.ppo.obs_clip as f32,
+        observed: None,
     };
     if config.network.recurrent {
         let lstm = LstmSizes {
@@ -361,13 +369,27 @@ fn obstacle_learner(
     ))
 }
 
+/// The config's scenario as training flies it: with the config's vehicle
+/// randomisation and navigation noise where it sets them.
+pub(crate) fn training_scenario(config: &TrainConfig) -> Result<Scenario, TrainError> {
+    let mut scenario = Scenario::load(&config.scenario)?;
+    if let Some(v) = &config.vehicle_randomization {
+        scenario.spec.vehicle_randomization = v.clone();
+    }
+    if let Some(n) = config.navigation {
+        scenario.spec.navigation_noise = n;
+    }
+    Ok(scenario)
+}
+
 /// Inits train on with the normalisation they were trained with.
-fn frozen_stats(meta: &ModelMeta) -> ObsStats {
+pub(crate) fn frozen_stats(meta: &ModelMeta) -> ObsStats {
     let n = &meta.normalization;
     ObsStats {
         sensor: RunningStats::frozen(&n.sensor),
         motion: RunningStats::frozen(&n.motion),
         clip: n.clip,
+        observed: None,
     }
 }
 
@@ -403,7 +425,7 @@ fn pass_through(stats: &mut Stats, len: usize, extra: usize) {
 
 /// The init model's encoder (but for a centre-line input the config adds) and action
 /// mapping must be the config's.
-fn check_init(
+pub(crate) fn check_init(
     path: &Path,
     meta: &ModelMeta,
     wanted: &EncoderMeta,
@@ -526,13 +548,7 @@ impl Trainer {
 
     /// The trainer of `config` at its start, writing into `out` (no files touched).
     fn build(config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
-        let mut scenario = Scenario::load(&config.scenario)?;
-        if let Some(v) = &config.vehicle_randomization {
-            scenario.spec.vehicle_randomization = v.clone();
-        }
-        if let Some(n) = config.navigation {
-            scenario.spec.navigation_noise = n;
-        }
+        let scenario = training_scenario(&config)?;
         let device = config.device.device()?;
         // Training seeds: env i's episode k is seed * 2^20 + k * envs + i, below the
         // validation seeds (2^39).
@@ -551,6 +567,7 @@ impl Trainer {
             stats,
             reward_scale: RewardScale::new(config.ppo.envs, config.ppo.gamma, 10.0),
             recent: Vec::new(),
+            fleet: Fleet::default(),
         };
         Ok(Trainer {
             config,
@@ -618,14 +635,12 @@ impl Trainer {
         self.progress.iteration >= self.config.iterations()
     }
 
-    /// Collects one rollout and updates the network on it.
-    pub fn iterate(&mut self) -> Result<Metrics, TrainError> {
-        let start = Instant::now();
-        let c = self.config.clone();
+    /// This iteration's sampling generator, learning rate and loss settings.
+    fn schedule(&self) -> (Pcg64Mcg, f64, LossConfig) {
+        let c = &self.config;
         let p = &c.ppo;
         let iteration = self.progress.iteration;
-        let mut rng =
-            Pcg64Mcg::seed_from_u64(c.seed ^ (iteration.wrapping_mul(0x9E37_79B9_7F4A_7C15)));
+        let rng = Pcg64Mcg::seed_from_u64(c.seed ^ (iteration.wrapping_mul(0x9E37_79B9_7F4A_7C15)));
         let frac = iteration as f64 / c.iterations() as f64;
         let lr = if p.lr_decay {
             p.learning_rate * (1.0 - frac)
@@ -638,6 +653,16 @@ impl Trainer {
             entropy_coef: p.entropy_coef as f32,
             cloning: c.offline.as_ref().is_some_and(|o| o.behaviour_cloning),
         };
+        (rng, lr, loss_config)
+    }
+
+    /// Collects one rollout and updates the network on it.
+    pub fn iterate(&mut self) -> Result<Metrics, TrainError> {
+        let start = Instant::now();
+        let c = self.config.clone();
+        let p = &c.ppo;
+        let iteration = self.progress.iteration;
+        let (mut rng, lr, loss_config) = self.schedule();
         let inner_device = self.device.clone().inner();
         let scale = p.norm_reward.then_some(&mut self.progress.reward_scale);
         let stats = &mut self.progress.stats;
@@ -724,13 +749,92 @@ impl Trainer {
             true => parts[0].log_probs.len(),
             false => 0,
         };
-        let pr = &mut self.progress;
-        pr.iteration += 1;
-        pr.env_steps += online_steps as u64;
         let episodes: &[EpisodeStats] = match c.online() {
             true => &parts[0].episodes,
             false => &[],
         };
+        self.record(
+            start,
+            online_steps,
+            episodes,
+            parts[0].mean_reward,
+            sums,
+            lr,
+        )
+    }
+
+    /// The learner's update in a distributed run: one PPO update of the feed-forward
+    /// obstacle network on rollout workers' batches, whose observation moments are
+    /// folded into the normalisation first. Each row's probability ratio is taken
+    /// against the log-probability its worker recorded, so a batch of an older model
+    /// version is corrected as the offline path corrects a bag (the caller bounds how
+    /// old a batch may be).
+    pub fn learn(&mut self, batches: Vec<Experience>) -> Result<Metrics, TrainError> {
+        let start = Instant::now();
+        let iteration = self.progress.iteration;
+        let (mut rng, lr, loss_config) = self.schedule();
+        let Learner::Obstacle {
+            net, offline: None, ..
+        } = &mut self.learner
+        else {
+            return Err(TrainError::Distributed(
+                "a distributed run trains the obstacle task's feed-forward network, \
+                 without bags"
+                    .into(),
+            ));
+        };
+        let stats = &mut self.progress.stats;
+        for b in &batches {
+            stats
+                .sensor
+                .merge(b.sensor_seen.count, &b.sensor_seen.mean, &b.sensor_seen.var);
+            stats
+                .motion
+                .merge(b.motion_seen.count, &b.motion_seen.mean, &b.motion_seen.var);
+        }
+        let parts: Vec<Rollout> = batches.into_iter().map(|b| b.rollout).collect();
+        let (next, sums) = update_rows(
+            net.clone(),
+            &mut self.optim,
+            &parts,
+            &self.config,
+            loss_config,
+            lr,
+            &mut rng,
+            &self.device,
+        )
+        .map_err(|total| TrainError::Diverged(total, iteration))?;
+        *net = next;
+        let steps: usize = parts.iter().map(|r| r.log_probs.len()).sum();
+        let reward: f64 = parts
+            .iter()
+            .map(|r| r.mean_reward * r.log_probs.len() as f64)
+            .sum();
+        let episodes: Vec<EpisodeStats> = parts.iter().flat_map(|r| r.episodes.clone()).collect();
+        self.record(
+            start,
+            steps,
+            &episodes,
+            reward / steps.max(1) as f64,
+            sums,
+            lr,
+        )
+    }
+
+    /// Counts an update's steps and episodes into the progress, and appends its
+    /// metrics row.
+    fn record(
+        &mut self,
+        start: Instant,
+        online_steps: usize,
+        episodes: &[EpisodeStats],
+        mean_reward: f64,
+        sums: [f64; 5],
+        lr: f64,
+    ) -> Result<Metrics, TrainError> {
+        let pr = &mut self.progress;
+        pr.iteration += 1;
+        pr.env_steps += online_steps as u64;
         pr.episodes += episodes.len() as u64;
         pr.recent.extend(
             episodes
@@ -755,7 +859,7 @@ impl Trainer {
             collision_rate: rate(Ending::Collision),
             mean_length: recent.iter().map(|r| f64::from(r.2)).sum::<f64>() / k,
             mean_waypoints: recent.iter().map(|r| f64::from(r.3)).sum::<f64>() / k,
-            mean_reward: parts[0].mean_reward,
+            mean_reward,
             policy_loss: sums[0],
             value_loss: sums[1],
             entropy: sums[2],
@@ -792,8 +896,8 @@ impl Trainer {
         std::fs::write(&state, json).map_err(io(&state))
     }
 
-    /// The ONNX model of the current network and statistics.
-    pub fn export(&self, path: &Path) -> Result<(), TrainError> {
+    /// The ONNX file of the current network and statistics, as bytes.
+    pub fn model_bytes(&self) -> Vec<u8> {
         let version = &self.config.model_version;
         let normalization = &self.progress.stats.meta();
         let action = &self.config.action;
@@ -811,7 +915,44 @@ impl Trainer {
                 lstm_model(&net.valid(), &info(encoder.clone()))
             }
         };
-        std::fs::write(path, to_bytes(&model)).map_err(io(path))
+        to_bytes(&model)
+    }
+
+    /// The ONNX model of the current network and statistics.
+    pub fn export(&self, path: &Path) -> Result<(), TrainError> {
+        std::fs::write(path, self.model_bytes()).map_err(io(path))
+    }
+
+    /// The version a distributed run gives the current network: 1 before the first
+    /// update, one more after each.
+    pub fn model_version(&self) -> u64 {
+        self.progress.iteration + 1
+    }
+
+    /// A distributed run's workers (part of the checkpoint).
+    pub fn fleet(&self) -> &Fleet {
+        &self.progress.fleet
+    }
+
+    pub fn fleet_mut(&mut self) -> &mut Fleet {
+        &mut self.progress.fleet
+    }
+
+    /// The input and action widths of a feed-forward obstacle network, the one kind
+    /// a distributed run trains.
+    pub fn widths(&self) -> Option<Widths> {
+        match &self.learner {
+            Learner::Obstacle { net, .. } => {
+                let [sensor, _] = net.sensor_encoder.weight.dims();
+                let [motion, _] = net.motion_encoder.weight.dims();
+                Some(Widths {
+                    sensor,
+                    motion,
+                    actions: self.config.action.names.len(),
+                })
+            }
+            Learner::Recurrent { .. } => None,
+        }
     }
 
     pub fn scenario(&self) -> &Scenario {

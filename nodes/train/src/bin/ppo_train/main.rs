@@ -42,6 +42,8 @@ fn cli() -> clap::Command {
         .arg(Arg::new("iterations").long("iterations").value_parser(value_parser!(u64)).help("offline: updates over the bags (default 10)"))
         .arg(Arg::new("online").long("online").action(ArgAction::SetTrue).help("offline: also collect online rollouts each iteration and update on both"))
         .arg(Arg::new("behaviour-cloning").long("behaviour-cloning").action(ArgAction::SetTrue).help("offline: fit the recorded actions (maximum likelihood) instead of PPO"))
+        .arg(Arg::new("learner").long("learner").action(ArgAction::SetTrue).conflicts_with_all(["bag", "online"]).help("distributed: train on the experience of rollout_worker processes over DDS instead of own rollouts, publishing each new model (docs/distributed.md)"))
+        .arg(Arg::new("max-staleness").long("max-staleness").value_name("VERSIONS").default_value("1").value_parser(value_parser!(u64)).requires("learner").help("with --learner: take batches of models at most this many versions older than the current one"))
         .arg(Arg::new("pilot-episodes").long("pilot-episodes").value_name("N").value_parser(value_parser!(u64)).help("offline, obstacle task: also N demonstrations of the onboard pilot flown in-process on training seeds (with --behaviour-cloning: learn to fly as it does; needs --init)"));
     let eval = clap::Command::new("eval")
         .about("Evaluate an ONNX model on held-out episodes (mean actions, as policy_node's deterministic mode)")
@@ -180,8 +182,11 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         .get_one::<u64>("stop-at-steps")
         .copied()
         .unwrap_or(u64::MAX);
+    if args.get_flag("learner") {
+        learn_from_workers(&mut trainer, args, stop)?;
+    }
     let mut steps = 0;
-    while !trainer.done() && steps < stop {
+    while !args.get_flag("learner") && !trainer.done() && steps < stop {
         let m = trainer.iterate()?;
         steps = m.env_steps;
         let line = progress_line(&m, iterations, online, trainer.config.task);
@@ -221,6 +226,23 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         report.print_summary();
     }
     Ok(())
+}
+
+#[cfg(feature = "ros")]
+mod learner;
+
+#[cfg(feature = "ros")]
+fn learn_from_workers(trainer: &mut Trainer, args: &clap::ArgMatches, stop: u64) -> Result<()> {
+    let settings = learner::Settings {
+        max_staleness: *args.get_one::<u64>("max-staleness").expect("default"),
+        stop_at_steps: stop,
+    };
+    learner::run(trainer, &settings)
+}
+
+#[cfg(not(feature = "ros"))]
+fn learn_from_workers(_: &mut Trainer, _: &clap::ArgMatches, _: u64) -> Result<()> {
+    bail!("--learner needs DDS: this ppo_train was built without auv_train's `ros` feature")
 }
 
 fn print_offline_report(r: &OfflineReport) {

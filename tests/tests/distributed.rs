@@ -1,0 +1,155 @@
+//! A distributed run on this build's binaries, in the private network namespace: a
+//! learner (`ppo_train train --learner`) and three rollout_workers over DDS on
+//! scenarios/maze_short.yaml, with one worker killed mid-run and a fourth joining late.
+//! The learner must reach held-out success, train on every batch it took exactly once,
+//! give each worker run its own seeds, and the late worker must start from the current
+//! model, not the first.
+
+use auv_tests::harness::{
+    Guard, describe, fresh_domain, repo_root, require_private_netns, ros_command, workspace_binary,
+};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// The shipped stage-1 obstacle config on maze_short, 12 environments a batch (3
+/// workers of 4), 1 048 576 env steps.
+fn config(dir: &Path) -> std::path::PathBuf {
+    let root = repo_root();
+    let text = std::fs::read_to_string(root.join("nodes/train/configs/obstacle_ideal.yaml"))
+        .expect("obstacle_ideal.yaml");
+    let scenario = root.join("scenarios/maze_short.yaml");
+    let text = text
+        .replace(
+            "scenario: ../../../scenarios/maze_simple.yaml",
+            &format!("scenario: {}", scenario.display()),
+        )
+        .replace("  envs: 16\n", "  envs: 12\n")
+        .replace("  total_steps: 3000000\n", "  total_steps: 1048576\n");
+    assert!(
+        text.contains("envs: 12") && text.contains("maze_short"),
+        "{text}"
+    );
+    let path = dir.join("config.yaml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn worker(name: &str, domain: u16, config: &Path, out: &Path) -> Guard {
+    let mut cmd = ros_command(workspace_binary("rollout_worker"), domain);
+    cmd.arg("--config")
+        .arg(config)
+        .args(["--envs", "4", "--out"])
+        .arg(out.join(name))
+        .args(["--ros-args", "-r"])
+        .arg(format!("__node:={name}"));
+    Guard::spawn(name, &mut cmd)
+}
+
+/// Waits until `guard`'s log holds `text`.
+fn wait_log(guard: &Guard, text: &str, timeout: Duration) {
+    let start = Instant::now();
+    while !guard.log().contains(text) {
+        assert!(
+            start.elapsed() < timeout,
+            "no {text:?} within {timeout:?}:\n{}",
+            guard.log()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn three_workers_train_maze_short_through_a_killed_and_a_late_worker() {
+    require_private_netns();
+    let dir = std::env::temp_dir().join(format!("auv_distributed_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = config(&dir);
+    let domain = fresh_domain();
+    let run = dir.join("learner");
+    let mut cmd = ros_command(workspace_binary("ppo_train"), domain);
+    cmd.args(["train", "--learner", "--config"])
+        .arg(&config)
+        .arg("--out")
+        .arg(&run);
+    let learner = Guard::spawn("ppo_train train --learner", &mut cmd);
+    let w1 = worker("worker1", domain, &config, &dir);
+    let w2 = worker("worker2", domain, &config, &dir);
+    let w3 = worker("worker3", domain, &config, &dir);
+    // A worker killed without warning, mid-run.
+    wait_log(&learner, "iter 20/", Duration::from_secs(240));
+    let killed = w3.kill();
+    assert!(!killed.status.success());
+    // A worker that joins late gets the current model from the transient-local topic.
+    wait_log(&learner, "iter 60/", Duration::from_secs(240));
+    let w4 = worker("worker4", domain, &config, &dir);
+    let out = learner.wait(Duration::from_secs(600));
+    assert!(out.status.success(), "{}", describe("learner", &out));
+    for (name, w) in [("worker1", w1), ("worker2", w2), ("worker4", w4)] {
+        let o = w.wait(Duration::from_secs(30));
+        let text = describe(name, &o);
+        assert!(o.status.success(), "{text}");
+        assert!(text.contains("the learner finished its run"), "{text}");
+        if name == "worker4" {
+            let first = text
+                .split("acting with model version ")
+                .nth(1)
+                .and_then(|s| s.split_whitespace().next())
+                .and_then(|v| v.parse::<u64>().ok())
+                .unwrap_or_else(|| panic!("no model version in\n{text}"));
+            assert!(
+                first > 60,
+                "the late worker started from version {first}\n{text}"
+            );
+        }
+    }
+    // Held-out success of the distributed model (100 episodes from 2^40).
+    let eval: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("eval.json")).unwrap()).unwrap();
+    let success = eval["success_rate"].as_f64().unwrap();
+    assert!(
+        success >= 0.9,
+        "held-out success {success}\n{}",
+        describe("learner", &out)
+    );
+    // Every batch trained on once: the workers' taken rows are the run's env steps.
+    let fleet: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("workers.json")).unwrap()).unwrap();
+    let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let last = metrics.lines().last().unwrap();
+    let env_steps: u64 = last.split(',').nth(1).unwrap().parse().unwrap();
+    let workers = fleet["workers"].as_object().unwrap();
+    assert_eq!(workers.len(), 4, "{fleet}");
+    let taken: u64 = workers
+        .values()
+        .map(|w| w["accepted_rows"].as_u64().unwrap())
+        .sum();
+    assert_eq!(taken, env_steps, "{fleet}");
+    let mut blocks: Vec<(u64, u64)> = workers
+        .values()
+        .map(|w| {
+            (
+                w["first_seed"].as_u64().unwrap(),
+                w["seed_count"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    blocks.sort();
+    for pair in blocks.windows(2) {
+        assert!(
+            pair[0].0 + pair[0].1 <= pair[1].0,
+            "overlapping seeds {blocks:?}"
+        );
+    }
+    let (first, count) = blocks[blocks.len() - 1];
+    assert!(
+        first + count <= 1 << 39,
+        "seeds reach the validation range: {blocks:?}"
+    );
+    for w in workers.values() {
+        assert_eq!(w["repeated"], 0, "{fleet}");
+        assert_eq!(w["rejected"], 0, "{fleet}");
+    }
+    assert_eq!(fleet["unknown"], 0, "{fleet}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
