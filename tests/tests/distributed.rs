@@ -153,3 +153,138 @@ fn three_workers_train_maze_short_through_a_killed_and_a_late_worker() {
     assert_eq!(fleet["unknown"], 0, "{fleet}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The run's `workers.json`, and the env steps of its last metrics row.
+fn fleet_and_steps(run: &Path) -> (serde_json::Value, u64) {
+    let fleet = std::fs::read_to_string(run.join("workers.json")).unwrap();
+    let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let last = metrics.lines().last().unwrap();
+    let steps = last.split(',').nth(1).unwrap().parse().unwrap();
+    (serde_json::from_str(&fleet).unwrap(), steps)
+}
+
+/// Every batch taken was trained on once, and none was refused.
+fn taken_once(fleet: &serde_json::Value, env_steps: u64) {
+    let workers = fleet["workers"].as_object().unwrap();
+    let taken: u64 = workers
+        .values()
+        .map(|w| w["accepted_rows"].as_u64().unwrap())
+        .sum();
+    assert_eq!(taken, env_steps, "{fleet}");
+    for w in workers.values() {
+        assert_eq!(w["repeated"], 0, "{fleet}");
+        assert_eq!(w["rejected"], 0, "{fleet}");
+    }
+    assert_eq!(fleet["unknown"], 0, "{fleet}");
+}
+
+#[test]
+fn workers_on_hosts_of_their_own_train_through_lossy_links() {
+    require_private_netns();
+    let dir = std::env::temp_dir().join(format!("auv_distributed_hosts_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = config(&dir);
+    let bin_dir = workspace_binary("ppo_train").parent().unwrap().to_owned();
+    let mut cmd = std::process::Command::new(repo_root().join("launch_scripts/distributed.sh"));
+    cmd.env("AUV_BIN_DIR", &bin_dir)
+        .args([
+            "--workers",
+            "3",
+            "--loss",
+            "20",
+            "--total-steps",
+            "30720",
+            "--no-eval",
+        ])
+        .args(["--domain", &fresh_domain().to_string(), "--config"])
+        .arg(&config)
+        .arg("--out")
+        .arg(&dir);
+    let out = Guard::spawn("distributed.sh", &mut cmd).wait(Duration::from_secs(300));
+    let text = describe("distributed.sh", &out);
+    assert!(out.status.success(), "{text}");
+    assert!(
+        text.contains("learner at 198.18.0.1, 3 worker host(s)"),
+        "{text}"
+    );
+    let line = text
+        .lines()
+        .find_map(|l| l.strip_prefix("lossy links: nftables dropped "))
+        .unwrap_or_else(|| panic!("no nftables counters in\n{text}"));
+    let nums: Vec<f64> = line
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let (dropped, sent) = (nums[0], nums[1]);
+    assert!(
+        sent > 1000.0 && (0.15..0.25).contains(&(dropped / sent)),
+        "{line}"
+    );
+    let (fleet, steps) = fleet_and_steps(&dir.join("learner"));
+    assert_eq!(steps, 30720, "{text}");
+    assert_eq!(fleet["workers"].as_object().unwrap().len(), 3, "{fleet}");
+    taken_once(&fleet, steps);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_learner_resumed_from_its_checkpoint_picks_its_workers_up_again() {
+    require_private_netns();
+    let dir = std::env::temp_dir().join(format!("auv_distributed_resume_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = config(&dir);
+    let domain = fresh_domain();
+    let run = dir.join("learner");
+    let learner = |resume: bool| {
+        let mut cmd = ros_command(workspace_binary("ppo_train"), domain);
+        cmd.args(["train", "--learner", "--no-eval", "--out"])
+            .arg(&run);
+        match resume {
+            true => cmd.arg("--resume"),
+            false => cmd
+                .args(["--total-steps", "61440", "--config"])
+                .arg(&config),
+        };
+        Guard::spawn("ppo_train train --learner", &mut cmd)
+    };
+    let first = learner(false);
+    let w1 = worker("worker1", domain, &config, &dir);
+    let w2 = worker("worker2", domain, &config, &dir);
+    let w3 = worker("worker3", domain, &config, &dir);
+    wait_log(&first, "iter 8/", Duration::from_secs(240));
+    let stopped = first.interrupt(Duration::from_secs(30));
+    let text = describe("the first learner", &stopped);
+    assert!(stopped.status.success(), "{text}");
+    assert!(text.contains("interrupted at update"), "{text}");
+    let (before, _) = fleet_and_steps(&run);
+    let out = learner(true).wait(Duration::from_secs(300));
+    assert!(
+        out.status.success(),
+        "{}",
+        describe("the resumed learner", &out)
+    );
+    for (name, w) in [("worker1", w1), ("worker2", w2), ("worker3", w3)] {
+        let o = w.wait(Duration::from_secs(30));
+        let text = describe(name, &o);
+        assert!(
+            o.status.success() && text.contains("the learner finished its run"),
+            "{text}"
+        );
+    }
+    let (fleet, steps) = fleet_and_steps(&run);
+    assert_eq!(steps, 61440);
+    taken_once(&fleet, steps);
+    // The same three worker runs, each trained on after the restart too.
+    let workers = fleet["workers"].as_object().unwrap();
+    assert_eq!(workers.len(), 3, "{fleet}");
+    for (nonce, w) in workers {
+        let earlier = before["workers"][nonce]["accepted"].as_u64().unwrap_or(0);
+        assert!(
+            w["accepted"].as_u64().unwrap() > earlier,
+            "{nonce}: {before} then {fleet}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

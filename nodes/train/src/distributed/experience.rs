@@ -137,12 +137,7 @@ pub fn check(b: &ExperienceBatch, widths: Widths, seeds: (u64, u64)) -> Result<(
         ("rewards", &b.rewards),
         ("next_values", &b.next_values),
     ];
-    for (name, v) in floats {
-        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-            return Err(format!("{name}[{i}] is {}", v[i]));
-        }
-    }
-    let moments = [
+    let doubles = [
         ("sensor_mean", &b.sensor_mean),
         ("sensor_var", &b.sensor_var),
         ("motion_mean", &b.motion_mean),
@@ -150,10 +145,18 @@ pub fn check(b: &ExperienceBatch, widths: Widths, seeds: (u64, u64)) -> Result<(
         ("episode_returns", &b.episode_returns),
         ("episode_time_s", &b.episode_time_s),
     ];
-    for (name, v) in moments {
-        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-            return Err(format!("{name}[{i}] is {}", v[i]));
-        }
+    let bad_float = floats.iter().find_map(|(name, v)| {
+        let i = v.iter().position(|x| !x.is_finite())?;
+        Some(format!("{name}[{i}] is {}", v[i]))
+    });
+    let bad_double = || {
+        doubles.iter().find_map(|(name, v)| {
+            let i = v.iter().position(|x| !x.is_finite())?;
+            Some(format!("{name}[{i}] is {}", v[i]))
+        })
+    };
+    if let Some(why) = bad_float.or_else(bad_double) {
+        return Err(why);
     }
     if b.sensor_var.iter().chain(&b.motion_var).any(|&v| v < 0.0) {
         return Err("a variance of the observations is negative".into());
@@ -236,5 +239,96 @@ pub fn into_experience(b: ExperienceBatch, widths: Widths) -> Experience {
             episodes: list,
             mean_reward: b.mean_reward,
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const W: Widths = Widths {
+        sensor: 2,
+        motion: 1,
+        actions: 1,
+    };
+
+    /// A worker's batch of 2 environments x 3 steps with one episode ended.
+    fn batch() -> ExperienceBatch {
+        let rows = 6;
+        let mut sensor_seen = RunningStats::empty(2);
+        sensor_seen.update(&[
+            1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0,
+        ]);
+        let mut motion_seen = RunningStats::empty(1);
+        motion_seen.update(&[0.5; 6]);
+        let r = Rollout {
+            envs: 2,
+            steps: 3,
+            sensor_len: 2,
+            motion_len: 1,
+            actions_len: 1,
+            sensor: (0..12).map(|i| i as f32 * 0.1).collect(),
+            motion: vec![0.0; rows],
+            actions: vec![0.3; rows],
+            log_probs: vec![-1.0; rows],
+            values: vec![0.5; rows],
+            rewards: vec![0.1; rows],
+            ended: vec![false, false, true, false, false, false],
+            next_values: vec![0.5; rows],
+            starts: vec![false; rows],
+            states: Vec::new(),
+            sequence: 3,
+            episodes: vec![EpisodeStats {
+                seed: 105,
+                ending: Ending::Collision,
+                steps: 2,
+                return_: -3.5,
+                waypoints_reached: 0,
+                time_s: 0.2,
+            }],
+            mean_reward: 0.1,
+        };
+        to_message(&r, 4, &sensor_seen, &motion_seen)
+    }
+
+    #[test]
+    fn a_batch_comes_back_as_the_rollout_it_was() {
+        let b = batch();
+        check(&b, W, (100, 10)).unwrap();
+        let e = into_experience(b.clone(), W);
+        let r = &e.rollout;
+        assert_eq!((e.version, r.envs, r.steps), (4, 2, 3));
+        assert_eq!(r.sensor, b.sensor);
+        assert_eq!(r.episodes[0].ending, Ending::Collision);
+        assert_eq!(r.episodes[0].seed, 105);
+        // Environment 0 ended at step 1, so it starts anew at step 2.
+        assert_eq!(r.starts, [false, false, false, false, true, false]);
+        assert_eq!(e.sensor_seen.count, 6.0);
+        assert!((e.sensor_seen.mean[0] - 6.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn malformed_batches_are_refused_by_name() {
+        let refused = |f: &dyn Fn(&mut ExperienceBatch)| {
+            let mut b = batch();
+            f(&mut b);
+            check(&b, W, (100, 10)).unwrap_err()
+        };
+        assert!(refused(&|b| b.actions.truncate(5)).contains("actions has 5 values"));
+        assert!(refused(&|b| b.values[3] = f32::NAN).contains("values[3] is NaN"));
+        assert!(refused(&|b| b.motion_var[0] = f64::INFINITY).contains("motion_var[0] is inf"));
+        assert!(refused(&|b| b.sensor_var[1] = -1.0).contains("negative"));
+        assert!(refused(&|b| b.episode_seeds[0] = 110).contains("episode seed 110 is outside"));
+        assert!(refused(&|b| b.episode_endings[0] = 9).contains("episode_endings[0] = 9"));
+        assert!(refused(&|b| b.episode_steps.clear()).contains("episode_steps has 0 values"));
+        assert!(refused(&|b| b.observed_rows = 5.0).contains("moments are of 5"));
+        assert!(refused(&|b| b.envs = 0).contains("no rows"));
+        // The network's widths are the learner's: a batch for another network is refused.
+        let other = Widths { sensor: 3, ..W };
+        assert!(
+            check(&batch(), other, (100, 10))
+                .unwrap_err()
+                .contains("sensor has 12 values")
+        );
     }
 }

@@ -92,8 +92,9 @@ fn take_update(
     Some(batches)
 }
 
-/// Runs the learner until the config's step budget, `stop_at_steps` or a signal.
-pub fn run(trainer: &mut Trainer, s: &Settings) -> Result<()> {
+/// Runs the learner until the config's step budget, `stop_at_steps` or a signal;
+/// whether the run got to its end (false: interrupted, checkpointed).
+pub fn run(trainer: &mut Trainer, s: &Settings) -> Result<bool> {
     let widths = trainer.widths().context(
         "--learner trains the obstacle task's feed-forward network (network.recurrent false)",
     )?;
@@ -189,8 +190,19 @@ pub fn run(trainer: &mut Trainer, s: &Settings) -> Result<()> {
         );
     }
     trainer.checkpoint()?;
-    publish(trainer, &ends, true)?;
-    ends.model.wait_delivered(auv_runtime::DELIVERY_WAIT)?;
+    let interrupted = stop.is_requested() && !trainer.done() && steps < s.stop_at_steps;
+    if interrupted {
+        // The workers keep their seeds and wait for a learner resumed from the
+        // checkpoint (`--resume --learner`).
+        eprintln!(
+            "learner: interrupted at update {} ({steps} env steps); checkpointed, \
+             --resume --learner goes on with the running workers",
+            trainer.model_version() - 1
+        );
+    } else {
+        publish(trainer, &ends, true)?;
+        ends.model.wait_delivered(auv_runtime::DELIVERY_WAIT)?;
+    }
     let summary = trainer.out_dir().join("workers.json");
     std::fs::write(&summary, serde_json::to_string_pretty(trainer.fleet())?)
         .with_context(|| format!("cannot write {}", summary.display()))?;
@@ -207,5 +219,5 @@ pub fn run(trainer: &mut Trainer, s: &Settings) -> Result<()> {
         );
     }
     node.shutdown(Duration::from_millis(200));
-    Ok(())
+    Ok(!interrupted)
 }

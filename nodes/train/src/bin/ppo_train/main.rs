@@ -182,8 +182,8 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
         .get_one::<u64>("stop-at-steps")
         .copied()
         .unwrap_or(u64::MAX);
-    if args.get_flag("learner") {
-        learn_from_workers(&mut trainer, args, stop)?;
+    if args.get_flag("learner") && !learn_from_workers(&mut trainer, args, stop)? {
+        return Ok(());
     }
     let mut steps = 0;
     while !args.get_flag("learner") && !trainer.done() && steps < stop {
@@ -232,7 +232,7 @@ fn train(args: &clap::ArgMatches) -> Result<()> {
 mod learner;
 
 #[cfg(feature = "ros")]
-fn learn_from_workers(trainer: &mut Trainer, args: &clap::ArgMatches, stop: u64) -> Result<()> {
+fn learn_from_workers(trainer: &mut Trainer, args: &clap::ArgMatches, stop: u64) -> Result<bool> {
     let settings = learner::Settings {
         max_staleness: *args.get_one::<u64>("max-staleness").expect("default"),
         stop_at_steps: stop,
@@ -241,7 +241,7 @@ fn learn_from_workers(trainer: &mut Trainer, args: &clap::ArgMatches, stop: u64)
 }
 
 #[cfg(not(feature = "ros"))]
-fn learn_from_workers(_: &mut Trainer, _: &clap::ArgMatches, _: u64) -> Result<()> {
+fn learn_from_workers(_: &mut Trainer, _: &clap::ArgMatches, _: u64) -> Result<bool> {
     bail!("--learner needs DDS: this ppo_train was built without auv_train's `ros` feature")
 }
 
