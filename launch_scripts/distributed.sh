@@ -130,6 +130,9 @@ for p in "${worker_pids[@]}"; do
     wait "$p" || { echo "$script: a worker failed; see $out/worker*.log" >&2; status=1; }
 done
 grep -E '^learner: ' "$out/learner.log" || true
+for i in $(seq 1 "$workers"); do
+    echo "worker$i: $(grep -o 'stopping after.*' "$out/worker$i.log" | tail -1)"
+done
 grep -E 'episodes from seed' "$out/learner.log" || true
 if [[ $loss != 0 ]]; then
     sent=0 dropped=0

@@ -288,3 +288,58 @@ fn a_learner_resumed_from_its_checkpoint_picks_its_workers_up_again() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_policy_node_flies_the_models_a_learner_publishes_and_refuses_a_damaged_one() {
+    use auv_msgs::auv::ModelChunk;
+    use auv_policy::model_chunks::{CHUNK_BYTES, split};
+    require_private_netns();
+    let dir = std::env::temp_dir().join(format!("auv_distributed_feed_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let models = repo_root().join("nodes/policy/models");
+    let model = dir.join("model.onnx");
+    std::fs::copy(models.join("obstacle.onnx"), &model).unwrap();
+    let domain = fresh_domain();
+    let mut cmd = ros_command(workspace_binary("policy_node"), domain);
+    cmd.args(["--ros-args", "-p"])
+        .arg(format!("model:={}", model.display()))
+        .args([
+            "-p",
+            "model_topic:=/train/model",
+            "-p",
+            "reload_check_s:=0.2",
+        ]);
+    let node = Guard::spawn("policy_node", &mut cmd);
+    wait_log(&node, "replace", Duration::from_secs(60));
+    let mut learner = auv_tests::harness::test_node("learner", domain);
+    let publisher = learner
+        .publisher::<ModelChunk>("/train/model", auv_runtime::qos::transient_local(8))
+        .unwrap();
+    let new = std::fs::read(models.join("obstacle_ideal.onnx")).unwrap();
+    // Version 2 damaged in transit: its hash fails and the running model goes on.
+    let mut damaged = split(2, &new, false, CHUNK_BYTES);
+    damaged[0].data[100] ^= 0x40;
+    for c in damaged {
+        publisher.publish(c).unwrap();
+    }
+    wait_log(&node, "model version 2: SHA-256", Duration::from_secs(30));
+    assert_eq!(
+        std::fs::read(&model).unwrap(),
+        std::fs::read(models.join("obstacle.onnx")).unwrap()
+    );
+    // Version 3 whole: written over the model file and reloaded.
+    for c in split(3, &new, false, CHUNK_BYTES) {
+        publisher.publish(c).unwrap();
+    }
+    wait_log(
+        &node,
+        "model version 3 from /train/model",
+        Duration::from_secs(30),
+    );
+    wait_log(&node, "now in control", Duration::from_secs(30));
+    assert_eq!(std::fs::read(&model).unwrap(), new);
+    drop(learner);
+    let _ = node.interrupt(Duration::from_secs(10));
+    let _ = std::fs::remove_dir_all(&dir);
+}

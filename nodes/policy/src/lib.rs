@@ -15,6 +15,7 @@ pub mod core;
 pub mod decision;
 pub mod encoder;
 pub mod model;
+pub mod model_chunks;
 pub mod navigation;
 pub mod planner;
 pub mod runner;

@@ -4,10 +4,10 @@
 
 use anyhow::{Context, Result};
 use auv_msgs::auv::WorkerHello;
+use auv_policy::model_chunks::Reassembly;
 use auv_runtime::args::help_requested;
 use auv_runtime::{NodeConfig, RosNode, Throttle, held_back};
 use auv_train::TrainConfig;
-use auv_train::distributed::chunks::Reassembly;
 use auv_train::distributed::wire::WorkerEnds;
 use auv_train::distributed::worker::Worker;
 use clap::{Arg, value_parser};
@@ -25,6 +25,36 @@ fn cli() -> clap::Command {
         .arg(Arg::new("envs").long("envs").value_parser(value_parser!(usize)).help("environments stepped at once (default: the config's ppo.envs)"))
         .arg(Arg::new("out").long("out").required(true).value_parser(value_parser!(PathBuf)).help("folder for the models received (model_v<N>.onnx)"))
         .arg(Arg::new("ahead").long("ahead").value_parser(value_parser!(u64).range(1..)).default_value("1").help("batches sent per model version before waiting for the next one; one more follows each half second the next version does not come (a learner short of workers is not left waiting). With N workers of R env steps each and a config of B per update, B / (N R) wastes nothing"))
+}
+
+/// Env steps a worker made, and how long it spent making them against how long it
+/// has had a model: the share of its time the learner kept it busy.
+#[derive(Default)]
+struct Rate {
+    steps: u64,
+    collecting: Duration,
+    since: Option<Instant>,
+}
+
+impl Rate {
+    fn add(&mut self, started: Instant, steps: u64) {
+        self.since.get_or_insert(started);
+        self.steps += steps;
+        self.collecting += started.elapsed();
+    }
+
+    fn line(&self) -> String {
+        let wall = self.since.map_or(0.0, |t| t.elapsed().as_secs_f64());
+        let busy = self.collecting.as_secs_f64();
+        let per_s = |s: f64| self.steps as f64 / s.max(1e-9);
+        format!(
+            "{} env steps in {wall:.1} s: {:.0} env steps/s, {:.0} while collecting ({:.0} % of the time)",
+            self.steps,
+            per_s(wall),
+            per_s(busy),
+            100.0 * busy / wall.max(1e-9)
+        )
+    }
 }
 
 /// A number that tells this run from any other: wall clock and process id, mixed
@@ -101,9 +131,10 @@ fn main() -> Result<()> {
     let mut last_news = Instant::now();
     let mut waiting = Throttle::new(Duration::from_secs(5));
     let mut batches = 0u64;
+    let mut rate = Rate::default();
     loop {
         if stop.is_requested() {
-            log::info!("stopped after {batches} batches");
+            log::info!("stopped after {batches} batches; {}", rate.line());
             break;
         }
         // Everything waiting first (a late joiner finds several versions), then only
@@ -133,7 +164,10 @@ fn main() -> Result<()> {
             finished = model.run_finished;
         }
         if finished {
-            log::info!("the learner finished its run; stopping after {batches} batches");
+            log::info!(
+                "the learner finished its run; stopping after {batches} batches; {}",
+                rate.line()
+            );
             break;
         }
         let learners = ends.experience.subscription_count(&node);
@@ -153,7 +187,9 @@ fn main() -> Result<()> {
             if waiting.clear() {
                 log::info!("sending experience again");
             }
+            let started = Instant::now();
             let mut b = worker.collect()?;
+            rate.add(started, (b.envs * b.steps) as u64);
             b.worker = name.clone();
             b.header.stamp = node.clock().now();
             ends.experience.publish(b)?;

@@ -1,11 +1,11 @@
 //! Training past one machine: rollout workers and a learner that talk over the ROS 2
 //! middleware (`rollout_worker`, `ppo_train train --learner`). This module is the part
-//! of it that knows no DDS: model files cut into chunks and put back together
-//! ([`chunks`]), the learner's table of workers and their episode seeds ([`fleet`]),
+//! of it that knows no DDS: the learner's table of workers and their episode seeds ([`fleet`]),
 //! rollouts as experience messages and back ([`experience`]), and a worker's
-//! environments and model ([`worker`]). The binaries wire these to topics.
+//! environments and model ([`worker`]). Models travel in chunks
+//! ([`auv_policy::model_chunks`], which policy_node reads too). The binaries wire these
+//! to topics.
 
-pub mod chunks;
 pub mod experience;
 pub mod fleet;
 #[cfg(feature = "ros")]

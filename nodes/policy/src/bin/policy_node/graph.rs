@@ -4,6 +4,7 @@
 //! message with its arrival time, waits for what the core waits for, and publishes
 //! and logs what it returns.
 
+use crate::model_feed::ModelFeed;
 use crate::reload::Reloader;
 use anyhow::{Context, Result, bail};
 use auv_msgs::auv::{EpisodeEvent, PolicyStep};
@@ -69,6 +70,12 @@ fn params() -> Vec<ParamSpec> {
             "how often the model file is checked for changes, s",
         )
         .range(0.05, 3600.0),
+        ParamSpec::string(
+            "model_topic",
+            "",
+            "a distributed learner's models (auv_msgs/ModelChunk, e.g. /train/model): \
+             each new version is checked, written over `model` and reloaded; empty: off",
+        ),
         ParamSpec::string(
             "robot_name",
             "girona500",
@@ -228,6 +235,7 @@ struct Shell {
     frame: String,
     steps: Publisher<PolicyStep>,
     reloader: Reloader,
+    model_feed: Option<ModelFeed>,
     /// ~/enable_thrusters and ~/disable_thrusters: the safety layer's switch.
     thrusters: Switch,
 }
@@ -332,6 +340,7 @@ pub fn run() -> Result<()> {
         Instant::now(),
     );
     let beacon = BeaconSubs::new(&mut node, core.wants_beacon())?;
+    let model_topic = node.param_string("model_topic")?;
     let mut shell = Shell {
         core,
         primary,
@@ -343,6 +352,7 @@ pub fn run() -> Result<()> {
         // Deeper than the control topics: only recorders read it, and a recorder
         // that stalls (a chunk written, a busy core) must not lose training data.
         steps: node.publisher("policy/step", qos::reliable(qos::RECORDED_DEPTH))?,
+        model_feed: ModelFeed::new(&mut node, &model_topic, path.clone())?,
         reloader: Reloader::new(
             path,
             Duration::from_secs_f64(node.param_f64("reload_check_s")?),
@@ -437,6 +447,9 @@ impl Shell {
     }
 
     fn poll_reload(&mut self) {
+        if let Some(feed) = &mut self.model_feed {
+            feed.poll();
+        }
         match self.reloader.poll() {
             None => {}
             Some(Ok(model)) => self.core.swap_model(model),

@@ -8,6 +8,7 @@
 mod check;
 mod decide;
 mod graph;
+mod model_feed;
 mod reload;
 
 fn main() -> anyhow::Result<()> {

@@ -4,9 +4,9 @@
 //! seeded, of the current version or at most `max_staleness` versions before it.
 
 use anyhow::{Context, Result};
+use auv_policy::model_chunks::{CHUNK_BYTES, split};
 use auv_runtime::{NodeConfig, RosArgs, RosEnv, RosNode, Shutdown};
 use auv_train::Trainer;
-use auv_train::distributed::chunks::{CHUNK_BYTES, split};
 use auv_train::distributed::experience::{Experience, check, into_experience};
 use auv_train::distributed::fleet::Refusal;
 use auv_train::distributed::wire::LearnerEnds;

@@ -1,4 +1,5 @@
-//! A model file as a sequence of [`ModelChunk`] messages, each small enough to travel as
+//! A model file as a sequence of [`ModelChunk`] messages (a distributed learner's
+//! `/train/model`, read by rollout workers and by policy_node's `model_topic`), each small enough to travel as
 //! one UDP datagram (RustDDS fragments anything larger, and a lost fragment costs the
 //! whole sample's repair), and the reader's side that puts a version back together and
 //! checks its size and SHA-256 before anyone runs it.
