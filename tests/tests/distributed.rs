@@ -110,16 +110,25 @@ fn three_workers_train_maze_short_through_a_killed_and_a_late_worker() {
     let eval: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run.join("eval.json")).unwrap()).unwrap();
     assert_eq!(eval["episodes"], 100, "{eval}");
-    eprintln!("held-out success of the distributed model: {}", eval["success_rate"]);
+    eprintln!(
+        "held-out success of the distributed model: {}",
+        eval["success_rate"]
+    );
     let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
     let header: Vec<&str> = metrics.lines().next().unwrap().split(',').collect();
-    let kl = header.iter().position(|h| *h == "losses/approx_kl").unwrap();
+    let kl = header
+        .iter()
+        .position(|h| *h == "losses/approx_kl")
+        .unwrap();
     let moved = metrics
         .lines()
         .skip(1)
         .filter(|l| l.split(',').nth(kl).and_then(|v| v.parse::<f64>().ok()) > Some(0.0))
         .count();
-    assert!(moved >= 100, "only {moved} updates changed the policy:\n{metrics}");
+    assert!(
+        moved >= 100,
+        "only {moved} updates changed the policy:\n{metrics}"
+    );
     // Every batch trained on once: the workers' taken rows are the run's env steps.
     let fleet: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run.join("workers.json")).unwrap()).unwrap();
