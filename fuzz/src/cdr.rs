@@ -4,7 +4,9 @@
 //! accepted, it can record and replay unchanged.
 
 use auv_msgs::RosMessage;
-use auv_msgs::auv::{CenterLine, EpisodeEvent, PolicyStep, Reward, RewardTerm};
+use auv_msgs::auv::{
+    CenterLine, EpisodeEvent, ExperienceBatch, ModelChunk, PolicyStep, Reward, RewardTerm,
+};
 use auv_msgs::builtin_interfaces::Time;
 use auv_msgs::cdr;
 use auv_msgs::geometry_msgs::TwistStamped;
@@ -53,6 +55,10 @@ const DECODERS: &[Decoder] = &[
     ),
     (Clock::TYPE_NAME, round_trip::<Clock>),
     (TFMessage::TYPE_NAME, round_trip::<TFMessage>),
+    // A distributed learner's and its workers' (appended: earlier selectors keep
+    // their types).
+    (ModelChunk::TYPE_NAME, round_trip::<ModelChunk>),
+    (ExperienceBatch::TYPE_NAME, round_trip::<ExperienceBatch>),
 ];
 
 pub fn run(data: &[u8]) -> bool {
@@ -145,5 +151,27 @@ pub fn seeds() -> Vec<Vec<u8>> {
         )),
         seed(Clock::default()),
         seed(TFMessage::default()),
+        seed(ModelChunk {
+            version: 3,
+            sha256: "ab".repeat(32),
+            size: 4,
+            index: 0,
+            count: 1,
+            data: vec![1, 2, 3, 4],
+            ..Default::default()
+        }),
+        seed(ExperienceBatch {
+            header: header(),
+            worker: "/worker1".into(),
+            envs: 1,
+            steps: 2,
+            sensor: vec![0.5; 4],
+            log_probs: vec![-1.0; 2],
+            ended: vec![false, true],
+            episode_seeds: vec![274877906944],
+            episode_endings: vec![EpisodeEvent::DONE],
+            sensor_mean: vec![0.1, 0.2],
+            ..Default::default()
+        }),
     ]
 }
