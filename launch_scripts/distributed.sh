@@ -14,6 +14,7 @@
 #   --envs E           environments per worker (default: the config's ppo.envs / N)
 #   --ahead A          each worker's batches per model version (default 1)
 #   --total-steps S    override the config's ppo.total_steps
+#   --seed S           override the config's seed (the learner's network and sampling)
 #   --loss PCT         nftables drops PCT % of every host's outgoing DDS data packets
 #   --domain ID        ROS_DOMAIN_ID (default 46)
 #   --no-eval          skip the learner's held-out evaluation
@@ -23,13 +24,14 @@
 set -euo pipefail
 script=distributed.sh
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-workers=3 envs= ahead=1 total= loss=0 domain=46 config= out= eval=()
+workers=3 envs= ahead=1 total= seed= loss=0 domain=46 config= out= eval=()
 while [[ $# -gt 0 ]]; do
     case "$1" in
         --workers) workers=$2; shift ;;
         --envs) envs=$2; shift ;;
         --ahead) ahead=$2; shift ;;
         --total-steps) total=$2; shift ;;
+        --seed) seed=$2; shift ;;
         --loss) loss=$2; shift ;;
         --domain) domain=$2; shift ;;
         --config) config=$2; shift ;;
@@ -109,6 +111,7 @@ on() {
 }
 learner_args=(train --learner --config "$config" --out "$out/learner" "${eval[@]}")
 [[ -z $total ]] || learner_args+=(--total-steps "$total")
+[[ -z $seed ]] || learner_args+=(--seed "$seed")
 on "${hosts[0]}" "$bin/ppo_train" "${learner_args[@]}" > "$out/learner.log" 2>&1 &
 learner=$!
 pids+=("$learner")
