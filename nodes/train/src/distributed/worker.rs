@@ -134,7 +134,11 @@ impl Worker {
             &mut rng,
         )?;
         let (first, count) = self.seeds;
-        if let Some(e) = r.episodes.iter().find(|e| e.seed - first >= count) {
+        if let Some(e) = r
+            .episodes
+            .iter()
+            .find(|e| !(first..first.saturating_add(count)).contains(&e.seed))
+        {
             return Err(TrainError::Distributed(format!(
                 "this worker run has used its {count} episode seeds (episode seed {}); \
                  restart it for a new block",
