@@ -90,6 +90,12 @@ fn progress_line(m: &Metrics, iterations: u64, online: bool, task: TaskKind) -> 
             100.0 * m.clip_fraction
         );
     }
+    if m.episodes == 0 {
+        return format!(
+            "iter {}/{} | {} steps | {:.0} steps/s | no episode has ended yet | kl {:.4}",
+            m.iteration, iterations, m.env_steps, m.steps_per_s, m.approx_kl
+        );
+    }
     if task == TaskKind::Pipeline {
         return format!(
             "iter {}/{} | {} steps | {:.0} steps/s | return {:.1} | pipe end reached {:.0}% | len {:.0} | kl {:.4}",
