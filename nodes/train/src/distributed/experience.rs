@@ -83,6 +83,12 @@ pub fn to_message(
     }
 }
 
+/// "name[i] is NaN" for the first value of `v` that is not finite.
+fn non_finite<T: Copy + Into<f64> + std::fmt::Display>(name: &str, v: &[T]) -> Option<String> {
+    let i = v.iter().position(|&x| !x.into().is_finite())?;
+    Some(format!("{name}[{i}] is {}", v[i]))
+}
+
 /// Checks every length, value and seed of `b` against the network's `widths` and the
 /// worker's seeds `first .. first + count`; the error says what is wrong in plain
 /// words.
@@ -145,17 +151,11 @@ pub fn check(b: &ExperienceBatch, widths: Widths, seeds: (u64, u64)) -> Result<(
         ("episode_returns", &b.episode_returns),
         ("episode_time_s", &b.episode_time_s),
     ];
-    let bad_float = floats.iter().find_map(|(name, v)| {
-        let i = v.iter().position(|x| !x.is_finite())?;
-        Some(format!("{name}[{i}] is {}", v[i]))
-    });
-    let bad_double = || {
-        doubles.iter().find_map(|(name, v)| {
-            let i = v.iter().position(|x| !x.is_finite())?;
-            Some(format!("{name}[{i}] is {}", v[i]))
-        })
-    };
-    if let Some(why) = bad_float.or_else(bad_double) {
+    let bad = floats
+        .iter()
+        .find_map(|(name, v)| non_finite(name, v))
+        .or_else(|| doubles.iter().find_map(|(name, v)| non_finite(name, v)));
+    if let Some(why) = bad {
         return Err(why);
     }
     if b.sensor_var.iter().chain(&b.motion_var).any(|&v| v < 0.0) {

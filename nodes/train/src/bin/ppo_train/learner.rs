@@ -64,19 +64,17 @@ fn take_update(
     // Newest version first, and within a version one batch of each worker in turn
     // (then arrival order), so that a fast worker does not crowd the others out.
     let mut turn = std::collections::HashMap::new();
-    let ranks: Vec<usize> = pending
-        .iter()
+    let mut ranked: Vec<(usize, Experience)> = std::mem::take(pending)
+        .into_iter()
         .map(|e| {
             let k = turn.entry((e.version, e.worker_nonce)).or_insert(0);
             *k += 1;
-            *k
+            (*k, e)
         })
         .collect();
-    let mut order: Vec<usize> = (0..pending.len()).collect();
-    order.sort_by_key(|&i| (std::cmp::Reverse(pending[i].version), ranks[i], i));
-    let mut slots: Vec<Option<Experience>> =
-        std::mem::take(pending).into_iter().map(Some).collect();
-    *pending = order.into_iter().filter_map(|i| slots[i].take()).collect();
+    // Stable: arrival order stays among equal keys.
+    ranked.sort_by_key(|(rank, e)| (std::cmp::Reverse(e.version), *rank));
+    *pending = ranked.into_iter().map(|(_, e)| e).collect();
     let mut taken = 0;
     let mut split = 0;
     while taken < need {
